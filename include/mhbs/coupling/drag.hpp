@@ -1,0 +1,40 @@
+// Fluid-particle drag closures (physics.md §4.4) and the 2D->3D porosity conversion (§4.3).
+// beta [kg/(m^3 s)] is the interphase momentum coefficient per unit mixture volume:
+// force density on the fluid -beta (U - v); force on particle i beta V_p (U - v_i)/(1 - n).
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace mhbs::coupling {
+
+/// Drag coefficient of a sphere, Schiller-Naumann form of [M] eq. 16:
+/// C_D = 24/Re (1 + 0.15 Re^0.687) for Re < 1000, 0.44 otherwise.
+double drag_coefficient(double Re);
+/// C_D * Re, finite at Re -> 0 (24 in the Stokes limit).
+double drag_coefficient_times_re(double Re);
+
+/// Ergun (physics.md §4.4, n < 0.8): 150 (1-n)^2 mu/(n d^2) + 1.75 (1-n) rho |du|/d.
+double beta_ergun(double n, double d, double rho_f, double mu, double slip);
+/// Wen-Yu (n >= 0.8): 0.75 C_D Re mu (1-n) n^-2.65 / d^2, Re = n rho d |du| / mu.
+double beta_wen_yu(double n, double d, double rho_f, double mu, double slip);
+/// Gidaspow: Ergun below n = 0.8, Wen-Yu above ([M] eq. 14-16).
+double beta_gidaspow(double n, double d, double rho_f, double mu, double slip);
+
+/// Xu & Yu (1997): n3 = 1 - 2/sqrt(pi sqrt 3) (1 - n2)^(3/2), physics.md §4.3.
+double xu_yu_porosity(double n2d);
+
+/// A drag law selectable by name (`coupling.drag.type`).
+class DragLaw {
+ public:
+  virtual ~DragLaw() = default;
+  /// n: porosity seen by the closure; d: particle diameter [m]; slip: |U - v| [m/s].
+  virtual double beta(double n, double d, double rho_f, double mu, double slip) const = 0;
+  virtual std::string name() const = 0;
+};
+
+/// The registration table: "gidaspow" (default), "ergun", "wen_yu".
+std::unique_ptr<DragLaw> make_drag_law(const std::string& type);
+std::vector<std::string> drag_law_names();
+
+}  // namespace mhbs::coupling

@@ -1,0 +1,115 @@
+// Semi-discrete locally averaged Navier-Stokes equations for the pore water
+// (physics.md §4.1, "Model A"), finite volumes on the staggered grid of grid.hpp:
+//   d(m)/dt  + div(J) = 0,                           m = n rho_f,  J = n rho_f U
+//   d(J)/dt  + div(J U) = -n grad P - beta (U - v_s) + n mu lap U + m g
+// with P = P_Tait(m/n). The particle fields (n, v_s, d) come from the DEM and are frozen over
+// a coupling interval, except n, which ramps linearly from its value at the interval start
+// to the predicted value at its end, so pore-volume changes never enter as a jump.
+//
+// The ODE state is y = [m - m_ref | J_x | J_y]: storing m relative to a constant reference
+// keeps CVODE's relative error test from swamping the pressure (1e-6 of m is 2 kPa of P).
+#pragma once
+#include <array>
+#include <vector>
+
+#include "mhbs/coupling/drag.hpp"
+#include "mhbs/fluid/grid.hpp"
+#include "mhbs/fluid/sparse.hpp"
+#include "mhbs/fluid/tait.hpp"
+
+namespace mhbs::fluid {
+
+struct FluidParams {
+  double viscosity = 1e-3;                ///< mu [Pa s]
+  std::array<double, 2> gravity{0, 0};    ///< g [m/s^2]
+  bool advection = true;                  ///< include div(J U) (first-order upwind)
+  bool xu_yu = false;                     ///< drag sees the Xu-Yu 3D porosity
+  double porosity_floor = 0.05;           ///< n used by the fluid is at least this
+};
+
+/// Particle-derived cell fields (set by the coupler).
+struct SolidFields {
+  std::vector<double> n_start, n_end;  ///< porosity at t_start and t_end (2D area fraction)
+  double t_start = 0.0, t_end = 0.0;
+  std::vector<double> vx, vy;          ///< volume-weighted mean particle velocity [m/s]
+  std::vector<double> diameter;        ///< volume-weighted mean particle diameter [m]
+  void resize(int nc);
+};
+
+/// Accumulated work counters of the RHS (reported in the solver statistics).
+struct RhsCounters {
+  long evals = 0;
+  long recoverable_failures = 0;
+};
+
+/// Thrown inside the RHS for a state that a smaller step may cure (negative density, NaN).
+struct RecoverableRhsError {};
+
+class FluidModel {
+ public:
+  FluidModel(const Grid& grid, const std::array<Boundary, 4>& bc, const TaitEos& eos,
+             const FluidParams& params, const coupling::DragLaw* drag);
+
+  const Grid& grid() const { return grid_; }
+  const TaitEos& eos() const { return eos_; }
+  const FluidParams& params() const { return params_; }
+  const std::array<Boundary, 4>& boundaries() const { return bc_; }
+  SolidFields& solid() { return solid_; }
+  const SolidFields& solid() const { return solid_; }
+
+  size_t size() const { return static_cast<size_t>(nc_ + nfx_ + nfy_); }
+  int ncells() const { return nc_; }
+  size_t offset_fx() const { return static_cast<size_t>(nc_); }
+  size_t offset_fy() const { return static_cast<size_t>(nc_ + nfx_); }
+
+  /// Discrete hydrostatic equilibrium at rest for the current porosity, with absolute
+  /// pressure P_top at the top face (y = y0 + ly). Sets m_ref and returns the state y.
+  std::vector<double> hydrostatic_state(double P_top);
+  const std::vector<double>& m_ref() const { return m_ref_; }
+
+  /// f(t, y). Not thread-safe (scratch arrays). Throws RecoverableRhsError.
+  void rhs(double t, const double* y, double* ydot) const;
+
+  /// Jacobian sparsity: continuity rows see their 4 faces; momentum rows a 7x5 window.
+  CscPattern jacobian_pattern() const;
+  /// Typical magnitude of each unknown (finite-difference step scale).
+  std::vector<double> typical_scale() const;
+  /// Absolute tolerance per unknown from pressure [Pa] and velocity [m/s] tolerances.
+  std::vector<double> absolute_tolerances(double atol_P, double atol_U) const;
+
+  /// Fill the derived fields below from state y at time t.
+  void evaluate(double t, const double* y);
+  // Derived fields after evaluate():
+  std::vector<double> P, rho, n;   ///< per cell [Pa], [kg/m^3], [-]
+  std::vector<double> ucx, ucy;    ///< cell-centre fluid velocity [m/s]
+  std::vector<double> ufx, ufy;    ///< face velocities [m/s]
+  std::vector<double> gpx, gpy;    ///< pressure gradient at faces [Pa/m]
+  /// Total fluid mass in the grid [kg] (sum of m V_cell).
+  double fluid_mass(const double* y) const;
+  /// Mass flux out through the Pressure boundaries [kg/s] for state y.
+  double boundary_outflow(const double* y) const;
+
+  /// Porosity of cell c at time t (ramped, floored).
+  double porosity(int c, double t) const;
+  mutable RhsCounters counters;
+
+ private:
+  template <int D>
+  void momentum_rhs(double* dJ) const;
+  void face_fields(double t, const double* y) const;
+
+  Grid grid_;
+  std::array<Boundary, 4> bc_;
+  TaitEos eos_;
+  FluidParams params_;
+  const coupling::DragLaw* drag_;
+  SolidFields solid_;
+  int nc_, nfx_, nfy_;
+  std::vector<double> m_ref_;
+  // scratch, filled by face_fields()
+  mutable std::vector<double> m_, n_, P_, s_;        // cells: mass, porosity, pressure, solid fraction
+  mutable std::vector<double> ucx_, ucy_;            // cells: centre velocity
+  mutable std::array<std::vector<double>, 2> mf_, nf_, uf_, jf_;  // faces by direction
+};
+
+}  // namespace mhbs::fluid

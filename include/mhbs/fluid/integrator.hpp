@@ -1,0 +1,49 @@
+// Time integration of the semi-discrete fluid through SUNDIALS (selectable by
+// `fluid.integrator.type`): CVODE BDF (default) or ARKODE implicit DIRK, both with a KLU
+// sparse direct solver on a coloured finite-difference Jacobian.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mhbs/fluid/fluid_model.hpp"
+
+namespace mhbs::fluid {
+
+struct IntegratorSettings {
+  std::string type = "cvode_bdf";  ///< "cvode_bdf" | "arkode_dirk"
+  double rtol = 1e-6;              ///< relative tolerance
+  double atol_pressure = 1.0;      ///< [Pa] absolute tolerance on cell pressure
+  double atol_velocity = 1e-6;     ///< [m/s] absolute tolerance on face velocity
+  int max_order = 5;               ///< BDF order limit (CVODE) / method order (ARKODE)
+  long max_steps = 200000;         ///< internal steps allowed per coupling interval
+};
+
+struct IntegratorStats {
+  long steps = 0, rhs_evals = 0, rhs_evals_jacobian = 0, jacobian_evals = 0;
+  long nonlinear_iterations = 0, nonlinear_failures = 0, error_test_failures = 0;
+  long linear_setups = 0, recoverable_rhs_failures = 0;
+  int jacobian_colors = 0;
+  long jacobian_nnz = 0;
+  double last_step_s = 0.0;
+};
+
+class FluidIntegrator {
+ public:
+  virtual ~FluidIntegrator() = default;
+  /// Integrate to exactly t_out (stop time; never past a coupling time).
+  virtual void advance(double t_out) = 0;
+  /// Restart from state y at time t (after a checkpoint load or an external change).
+  virtual void reset(double t, const std::vector<double>& y) = 0;
+  virtual const double* state() const = 0;
+  virtual double time() const = 0;
+  virtual IntegratorStats stats() const = 0;
+  virtual std::string name() const = 0;
+};
+
+std::vector<std::string> fluid_integrator_names();
+std::unique_ptr<FluidIntegrator> make_fluid_integrator(const IntegratorSettings& s,
+                                                       FluidModel& model, double t0,
+                                                       const std::vector<double>& y0);
+
+}  // namespace mhbs::fluid

@@ -1,0 +1,18 @@
+// The one place for SUNDIALS version differences (Debian 12 ships 6.4.1; 7.x changed
+// SUNContext_Create's first argument to a SUNComm).
+#pragma once
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_types.h>
+#include <sundials/sundials_config.h>
+
+namespace mhbs::fluid::compat {
+
+inline int context_create(SUNContext* ctx) {
+#if SUNDIALS_VERSION_MAJOR >= 7
+  return SUNContext_Create(SUN_COMM_NULL, ctx);
+#else
+  return SUNContext_Create(nullptr, ctx);
+#endif
+}
+
+}  // namespace mhbs::fluid::compat

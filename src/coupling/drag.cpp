@@ -1,0 +1,75 @@
+#include "mhbs/coupling/drag.hpp"
+
+#include <cmath>
+
+#include "mhbs/core/error.hpp"
+
+namespace mhbs::coupling {
+
+double drag_coefficient_times_re(double Re) {
+  if (Re < 1000.0) return 24.0 * (1.0 + 0.15 * std::pow(Re, 0.687));
+  return 0.44 * Re;
+}
+
+double drag_coefficient(double Re) { return drag_coefficient_times_re(Re) / Re; }
+
+double beta_ergun(double n, double d, double rho_f, double mu, double slip) {
+  const double s = 1.0 - n;
+  return 150.0 * s * s * mu / (n * d * d) + 1.75 * s * rho_f * slip / d;
+}
+
+double beta_wen_yu(double n, double d, double rho_f, double mu, double slip) {
+  const double Re = n * rho_f * d * slip / mu;
+  return 0.75 * drag_coefficient_times_re(Re) * mu * (1.0 - n) * std::pow(n, -2.65) / (d * d);
+}
+
+double beta_gidaspow(double n, double d, double rho_f, double mu, double slip) {
+  return n < 0.8 ? beta_ergun(n, d, rho_f, mu, slip) : beta_wen_yu(n, d, rho_f, mu, slip);
+}
+
+double xu_yu_porosity(double n2d) {
+  const double s = 1.0 - n2d;
+  return 1.0 - 2.0 / std::sqrt(M_PI * std::sqrt(3.0)) * s * std::sqrt(s);
+}
+
+namespace {
+
+template <double (*F)(double, double, double, double, double)>
+class FunctionDrag final : public DragLaw {
+ public:
+  explicit FunctionDrag(std::string name) : name_(std::move(name)) {}
+  double beta(double n, double d, double rho_f, double mu, double slip) const override {
+    return F(n, d, rho_f, mu, slip);
+  }
+  std::string name() const override { return name_; }
+
+ private:
+  std::string name_;
+};
+
+struct DragEntry {
+  const char* name;
+  std::unique_ptr<DragLaw> (*make)();
+};
+
+const DragEntry kDragLaws[] = {
+    {"gidaspow", [] { return std::unique_ptr<DragLaw>(new FunctionDrag<beta_gidaspow>("gidaspow")); }},
+    {"ergun", [] { return std::unique_ptr<DragLaw>(new FunctionDrag<beta_ergun>("ergun")); }},
+    {"wen_yu", [] { return std::unique_ptr<DragLaw>(new FunctionDrag<beta_wen_yu>("wen_yu")); }},
+};
+
+}  // namespace
+
+std::vector<std::string> drag_law_names() {
+  std::vector<std::string> v;
+  for (const auto& e : kDragLaws) v.emplace_back(e.name);
+  return v;
+}
+
+std::unique_ptr<DragLaw> make_drag_law(const std::string& type) {
+  for (const auto& e : kDragLaws)
+    if (type == e.name) return e.make();
+  throw ConfigError("unknown drag law '" + type + "'");
+}
+
+}  // namespace mhbs::coupling

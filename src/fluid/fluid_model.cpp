@@ -1,0 +1,377 @@
+#include "mhbs/fluid/fluid_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "mhbs/core/error.hpp"
+
+namespace mhbs::fluid {
+
+void SolidFields::resize(int nc) {
+  const auto n = static_cast<size_t>(nc);
+  n_start.assign(n, 1.0);
+  n_end.assign(n, 1.0);
+  vx.assign(n, 0.0);
+  vy.assign(n, 0.0);
+  diameter.assign(n, 0.0);
+}
+
+FluidModel::FluidModel(const Grid& grid, const std::array<Boundary, 4>& bc, const TaitEos& eos,
+                       const FluidParams& params, const coupling::DragLaw* drag)
+    : grid_(grid), bc_(bc), eos_(eos), params_(params), drag_(drag) {
+  nc_ = grid_.ncells();
+  nfx_ = grid_.nfx();
+  nfy_ = grid_.nfy();
+  solid_.resize(nc_);
+  m_ref_.assign(static_cast<size_t>(nc_), eos_.rho0());
+  const auto nc = static_cast<size_t>(nc_);
+  m_.resize(nc); n_.resize(nc); P_.resize(nc); s_.resize(nc); ucx_.resize(nc); ucy_.resize(nc);
+  for (int d = 0; d < 2; ++d) {
+    const auto nf = static_cast<size_t>(d == 0 ? nfx_ : nfy_);
+    mf_[d].resize(nf); nf_[d].resize(nf); uf_[d].resize(nf); jf_[d].resize(nf);
+  }
+}
+
+double FluidModel::porosity(int c, double t) const {
+  const auto k = static_cast<size_t>(c);
+  double n = solid_.n_end[k];
+  if (solid_.t_end > solid_.t_start) {
+    const double w = std::clamp((t - solid_.t_start) / (solid_.t_end - solid_.t_start), 0.0, 1.0);
+    n = solid_.n_start[k] + w * (solid_.n_end[k] - solid_.n_start[k]);
+  }
+  return std::max(n, params_.porosity_floor);
+}
+
+void FluidModel::face_fields(double t, const double* y) const {
+  const Grid& g = grid_;
+  for (int c = 0; c < nc_; ++c) {
+    const auto k = static_cast<size_t>(c);
+    const double m = m_ref_[k] + y[k];
+    if (!(m > 0.0) || !std::isfinite(m)) throw RecoverableRhsError{};
+    m_[k] = m;
+    n_[k] = porosity(c, t);
+    s_[k] = 1.0 - n_[k];
+    P_[k] = eos_.pressure(m / n_[k]);
+    if (!std::isfinite(P_[k])) throw RecoverableRhsError{};
+  }
+  for (int D = 0; D < 2; ++D) {
+    const int na = D == 0 ? g.nx : g.ny, nb = D == 0 ? g.ny : g.nx;
+    const Boundary& lo = bc_[D == 0 ? kLeft : kBottom];
+    const Boundary& hi = bc_[D == 0 ? kRight : kTop];
+    const double* J = y + (D == 0 ? offset_fx() : offset_fy());
+    for (int b = 0; b < nb; ++b)
+      for (int a = 0; a <= na; ++a) {
+        const int f = D == 0 ? g.fx(a, b) : g.fy(b, a);
+        const auto fk = static_cast<size_t>(f);
+        auto C = [&](int aa) { return static_cast<size_t>(D == 0 ? g.cell(aa, b) : g.cell(b, aa)); };
+        double mf, nf;
+        if (a == 0) { mf = m_[C(0)]; nf = n_[C(0)]; }
+        else if (a == na) { mf = m_[C(na - 1)]; nf = n_[C(na - 1)]; }
+        else { mf = 0.5 * (m_[C(a - 1)] + m_[C(a)]); nf = 0.5 * (n_[C(a - 1)] + n_[C(a)]); }
+        const bool wall = (a == 0 && lo.type == BoundaryType::Wall) ||
+                          (a == na && hi.type == BoundaryType::Wall);
+        mf_[D][fk] = mf;
+        nf_[D][fk] = nf;
+        jf_[D][fk] = wall ? 0.0 : J[fk];
+        uf_[D][fk] = wall ? 0.0 : J[fk] / mf;
+      }
+  }
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i) {
+      const auto c = static_cast<size_t>(g.cell(i, j));
+      ucx_[c] = 0.5 * (uf_[0][static_cast<size_t>(g.fx(i, j))] + uf_[0][static_cast<size_t>(g.fx(i + 1, j))]);
+      ucy_[c] = 0.5 * (uf_[1][static_cast<size_t>(g.fy(i, j))] + uf_[1][static_cast<size_t>(g.fy(i, j + 1))]);
+    }
+}
+
+// Momentum balance of the D-faces (D = 0: x, 1: y) in local axes: a along the face normal,
+// b along the face. Each face's control volume spans one cell width (half at the box).
+template <int D>
+void FluidModel::momentum_rhs(double* dJ) const {
+  const Grid& g = grid_;
+  const int na = D == 0 ? g.nx : g.ny, nb = D == 0 ? g.ny : g.nx;
+  const double da = D == 0 ? g.dx : g.dy, db = D == 0 ? g.dy : g.dx;
+  const Boundary& lo_a = bc_[D == 0 ? kLeft : kBottom];
+  const Boundary& hi_a = bc_[D == 0 ? kRight : kTop];
+  const Boundary& lo_b = bc_[D == 0 ? kBottom : kLeft];
+  const Boundary& hi_b = bc_[D == 0 ? kTop : kRight];
+  const double g_a = params_.gravity[D];
+  const double mu = params_.viscosity;
+  const auto& uf = uf_[D];
+  const auto& jf = jf_[D];
+  const auto& jo = jf_[1 - D];  // other-direction face fluxes
+  const auto& uc_b = D == 0 ? ucy_ : ucx_;
+  const auto& vs_a = D == 0 ? solid_.vx : solid_.vy;
+  const auto& vs_b = D == 0 ? solid_.vy : solid_.vx;
+  auto F = [&](int a, int b) { return static_cast<size_t>(D == 0 ? g.fx(a, b) : g.fy(b, a)); };
+  auto C = [&](int a, int b) { return static_cast<size_t>(D == 0 ? g.cell(a, b) : g.cell(b, a)); };
+  // Other-direction face with normal index a2 (along b) and tangential index b2 (along a).
+  auto O = [&](int a2, int b2) { return static_cast<size_t>(D == 0 ? g.fy(b2, a2) : g.fx(a2, b2)); };
+  const bool slip_lo_b = lo_b.type == BoundaryType::Pressure;
+  const bool slip_hi_b = hi_b.type == BoundaryType::Pressure;
+
+  for (int b = 0; b < nb; ++b)
+    for (int a = 0; a <= na; ++a) {
+      const size_t f = F(a, b);
+      const bool lo = a == 0, hi = a == na;
+      if ((lo && lo_a.type == BoundaryType::Wall) || (hi && hi_a.type == BoundaryType::Wall)) {
+        dJ[f] = 0.0;
+        continue;
+      }
+      const double U = uf[f], mf = mf_[D][f], nf = nf_[D][f];
+      // -n grad P (eq. 2): one-sided over half a cell at a pressure face.
+      double gradP;
+      if (lo) gradP = (P_[C(0, b)] - lo_a.pressure) / (0.5 * da);
+      else if (hi) gradP = (hi_a.pressure - P_[C(na - 1, b)]) / (0.5 * da);
+      else gradP = (P_[C(a, b)] - P_[C(a - 1, b)]) / da;
+      double r = -nf * gradP + mf * g_a;
+
+      // Drag -beta (U - v_s) (eq. 14-16) with face values weighted by solid fraction.
+      {
+        double sL = 0, sR = 0;
+        size_t cL = 0, cR = 0;
+        if (!lo) { cL = C(a - 1, b); sL = s_[cL]; }
+        if (!hi) { cR = C(a, b); sR = s_[cR]; }
+        const double ssum = sL + sR;
+        if (ssum > 0.0) {
+          const double wL = sL / ssum, wR = sR / ssum;
+          const double va = wL * (lo ? 0 : vs_a[cL]) + wR * (hi ? 0 : vs_a[cR]);
+          const double vb = wL * (lo ? 0 : vs_b[cL]) + wR * (hi ? 0 : vs_b[cR]);
+          const double d = wL * (lo ? 0 : solid_.diameter[cL]) + wR * (hi ? 0 : solid_.diameter[cR]);
+          const double ub = lo ? uc_b[cR] : hi ? uc_b[cL] : 0.5 * (uc_b[cL] + uc_b[cR]);
+          const double slip = std::hypot(U - va, ub - vb);
+          const double ndrag = params_.xu_yu ? coupling::xu_yu_porosity(nf) : nf;
+          const double beta = drag_->beta(ndrag, d, mf / nf, mu, slip);
+          r -= beta * (U - va);
+        }
+      }
+
+      // n mu lap U; no-slip ghost across walls, zero gradient across pressure faces.
+      {
+        const double uW = a >= 1 ? uf[F(a - 1, b)] : U;
+        const double uE = a + 1 <= na ? uf[F(a + 1, b)] : U;
+        const double uS = b >= 1 ? uf[F(a, b - 1)] : (slip_lo_b ? U : -U);
+        const double uN = b + 1 < nb ? uf[F(a, b + 1)] : (slip_hi_b ? U : -U);
+        r += nf * mu * ((uE - 2 * U + uW) / (da * da) + (uN - 2 * U + uS) / (db * db));
+      }
+
+      // -div(J U), first-order upwind.
+      if (params_.advection) {
+        double Fe, Fw;
+        if (hi) Fe = jf[f] * U;
+        else {
+          const double G = 0.5 * (jf[f] + jf[F(a + 1, b)]);
+          Fe = G * (G >= 0 ? U : uf[F(a + 1, b)]);
+        }
+        if (lo) Fw = jf[f] * U;
+        else {
+          const double G = 0.5 * (jf[F(a - 1, b)] + jf[f]);
+          Fw = G * (G >= 0 ? uf[F(a - 1, b)] : U);
+        }
+        auto corner_flux = [&](int a2) {  // mass flux along b through the corner row a2
+          double G = 0;
+          int cnt = 0;
+          if (a - 1 >= 0) { G += jo[O(a2, a - 1)]; ++cnt; }
+          if (a <= na - 1) { G += jo[O(a2, a)]; ++cnt; }
+          return cnt ? G / cnt : 0.0;
+        };
+        const double Gn = corner_flux(b + 1), Gs = corner_flux(b);
+        const double uUpN = b + 1 < nb ? uf[F(a, b + 1)] : U;
+        const double uUpS = b >= 1 ? uf[F(a, b - 1)] : U;
+        const double Fn = Gn * (Gn >= 0 ? U : uUpN);
+        const double Fs = Gs * (Gs >= 0 ? uUpS : U);
+        const double width = (lo || hi) ? 0.5 * da : da;
+        r -= (Fe - Fw) / width + (Fn - Fs) / db;
+      }
+      dJ[f] = r;
+    }
+}
+
+void FluidModel::rhs(double t, const double* y, double* ydot) const {
+  ++counters.evals;
+  face_fields(t, y);
+  const Grid& g = grid_;
+  // Continuity (eq. 1): dm/dt = -div J.
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i) {
+      const auto c = static_cast<size_t>(g.cell(i, j));
+      ydot[c] = -(jf_[0][static_cast<size_t>(g.fx(i + 1, j))] - jf_[0][static_cast<size_t>(g.fx(i, j))]) / g.dx -
+                (jf_[1][static_cast<size_t>(g.fy(i, j + 1))] - jf_[1][static_cast<size_t>(g.fy(i, j))]) / g.dy;
+    }
+  momentum_rhs<0>(ydot + offset_fx());
+  momentum_rhs<1>(ydot + offset_fy());
+  for (size_t k = 0; k < size(); ++k)
+    if (!std::isfinite(ydot[k])) throw RecoverableRhsError{};
+}
+
+std::vector<double> FluidModel::hydrostatic_state(double P_top) {
+  const Grid& g = grid_;
+  const double gy = params_.gravity[1];
+  if (params_.gravity[0] != 0.0)
+    throw ConfigError("fluid: the hydrostatic initial state needs gravity along y only");
+  std::vector<double> m(static_cast<size_t>(nc_));
+  std::vector<double> Pc(static_cast<size_t>(nc_));
+  for (int i = 0; i < g.nx; ++i) {
+    // Top row: -n (P_top - P)/(dy/2) + m g_y = 0, i.e. P = P_top - rho g_y dy/2.
+    const auto ct = static_cast<size_t>(g.cell(i, g.ny - 1));
+    double P = P_top;
+    for (int it = 0; it < 50; ++it) {
+      const double Pn = P_top - eos_.density(P) * gy * 0.5 * g.dy;
+      if (Pn == P) break;
+      P = Pn;
+    }
+    Pc[ct] = P;
+    // Interior faces: -(n_a+n_b)/2 (P_up - P)/dy + (m_a+m_b)/2 g_y = 0.
+    for (int j = g.ny - 2; j >= 0; --j) {
+      const auto c = static_cast<size_t>(g.cell(i, j));
+      const auto cu = static_cast<size_t>(g.cell(i, j + 1));
+      const double nl = porosity(static_cast<int>(c), solid_.t_start), nu = porosity(static_cast<int>(cu), solid_.t_start);
+      const double mu_ = nu * eos_.density(Pc[cu]);
+      double Pl = Pc[cu];
+      for (int it = 0; it < 50; ++it) {
+        const double ml = nl * eos_.density(Pl);
+        const double Pn = Pc[cu] - (ml + mu_) / (nl + nu) * gy * g.dy;
+        if (Pn == Pl) break;
+        Pl = Pn;
+      }
+      Pc[c] = Pl;
+    }
+  }
+  for (int c = 0; c < nc_; ++c) {
+    const auto k = static_cast<size_t>(c);
+    m[k] = porosity(c, solid_.t_start) * eos_.density(Pc[k]);
+  }
+  m_ref_ = m;
+  return std::vector<double>(size(), 0.0);
+}
+
+CscPattern FluidModel::jacobian_pattern() const {
+  const Grid& g = grid_;
+  // Unknowns on a half-index lattice: cells (odd, odd), x-faces (even, odd), y-faces (odd, even).
+  auto index_at = [&](int hx, int hy) -> int64_t {
+    if (hx < 0 || hy < 0 || hx > 2 * g.nx || hy > 2 * g.ny) return -1;
+    const bool ox = hx % 2 == 1, oy = hy % 2 == 1;
+    if (ox && oy) return g.cell(hx / 2, hy / 2);
+    if (!ox && oy) {
+      const int i = hx / 2;
+      const bool wall = (i == 0 && bc_[kLeft].type == BoundaryType::Wall) ||
+                        (i == g.nx && bc_[kRight].type == BoundaryType::Wall);
+      return wall ? -2 : static_cast<int64_t>(offset_fx()) + g.fx(i, hy / 2);
+    }
+    if (ox && !oy) {
+      const int j = hy / 2;
+      const bool wall = (j == 0 && bc_[kBottom].type == BoundaryType::Wall) ||
+                        (j == g.ny && bc_[kTop].type == BoundaryType::Wall);
+      return wall ? -2 : static_cast<int64_t>(offset_fy()) + g.fy(hx / 2, j);
+    }
+    return -1;
+  };
+  std::vector<std::vector<int64_t>> rows(size());
+  auto fill = [&](int64_t row, int hx, int hy, int wx, int wy) {
+    for (int dy = -wy; dy <= wy; ++dy)
+      for (int dx = -wx; dx <= wx; ++dx) {
+        if (std::abs(dx) + std::abs(dy) > wx + wy) continue;
+        const int64_t c = index_at(hx + dx, hy + dy);
+        if (c >= 0) rows[static_cast<size_t>(row)].push_back(c);
+      }
+  };
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i) fill(g.cell(i, j), 2 * i + 1, 2 * j + 1, 1, 1);
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i <= g.nx; ++i)
+      if (index_at(2 * i, 2 * j + 1) >= 0)
+        fill(static_cast<int64_t>(offset_fx()) + g.fx(i, j), 2 * i, 2 * j + 1, 3, 2);
+  for (int j = 0; j <= g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i)
+      if (index_at(2 * i + 1, 2 * j) >= 0)
+        fill(static_cast<int64_t>(offset_fy()) + g.fy(i, j), 2 * i + 1, 2 * j, 2, 3);
+  return CscPattern::from_rows(static_cast<int64_t>(size()), std::move(rows));
+}
+
+std::vector<double> FluidModel::typical_scale() const {
+  std::vector<double> s(size(), 1.0);
+  for (int c = 0; c < nc_; ++c) s[static_cast<size_t>(c)] = m_ref_[static_cast<size_t>(c)];
+  return s;
+}
+
+std::vector<double> FluidModel::absolute_tolerances(double atol_P, double atol_U) const {
+  std::vector<double> a(size());
+  const double c2 = eos_.dP_drho(eos_.rho0());
+  for (size_t k = 0; k < size(); ++k)
+    a[k] = k < static_cast<size_t>(nc_) ? atol_P / c2 : atol_U * eos_.rho0();
+  return a;
+}
+
+void FluidModel::evaluate(double t, const double* y) {
+  face_fields(t, y);
+  const Grid& g = grid_;
+  P = P_;
+  n = n_;
+  ucx = ucx_;
+  ucy = ucy_;
+  rho.resize(static_cast<size_t>(nc_));
+  for (size_t c = 0; c < rho.size(); ++c) rho[c] = m_[c] / n_[c];
+  ufx = uf_[0];
+  ufy = uf_[1];
+  gpx.assign(static_cast<size_t>(nfx_), 0.0);
+  gpy.assign(static_cast<size_t>(nfy_), 0.0);
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i <= g.nx; ++i) {
+      double gp;
+      if (i == 0) gp = bc_[kLeft].type == BoundaryType::Pressure ? (P_[static_cast<size_t>(g.cell(0, j))] - bc_[kLeft].pressure) / (0.5 * g.dx) : NAN;
+      else if (i == g.nx) gp = bc_[kRight].type == BoundaryType::Pressure ? (bc_[kRight].pressure - P_[static_cast<size_t>(g.cell(g.nx - 1, j))]) / (0.5 * g.dx) : NAN;
+      else gp = (P_[static_cast<size_t>(g.cell(i, j))] - P_[static_cast<size_t>(g.cell(i - 1, j))]) / g.dx;
+      gpx[static_cast<size_t>(g.fx(i, j))] = gp;
+    }
+  for (int j = 0; j <= g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i) {
+      double gp;
+      if (j == 0) gp = bc_[kBottom].type == BoundaryType::Pressure ? (P_[static_cast<size_t>(g.cell(i, 0))] - bc_[kBottom].pressure) / (0.5 * g.dy) : NAN;
+      else if (j == g.ny) gp = bc_[kTop].type == BoundaryType::Pressure ? (bc_[kTop].pressure - P_[static_cast<size_t>(g.cell(i, g.ny - 1))]) / (0.5 * g.dy) : NAN;
+      else gp = (P_[static_cast<size_t>(g.cell(i, j))] - P_[static_cast<size_t>(g.cell(i, j - 1))]) / g.dy;
+      gpy[static_cast<size_t>(g.fy(i, j))] = gp;
+    }
+  // Wall faces carry no pressure equation: take the gradient of the nearest interior face
+  // (or zero on a one-cell axis), so interpolation to particles near a wall stays smooth.
+  for (int j = 0; j < g.ny; ++j) {
+    auto& l = gpx[static_cast<size_t>(g.fx(0, j))];
+    auto& r = gpx[static_cast<size_t>(g.fx(g.nx, j))];
+    if (std::isnan(l)) l = g.nx > 1 ? gpx[static_cast<size_t>(g.fx(1, j))] : 0.0;
+    if (std::isnan(r)) r = g.nx > 1 ? gpx[static_cast<size_t>(g.fx(g.nx - 1, j))] : 0.0;
+    if (std::isnan(l)) l = 0.0;
+    if (std::isnan(r)) r = 0.0;
+  }
+  for (int i = 0; i < g.nx; ++i) {
+    auto& b = gpy[static_cast<size_t>(g.fy(i, 0))];
+    auto& t2 = gpy[static_cast<size_t>(g.fy(i, g.ny))];
+    if (std::isnan(b)) b = g.ny > 1 ? gpy[static_cast<size_t>(g.fy(i, 1))] : 0.0;
+    if (std::isnan(t2)) t2 = g.ny > 1 ? gpy[static_cast<size_t>(g.fy(i, g.ny - 1))] : 0.0;
+    if (std::isnan(b)) b = 0.0;
+    if (std::isnan(t2)) t2 = 0.0;
+  }
+}
+
+double FluidModel::fluid_mass(const double* y) const {
+  double s = 0;
+  for (int c = 0; c < nc_; ++c) s += m_ref_[static_cast<size_t>(c)] + y[c];
+  return s * grid_.cell_volume();
+}
+
+double FluidModel::boundary_outflow(const double* y) const {
+  const Grid& g = grid_;
+  const double* Jx = y + offset_fx();
+  const double* Jy = y + offset_fy();
+  double q = 0;
+  const double ax = g.dy * g.thickness, ay = g.dx * g.thickness;
+  for (int j = 0; j < g.ny; ++j) {
+    if (bc_[kLeft].type == BoundaryType::Pressure) q -= Jx[g.fx(0, j)] * ax;
+    if (bc_[kRight].type == BoundaryType::Pressure) q += Jx[g.fx(g.nx, j)] * ax;
+  }
+  for (int i = 0; i < g.nx; ++i) {
+    if (bc_[kBottom].type == BoundaryType::Pressure) q -= Jy[g.fy(i, 0)] * ay;
+    if (bc_[kTop].type == BoundaryType::Pressure) q += Jy[g.fy(i, g.ny)] * ay;
+  }
+  return q;
+}
+
+}  // namespace mhbs::fluid

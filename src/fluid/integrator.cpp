@@ -1,0 +1,253 @@
+#include "mhbs/fluid/integrator.hpp"
+
+#include <arkode/arkode_arkstep.h>
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+
+#include <algorithm>
+#include <cstring>
+#include <exception>
+
+#include "mhbs/core/error.hpp"
+#include "mhbs/core/log.hpp"
+#include "mhbs/fluid/sundials_compat.hpp"
+
+namespace mhbs::fluid {
+namespace {
+
+void check(int flag, const char* call) {
+  if (flag < 0) throw SolverError(strfmt("SUNDIALS call %s failed with flag %d", call, flag));
+}
+template <class T>
+T* check_ptr(T* p, const char* call) {
+  if (!p) throw SolverError(std::string("SUNDIALS call ") + call + " returned NULL");
+  return p;
+}
+
+// Owns the SUNDIALS objects in creation order; the destructor frees in reverse, context last.
+class SundialsIntegrator : public FluidIntegrator {
+ public:
+  SundialsIntegrator(const IntegratorSettings& s, FluidModel& model, double t0,
+                     const std::vector<double>& y0)
+      : settings_(s), model_(model), t_(t0) {
+    check(compat::context_create(&ctx_), "SUNContext_Create");
+    const auto n = static_cast<sunindextype>(model.size());
+    y_ = check_ptr(N_VNew_Serial(n, ctx_), "N_VNew_Serial");
+    atol_ = check_ptr(N_VNew_Serial(n, ctx_), "N_VNew_Serial");
+    std::copy(y0.begin(), y0.end(), N_VGetArrayPointer(y_));
+    const auto a = model.absolute_tolerances(s.atol_pressure, s.atol_velocity);
+    std::copy(a.begin(), a.end(), N_VGetArrayPointer(atol_));
+    jac_ = ColoredFdJacobian(model.jacobian_pattern(), model.typical_scale());
+    A_ = check_ptr(SUNSparseMatrix(n, n, jac_.pattern().nnz(), CSC_MAT, ctx_), "SUNSparseMatrix");
+    LS_ = check_ptr(SUNLinSol_KLU(y_, A_, ctx_), "SUNLinSol_KLU");
+    rhs_fn_ = [this](double t, const double* y, double* f) { model_.rhs(t, y, f); };
+  }
+  ~SundialsIntegrator() override {
+    if (LS_) SUNLinSolFree(LS_);
+    if (A_) SUNMatDestroy(A_);
+    if (atol_) N_VDestroy(atol_);
+    if (y_) N_VDestroy(y_);
+    if (ctx_) SUNContext_Free(&ctx_);
+  }
+  const double* state() const override { return N_VGetArrayPointer(y_); }
+  double time() const override { return t_; }
+
+ protected:
+  // C trampolines: no C++ exception may cross into SUNDIALS. A recoverable RHS failure
+  // returns +1 (the integrator retries with a smaller step); anything else is stored.
+  static int rhs_cb(sunrealtype t, N_Vector y, N_Vector ydot, void* ud) {
+    auto* self = static_cast<SundialsIntegrator*>(ud);
+    try {
+      self->model_.rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+      return 0;
+    } catch (const RecoverableRhsError&) {
+      ++self->model_.counters.recoverable_failures;
+      return 1;
+    } catch (...) {
+      self->error_ = std::current_exception();
+      return -1;
+    }
+  }
+  static int jac_cb(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void* ud, N_Vector,
+                    N_Vector, N_Vector) {
+    auto* self = static_cast<SundialsIntegrator*>(ud);
+    try {
+      const CscPattern& p = self->jac_.pattern();
+      // SUNMatZero clears the structure too: write column pointers and rows every call.
+      std::copy(p.colptr.begin(), p.colptr.end(), SUNSparseMatrix_IndexPointers(J));
+      std::copy(p.rowind.begin(), p.rowind.end(), SUNSparseMatrix_IndexValues(J));
+      self->jac_.compute(self->rhs_fn_, t, N_VGetArrayPointer(y), N_VGetArrayPointer(fy),
+                         SUNSparseMatrix_Data(J));
+      return 0;
+    } catch (const RecoverableRhsError&) {
+      ++self->model_.counters.recoverable_failures;
+      return 1;
+    } catch (...) {
+      self->error_ = std::current_exception();
+      return -1;
+    }
+  }
+  static void err_cb(int code, const char* module, const char* function, char* msg, void* ud) {
+    auto* self = static_cast<SundialsIntegrator*>(ud);
+    self->last_message_ = strfmt("%s/%s: %s", module, function, msg);
+    if (code > 0) log::debug(self->last_message_);
+  }
+  void fail(int flag, const char* call, const char* flag_name) {
+    if (error_) {
+      auto e = error_;
+      error_ = nullptr;
+      std::rethrow_exception(e);
+    }
+    throw SolverError(strfmt("fluid integrator %s failed at t = %.9g s (flag %d, %s): %s",
+                             call, t_, flag, flag_name, last_message_.c_str()));
+  }
+  void fill_common(IntegratorStats& s) const {
+    s.rhs_evals_jacobian = jac_.rhs_evals();
+    s.jacobian_colors = jac_.ncolors();
+    s.jacobian_nnz = jac_.pattern().nnz();
+    s.recoverable_rhs_failures = model_.counters.recoverable_failures;
+  }
+
+  IntegratorSettings settings_;
+  FluidModel& model_;
+  double t_;
+  SUNContext ctx_ = nullptr;
+  N_Vector y_ = nullptr, atol_ = nullptr;
+  SUNMatrix A_ = nullptr;
+  SUNLinearSolver LS_ = nullptr;
+  ColoredFdJacobian jac_;
+  ColoredFdJacobian::Rhs rhs_fn_;
+  std::exception_ptr error_;
+  std::string last_message_;
+};
+
+class CvodeBdf final : public SundialsIntegrator {
+ public:
+  CvodeBdf(const IntegratorSettings& s, FluidModel& model, double t0, const std::vector<double>& y0)
+      : SundialsIntegrator(s, model, t0, y0) {
+    mem_ = check_ptr(CVodeCreate(CV_BDF, ctx_), "CVodeCreate");
+    check(CVodeInit(mem_, rhs_cb, t0, y_), "CVodeInit");
+    check(CVodeSVtolerances(mem_, s.rtol, atol_), "CVodeSVtolerances");
+    check(CVodeSetUserData(mem_, this), "CVodeSetUserData");
+    check(CVodeSetErrHandlerFn(mem_, err_cb, this), "CVodeSetErrHandlerFn");
+    check(CVodeSetMaxOrd(mem_, s.max_order), "CVodeSetMaxOrd");
+    check(CVodeSetMaxNumSteps(mem_, s.max_steps), "CVodeSetMaxNumSteps");
+    check(CVodeSetStabLimDet(mem_, SUNTRUE), "CVodeSetStabLimDet");
+    check(CVodeSetLinearSolver(mem_, LS_, A_), "CVodeSetLinearSolver");
+    check(CVodeSetJacFn(mem_, jac_cb), "CVodeSetJacFn");
+  }
+  ~CvodeBdf() override { CVodeFree(&mem_); }
+  void advance(double t_out) override {
+    if (t_out <= t_) return;
+    check(CVodeSetStopTime(mem_, t_out), "CVodeSetStopTime");
+    sunrealtype tret = t_;
+    const int flag = CVode(mem_, t_out, y_, &tret, CV_NORMAL);
+    if (flag < 0) fail(flag, "CVode", CVodeGetReturnFlagName(flag));
+    t_ = tret;
+  }
+  void reset(double t, const std::vector<double>& y) override {
+    std::copy(y.begin(), y.end(), N_VGetArrayPointer(y_));
+    t_ = t;
+    check(CVodeReInit(mem_, t, y_), "CVodeReInit");
+  }
+  IntegratorStats stats() const override {
+    IntegratorStats s;
+    long v = 0;
+    CVodeGetNumSteps(mem_, &v); s.steps = v;
+    CVodeGetNumRhsEvals(mem_, &v); s.rhs_evals = v;
+    CVodeGetNumJacEvals(mem_, &v); s.jacobian_evals = v;
+    CVodeGetNumNonlinSolvIters(mem_, &v); s.nonlinear_iterations = v;
+    CVodeGetNumNonlinSolvConvFails(mem_, &v); s.nonlinear_failures = v;
+    CVodeGetNumErrTestFails(mem_, &v); s.error_test_failures = v;
+    CVodeGetNumLinSolvSetups(mem_, &v); s.linear_setups = v;
+    sunrealtype h = 0;
+    CVodeGetLastStep(mem_, &h); s.last_step_s = h;
+    fill_common(s);
+    return s;
+  }
+  std::string name() const override { return "cvode_bdf"; }
+
+ private:
+  void* mem_ = nullptr;
+};
+
+class ArkodeDirk final : public SundialsIntegrator {
+ public:
+  ArkodeDirk(const IntegratorSettings& s, FluidModel& model, double t0, const std::vector<double>& y0)
+      : SundialsIntegrator(s, model, t0, y0) {
+    mem_ = check_ptr(ARKStepCreate(nullptr, rhs_cb, t0, y_, ctx_), "ARKStepCreate");
+    check(ARKStepSVtolerances(mem_, s.rtol, atol_), "ARKStepSVtolerances");
+    check(ARKStepSetUserData(mem_, this), "ARKStepSetUserData");
+    check(ARKStepSetErrHandlerFn(mem_, err_cb, this), "ARKStepSetErrHandlerFn");
+    check(ARKStepSetMaxNumSteps(mem_, s.max_steps), "ARKStepSetMaxNumSteps");
+    check(ARKStepSetOrder(mem_, std::clamp(s.max_order, 2, 5)), "ARKStepSetOrder");
+    check(ARKStepSetLinearSolver(mem_, LS_, A_), "ARKStepSetLinearSolver");
+    check(ARKStepSetJacFn(mem_, jac_cb), "ARKStepSetJacFn");
+  }
+  ~ArkodeDirk() override { ARKStepFree(&mem_); }
+  void advance(double t_out) override {
+    if (t_out <= t_) return;
+    check(ARKStepSetStopTime(mem_, t_out), "ARKStepSetStopTime");
+    sunrealtype tret = t_;
+    const int flag = ARKStepEvolve(mem_, t_out, y_, &tret, ARK_NORMAL);
+    if (flag < 0) fail(flag, "ARKStepEvolve", ARKStepGetReturnFlagName(flag));
+    t_ = tret;
+  }
+  void reset(double t, const std::vector<double>& y) override {
+    std::copy(y.begin(), y.end(), N_VGetArrayPointer(y_));
+    t_ = t;
+    check(ARKStepReset(mem_, t, y_), "ARKStepReset");
+  }
+  IntegratorStats stats() const override {
+    IntegratorStats s;
+    long v = 0, fe = 0, fi = 0;
+    ARKStepGetNumSteps(mem_, &v); s.steps = v;
+    ARKStepGetNumRhsEvals(mem_, &fe, &fi); s.rhs_evals = fe + fi;
+    ARKStepGetNumJacEvals(mem_, &v); s.jacobian_evals = v;
+    ARKStepGetNumNonlinSolvIters(mem_, &v); s.nonlinear_iterations = v;
+    ARKStepGetNumNonlinSolvConvFails(mem_, &v); s.nonlinear_failures = v;
+    ARKStepGetNumErrTestFails(mem_, &v); s.error_test_failures = v;
+    ARKStepGetNumLinSolvSetups(mem_, &v); s.linear_setups = v;
+    sunrealtype h = 0;
+    ARKStepGetLastStep(mem_, &h); s.last_step_s = h;
+    fill_common(s);
+    return s;
+  }
+  std::string name() const override { return "arkode_dirk"; }
+
+ private:
+  void* mem_ = nullptr;
+};
+
+struct IntegratorEntry {
+  const char* name;
+  std::unique_ptr<FluidIntegrator> (*make)(const IntegratorSettings&, FluidModel&, double,
+                                           const std::vector<double>&);
+};
+
+const IntegratorEntry kIntegrators[] = {
+    {"cvode_bdf", [](const IntegratorSettings& s, FluidModel& m, double t0, const std::vector<double>& y0)
+                      -> std::unique_ptr<FluidIntegrator> { return std::make_unique<CvodeBdf>(s, m, t0, y0); }},
+    {"arkode_dirk", [](const IntegratorSettings& s, FluidModel& m, double t0, const std::vector<double>& y0)
+                        -> std::unique_ptr<FluidIntegrator> { return std::make_unique<ArkodeDirk>(s, m, t0, y0); }},
+};
+
+}  // namespace
+
+std::vector<std::string> fluid_integrator_names() {
+  std::vector<std::string> v;
+  for (const auto& e : kIntegrators) v.emplace_back(e.name);
+  return v;
+}
+
+std::unique_ptr<FluidIntegrator> make_fluid_integrator(const IntegratorSettings& s,
+                                                       FluidModel& model, double t0,
+                                                       const std::vector<double>& y0) {
+  for (const auto& e : kIntegrators)
+    if (s.type == e.name) return e.make(s, model, t0, y0);
+  throw ConfigError("unknown fluid integrator '" + s.type + "'");
+}
+
+}  // namespace mhbs::fluid

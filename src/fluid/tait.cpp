@@ -1,0 +1,50 @@
+#include "mhbs/fluid/tait.hpp"
+
+#include <cmath>
+
+#include "mhbs/core/error.hpp"
+#include "mhbs/core/units.hpp"
+
+namespace mhbs::fluid {
+
+namespace {
+constexpr double kBar = 1e5;  // Pa
+constexpr double kLn10 = 2.302585092994045684;
+}  // namespace
+
+double tait_bstar_Pa(double S, double t) {
+  const double bstar_bar = (2670.0 + 6.89656 * S) + (19.39 - 0.0703178 * S) * t - 0.223 * t * t;
+  return bstar_bar * kBar;
+}
+
+double tait_C(double S) { return 0.315 * (1.0 - S * 1e-3); }
+
+TaitEos::TaitEos(double rho0, double P0_Pa, double temperature_K, double salinity_g_kg)
+    : rho0_(rho0), P0_(P0_Pa), T_K_(temperature_K), S_(salinity_g_kg) {
+  if (!(rho0 > 0)) throw ConfigError("Tait EOS: reference density must be > 0");
+  bstar_ = tait_bstar_Pa(S_, units::kelvin_to_celsius(T_K_));
+  C_ = tait_C(S_);
+  if (!(bstar_ > 0)) throw ConfigError("Tait EOS: B* <= 0 at this temperature and salinity");
+}
+
+// (rho/rho0 - 1) = C' log10[(B*+P)/(B*+P0)]; B* and P in the same units cancel.
+double TaitEos::density(double P) const {
+  return rho0_ * (1.0 + C_ * std::log10((bstar_ + P) / (bstar_ + P0_)));
+}
+
+// Inverse: P = (B*+P0) 10^((rho/rho0 - 1)/C') - B*.
+double TaitEos::pressure(double rho) const {
+  return (bstar_ + P0_) * std::pow(10.0, (rho / rho0_ - 1.0) / C_) - bstar_;
+}
+
+// dP/drho = (B*+P) ln10 / (C' rho0).
+double TaitEos::dP_drho(double rho) const {
+  return (bstar_ + pressure(rho)) * kLn10 / (C_ * rho0_);
+}
+
+double TaitEos::bulk_modulus(double P) const {
+  const double rho = density(P);
+  return rho * (bstar_ + P) * kLn10 / (C_ * rho0_);
+}
+
+}  // namespace mhbs::fluid

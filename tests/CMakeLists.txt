@@ -1,0 +1,19 @@
+# Unit tests: one doctest binary, each test case registered with CTest under its name so
+# the slow ones (validation*, slow*) can be left out with -E.
+include(doctest)
+file(GLOB MHBS_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
+add_executable(mhbs_unit_tests ${MHBS_UNIT_TESTS})
+target_link_libraries(mhbs_unit_tests PRIVATE mhbs_lib doctest::doctest)
+target_compile_definitions(mhbs_unit_tests PRIVATE
+  MHBS_BINARY="$<TARGET_FILE:mhbs>" MHBS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+doctest_discover_tests(mhbs_unit_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+file(GLOB MHBS_VALIDATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/*.cpp)
+if(MHBS_VALIDATION_TESTS)
+  add_executable(mhbs_validation_tests ${MHBS_VALIDATION_TESTS})
+  target_link_libraries(mhbs_validation_tests PRIVATE mhbs_lib doctest::doctest)
+  target_compile_definitions(mhbs_validation_tests PRIVATE
+    MHBS_BINARY="$<TARGET_FILE:mhbs>" MHBS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+  doctest_discover_tests(mhbs_validation_tests TEST_PREFIX "validation: "
+                         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endif()

@@ -1,0 +1,36 @@
+// Drag closures against the table of physics.md §4.4 and the Xu-Yu check of §4.3.
+#include <doctest/doctest.h>
+
+#include "mhbs/coupling/drag.hpp"
+
+using namespace mhbs::coupling;
+
+TEST_CASE("drag: Gidaspow beta against physics.md §4.4 table") {
+  struct Row { double n, d, du, beta; };
+  const Row rows[] = {{0.36, 7.6e-3, 1e-3, 6056.88}, {0.50, 7.6e-3, 1e-2, 3748.27},
+                      {0.79999, 2e-3, 0.05, 12500.9}, {0.80, 2e-3, 0.05, 9400.3},
+                      {0.90, 2e-3, 0.05, 3629.64},    {0.99, 1e-3, 0.10, 1179.1}};
+  for (const auto& r : rows) {
+    CAPTURE(r.n);
+    CHECK(beta_gidaspow(r.n, r.d, 1000.0, 2e-3, r.du) == doctest::Approx(r.beta).epsilon(1e-4));
+  }
+}
+
+TEST_CASE("drag: C_D of eq. 16 and its Stokes limit") {
+  CHECK(drag_coefficient(62.8) == doctest::Approx(1.367).epsilon(2e-3));
+  CHECK(drag_coefficient_times_re(0.0) == doctest::Approx(24.0));
+  CHECK(drag_coefficient(2000.0) == doctest::Approx(0.44));
+  // Wen-Yu is finite at zero slip.
+  CHECK(beta_wen_yu(0.9, 1e-3, 1000, 1e-3, 0.0) > 0.0);
+}
+
+TEST_CASE("drag: Xu-Yu maps hexagonal disk packing to FCC porosity") {
+  CHECK(xu_yu_porosity(0.0931) == doctest::Approx(0.2595).epsilon(2e-3));
+  CHECK(xu_yu_porosity(0.1803) == doctest::Approx(0.3637).epsilon(1e-3));
+}
+
+TEST_CASE("drag: registry") {
+  CHECK(make_drag_law("gidaspow")->beta(0.5, 7.6e-3, 1000, 2e-3, 1e-2) ==
+        doctest::Approx(3748.27).epsilon(1e-4));
+  CHECK_THROWS(make_drag_law("nope"));
+}
