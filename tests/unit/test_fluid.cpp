@@ -1,0 +1,140 @@
+// Fluid operator: discrete hydrostatic rest, the coloured Jacobian against a dense
+// finite-difference Jacobian, and mass conservation of a closed box.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "mhbs/fluid/fluid_model.hpp"
+#include "mhbs/fluid/integrator.hpp"
+
+using namespace mhbs::fluid;
+
+namespace {
+
+struct Box {
+  Grid grid;
+  std::array<Boundary, 4> bc;
+  TaitEos eos{1000.0, 101325.0, 293.15, 35.0};
+  FluidParams params;
+  std::unique_ptr<mhbs::coupling::DragLaw> drag = mhbs::coupling::make_drag_law("gidaspow");
+  std::unique_ptr<FluidModel> model;
+  Box(int nx, int ny, double lx, double ly, bool open_top) {
+    grid = Grid(nx, ny, 0.0, 0.0, lx, ly, 1.0);
+    if (open_top) bc[kTop] = Boundary{BoundaryType::Pressure, 101325.0};
+    params.viscosity = 2e-3;
+    params.gravity = {0.0, -9.81};
+    model = std::make_unique<FluidModel>(grid, bc, eos, params, drag.get());
+  }
+};
+
+// Hydrostatic pressure by RK4 on dP/dy = -rho(P) g from the top face.
+double hydrostatic_exact(const TaitEos& eos, double P_top, double depth, double g) {
+  const int n = 2000;
+  const double h = depth / n;
+  double P = P_top;
+  for (int k = 0; k < n; ++k) {
+    auto f = [&](double p) { return eos.density(p) * g; };
+    const double k1 = f(P), k2 = f(P + 0.5 * h * k1), k3 = f(P + 0.5 * h * k2), k4 = f(P + h * k3);
+    P += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+  }
+  return P;
+}
+
+}  // namespace
+
+TEST_CASE("fluid: water at rest under gravity with a fixed-pressure top stays at rest") {
+  for (const char* type : {"cvode_bdf", "arkode_dirk"}) {
+    CAPTURE(type);
+    Box box(14, 28, 0.42, 0.84, true);
+    auto y0 = box.model->hydrostatic_state(101325.0);
+    IntegratorSettings s;
+    s.type = type;
+    auto integ = make_fluid_integrator(s, *box.model, 0.0, y0);
+    for (int k = 1; k <= 100; ++k) integ->advance(0.01 * k);
+    box.model->evaluate(1.0, integ->state());
+    double umax = 0;
+    for (double u : box.model->ufx) umax = std::max(umax, std::abs(u));
+    for (double u : box.model->ufy) umax = std::max(umax, std::abs(u));
+    CHECK(umax < 1e-8);
+    double relmax = 0;
+    for (int j = 0; j < box.grid.ny; ++j) {
+      const double depth = box.grid.ly() - box.grid.yc(j);
+      const double Pex = hydrostatic_exact(box.eos, 101325.0, depth, 9.81);
+      for (int i = 0; i < box.grid.nx; ++i)
+        relmax = std::max(relmax, std::abs(box.model->P[box.grid.cell(i, j)] - Pex) / Pex);
+    }
+    CHECK(relmax < 1e-6);
+  }
+}
+
+TEST_CASE("fluid: coloured FD Jacobian equals a dense FD Jacobian, and the pattern is complete") {
+  for (bool open_top : {false, true}) {
+    CAPTURE(open_top);
+    Box box(4, 5, 0.04, 0.05, open_top);
+    // Particles in some cells, moving; fluid moving: every term of the RHS is active.
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    auto& sf = box.model->solid();
+    for (int c = 0; c < box.grid.ncells(); ++c) {
+      sf.n_start[c] = sf.n_end[c] = 0.4 + 0.55 * u(rng);
+      sf.vx[c] = 0.01 * (u(rng) - 0.5);
+      sf.vy[c] = 0.01 * (u(rng) - 0.5);
+      sf.diameter[c] = 2e-3;
+    }
+    auto y = box.model->hydrostatic_state(2e5);
+    for (size_t k = 0; k < y.size(); ++k)
+      y[k] = k < static_cast<size_t>(box.grid.ncells()) ? 1e-3 * (u(rng) - 0.5) : 5.0 * (u(rng) - 0.5);
+    ColoredFdJacobian::Rhs f = [&](double t, const double* yy, double* ff) { box.model->rhs(t, yy, ff); };
+    const auto scale = box.model->typical_scale();
+    ColoredFdJacobian jac(box.model->jacobian_pattern(), scale);
+    const size_t n = y.size();
+    std::vector<double> fy(n);
+    f(0.0, y.data(), fy.data());
+    std::vector<double> values(static_cast<size_t>(jac.pattern().nnz()));
+    jac.compute(f, 0.0, y.data(), fy.data(), values.data());
+    const auto dense = dense_fd_jacobian(f, 0.0, y, scale);
+    double jmax = 0;
+    for (double v : dense) jmax = std::max(jmax, std::abs(v));
+    // Entries inside the pattern agree; entries outside it are zero in the dense Jacobian.
+    std::vector<char> in(n * n, 0);
+    double diff = 0;
+    const auto& p = jac.pattern();
+    for (size_t c = 0; c < n; ++c)
+      for (int64_t k = p.colptr[c]; k < p.colptr[c + 1]; ++k) {
+        const auto r = static_cast<size_t>(p.rowind[static_cast<size_t>(k)]);
+        in[c * n + r] = 1;
+        diff = std::max(diff, std::abs(values[static_cast<size_t>(k)] - dense[c * n + r]));
+      }
+    double outside = 0;
+    for (size_t k = 0; k < n * n; ++k)
+      if (!in[k]) outside = std::max(outside, std::abs(dense[k]));
+    CHECK(diff <= 1e-10 * jmax);
+    CHECK(outside == 0.0);
+    MESSAGE("unknowns " << n << ", nnz " << p.nnz() << ", colours " << jac.ncolors());
+  }
+}
+
+TEST_CASE("fluid: the colour count does not grow with the grid") {
+  Box small(8, 8, 0.08, 0.08, true), large(28, 56, 0.42, 0.84, true);
+  int c_small = 0, c_large = 0;
+  color_columns(small.model->jacobian_pattern(), &c_small);
+  color_columns(large.model->jacobian_pattern(), &c_large);
+  CHECK(c_large <= c_small + c_small / 5);  // greedy colouring: bounded, not exact
+  CHECK(c_large < 60);
+}
+
+TEST_CASE("fluid: a closed box conserves fluid mass while a pressure pulse rings down") {
+  Box box(6, 8, 0.06, 0.08, false);
+  auto y = box.model->hydrostatic_state(1e6);
+  // Compress one cell by 1e-4 of its mass: an acoustic pulse in a sealed box.
+  y[box.grid.cell(2, 3)] += 0.1;
+  const double m0 = box.model->fluid_mass(y.data());
+  IntegratorSettings s;
+  auto integ = make_fluid_integrator(s, *box.model, 0.0, y);
+  for (int k = 1; k <= 20; ++k) integ->advance(1e-4 * k);
+  const double m1 = box.model->fluid_mass(integ->state());
+  CHECK(std::abs(m1 - m0) / m0 < 1e-12);
+  CHECK(integ->stats().steps > 0);
+}
