@@ -17,3 +17,8 @@ if(MHBS_VALIDATION_TESTS)
   doctest_discover_tests(mhbs_validation_tests TEST_PREFIX "validation: "
                          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endif()
+
+# Analysis scripts, run with the interpreter that has matplotlib.
+add_test(NAME "analysis: plot_settling.py"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/plot_settling.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_plot_settling)

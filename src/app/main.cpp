@@ -1,1 +1,94 @@
-int main() { return 0; }
+// mhbs: CFD-DEM simulator for consolidated-undrained biaxial tests of methane hydrate
+// bearing sediments. This file is the command line only; the physics lives in the library.
+//
+//   mhbs run configs/settling.toml --output runs/settling
+//   mhbs run configs/settling.toml --set particle.diameter="2 mm" --set fluid.viscosity=1e-3
+//   mhbs props --temperature "274 K" --pressure "10 MPa" --salinity 35
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <iostream>
+
+#include "mhbs/core/error.hpp"
+#include "mhbs/core/log.hpp"
+#include "mhbs/core/units.hpp"
+#include "mhbs/scenes/props.hpp"
+#include "mhbs/scenes/scene.hpp"
+
+namespace {
+
+double parse_cli(const std::string& flag, const std::string& text, mhbs::units::Dim d) {
+  try {
+    return mhbs::units::parse(text, d);
+  } catch (const mhbs::ConfigError& e) {
+    throw mhbs::ConfigError(flag + " " + text + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"mhbs " MHBS_VERSION
+               ": CFD-DEM simulator for consolidated-undrained biaxial tests of methane hydrate "
+               "bearing sediments.\nScenes are TOML files under configs/; see README.md."};
+  app.set_version_flag("--version", "mhbs " MHBS_VERSION);
+  app.require_subcommand(1);
+  bool quiet = false, verbose = false;
+  app.add_flag("-q,--quiet", quiet, "Only warnings and errors");
+  app.add_flag("-v,--verbose", verbose, "Debug messages (solver warnings too)");
+
+  // run
+  auto* run = app.add_subcommand("run", "Run a scene from a TOML config file");
+  std::string config;
+  mhbs::scenes::RunOptions ro;
+  run->add_option("config", config, "Scene config file (TOML)")->required()->check(CLI::ExistingFile);
+  run->add_option("-o,--output", ro.output, "Run folder (default runs/<config name>)");
+  run->add_option("-s,--set", ro.overrides,
+                  "Override a config key: --set section.key=value (TOML value; unit strings "
+                  "like \"2 mm\" need quotes)")->take_all()->allow_extra_args(false);
+  run->add_flag("-f,--force", ro.force, "Overwrite an existing run folder");
+  run->footer("Example:\n  mhbs run configs/settling.toml --output runs/settling\n"
+              "  mhbs run configs/settling.toml --set particle.diameter=\"2 mm\" --set fluid.viscosity=1e-3");
+
+  // props
+  auto* props = app.add_subcommand("props", "Print fluid (and hydrate) properties as JSON");
+  std::string p_T = "283.15 K", p_P = "10 MPa", p_S = "35", p_rho0 = "1000 kg/m^3", p_P0 = "101325 Pa";
+  props->add_option("--temperature", p_T, "Temperature, e.g. \"274 K\" or \"1 degC\"")->capture_default_str();
+  props->add_option("--pressure", p_P, "Absolute pore pressure (the Tait P), e.g. \"10 MPa\"")->capture_default_str();
+  props->add_option("--salinity", p_S, "Salinity in g/kg (or \"3.5 %\")")->capture_default_str();
+  props->add_option("--reference-density", p_rho0, "Density at the reference pressure")->capture_default_str();
+  props->add_option("--reference-pressure", p_P0, "Pressure at which rho = rho0")->capture_default_str();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (quiet) mhbs::log::set_level(mhbs::log::Level::Warn);
+  if (verbose) mhbs::log::set_level(mhbs::log::Level::Debug);
+
+  try {
+    if (*run) {
+      mhbs::scenes::run_config(config, ro);
+      return 0;
+    }
+    if (*props) {
+      using mhbs::units::Dim;
+      mhbs::scenes::PropsInput in;
+      in.temperature_K = parse_cli("--temperature", p_T, Dim::Temperature);
+      in.pressure_Pa = parse_cli("--pressure", p_P, Dim::Pressure);
+      in.salinity_g_kg = parse_cli("--salinity", p_S, Dim::Salinity);
+      in.reference_density = parse_cli("--reference-density", p_rho0, Dim::Density);
+      in.reference_pressure = parse_cli("--reference-pressure", p_P0, Dim::Pressure);
+      std::cout << mhbs::scenes::properties_json(in).dump() << "\n";
+      return 0;
+    }
+  } catch (const mhbs::ConfigError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -38,6 +38,13 @@ void info(const std::string& msg) { emit(Level::Info, "", msg); }
 void warn(const std::string& msg) { emit(Level::Warn, "warning: ", msg); }
 void error(const std::string& msg) { emit(Level::Error, "error: ", msg); }
 int warning_count() { return g_warnings; }
+void file_only(const std::string& msg) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  if (g_file.is_open()) {
+    g_file << "error: " << msg << "\n";
+    g_file.flush();
+  }
+}
 
 }  // namespace mhbs::log
 

@@ -158,9 +158,9 @@ double parse(std::string_view text_in, Dim expected) {
                     describe(expected));
 }
 
-std::string format(double si_value, Dim d) {
+std::string format(double value_si, Dim d) {
   char buf[64];
-  auto res = std::to_chars(buf, buf + sizeof buf, si_value);
+  auto res = std::to_chars(buf, buf + sizeof buf, value_si);
   std::string num(buf, res.ptr);
   if (d == Dim::None) return num;
   return num + " " + si_symbol(d);

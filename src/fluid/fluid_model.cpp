@@ -47,12 +47,12 @@ void FluidModel::face_fields(double t, const double* y) const {
   for (int c = 0; c < nc_; ++c) {
     const auto k = static_cast<size_t>(c);
     const double m = m_ref_[k] + y[k];
-    if (!(m > 0.0) || !std::isfinite(m)) throw RecoverableRhsError{};
+    if (!(m > 0.0) || !std::isfinite(m)) throw RecoverableRhsError{"non-positive fluid mass", c};
     m_[k] = m;
     n_[k] = porosity(c, t);
     s_[k] = 1.0 - n_[k];
     P_[k] = eos_.pressure(m / n_[k]);
-    if (!std::isfinite(P_[k])) throw RecoverableRhsError{};
+    if (!std::isfinite(P_[k])) throw RecoverableRhsError{"non-finite pressure", c};
   }
   for (int D = 0; D < 2; ++D) {
     const int na = D == 0 ? g.nx : g.ny, nb = D == 0 ? g.ny : g.nx;
@@ -133,7 +133,7 @@ void FluidModel::momentum_rhs(double* dJ) const {
         if (!lo) { cL = C(a - 1, b); sL = s_[cL]; }
         if (!hi) { cR = C(a, b); sR = s_[cR]; }
         const double ssum = sL + sR;
-        if (ssum > 0.0) {
+        if (ssum > 0.0 && (lo ? 0 : sL * solid_.diameter[cL]) + (hi ? 0 : sR * solid_.diameter[cR]) > 0.0) {
           const double wL = sL / ssum, wR = sR / ssum;
           const double va = wL * (lo ? 0 : vs_a[cL]) + wR * (hi ? 0 : vs_a[cR]);
           const double vb = wL * (lo ? 0 : vs_b[cL]) + wR * (hi ? 0 : vs_b[cR]);
@@ -201,7 +201,7 @@ void FluidModel::rhs(double t, const double* y, double* ydot) const {
   momentum_rhs<0>(ydot + offset_fx());
   momentum_rhs<1>(ydot + offset_fy());
   for (size_t k = 0; k < size(); ++k)
-    if (!std::isfinite(ydot[k])) throw RecoverableRhsError{};
+    if (!std::isfinite(ydot[k])) throw RecoverableRhsError{"non-finite rate", static_cast<long>(k)};
 }
 
 std::vector<double> FluidModel::hydrostatic_state(double P_top) {
@@ -245,7 +245,7 @@ std::vector<double> FluidModel::hydrostatic_state(double P_top) {
   return std::vector<double>(size(), 0.0);
 }
 
-CscPattern FluidModel::jacobian_pattern() const {
+CscPattern FluidModel::jacobian_pattern(bool compact) const {
   const Grid& g = grid_;
   // Unknowns on a half-index lattice: cells (odd, odd), x-faces (even, odd), y-faces (odd, even).
   auto index_at = [&](int hx, int hy) -> int64_t {
@@ -268,9 +268,15 @@ CscPattern FluidModel::jacobian_pattern() const {
   };
   std::vector<std::vector<int64_t>> rows(size());
   auto fill = [&](int64_t row, int hx, int hy, int wx, int wy) {
+    const bool xface = hx % 2 == 0;
     for (int dy = -wy; dy <= wy; ++dy)
       for (int dx = -wx; dx <= wx; ++dx) {
-        if (std::abs(dx) + std::abs(dy) > wx + wy) continue;
+        if (compact && wx + wy > 2) {
+          // Face rows: the two cells beside the face and the same-direction faces at +-1 cell.
+          const bool cells = xface ? (std::abs(dx) == 1 && dy == 0) : (std::abs(dy) == 1 && dx == 0);
+          const bool faces = (dx == 0 && (dy == 0 || std::abs(dy) == 2)) || (dy == 0 && std::abs(dx) == 2);
+          if (!cells && !faces) continue;
+        }
         const int64_t c = index_at(hx + dx, hy + dy);
         if (c >= 0) rows[static_cast<size_t>(row)].push_back(c);
       }

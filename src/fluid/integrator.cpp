@@ -39,9 +39,27 @@ class SundialsIntegrator : public FluidIntegrator {
     std::copy(y0.begin(), y0.end(), N_VGetArrayPointer(y_));
     const auto a = model.absolute_tolerances(s.atol_pressure, s.atol_velocity);
     std::copy(a.begin(), a.end(), N_VGetArrayPointer(atol_));
-    jac_ = ColoredFdJacobian(model.jacobian_pattern(), model.typical_scale());
-    A_ = check_ptr(SUNSparseMatrix(n, n, jac_.pattern().nnz(), CSC_MAT, ctx_), "SUNSparseMatrix");
+    jac_ = ColoredFdJacobian(model.jacobian_pattern(false), model.typical_scale());
+    full_values_.resize(static_cast<size_t>(jac_.pattern().nnz()));
+    if (s.compact_jacobian) {
+      // The coloured differences run on the full pattern (so no coupling aliases into a
+      // kept entry); the matrix handed to KLU keeps the compact subset.
+      matrix_pattern_ = model.jacobian_pattern(true);
+      const CscPattern& full = jac_.pattern();
+      for (int64_t c = 0; c < full.n; ++c) {
+        int64_t k = full.colptr[static_cast<size_t>(c)];
+        for (int64_t q = matrix_pattern_.colptr[static_cast<size_t>(c)]; q < matrix_pattern_.colptr[static_cast<size_t>(c) + 1]; ++q) {
+          while (full.rowind[static_cast<size_t>(k)] != matrix_pattern_.rowind[static_cast<size_t>(q)]) ++k;
+          gather_.push_back(k);
+        }
+      }
+    } else {
+      matrix_pattern_ = jac_.pattern();
+    }
+    A_ = check_ptr(SUNSparseMatrix(n, n, matrix_pattern_.nnz(), CSC_MAT, ctx_), "SUNSparseMatrix");
     LS_ = check_ptr(SUNLinSol_KLU(y_, A_, ctx_), "SUNLinSol_KLU");
+    // AMD suits the near-symmetric pattern of a grid operator (less fill than COLAMD).
+    check(SUNLinSol_KLUSetOrdering(LS_, 0), "SUNLinSol_KLUSetOrdering");
     rhs_fn_ = [this](double t, const double* y, double* f) { model_.rhs(t, y, f); };
   }
   ~SundialsIntegrator() override {
@@ -62,8 +80,10 @@ class SundialsIntegrator : public FluidIntegrator {
     try {
       self->model_.rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
       return 0;
-    } catch (const RecoverableRhsError&) {
+    } catch (const RecoverableRhsError& e) {
       ++self->model_.counters.recoverable_failures;
+      self->last_rhs_error_ = strfmt("%s at index %ld, t = %.9g s", e.what, e.index, t);
+      log::debug("fluid RHS: " + self->last_rhs_error_);
       return 1;
     } catch (...) {
       self->error_ = std::current_exception();
@@ -74,12 +94,18 @@ class SundialsIntegrator : public FluidIntegrator {
                     N_Vector, N_Vector) {
     auto* self = static_cast<SundialsIntegrator*>(ud);
     try {
-      const CscPattern& p = self->jac_.pattern();
+      const CscPattern& p = self->matrix_pattern_;
       // SUNMatZero clears the structure too: write column pointers and rows every call.
       std::copy(p.colptr.begin(), p.colptr.end(), SUNSparseMatrix_IndexPointers(J));
       std::copy(p.rowind.begin(), p.rowind.end(), SUNSparseMatrix_IndexValues(J));
-      self->jac_.compute(self->rhs_fn_, t, N_VGetArrayPointer(y), N_VGetArrayPointer(fy),
-                         SUNSparseMatrix_Data(J));
+      double* data = SUNSparseMatrix_Data(J);
+      if (self->gather_.empty()) {
+        self->jac_.compute(self->rhs_fn_, t, N_VGetArrayPointer(y), N_VGetArrayPointer(fy), data);
+      } else {
+        self->jac_.compute(self->rhs_fn_, t, N_VGetArrayPointer(y), N_VGetArrayPointer(fy),
+                           self->full_values_.data());
+        for (size_t q = 0; q < self->gather_.size(); ++q) data[q] = self->full_values_[static_cast<size_t>(self->gather_[q])];
+      }
       return 0;
     } catch (const RecoverableRhsError&) {
       ++self->model_.counters.recoverable_failures;
@@ -100,14 +126,17 @@ class SundialsIntegrator : public FluidIntegrator {
       error_ = nullptr;
       std::rethrow_exception(e);
     }
-    throw SolverError(strfmt("fluid integrator %s failed at t = %.9g s (flag %d, %s): %s",
-                             call, t_, flag, flag_name, last_message_.c_str()));
+    throw SolverError(strfmt("fluid integrator %s failed at t = %.9g s (flag %d, %s): %s%s%s",
+                             call, t_, flag, flag_name, last_message_.c_str(),
+                             last_rhs_error_.empty() ? "" : "; last RHS failure: ",
+                             last_rhs_error_.c_str()));
   }
   void fill_common(IntegratorStats& s) const {
     s.rhs_evals_jacobian = jac_.rhs_evals();
     s.jacobian_colors = jac_.ncolors();
-    s.jacobian_nnz = jac_.pattern().nnz();
+    s.jacobian_nnz = matrix_pattern_.nnz();
     s.recoverable_rhs_failures = model_.counters.recoverable_failures;
+    if (auto* num = SUNLinSol_KLUGetNumeric(LS_)) s.lu_nnz = static_cast<long>(num->lnz + num->unz);
   }
 
   IntegratorSettings settings_;
@@ -118,9 +147,13 @@ class SundialsIntegrator : public FluidIntegrator {
   SUNMatrix A_ = nullptr;
   SUNLinearSolver LS_ = nullptr;
   ColoredFdJacobian jac_;
+  CscPattern matrix_pattern_;       // structure handed to KLU
+  std::vector<int64_t> gather_;     // matrix entry q <- full-pattern entry gather_[q]
+  std::vector<double> full_values_;
   ColoredFdJacobian::Rhs rhs_fn_;
   std::exception_ptr error_;
   std::string last_message_;
+  std::string last_rhs_error_;
 };
 
 class CvodeBdf final : public SundialsIntegrator {
@@ -137,6 +170,8 @@ class CvodeBdf final : public SundialsIntegrator {
     check(CVodeSetStabLimDet(mem_, SUNTRUE), "CVodeSetStabLimDet");
     check(CVodeSetLinearSolver(mem_, LS_, A_), "CVodeSetLinearSolver");
     check(CVodeSetJacFn(mem_, jac_cb), "CVodeSetJacFn");
+    check(CVodeSetLSetupFrequency(mem_, s.lsetup_frequency), "CVodeSetLSetupFrequency");
+    check(CVodeSetJacEvalFrequency(mem_, s.jacobian_frequency), "CVodeSetJacEvalFrequency");
   }
   ~CvodeBdf() override { CVodeFree(&mem_); }
   void advance(double t_out) override {
@@ -185,6 +220,8 @@ class ArkodeDirk final : public SundialsIntegrator {
     check(ARKStepSetOrder(mem_, std::clamp(s.max_order, 2, 5)), "ARKStepSetOrder");
     check(ARKStepSetLinearSolver(mem_, LS_, A_), "ARKStepSetLinearSolver");
     check(ARKStepSetJacFn(mem_, jac_cb), "ARKStepSetJacFn");
+    check(ARKStepSetLSetupFrequency(mem_, static_cast<int>(s.lsetup_frequency)), "ARKStepSetLSetupFrequency");
+    check(ARKStepSetJacEvalFrequency(mem_, s.jacobian_frequency), "ARKStepSetJacEvalFrequency");
   }
   ~ArkodeDirk() override { ARKStepFree(&mem_); }
   void advance(double t_out) override {

@@ -16,6 +16,8 @@ void debug(const std::string& msg);
 void info(const std::string& msg);
 void warn(const std::string& msg);
 void error(const std::string& msg);
+/// Append to the log file only (for messages the caller prints itself).
+void file_only(const std::string& msg);
 /// Number of warnings issued so far (the summary reports it).
 int warning_count();
 

@@ -35,7 +35,7 @@ std::string describe(Dim d);
 double parse(std::string_view text, Dim expected);
 
 /// Multiply an SI value back into a unit string that parse() reads exactly.
-std::string format(double si_value, Dim d);
+std::string format(double value_si, Dim d);
 
 /// Celsius temperature of an SI (kelvin) temperature.
 constexpr double kelvin_to_celsius(double T_K) { return T_K - 273.15; }

@@ -43,7 +43,10 @@ struct RhsCounters {
 };
 
 /// Thrown inside the RHS for a state that a smaller step may cure (negative density, NaN).
-struct RecoverableRhsError {};
+struct RecoverableRhsError {
+  const char* what = "";
+  long index = -1;  ///< unknown or cell concerned
+};
 
 class FluidModel {
  public:
@@ -71,7 +74,9 @@ class FluidModel {
   void rhs(double t, const double* y, double* ydot) const;
 
   /// Jacobian sparsity: continuity rows see their 4 faces; momentum rows a 7x5 window.
-  CscPattern jacobian_pattern() const;
+  /// `compact` keeps only the stiff couplings (pressure-velocity, drag and viscosity along
+  /// the face's own direction), a subset of the full pattern with a third of its LU fill.
+  CscPattern jacobian_pattern(bool compact = false) const;
   /// Typical magnitude of each unknown (finite-difference step scale).
   std::vector<double> typical_scale() const;
   /// Absolute tolerance per unknown from pressure [Pa] and velocity [m/s] tolerances.

@@ -15,8 +15,11 @@ struct IntegratorSettings {
   double rtol = 1e-6;              ///< relative tolerance
   double atol_pressure = 1.0;      ///< [Pa] absolute tolerance on cell pressure
   double atol_velocity = 1e-6;     ///< [m/s] absolute tolerance on face velocity
-  int max_order = 5;               ///< BDF order limit (CVODE) / method order (ARKODE)
+  int max_order = 2;               ///< BDF order limit: 1-2 are A-stable for undamped acoustic modes
   long max_steps = 200000;         ///< internal steps allowed per coupling interval
+  long lsetup_frequency = 20;      ///< steps between linear-solver setups (KLU refactor)
+  long jacobian_frequency = 51;    ///< steps between Jacobian evaluations
+  bool compact_jacobian = true;    ///< factor only the stiff couplings (see jacobian_pattern)
 };
 
 struct IntegratorStats {
@@ -25,6 +28,7 @@ struct IntegratorStats {
   long linear_setups = 0, recoverable_rhs_failures = 0;
   int jacobian_colors = 0;
   long jacobian_nnz = 0;
+  long lu_nnz = 0;  ///< nonzeros of the KLU factors (fill)
   double last_step_s = 0.0;
 };
 

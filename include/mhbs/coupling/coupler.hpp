@@ -1,0 +1,72 @@
+// The operator-split CFD-DEM loop of DESIGN.md §3 (Model A of physics.md §4.1):
+//   1. map DEM -> grid: porosity (ramped to the positions predicted at the interval end),
+//      mean particle velocity and diameter per cell;
+//   2. advance the fluid over the interval with SUNDIALS, stop time at the interval end;
+//   3. interpolate U, grad P, n, rho_f to each particle;
+//   4. run dem_substeps DEM steps; each computes the drag with the particle's current
+//      velocity:  f_i = beta V_p (U - v_i)/(1 - n)  -  V_p grad P   (buoyancy is in grad P).
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mhbs/coupling/drag.hpp"
+#include "mhbs/coupling/void_fraction.hpp"
+#include "mhbs/core/log.hpp"
+#include "mhbs/dem/system.hpp"
+#include "mhbs/fluid/fluid_model.hpp"
+#include "mhbs/fluid/integrator.hpp"
+
+namespace mhbs::coupling {
+
+struct CouplingSettings {
+  int dem_substeps = 50;            ///< DEM steps per fluid step
+  bool xu_yu = false;               ///< porosity_conversion = "xu_yu"
+  bool predict_porosity = true;     ///< ramp n towards x + v dt_f (no jumps in pore volume)
+};
+
+/// Wall-clock split of a coupled run [s].
+struct CouplingTimers {
+  Stopwatch dem, fluid, coupling;
+};
+
+class Coupler final : public dem::ForceField {
+ public:
+  Coupler(fluid::FluidModel& model, dem::DemSystem& dem, const DragLaw& drag,
+          const CouplingSettings& s);
+
+  /// Map the particles at the current time (no prediction): porosity at t0.
+  void initialize_solid();
+  /// Create the fluid integrator from state y0 at time t0.
+  void start_fluid(const fluid::IntegratorSettings& is, double t0, const std::vector<double>& y0);
+
+  /// One coupling interval: steps 1-4 above. Advances the DEM by dem_substeps steps.
+  void step();
+
+  double fluid_dt() const { return dem_.dt * settings_.dem_substeps; }
+  fluid::FluidIntegrator& integrator() { return *integ_; }
+  const CellMap& cells() const { return cells_; }
+  CouplingTimers timers;
+  /// Per-particle fluid quantities frozen over the current interval.
+  struct ParticleFluid {
+    std::vector<double> ux, uy, gpx, gpy, n, rho;
+  } at;
+  /// Fluid force on particle i split into drag and pressure-gradient parts [N].
+  std::vector<double> drag_x, drag_y, pgrad_x, pgrad_y;
+
+  /// Start-up report of the CFD-DEM rules of thumb (logged; warnings when broken).
+  void report_rules_of_thumb() const;
+
+  void add_forces(dem::Particles& p, double t) override;
+
+ private:
+  void interpolate_to_particles();
+  fluid::FluidModel& model_;
+  dem::DemSystem& dem_;
+  const DragLaw& drag_;
+  CouplingSettings settings_;
+  std::unique_ptr<fluid::FluidIntegrator> integ_;
+  CellMap cells_;
+};
+
+}  // namespace mhbs::coupling

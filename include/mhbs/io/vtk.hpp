@@ -1,0 +1,22 @@
+// VTK XML writers (ASCII, ParaView-readable): particles as PolyData (.vtp), the fluid grid
+// as a RectilinearGrid (.vtr) with cell data. Field names carry SI units.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "mhbs/dem/particles.hpp"
+#include "mhbs/fluid/fluid_model.hpp"
+
+namespace mhbs::io {
+
+/// Line segments between particle centres (force chains, bonds), with one scalar each.
+struct VtkLines {
+  std::vector<std::pair<size_t, size_t>> pairs;
+  std::vector<double> value;
+  std::string value_name = "force_N";
+};
+
+std::string vtp_particles(const dem::Particles& p, const VtkLines* lines = nullptr);
+std::string vtr_fluid(const fluid::FluidModel& m);
+
+}  // namespace mhbs::io

@@ -1,0 +1,17 @@
+// `mhbs props`: material properties at given conditions, as JSON.
+#pragma once
+#include "mhbs/io/json.hpp"
+
+namespace mhbs::scenes {
+
+struct PropsInput {
+  double temperature_K = 283.15;
+  double pressure_Pa = 10e6;       ///< absolute, the Tait P
+  double salinity_g_kg = 35.0;
+  double reference_density = 1000.0;
+  double reference_pressure = 101325.0;
+};
+
+io::Json properties_json(const PropsInput& in);
+
+}  // namespace mhbs::scenes

@@ -1,0 +1,9 @@
+// Factories of the scenes, one per file under src/scenes/.
+#pragma once
+#include <memory>
+
+#include "mhbs/scenes/scene.hpp"
+
+namespace mhbs::scenes {
+std::unique_ptr<Scene> make_settling_scene();
+}  // namespace mhbs::scenes

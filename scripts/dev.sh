@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# mhbs developer entry point. On a fresh Debian 12 machine:
+#   scripts/dev.sh run    install missing packages, build (Release, build/), run the default scene
+#   scripts/dev.sh test   install missing packages, build, run the CTest suite (extra args go to ctest,
+#                         e.g. scripts/dev.sh test -E "validation|slow|campaign|slurm")
+#   scripts/dev.sh build  install and build only
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(cmake ninja-build g++ pkg-config
+          libsundials-dev libsuitesparse-dev libeigen3-dev libgsl-dev doctest-dev
+          libtomlplusplus-dev libcli11-dev python3-matplotlib python3-numpy)
+
+install_missing() {
+  local missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  if [ "$(id -u)" -eq 0 ]; then
+    echo "dev.sh: installing ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq "${missing[@]}" >/dev/null
+  else
+    echo "dev.sh: missing Debian packages. Install them with:" >&2
+    echo "  sudo apt-get install -y ${missing[*]}" >&2
+    exit 1
+  fi
+}
+
+build() {
+  if [ ! -f build/build.ninja ]; then
+    cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
+  fi
+  cmake --build build
+}
+
+# The interpreter that has matplotlib (Debian's python3-matplotlib lives in /usr/bin/python3).
+python_with_matplotlib() {
+  for py in /usr/bin/python3 python3; do
+    if command -v "$py" >/dev/null && "$py" -c "import matplotlib" 2>/dev/null; then echo "$py"; return 0; fi
+  done
+  return 1
+}
+
+cmd="${1:-}"
+[ $# -gt 0 ] && shift
+case "$cmd" in
+  run)
+    install_missing
+    build
+    build/mhbs run configs/settling.toml --output runs/default --force "$@"
+    if py=$(python_with_matplotlib); then
+      "$py" analysis/plot_settling.py runs/default
+    fi
+    echo "dev.sh: results in runs/default (summary.json, timeseries.csv, particles.pvd, fluid.pvd)"
+    ;;
+  test)
+    install_missing
+    build
+    ctest --test-dir build --output-on-failure -j2 "$@"
+    ;;
+  build)
+    install_missing
+    build
+    ;;
+  *)
+    echo "usage: scripts/dev.sh run|test|build [args]" >&2
+    exit 2
+    ;;
+esac

@@ -1,0 +1,31 @@
+#include "mhbs/analysis/settling.hpp"
+
+#include <cmath>
+
+#include "mhbs/analysis/terminal_velocity.hpp"
+#include "mhbs/coupling/drag.hpp"
+
+namespace mhbs::analysis {
+
+double settling_time_to_fraction(double d, double rho_p, double rho_f, double mu, double g,
+                                 double fraction, double n) {
+  const double vt = terminal_velocity(d, rho_p, rho_f, mu, g, n).v;
+  // dv/dt per unit mass (V cancels): (1 - rho_f/rho_p) g - 0.75 C_D Re mu n^-2.65 v / (rho_p d^2) * n
+  auto a = [&](double v) {
+    const double Re = n * rho_f * d * v / mu;
+    const double drag = 0.75 * coupling::drag_coefficient_times_re(Re) * mu * std::pow(n, -2.65) * v / (d * d);
+    return (1.0 - rho_f / rho_p) * g - drag / rho_p;
+  };
+  const double h = 1e-5;
+  double v = 0, t = 0;
+  while (v < fraction * vt && t < 1e3) {
+    const double k1 = a(v), k2 = a(v + 0.5 * h * k1), k3 = a(v + 0.5 * h * k2), k4 = a(v + h * k3);
+    const double vn = v + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    if (vn >= fraction * vt) return t + h * (fraction * vt - v) / (vn - v);
+    v = vn;
+    t += h;
+  }
+  return t;
+}
+
+}  // namespace mhbs::analysis

@@ -1,0 +1,57 @@
+#include "mhbs/analysis/terminal_velocity.hpp"
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_roots.h>
+
+#include <cmath>
+
+#include "mhbs/core/error.hpp"
+#include "mhbs/coupling/drag.hpp"
+
+namespace mhbs::analysis {
+namespace {
+
+struct Params {
+  double d, rho_p, rho_f, mu, g, n;
+};
+
+// Drag minus buoyant weight per unit (pi/4 d^2), for the Wen-Yu form at porosity n:
+//   0.75 C_D(Re) n^-1.65 rho_f v^2 - (rho_p - rho_f) g d,   Re = n rho_f d v / mu.
+double balance(double v, void* vp) {
+  const auto& p = *static_cast<Params*>(vp);
+  const double Re = p.n * p.rho_f * p.d * v / p.mu;
+  const double cdre = coupling::drag_coefficient_times_re(Re);
+  const double drag = 0.75 * cdre * p.mu / (p.d * p.n) * std::pow(p.n, -1.65) * v;
+  return drag - (p.rho_p - p.rho_f) * p.g * p.d;
+}
+
+}  // namespace
+
+TerminalVelocity terminal_velocity(double d, double rho_p, double rho_f, double mu, double g,
+                                   double n) {
+  if (!(d > 0 && rho_f > 0 && mu > 0 && g > 0 && rho_p > rho_f && n > 0 && n <= 1))
+    throw Error("terminal velocity: needs d, rho_f, mu, g > 0, rho_p > rho_f and 0 < n <= 1");
+  Params p{d, rho_p, rho_f, mu, g, n};
+  // C_D >= 0.44 bounds v from above; the balance is negative at v = 0.
+  const double vmax = 2.0 * std::sqrt(4.0 * (rho_p - rho_f) * g * d / (3.0 * 0.44 * rho_f)) / std::pow(n, -0.825);
+  gsl_function F{&balance, &p};
+  gsl_root_fsolver* s = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
+  gsl_set_error_handler_off();
+  gsl_root_fsolver_set(s, &F, 0.0, vmax);
+  double v = 0;
+  int status = GSL_CONTINUE;
+  for (int it = 0; it < 200 && status == GSL_CONTINUE; ++it) {
+    gsl_root_fsolver_iterate(s);
+    v = gsl_root_fsolver_root(s);
+    status = gsl_root_test_interval(gsl_root_fsolver_x_lower(s), gsl_root_fsolver_x_upper(s), 0.0, 1e-13);
+  }
+  gsl_root_fsolver_free(s);
+  if (status != GSL_SUCCESS) throw Error("terminal velocity: root finding did not converge");
+  TerminalVelocity out;
+  out.v = v;
+  out.Re = rho_f * d * v / mu * n;
+  out.Cd = coupling::drag_coefficient(out.Re);
+  return out;
+}
+
+}  // namespace mhbs::analysis

@@ -1,0 +1,95 @@
+#include "mhbs/coupling/void_fraction.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace mhbs::coupling {
+namespace {
+
+// Integral of s(x) = sqrt(r^2 - x^2) from -r to a (|a| <= r).
+double chord_integral(double a, double r) {
+  a = std::clamp(a, -r, r);
+  const double s = std::sqrt(std::max(0.0, r * r - a * a));
+  return 0.5 * (a * s + r * r * std::asin(a / r)) + 0.25 * M_PI * r * r;
+}
+
+// Area of the centred disk in the quadrant {x <= X, y <= Y}. The vertical extent of the
+// disk at abscissa x is [-s, s]; below Y it is clamp(Y + s, 0, 2s).
+double quadrant_area(double X, double Y, double r) {
+  if (X <= -r || Y <= -r) return 0.0;
+  X = std::min(X, r);
+  if (Y >= r) return 2.0 * chord_integral(X, r);
+  const double xc = std::sqrt(r * r - Y * Y);  // where s(x) = |Y|
+  auto lin = [&](double a, double b) { return std::max(0.0, b - a); };  // length of [a, b]
+  if (Y >= 0) {
+    // |x| >= xc: full chord 2s; |x| < xc: Y + s.
+    double A = 2.0 * chord_integral(std::min(X, -xc), r);
+    if (X > -xc) {
+      const double b = std::min(X, xc);
+      A += Y * lin(-xc, b) + (chord_integral(b, r) - chord_integral(-xc, r));
+    }
+    if (X > xc) A += 2.0 * (chord_integral(X, r) - chord_integral(xc, r));
+    return A;
+  }
+  // Y < 0: only |x| < xc contributes, with Y + s.
+  if (X <= -xc) return 0.0;
+  const double b = std::min(X, xc);
+  return Y * lin(-xc, b) + (chord_integral(b, r) - chord_integral(-xc, r));
+}
+
+}  // namespace
+
+double disk_rect_overlap(double cx, double cy, double r, double x0, double x1, double y0,
+                         double y1) {
+  const double a = x0 - cx, b = x1 - cx, c = y0 - cy, d = y1 - cy;
+  const double A = quadrant_area(b, d, r) - quadrant_area(a, d, r) - quadrant_area(b, c, r) +
+                   quadrant_area(a, c, r);
+  return std::max(0.0, A);
+}
+
+void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out) {
+  const auto nc = static_cast<size_t>(g.ncells());
+  std::vector<double> solid(nc, 0.0), mx(nc, 0.0), my(nc, 0.0), md(nc, 0.0);
+  const double Vcell = g.cell_volume();
+  for (size_t k = 0; k < p.size(); ++k) {
+    const double cx = p.x[k] + dt_predict * p.vx[k];
+    const double cy = p.y[k] + dt_predict * p.vy[k];
+    const double r = p.r[k];
+    const double area = M_PI * r * r;
+    const int i0 = std::max(0, static_cast<int>(std::floor((cx - r - g.x0) / g.dx)));
+    const int i1 = std::min(g.nx - 1, static_cast<int>(std::floor((cx + r - g.x0) / g.dx)));
+    const int j0 = std::max(0, static_cast<int>(std::floor((cy - r - g.y0) / g.dy)));
+    const int j1 = std::min(g.ny - 1, static_cast<int>(std::floor((cy + r - g.y0) / g.dy)));
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) {
+        const double x0 = g.x0 + i * g.dx, y0 = g.y0 + j * g.dy;
+        const double a = disk_rect_overlap(cx, cy, r, x0, x0 + g.dx, y0, y0 + g.dy);
+        if (a <= 0) continue;
+        // Solid volume in the cell: the overlapping fraction of V_p.
+        const double vs = p.volume[k] * a / area;
+        const auto c = static_cast<size_t>(g.cell(i, j));
+        solid[c] += vs;
+        mx[c] += vs * p.vx[k];
+        my[c] += vs * p.vy[k];
+        md[c] += vs * 2.0 * r;
+      }
+  }
+  out.porosity.resize(nc);
+  out.vx.resize(nc);
+  out.vy.resize(nc);
+  out.diameter.resize(nc);
+  out.min_porosity = 1.0;
+  for (size_t c = 0; c < nc; ++c) {
+    out.porosity[c] = 1.0 - solid[c] / Vcell;
+    out.min_porosity = std::min(out.min_porosity, out.porosity[c]);
+    if (solid[c] > 0) {
+      out.vx[c] = mx[c] / solid[c];
+      out.vy[c] = my[c] / solid[c];
+      out.diameter[c] = md[c] / solid[c];
+    } else {
+      out.vx[c] = out.vy[c] = out.diameter[c] = 0.0;
+    }
+  }
+}
+
+}  // namespace mhbs::coupling

@@ -1,0 +1,102 @@
+#include "mhbs/scenes/common.hpp"
+
+#include <sundials/sundials_config.h>
+
+#include "mhbs/core/error.hpp"
+#include "mhbs/core/log.hpp"
+
+namespace mhbs::scenes {
+
+using units::Dim;
+
+FluidConfig read_fluid(const Section& f, bool default_open_top) {
+  FluidConfig c;
+  c.reference_density = f.quantity("reference_density", Dim::Density, 1000.0, Range::positive());
+  c.reference_pressure = f.quantity("reference_pressure", Dim::Pressure, 101325.0, Range::non_negative());
+  c.viscosity = f.quantity("viscosity", Dim::Viscosity, 1e-3, Range::positive());
+  c.temperature = f.quantity("temperature", Dim::Temperature, 293.15, Range::closed(243.15, 313.15));
+  c.salinity = f.quantity("salinity", Dim::Salinity, 35.0, Range::closed(0.0, 50.0));
+  c.cells = f.int2("cells", std::nullopt, 1, 4096);
+  c.advection = f.boolean("advection", true);
+  c.porosity_floor = f.number("porosity_floor", 0.05, Range::closed(1e-3, 0.5));
+  const Section b = f.sub("boundary");
+  const char* sides[4] = {"left", "right", "bottom", "top"};
+  const double p_open = b.quantity("pressure", Dim::Pressure, c.reference_pressure, Range::non_negative());
+  for (int s = 0; s < 4; ++s) {
+    const std::string def = (s == fluid::kTop && default_open_top) ? "pressure" : "wall";
+    const std::string t = b.choice(sides[s], {"wall", "pressure"}, def);
+    c.bc[static_cast<size_t>(s)].type = t == "wall" ? fluid::BoundaryType::Wall : fluid::BoundaryType::Pressure;
+    c.bc[static_cast<size_t>(s)].pressure = p_open;
+  }
+  const Section in = f.sub("integrator");
+  auto& is = c.integrator;
+  is.type = in.choice("type", fluid::fluid_integrator_names(), "cvode_bdf");
+  is.rtol = in.number("rtol", 1e-6, Range{1e-14, 1e-1, false, false});
+  is.atol_pressure = in.quantity("atol_pressure", Dim::Pressure, 1.0, Range::positive());
+  is.atol_velocity = in.quantity("atol_velocity", Dim::Velocity, 1e-6, Range::positive());
+  is.max_order = static_cast<int>(in.integer("max_order", 2, 1, 5));
+  is.max_steps = in.integer("max_steps", 200000, 10, 100000000);
+  is.lsetup_frequency = in.integer("lsetup_frequency", 20, 1, 100000);
+  is.jacobian_frequency = in.integer("jacobian_frequency", 51, 1, 1000000);
+  is.compact_jacobian = in.choice("jacobian", {"compact", "full"}, "compact") == "compact";
+  return c;
+}
+
+CouplingConfig read_coupling(const Section& s) {
+  CouplingConfig c;
+  c.settings.dem_substeps = static_cast<int>(s.integer("dem_substeps", 50, 1, 1000000));
+  c.settings.xu_yu = s.choice("porosity_conversion", {"none", "xu_yu"}, "none") == "xu_yu";
+  c.settings.predict_porosity = s.boolean("predict_porosity", true);
+  c.drag = s.sub("drag").choice("type", coupling::drag_law_names(), "gidaspow");
+  return c;
+}
+
+TimestepConfig read_timestep(const Section& dem) {
+  TimestepConfig t;
+  t.factor = dem.number("timestep_factor", 0.1, Range{0.0, 1.0, true, false});
+  t.explicit_dt = dem.quantity("timestep", Dim::Time, 0.0, Range::non_negative());
+  return t;
+}
+
+double choose_timestep(const TimestepConfig& tc, double critical) {
+  if (tc.explicit_dt > 0) {
+    if (tc.explicit_dt >= critical)
+      throw ConfigError(strfmt("dem.timestep = %.4g s is at or above the critical step %.4g s "
+                               "(2 sqrt(m_min/k_max)); the DEM would be unstable",
+                               tc.explicit_dt, critical));
+    if (tc.explicit_dt > 0.5 * critical)
+      log::warn(strfmt("dem.timestep = %.4g s is %.2f of the critical step: expect poor accuracy",
+                       tc.explicit_dt, tc.explicit_dt / critical));
+    return tc.explicit_dt;
+  }
+  return tc.factor * critical;
+}
+
+io::Json integrator_stats_json(const fluid::IntegratorStats& s, const std::string& name) {
+  io::Json j = io::Json::object();
+  j["integrator"] = name;
+  j["linear_solver"] = "KLU (coloured finite-difference Jacobian)";
+  j["steps"] = s.steps;
+  j["rhs_evals"] = s.rhs_evals;
+  j["rhs_evals_jacobian"] = s.rhs_evals_jacobian;
+  j["jacobian_evals"] = s.jacobian_evals;
+  j["nonlinear_iterations"] = s.nonlinear_iterations;
+  j["nonlinear_convergence_failures"] = s.nonlinear_failures;
+  j["error_test_failures"] = s.error_test_failures;
+  j["linear_setups"] = s.linear_setups;
+  j["recoverable_rhs_failures"] = s.recoverable_rhs_failures;
+  j["jacobian_colors"] = s.jacobian_colors;
+  j["jacobian_nnz"] = s.jacobian_nnz;
+  j["lu_factor_nnz"] = s.lu_nnz;
+  j["last_step_s"] = s.last_step_s;
+  return j;
+}
+
+io::Json versions_json() {
+  io::Json j = io::Json::object();
+  j["mhbs"] = MHBS_VERSION;
+  j["sundials"] = SUNDIALS_VERSION;
+  return j;
+}
+
+}  // namespace mhbs::scenes

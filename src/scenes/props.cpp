@@ -1,0 +1,42 @@
+#include "mhbs/scenes/props.hpp"
+
+#include <cmath>
+
+#include "mhbs/core/error.hpp"
+#include "mhbs/fluid/tait.hpp"
+
+namespace mhbs::scenes {
+
+io::Json properties_json(const PropsInput& in) {
+  if (!(in.salinity_g_kg >= 0 && in.salinity_g_kg <= 50))
+    throw ConfigError(strfmt("--salinity %.6g g/kg is out of range; it must be in [0, 50] g/kg", in.salinity_g_kg));
+  if (!(in.temperature_K > 0)) throw ConfigError("--temperature must be above 0 K");
+  if (!(in.pressure_Pa >= 0)) throw ConfigError("--pressure must be >= 0 Pa (absolute)");
+  io::Json j = io::Json::object();
+  io::Json input = io::Json::object();
+  input["temperature_K"] = in.temperature_K;
+  input["temperature_degC"] = in.temperature_K - 273.15;
+  input["pressure_Pa"] = in.pressure_Pa;
+  input["salinity_g_kg"] = in.salinity_g_kg;
+  input["reference_density_kg_m3"] = in.reference_density;
+  input["reference_pressure_Pa"] = in.reference_pressure;
+  j["input"] = input;
+  const fluid::TaitEos eos(in.reference_density, in.reference_pressure, in.temperature_K, in.salinity_g_kg);
+  io::Json f = io::Json::object();
+  f["eos"] = "Tait (Li 1967), physics.md 4.2, manuscript density form";
+  f["density_kg_m3"] = eos.density(in.pressure_Pa);
+  f["bulk_modulus_Pa"] = eos.bulk_modulus(in.pressure_Pa);
+  f["sound_speed_m_s"] = std::sqrt(eos.dP_drho(eos.density(in.pressure_Pa)));
+  f["tait_bstar_Pa"] = eos.bstar_Pa();
+  j["fluid"] = f;
+  io::Json w = io::Json::array();
+  const double tC = in.temperature_K - 273.15;
+  if (tC < -1.9)
+    w.push_back(strfmt("seawater at %.2f degC is below its freezing point (about -1.9 degC at S = 35): "
+                       "the Tait fit is extrapolated (physics.md 4.2)", tC));
+  if (tC > 40) w.push_back("temperature above 40 degC: outside the Tait fit's oceanographic range");
+  j["warnings"] = w;
+  return j;
+}
+
+}  // namespace mhbs::scenes

@@ -1,0 +1,61 @@
+// DEM -> grid mapping and the analytical terminal velocity.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "mhbs/analysis/terminal_velocity.hpp"
+#include "mhbs/coupling/void_fraction.hpp"
+
+using namespace mhbs;
+
+TEST_CASE("void fraction: exact disk-rectangle overlap") {
+  const double r = 1.0, A = M_PI;
+  CHECK(coupling::disk_rect_overlap(0, 0, r, -2, 2, -2, 2) == doctest::Approx(A));
+  CHECK(coupling::disk_rect_overlap(0, 0, r, 0, 2, 0, 2) == doctest::Approx(A / 4));
+  CHECK(coupling::disk_rect_overlap(0, 0, r, -2, 0, -2, 2) == doctest::Approx(A / 2));
+  CHECK(coupling::disk_rect_overlap(0, 0, r, 2, 3, -2, 2) == 0.0);
+  // A strip |y| < 0.5: 2 (0.5 sqrt(0.75) + asin(0.5)).
+  CHECK(coupling::disk_rect_overlap(0, 0, r, -2, 2, -0.5, 0.5) ==
+        doctest::Approx(2 * (0.5 * std::sqrt(0.75) + std::asin(0.5))));
+  // Random rectangles against a fine midpoint rule.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  for (int k = 0; k < 20; ++k) {
+    double x0 = u(rng), x1 = u(rng), y0 = u(rng), y1 = u(rng);
+    if (x0 > x1) std::swap(x0, x1);
+    if (y0 > y1) std::swap(y0, y1);
+    const int N = 800;
+    double num = 0;
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < N; ++j) {
+        const double x = x0 + (i + 0.5) * (x1 - x0) / N, y = y0 + (j + 0.5) * (y1 - y0) / N;
+        if (x * x + y * y < 1) num += (x1 - x0) * (y1 - y0) / (double(N) * N);
+      }
+    CHECK(coupling::disk_rect_overlap(0, 0, r, x0, x1, y0, y1) == doctest::Approx(num).epsilon(3e-3));
+  }
+}
+
+TEST_CASE("void fraction: cell solid volumes add up to the particle volumes") {
+  fluid::Grid g(5, 4, 0.0, 0.0, 0.05, 0.04, 1.0);
+  dem::Particles p;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> ux(0.004, 0.046), uy(0.004, 0.036);
+  for (int k = 0; k < 30; ++k) p.add(ux(rng), uy(rng), 0.003, 2650, 1.0, dem::VolumeModel::Disk);
+  coupling::CellMap cm;
+  coupling::map_particles(p, g, 0.0, cm);
+  double solid = 0, vp = 0;
+  for (double n : cm.porosity) solid += (1 - n) * g.cell_volume();
+  for (double v : p.volume) vp += v;
+  CHECK(solid == doctest::Approx(vp).epsilon(1e-12));
+}
+
+TEST_CASE("terminal velocity: physics.md §5.1 value 0.1256 m/s") {
+  const auto tv = analysis::terminal_velocity(1e-3, 2650, 1000, 2e-3, 9.81);
+  CHECK(tv.v == doctest::Approx(0.1256).epsilon(5e-4));
+  CHECK(tv.Re == doctest::Approx(62.8).epsilon(2e-3));
+  CHECK(tv.Cd == doctest::Approx(1.367).epsilon(2e-3));
+  // Stokes limit: tiny grain, v = (rho_p - rho_f) g d^2 / (18 mu).
+  const auto st = analysis::terminal_velocity(1e-5, 2650, 1000, 2e-3, 9.81);
+  CHECK(st.v == doctest::Approx(1650 * 9.81 * 1e-10 / (18 * 2e-3)).epsilon(1e-3));
+}

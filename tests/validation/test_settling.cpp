@@ -1,0 +1,59 @@
+// Validation: single-grain settling (manuscript §3.1) reaches the drag-law terminal velocity
+// of physics.md §5.1 (0.1256 m/s) within 1 %, with CVODE and with ARKODE.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+
+#include "mhbs/analysis/terminal_velocity.hpp"
+#include "mhbs/core/config.hpp"
+#include "mhbs/core/log.hpp"
+#include "mhbs/scenes/scene.hpp"
+
+using namespace mhbs;
+
+namespace {
+
+io::Json run_settling(const std::vector<std::string>& overrides, const std::string& name) {
+  log::set_level(log::Level::Warn);
+  Config cfg = Config::from_file(std::string(MHBS_CONFIG_DIR) + "/settling.toml");
+  for (const auto& o : overrides) cfg.apply_override(o);
+  auto scene = scenes::make_scene("settling");
+  scene->configure(cfg);
+  cfg.check_unknown();
+  io::RunDirectory dir((std::filesystem::temp_directory_path() / ("mhbs_val_" + name)).string(), true);
+  io::Json summary = io::Json::object();
+  scene->run(dir, summary);
+  return summary;
+}
+
+double num(const io::Json& j, const char* key) {
+  const io::Json* v = j.find(key);
+  REQUIRE(v != nullptr);
+  return v->number();
+}
+
+}  // namespace
+
+TEST_CASE("settling: terminal velocity within 1% of the drag law (CVODE BDF)") {
+  const auto s = run_settling({"scene.vtk_interval=0"}, "cvode");
+  CHECK(num(s, "terminal_velocity_analytic_m_s") == doctest::Approx(0.1256).epsilon(1e-3));
+  CHECK(std::abs(num(s, "terminal_velocity_rel_error")) < 0.01);
+  // The slip (grain relative to the local fluid) is what the drag law predicts.
+  CHECK(std::abs(num(s, "terminal_slip_rel_error")) < 0.01);
+  // The transient: 99 % of v_t near the 0.068 s of physics.md §5.1 (no added mass).
+  CHECK(num(s, "time_to_99pct_s") == doctest::Approx(0.068).epsilon(0.2));
+}
+
+TEST_CASE("settling: terminal velocity within 1% of the drag law (ARKODE DIRK)") {
+  const auto s = run_settling({"scene.vtk_interval=0", "fluid.integrator.type=\"arkode_dirk\""}, "arkode");
+  CHECK(std::abs(num(s, "terminal_velocity_rel_error")) < 0.01);
+  CHECK(std::abs(num(s, "terminal_slip_rel_error")) < 0.01);
+}
+
+TEST_CASE("settling: a 2 mm grain in a thinner fluid follows its own drag-law velocity") {
+  const auto s = run_settling({"scene.vtk_interval=0", "scene.duration=0.5", "particle.diameter=\"2 mm\"",
+                               "fluid.viscosity=1e-3"}, "d2mm");
+  const auto tv = analysis::terminal_velocity(2e-3, 2650, 1000, 1e-3, 9.81);
+  CHECK(num(s, "terminal_velocity_analytic_m_s") == doctest::Approx(tv.v).epsilon(1e-9));
+  CHECK(std::abs(num(s, "terminal_slip_rel_error")) < 0.01);
+}
