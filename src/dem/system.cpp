@@ -5,72 +5,441 @@
 #include <limits>
 
 #include "mhbs/core/error.hpp"
+#include "mhbs/core/parallel.hpp"
 
 namespace mhbs::dem {
 
+using parallel::parallel_count;
+using parallel::parallel_for;
+
+void PairList::resize(size_t n) {
+  for (auto* v : {&i, &j}) v->resize(n);
+  for (auto* v : {&fs, &mr, &fx, &fy, &ti, &tj, &fn}) v->resize(n, 0.0);
+}
+
+void WallPairs::resize(size_t n) {
+  for (auto* v : {&w, &p}) v->resize(n);
+  for (auto* v : {&fs, &mr, &fx, &fy, &tq, &fn}) v->resize(n, 0.0);
+}
+
 double DemSystem::critical_timestep() const {
-  double mmin = std::numeric_limits<double>::infinity();
-  for (double m : particles.mass) mmin = std::min(mmin, m);
-  double kmax = 0;
-  for (const auto& w : walls) kmax = std::max(kmax, w.kn);
-  if (kmax <= 0 || !std::isfinite(mmin)) return std::numeric_limits<double>::infinity();
-  return 2.0 * std::sqrt(mmin / kmax);
+  const Particles& p = particles;
+  double dtc = std::numeric_limits<double>::infinity();
+  double kw = 0, kws = 0;
+  for (const auto& w : walls) {
+    kw = std::max(kw, w.kn);
+    if (w.friction > 0) kws = std::max(kws, w.ks);  // a frictionless tangential spring carries nothing
+  }
+  const double ks = contact.friction > 0 ? contact.ks : 0.0;
+  for (size_t k = 0; k < p.size(); ++k) {
+    const double rot = 1.0 + p.mass[k] * p.r[k] * p.r[k] / p.inertia[k];
+    // Pair of equal grains: reduced mass m/2.
+    const double kp = std::max(contact.kn, ks * rot);
+    if (p.size() > 1) dtc = std::min(dtc, 2.0 * std::sqrt(0.5 * p.mass[k] / kp));
+    if (!walls.empty()) {
+      const double kwall = std::max(kw, kws * rot);
+      dtc = std::min(dtc, 2.0 * std::sqrt(p.mass[k] / kwall));
+    }
+  }
+  return dtc;
+}
+
+// ------------------------------------------------------------------ neighbour lists
+bool DemSystem::needs_rebuild() const {
+  if (!lists_valid_) return true;
+  const Particles& p = particles;
+  const double lim2 = 0.25 * cutoff_skin_ * cutoff_skin_;
+  for (size_t k = 0; k < p.size(); ++k) {
+    const double dx = p.x[k] - ref_x_[k], dy = p.y[k] - ref_y_[k];
+    if (dx * dx + dy * dy > lim2) return true;
+  }
+  for (size_t w = 0; w < walls.size(); ++w) {
+    const double dx = walls[w].x0 - ref_wall_[2 * w], dy = walls[w].y0 - ref_wall_[2 * w + 1];
+    if (dx * dx + dy * dy > lim2) return true;
+  }
+  return false;
+}
+
+void DemSystem::rebuild_lists() {
+  Particles& p = particles;
+  const size_t n = p.size();
+  ++stats.rebuilds;
+  double rmin = std::numeric_limits<double>::infinity(), rmax = 0;
+  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  for (size_t k = 0; k < n; ++k) {
+    rmin = std::min(rmin, p.r[k]);
+    rmax = std::max(rmax, p.r[k]);
+    xmin = std::min(xmin, p.x[k]); xmax = std::max(xmax, p.x[k]);
+    ymin = std::min(ymin, p.y[k]); ymax = std::max(ymax, p.y[k]);
+  }
+  cutoff_skin_ = skin > 0 ? skin : (n ? 0.3 * rmin : 0.0);
+  PairList np;
+  if (n > 1) {
+    const double cell = 2.0 * rmax + cutoff_skin_;
+    const int nx = std::max(1, static_cast<int>((xmax - xmin) / cell) + 1);
+    const int ny = std::max(1, static_cast<int>((ymax - ymin) / cell) + 1);
+    const size_t ncell = static_cast<size_t>(nx) * static_cast<size_t>(ny);
+    cell_start_.assign(ncell + 1, 0);
+    cell_items_.resize(n);
+    std::vector<uint32_t> cidx(n);
+    for (size_t k = 0; k < n; ++k) {
+      const int cx = std::min(nx - 1, static_cast<int>((p.x[k] - xmin) / cell));
+      const int cy = std::min(ny - 1, static_cast<int>((p.y[k] - ymin) / cell));
+      cidx[k] = static_cast<uint32_t>(cx + nx * cy);
+      ++cell_start_[cidx[k] + 1];
+    }
+    for (size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
+    std::vector<uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+    for (size_t k = 0; k < n; ++k) cell_items_[fill[cidx[k]]++] = static_cast<uint32_t>(k);
+    std::vector<uint32_t> cand;
+    np.i.reserve(pairs_.size() + n);
+    np.j.reserve(pairs_.size() + n);
+    for (size_t a = 0; a < n; ++a) {
+      const int cx = static_cast<int>(cidx[a] % static_cast<uint32_t>(nx));
+      const int cy = static_cast<int>(cidx[a] / static_cast<uint32_t>(nx));
+      cand.clear();
+      for (int yy = std::max(0, cy - 1); yy <= std::min(ny - 1, cy + 1); ++yy)
+        for (int xx = std::max(0, cx - 1); xx <= std::min(nx - 1, cx + 1); ++xx) {
+          const size_t c = static_cast<size_t>(xx + nx * yy);
+          for (uint32_t q = cell_start_[c]; q < cell_start_[c + 1]; ++q) {
+            const uint32_t b = cell_items_[q];
+            if (b <= a) continue;
+            const double dx = p.x[b] - p.x[a], dy = p.y[b] - p.y[a];
+            const double rc = p.r[a] + p.r[b] + cutoff_skin_;
+            if (dx * dx + dy * dy < rc * rc) cand.push_back(b);
+          }
+        }
+      std::sort(cand.begin(), cand.end());
+      for (uint32_t b : cand) {
+        np.i.push_back(static_cast<uint32_t>(a));
+        np.j.push_back(b);
+      }
+    }
+  }
+  // Carry the contact histories over: both lists are sorted by (i, j).
+  np.resize(np.i.size());
+  {
+    size_t q = 0;
+    for (size_t k = 0; k < np.size(); ++k) {
+      const uint64_t key = (static_cast<uint64_t>(np.i[k]) << 32) | np.j[k];
+      while (q < pairs_.size() && ((static_cast<uint64_t>(pairs_.i[q]) << 32) | pairs_.j[q]) < key) ++q;
+      if (q < pairs_.size() && ((static_cast<uint64_t>(pairs_.i[q]) << 32) | pairs_.j[q]) == key) {
+        np.fs[k] = pairs_.fs[q];
+        np.mr[k] = pairs_.mr[q];
+        np.fn[k] = pairs_.fn[q];
+      }
+    }
+  }
+  pairs_ = std::move(np);
+
+  // Wall candidates, sorted by (wall, particle).
+  WallPairs nw;
+  for (size_t w = 0; w < walls.size(); ++w) {
+    const Wall& wl = walls[w];
+    const double ex = wl.x1 - wl.x0, ey = wl.y1 - wl.y0;
+    const double L2 = ex * ex + ey * ey;
+    for (size_t k = 0; k < n; ++k) {
+      const double s = std::clamp(((p.x[k] - wl.x0) * ex + (p.y[k] - wl.y0) * ey) / L2, 0.0, 1.0);
+      const double qx = wl.x0 + s * ex, qy = wl.y0 + s * ey;
+      const double dn = (p.x[k] - wl.x0) * wl.nx + (p.y[k] - wl.y0) * wl.ny;
+      const double dist = (s > 0 && s < 1) ? dn : std::hypot(p.x[k] - qx, p.y[k] - qy);
+      if (dist < p.r[k] + cutoff_skin_) {
+        nw.w.push_back(static_cast<uint32_t>(w));
+        nw.p.push_back(static_cast<uint32_t>(k));
+      }
+    }
+  }
+  nw.resize(nw.w.size());
+  {
+    size_t q = 0;
+    for (size_t k = 0; k < nw.size(); ++k) {
+      const uint64_t key = (static_cast<uint64_t>(nw.w[k]) << 32) | nw.p[k];
+      while (q < wpairs_.size() && ((static_cast<uint64_t>(wpairs_.w[q]) << 32) | wpairs_.p[q]) < key) ++q;
+      if (q < wpairs_.size() && ((static_cast<uint64_t>(wpairs_.w[q]) << 32) | wpairs_.p[q]) == key) {
+        nw.fs[k] = wpairs_.fs[q];
+        nw.mr[k] = wpairs_.mr[q];
+        nw.fn[k] = wpairs_.fn[q];
+      }
+    }
+  }
+  wpairs_ = std::move(nw);
+
+  // Gather tables: for each particle its pair entries in ascending pair order.
+  adj_start_.assign(n + 1, 0);
+  for (size_t k = 0; k < pairs_.size(); ++k) { ++adj_start_[pairs_.i[k] + 1]; ++adj_start_[pairs_.j[k] + 1]; }
+  for (size_t k = 0; k < n; ++k) adj_start_[k + 1] += adj_start_[k];
+  adj_.resize(2 * pairs_.size());
+  {
+    std::vector<uint32_t> fill(adj_start_.begin(), adj_start_.end() - 1);
+    for (size_t k = 0; k < pairs_.size(); ++k) {
+      adj_[fill[pairs_.i[k]]++] = static_cast<uint32_t>(2 * k);
+      adj_[fill[pairs_.j[k]]++] = static_cast<uint32_t>(2 * k + 1);
+    }
+  }
+  wadj_start_.assign(n + 1, 0);
+  for (size_t k = 0; k < wpairs_.size(); ++k) ++wadj_start_[wpairs_.p[k] + 1];
+  for (size_t k = 0; k < n; ++k) wadj_start_[k + 1] += wadj_start_[k];
+  wadj_.resize(wpairs_.size());
+  {
+    std::vector<uint32_t> fill(wadj_start_.begin(), wadj_start_.end() - 1);
+    for (size_t k = 0; k < wpairs_.size(); ++k) wadj_[fill[wpairs_.p[k]]++] = static_cast<uint32_t>(k);
+  }
+  ref_x_ = p.x;
+  ref_y_ = p.y;
+  ref_wall_.resize(2 * walls.size());
+  for (size_t w = 0; w < walls.size(); ++w) { ref_wall_[2 * w] = walls[w].x0; ref_wall_[2 * w + 1] = walls[w].y0; }
+  lists_valid_ = true;
+}
+
+// ------------------------------------------------------------------ forces
+template <bool Rolling>
+void DemSystem::pair_forces() {
+  const Particles& p = particles;
+  const ContactParams c = contact;
+  const double h = dt;
+  const long np = static_cast<long>(pairs_.size());
+  const uint32_t* I = pairs_.i.data();
+  const uint32_t* J = pairs_.j.data();
+  double* FS = pairs_.fs.data();
+  double* MR = pairs_.mr.data();
+  double* FX = pairs_.fx.data();
+  double* FY = pairs_.fy.data();
+  double* TI = pairs_.ti.data();
+  double* TJ = pairs_.tj.data();
+  double* FN = pairs_.fn.data();
+  const double* X = p.x.data();
+  const double* Y = p.y.data();
+  const double* VX = p.vx.data();
+  const double* VY = p.vy.data();
+  const double* W = p.omega.data();
+  const double* R = p.r.data();
+  const double* M = p.mass.data();
+  const double zeta2 = 2.0 * c.damping_ratio;
+  // Each pair returns 1 if touching, +2 if sliding (one counting pass).
+  const long counts = parallel_count(np, [&](long k) -> long {
+    const uint32_t a = I[k], b = J[k];
+    const double dx = X[b] - X[a], dy = Y[b] - Y[a];
+    const double rs = R[a] + R[b];
+    const double d2 = dx * dx + dy * dy;
+    if (d2 >= rs * rs) {
+      FS[k] = MR[k] = FX[k] = FY[k] = TI[k] = TJ[k] = FN[k] = 0.0;
+      return 0;
+    }
+    long flags = 1;
+    const double dist = std::sqrt(d2);
+    const double nx = dx / dist, ny = dy / dist;  // from a to b
+    const double overlap = rs - dist;
+    const double dvx = VX[b] - VX[a], dvy = VY[b] - VY[a];
+    const double vn = dvx * nx + dvy * ny;  // > 0 separating
+    const double vt = -dvx * ny + dvy * nx - (W[a] * R[a] + W[b] * R[b]);
+    const double meff = M[a] * M[b] / (M[a] + M[b]);
+    const double cn = zeta2 * std::sqrt(meff * c.kn);
+    const double cs = zeta2 * std::sqrt(meff * c.ks);
+    double fn = c.kn * overlap - cn * vn;
+    if (fn < 0) fn = 0;
+    // Tangential spring (on b, along t), Coulomb cap on spring + dashpot.
+    const double fsmax = c.friction * fn;
+    double fs = FS[k] - c.ks * vt * h;
+    double fst = fs - cs * vt;
+    if (std::abs(fst) > fsmax) {
+      fst = std::copysign(fsmax, fst);
+      fs = fst;  // slipping: the spring holds the limit
+      flags += 1L << 32;
+    }
+    FS[k] = fs;
+    double mt = 0.0;
+    if constexpr (Rolling) {
+      const double B = c.rolling_beta * common_radius(R[a], R[b]);
+      const double kr = rolling_stiffness(c.kn, B);
+      const double mmax = rolling_limit(fn, B);
+      const double wr = W[a] - W[b];
+      double m = MR[k] - kr * wr * h;
+      double mtot = m - cn * B * B / 12.0 * wr;
+      if (std::abs(mtot) > mmax) {
+        mtot = std::copysign(mmax, mtot);
+        m = mtot;
+      }
+      MR[k] = m;
+      mt = mtot;
+    }
+    FN[k] = fn;
+    FX[k] = fn * nx - fst * ny;
+    FY[k] = fn * ny + fst * nx;
+    TI[k] = -fst * R[a] + mt;
+    TJ[k] = -fst * R[b] - mt;
+    return flags;
+  });
+  stats.contacts = counts & 0xffffffffL;
+  stats.sliding = counts >> 32;
+}
+
+void DemSystem::wall_forces() {
+  const Particles& p = particles;
+  const double h = dt;
+  const long nw = static_cast<long>(wpairs_.size());
+  const long touching = parallel_count(nw, [&](long k) -> long {
+    const Wall& wl = walls[wpairs_.w[k]];
+    const uint32_t a = wpairs_.p[k];
+    const double ex = wl.x1 - wl.x0, ey = wl.y1 - wl.y0;
+    const double L2 = ex * ex + ey * ey;
+    const double s = ((p.x[a] - wl.x0) * ex + (p.y[a] - wl.y0) * ey) / L2;
+    double nx, ny, dist;
+    if (s > 0 && s < 1) {
+      nx = wl.nx; ny = wl.ny;
+      dist = (p.x[a] - wl.x0) * nx + (p.y[a] - wl.y0) * ny;
+    } else {
+      const double sc = std::clamp(s, 0.0, 1.0);
+      const double qx = p.x[a] - (wl.x0 + sc * ex), qy = p.y[a] - (wl.y0 + sc * ey);
+      dist = std::hypot(qx, qy);
+      nx = dist > 0 ? qx / dist : wl.nx;
+      ny = dist > 0 ? qy / dist : wl.ny;
+    }
+    const double overlap = p.r[a] - dist;
+    if (overlap <= 0) {
+      wpairs_.fs[k] = wpairs_.mr[k] = wpairs_.fx[k] = wpairs_.fy[k] = wpairs_.tq[k] = wpairs_.fn[k] = 0.0;
+      return 0;
+    }
+    // Contact point on the particle at -r n; n points from the wall into the particle.
+    const double dvx = p.vx[a] - wl.vx, dvy = p.vy[a] - wl.vy;
+    const double vn = dvx * nx + dvy * ny;
+    const double vt = -dvx * ny + dvy * nx - p.omega[a] * p.r[a];
+    const double m = p.mass[a];
+    const double cn = 2.0 * wl.damping_ratio * std::sqrt(m * wl.kn);
+    const double cs = 2.0 * wl.damping_ratio * std::sqrt(m * wl.ks);
+    double fn = wl.kn * overlap - cn * vn;
+    if (fn < 0) fn = 0;
+    const double fsmax = wl.friction * fn;
+    double fs = wpairs_.fs[k] - wl.ks * vt * h;
+    double fst = fs - cs * vt;
+    if (std::abs(fst) > fsmax) {
+      fst = std::copysign(fsmax, fst);
+      fs = fst;
+    }
+    wpairs_.fs[k] = fs;
+    double mt = 0.0;
+    if (model == ContactModel::JiangRolling && wl.rolling_beta > 0) {
+      const double B = wl.rolling_beta * p.r[a];
+      const double kr = rolling_stiffness(wl.kn, B);
+      const double mmax = rolling_limit(fn, B);
+      double mm = wpairs_.mr[k] - kr * p.omega[a] * h;
+      double mtot = mm - cn * B * B / 12.0 * p.omega[a];
+      if (std::abs(mtot) > mmax) {
+        mtot = std::copysign(mmax, mtot);
+        mm = mtot;
+      }
+      wpairs_.mr[k] = mm;
+      mt = mtot;
+    }
+    wpairs_.fn[k] = fn;
+    wpairs_.fx[k] = fn * nx - fst * ny;
+    wpairs_.fy[k] = fn * ny + fst * nx;
+    wpairs_.tq[k] = -fst * p.r[a] + mt;
+    return 1;
+  });
+  stats.wall_contacts = touching;
+  // Reactions on the walls, summed in list order (deterministic).
+  for (auto& w : walls) { w.force_x = w.force_y = 0; w.contacts = 0; }
+  for (size_t k = 0; k < wpairs_.size(); ++k) {
+    if (wpairs_.fn[k] <= 0 && wpairs_.fx[k] == 0 && wpairs_.fy[k] == 0) continue;
+    Wall& w = walls[wpairs_.w[k]];
+    w.force_x -= wpairs_.fx[k];
+    w.force_y -= wpairs_.fy[k];
+    ++w.contacts;
+  }
+}
+
+void DemSystem::gather() {
+  Particles& p = particles;
+  const long n = static_cast<long>(p.size());
+  parallel_for(n, [&](long k) {
+    double fx = p.mass[k] * gx, fy = p.mass[k] * gy, tq = 0;
+    for (uint32_t q = adj_start_[k]; q < adj_start_[k + 1]; ++q) {
+      const uint32_t e = adj_[q];
+      const uint32_t pi = e >> 1;
+      if (e & 1u) {  // particle is j
+        fx += pairs_.fx[pi];
+        fy += pairs_.fy[pi];
+        tq += pairs_.tj[pi];
+      } else {
+        fx -= pairs_.fx[pi];
+        fy -= pairs_.fy[pi];
+        tq += pairs_.ti[pi];
+      }
+    }
+    for (uint32_t q = wadj_start_[k]; q < wadj_start_[k + 1]; ++q) {
+      const uint32_t wi = wadj_[q];
+      fx += wpairs_.fx[wi];
+      fy += wpairs_.fy[wi];
+      tq += wpairs_.tq[wi];
+    }
+    p.fx[k] = fx;
+    p.fy[k] = fy;
+    p.tq[k] = tq;
+  });
+  if (external) external->add_forces(p, time);
+  if (local_damping > 0) {
+    const double a = local_damping;
+    parallel_for(n, [&](long k) {
+      // PFC local damping: -alpha |F| sign(v), per component and for the torque.
+      p.fx[k] -= a * std::abs(p.fx[k]) * ((p.vx[k] > 0) - (p.vx[k] < 0));
+      p.fy[k] -= a * std::abs(p.fy[k]) * ((p.vy[k] > 0) - (p.vy[k] < 0));
+      p.tq[k] -= a * std::abs(p.tq[k]) * ((p.omega[k] > 0) - (p.omega[k] < 0));
+    });
+  }
 }
 
 void DemSystem::compute_forces() {
-  Particles& p = particles;
-  p.clear_forces();
-  for (auto& w : walls) { w.force_x = w.force_y = 0; w.contacts = 0; }
-  const size_t n = p.size();
-  for (size_t i = 0; i < n; ++i) {
-    p.fx[i] += p.mass[i] * gx;
-    p.fy[i] += p.mass[i] * gy;
-  }
-  // Particle-wall contacts: linear spring + dashpot, compression positive, no tension.
+  if (model == ContactModel::JiangRolling) pair_forces<true>();
+  else pair_forces<false>();
+  wall_forces();
+  gather();
+  forces_valid_ = true;
+}
+
+void DemSystem::servo_walls() {
   for (auto& w : walls) {
-    for (size_t i = 0; i < n; ++i) {
-      const double dist = (p.x[i] - w.px) * w.nx + (p.y[i] - w.py) * w.ny;
-      const double overlap = p.r[i] - dist;
-      if (overlap <= 0) continue;
-      const double vn = (p.vx[i] - w.vx) * w.nx + (p.vy[i] - w.vy) * w.ny;  // > 0 separating
-      const double cn = 2.0 * w.damping_ratio * std::sqrt(p.mass[i] * w.kn);
-      const double fn = std::max(0.0, w.kn * overlap - cn * vn);
-      p.fx[i] += fn * w.nx;
-      p.fy[i] += fn * w.ny;
-      w.force_x -= fn * w.nx;
-      w.force_y -= fn * w.ny;
-      ++w.contacts;
-    }
+    if (!w.servo.active) continue;
+    const double sigma = w.normal_stress(thickness) + w.servo.extra_stress;
+    // PFC-style gain: a wall speed v changes the wall force by kn N_c v dt per step.
+    const double gain = w.servo.relaxation * w.loaded_length * thickness /
+                        (w.kn * std::max(1, w.contacts) * dt);
+    double v = gain * (w.servo.target_stress - sigma);
+    v = std::clamp(v, -w.servo.max_speed, w.servo.max_speed);
+    w.vx = v * w.nx;
+    w.vy = v * w.ny;
   }
-  if (external) external->add_forces(p, time);
 }
 
 void DemSystem::step() {
   Particles& p = particles;
-  const size_t n = p.size();
+  const long n = static_cast<long>(p.size());
+  if (!lists_valid_) rebuild_lists();
   if (!forces_valid_) compute_forces();
+  servo_walls();
   const double h = 0.5 * dt;
-  for (size_t i = 0; i < n; ++i) {
-    p.vx[i] += h * p.fx[i] / p.mass[i];
-    p.vy[i] += h * p.fy[i] / p.mass[i];
-    p.omega[i] += h * p.tq[i] / p.inertia[i];
-    p.x[i] += dt * p.vx[i];
-    p.y[i] += dt * p.vy[i];
-    p.theta[i] += dt * p.omega[i];
-  }
+  parallel_for(n, [&](long k) {
+    const double im = 1.0 / p.mass[k];
+    p.vx[k] += h * p.fx[k] * im;
+    p.vy[k] += h * p.fy[k] * im;
+    p.omega[k] += h * p.tq[k] / p.inertia[k];
+    p.x[k] += dt * p.vx[k];
+    p.y[k] += dt * p.vy[k];
+    p.theta[k] += dt * p.omega[k];
+  });
   for (auto& w : walls) {
-    w.px += dt * w.vx;
-    w.py += dt * w.vy;
+    w.x0 += dt * w.vx; w.y0 += dt * w.vy;
+    w.x1 += dt * w.vx; w.y1 += dt * w.vy;
   }
   time += dt;
-  compute_forces();
-  forces_valid_ = true;
-  for (size_t i = 0; i < n; ++i) {
-    p.vx[i] += h * p.fx[i] / p.mass[i];
-    p.vy[i] += h * p.fy[i] / p.mass[i];
-    p.omega[i] += h * p.tq[i] / p.inertia[i];
-  }
   ++steps;
+  if (needs_rebuild()) rebuild_lists();
+  compute_forces();
+  parallel_for(n, [&](long k) {
+    const double im = 1.0 / p.mass[k];
+    p.vx[k] += h * p.fx[k] * im;
+    p.vy[k] += h * p.fy[k] * im;
+    p.omega[k] += h * p.tq[k] / p.inertia[k];
+  });
 }
 
 void DemSystem::check_finite() const {
@@ -78,8 +447,41 @@ void DemSystem::check_finite() const {
   for (size_t i = 0; i < p.size(); ++i)
     if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.vx[i]) ||
         !std::isfinite(p.vy[i]) || !std::isfinite(p.omega[i]))
-      throw SolverError(strfmt("DEM: particle %zu has a non-finite state at t = %.9g s (step %ld)",
-                               i, time, steps));
+      throw SolverError(strfmt("DEM: particle %zu has a non-finite state at t = %.9g s (step %ld) "
+                               "at x = %.6g m, y = %.6g m", i, time, steps, p.x[i], p.y[i]));
+}
+
+double DemSystem::coordination_number() const {
+  return particles.size() ? 2.0 * static_cast<double>(stats.contacts) / static_cast<double>(particles.size()) : 0.0;
+}
+
+double DemSystem::kinetic_energy() const {
+  const Particles& p = particles;
+  double e = 0;
+  for (size_t k = 0; k < p.size(); ++k)
+    e += 0.5 * p.mass[k] * (p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k]) + 0.5 * p.inertia[k] * p.omega[k] * p.omega[k];
+  return e;
+}
+
+double DemSystem::unbalanced_force_ratio() const {
+  const Particles& p = particles;
+  double fu = 0, fc = 0;
+  for (size_t k = 0; k < p.size(); ++k) fu += std::hypot(p.fx[k] - p.mass[k] * gx, p.fy[k] - p.mass[k] * gy);
+  long nc = 0;
+  for (size_t k = 0; k < pairs_.size(); ++k)
+    if (pairs_.fn[k] > 0) { fc += std::hypot(pairs_.fx[k], pairs_.fy[k]); ++nc; }
+  if (nc == 0 || p.size() == 0) return 0.0;
+  return (fu / static_cast<double>(p.size())) / (fc / static_cast<double>(nc));
+}
+
+size_t DemSystem::memory_bytes() const {
+  const Particles& p = particles;
+  size_t b = p.size() * sizeof(double) * 18;
+  b += pairs_.size() * (2 * sizeof(uint32_t) + 7 * sizeof(double));
+  b += wpairs_.size() * (2 * sizeof(uint32_t) + 6 * sizeof(double));
+  b += (adj_.size() + adj_start_.size() + wadj_.size() + wadj_start_.size() + cell_items_.size() + cell_start_.size()) * sizeof(uint32_t);
+  b += (ref_x_.size() + ref_y_.size()) * sizeof(double);
+  return b;
 }
 
 }  // namespace mhbs::dem

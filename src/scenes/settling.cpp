@@ -66,18 +66,19 @@ class SettlingScene final : public Scene {
     dem::DemSystem dem;
     dem.gy = -gravity_;
     dem.particles.add(position_[0], position_[1], 0.5 * diameter_, density_, thickness_, volume_);
-    auto wallx = [&](const char* name, double px, double py, double nx, double ny) {
-      dem::Wall wl;
-      wl.name = name;
-      wl.px = px; wl.py = py; wl.nx = nx; wl.ny = ny;
+    // Counter-clockwise box: inward normals.
+    auto add_wall = [&](const char* name, double x0, double y0, double x1, double y1) {
+      dem::Wall wl = dem::make_wall(name, x0, y0, x1, y1);
       wl.kn = wall_kn_;
+      wl.ks = 0.0;
+      wl.friction = 0.0;
       wl.damping_ratio = wall_damping_;
       dem.walls.push_back(wl);
     };
-    wallx("left", 0, 0, 1, 0);
-    wallx("right", width_, 0, -1, 0);
-    wallx("bottom", 0, 0, 0, 1);
-    wallx("top", 0, height_, 0, -1);
+    add_wall("bottom", 0, 0, width_, 0);
+    add_wall("right", width_, 0, width_, height_);
+    add_wall("top", width_, height_, 0, height_);
+    add_wall("left", 0, height_, 0, 0);
     const double dtc = dem.critical_timestep();
     dem.dt = choose_timestep(ts_, dtc);
 

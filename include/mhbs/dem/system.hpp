@@ -1,9 +1,15 @@
-// The DEM integrator: velocity Verlet over particles and walls, with an external force
-// field (the fluid coupling) evaluated every step.
+// The DEM engine: disks in struct-of-arrays storage, a cell-list neighbour grid with a skin
+// and lazy rebuild, pair and wall contact histories kept across rebuilds (sorted lists
+// merged by key), velocity Verlet, servo walls. Forces are computed per contact and then
+// gathered per particle in a fixed order, so results do not depend on the thread count.
 #pragma once
+#include <cstdint>
 #include <memory>
+#include <random>
+#include <string>
 #include <vector>
 
+#include "mhbs/dem/contact.hpp"
 #include "mhbs/dem/particles.hpp"
 #include "mhbs/dem/walls.hpp"
 
@@ -16,28 +22,105 @@ class ForceField {
   virtual void add_forces(Particles& p, double t) = 0;
 };
 
+/// Candidate contacts within r_i + r_j + skin, sorted by (i, j), i < j, with history.
+struct PairList {
+  std::vector<uint32_t> i, j;
+  std::vector<double> fs;      ///< tangential spring force on j along t = (-n_y, n_x) [N]
+  std::vector<double> mr;      ///< rolling spring moment on i [N m]
+  // Outputs of the last force evaluation:
+  std::vector<double> fx, fy;  ///< total contact force on j [N] (on i: minus)
+  std::vector<double> ti, tj;  ///< torque on i and on j [N m]
+  std::vector<double> fn;      ///< normal force [N], 0 when not touching
+  size_t size() const { return i.size(); }
+  void resize(size_t n);
+};
+
+/// Candidate particle-wall contacts, sorted by (wall, particle), with history.
+struct WallPairs {
+  std::vector<uint32_t> w, p;
+  std::vector<double> fs, mr;
+  std::vector<double> fx, fy, tq, fn;  ///< force and torque on the particle
+  size_t size() const { return w.size(); }
+  void resize(size_t n);
+};
+
+struct DemStats {
+  long rebuilds = 0;
+  long contacts = 0;       ///< particle-particle contacts at the last force evaluation
+  long wall_contacts = 0;
+  long sliding = 0;        ///< contacts at the Coulomb limit
+};
+
 class DemSystem {
  public:
   Particles particles;
   std::vector<Wall> walls;
-  double gx = 0, gy = 0;    ///< gravity [m/s^2]
-  double dt = 1e-6;         ///< time step [s]
-  double time = 0;          ///< [s]
+  ContactParams contact;
+  ContactModel model = ContactModel::JiangRolling;
+  double thickness = 1.0;      ///< out-of-plane thickness [m]
+  double gx = 0, gy = 0;       ///< gravity [m/s^2]
+  double dt = 1e-6;            ///< time step [s]
+  double local_damping = 0.0;  ///< PFC non-viscous damping coefficient (preparation only)
+  double skin = 0.0;           ///< neighbour skin [m]; 0 = 0.3 x the smallest radius
+  double time = 0;             ///< [s]
   long steps = 0;
   ForceField* external = nullptr;
+  std::mt19937_64 rng{12345};  ///< the scene's random stream (saved in checkpoints)
+  DemStats stats;
 
-  /// Critical step of the stiffest spring on the lightest particle: 2 sqrt(m_min/k_max) [s].
+  /// Critical step 2 sqrt(m_eff/k_eff): lightest pair (m/2), stiffest spring including the
+  /// rotational coupling of the tangential spring (k_s (1 + m r^2 / I)) and the walls.
   double critical_timestep() const;
   /// One velocity-Verlet step (dissipative forces see the half-step velocity).
   void step();
-  /// Forces are recomputed at the start of the next step (external fields changed).
-  void invalidate_forces() { forces_valid_ = false; }
-  /// Throws SolverError naming the particle if any state is not finite.
+  /// Recompute forces at the start of the next step (particles, walls or fields changed).
+  void invalidate_forces() { forces_valid_ = false; lists_valid_ = false; }
+  /// Throws SolverError naming the particle if a state is not finite.
   void check_finite() const;
+
+  const PairList& pairs() const { return pairs_; }
+  PairList& pairs_mut() { return pairs_; }
+  const WallPairs& wall_pairs() const { return wpairs_; }
+  WallPairs& wall_pairs_mut() { return wpairs_; }
+  /// Coordination number 2 N_c / N (particle-particle contacts).
+  double coordination_number() const;
+  /// Kinetic energy [J] and the ratio mean |unbalanced force| / mean |contact force|.
+  double kinetic_energy() const;
+  double unbalanced_force_ratio() const;
+  /// Bytes held by particle, contact and neighbour storage.
+  size_t memory_bytes() const;
+  /// Force the next step to rebuild the neighbour lists.
+  void request_rebuild() { lists_valid_ = false; }
+  /// Set the friction of every existing and future contact (history kept; capped on next step).
+  void set_friction(double mu) { contact.friction = mu; }
+
+  // Checkpoint support: the neighbour reference state is part of the exact restart state.
+  std::vector<double>& ref_x() { return ref_x_; }
+  std::vector<double>& ref_y() { return ref_y_; }
+  std::vector<double>& ref_wall() { return ref_wall_; }
+  bool& lists_valid() { return lists_valid_; }
 
  private:
   void compute_forces();
+  template <bool Rolling>
+  void pair_forces();
+  void wall_forces();
+  void gather();
+  void rebuild_lists();
+  bool needs_rebuild() const;
+  void servo_walls();
+
+  PairList pairs_;
+  WallPairs wpairs_;
+  // Gather tables (CSR over particles): entries of pairs_ as 2*index (+1 when the particle is j).
+  std::vector<uint32_t> adj_start_, adj_;
+  std::vector<uint32_t> wadj_start_, wadj_;
+  // Cell grid scratch
+  std::vector<uint32_t> cell_start_, cell_items_;
+  std::vector<double> ref_x_, ref_y_, ref_wall_;
   bool forces_valid_ = false;
+  bool lists_valid_ = false;
+  double cutoff_skin_ = 0;
 };
 
 }  // namespace mhbs::dem

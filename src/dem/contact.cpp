@@ -1,0 +1,40 @@
+#include "mhbs/dem/contact.hpp"
+
+#include <cmath>
+
+#include "mhbs/core/error.hpp"
+
+namespace mhbs::dem {
+
+namespace {
+struct ModelEntry {
+  const char* name;
+  ContactModel model;
+};
+const ModelEntry kModels[] = {{"rolling_resistance", ContactModel::JiangRolling},
+                              {"linear", ContactModel::Linear}};
+}  // namespace
+
+ContactModel parse_contact_model(const std::string& name) {
+  for (const auto& e : kModels)
+    if (name == e.name) return e.model;
+  throw ConfigError("unknown contact model '" + name + "'");
+}
+
+std::vector<std::string> contact_model_names() {
+  std::vector<std::string> v;
+  for (const auto& e : kModels) v.emplace_back(e.name);
+  return v;
+}
+
+// Overlap u(t) = (v0/w) e^{-a t} sin(w t), a = zeta w0, w = w0 sqrt(1 - zeta^2). The force
+// m u'' + ... vanishes when u'' = 0, i.e. tan(w t) = 2 a w / (a^2 - w^2); e = -u'(t*)/v0.
+double restitution_no_tension(double zeta) {
+  if (zeta <= 0) return 1.0;
+  const double w0 = 1.0, a = zeta * w0, w = w0 * std::sqrt(1.0 - zeta * zeta);
+  const double wt = M_PI - std::atan2(2.0 * a * w, w * w - a * a);
+  const double t = wt / w;
+  return -std::exp(-a * t) * (w * std::cos(wt) - a * std::sin(wt)) / w;
+}
+
+}  // namespace mhbs::dem
