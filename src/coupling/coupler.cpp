@@ -64,7 +64,7 @@ void Coupler::step() {
   timers.coupling.stop();
   // 4. DEM substeps.
   timers.dem.start();
-  dem_.invalidate_forces();
+  dem_.refresh_external_forces();
   for (int k = 0; k < settings_.dem_substeps; ++k) dem_.step();
   dem_.check_finite();
   timers.dem.stop();

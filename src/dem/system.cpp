@@ -19,7 +19,7 @@ void PairList::resize(size_t n) {
 
 void WallPairs::resize(size_t n) {
   for (auto* v : {&w, &p}) v->resize(n);
-  for (auto* v : {&fs, &mr, &fx, &fy, &tq, &fn}) v->resize(n, 0.0);
+  for (auto* v : {&fs, &mr, &fx, &fy, &tq, &fn, &nx, &ny, &dist}) v->resize(n, 0.0);
 }
 
 double DemSystem::critical_timestep() const {
@@ -331,6 +331,9 @@ void DemSystem::wall_forces() {
       mt = mtot;
     }
     wpairs_.fn[k] = fn;
+    wpairs_.nx[k] = nx;
+    wpairs_.ny[k] = ny;
+    wpairs_.dist[k] = dist;
     wpairs_.fx[k] = fn * nx - fst * ny;
     wpairs_.fy[k] = fn * ny + fst * nx;
     wpairs_.tq[k] = -fst * p.r[a] + mt;
@@ -396,13 +399,48 @@ void DemSystem::compute_forces() {
   forces_valid_ = true;
 }
 
+void DemSystem::refresh_external_forces() {
+  if (!forces_valid_ || !external) return;
+  Particles& p = particles;
+  for (size_t k = 0; k < p.size(); ++k) {
+    p.fx[k] -= p.ffx[k];
+    p.fy[k] -= p.ffy[k];
+  }
+  external->add_forces(p, time);
+}
+
+double DemSystem::box_width() const {
+  if (box[0] < 0 || box[1] < 0) return 0.0;
+  return walls[static_cast<size_t>(box[1])].x0 - walls[static_cast<size_t>(box[0])].x0;
+}
+
+double DemSystem::box_height() const {
+  if (box[2] < 0 || box[3] < 0) return 0.0;
+  return walls[static_cast<size_t>(box[3])].y0 - walls[static_cast<size_t>(box[2])].y0;
+}
+
+void DemSystem::update_box_lengths() {
+  if (box[0] < 0) return;
+  const double W = box_width(), H = box_height();
+  walls[static_cast<size_t>(box[0])].loaded_length = H;
+  walls[static_cast<size_t>(box[1])].loaded_length = H;
+  walls[static_cast<size_t>(box[2])].loaded_length = W;
+  walls[static_cast<size_t>(box[3])].loaded_length = W;
+}
+
 void DemSystem::servo_walls() {
+  update_box_lengths();
+  double mmean = 0;
+  for (double m : particles.mass) mmean += m;
+  mmean = particles.size() ? mmean / static_cast<double>(particles.size()) : 0.0;
   for (auto& w : walls) {
     if (!w.servo.active) continue;
     const double sigma = w.normal_stress(thickness) + w.servo.extra_stress;
-    // PFC-style gain: a wall speed v changes the wall force by kn N_c v dt per step.
+    // PFC-style gain: a wall speed v changes the wall force by N_c (kn dt + cn) v within one
+    // step; the dashpot part acts at once, so it belongs in the gain (else the servo rings).
+    const double cn = 2.0 * w.damping_ratio * std::sqrt(mmean * w.kn);
     const double gain = w.servo.relaxation * w.loaded_length * thickness /
-                        (w.kn * std::max(1, w.contacts) * dt);
+                        ((w.kn * dt + cn) * std::max(1, w.contacts));
     double v = gain * (w.servo.target_stress - sigma);
     v = std::clamp(v, -w.servo.max_speed, w.servo.max_speed);
     w.vx = v * w.nx;

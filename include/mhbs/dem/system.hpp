@@ -3,6 +3,7 @@
 // merged by key), velocity Verlet, servo walls. Forces are computed per contact and then
 // gathered per particle in a fixed order, so results do not depend on the thread count.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <random>
@@ -40,6 +41,8 @@ struct WallPairs {
   std::vector<uint32_t> w, p;
   std::vector<double> fs, mr;
   std::vector<double> fx, fy, tq, fn;  ///< force and torque on the particle
+  std::vector<double> nx, ny;          ///< contact normal (wall -> particle)
+  std::vector<double> dist;            ///< centre to wall surface [m]
   size_t size() const { return w.size(); }
   void resize(size_t n);
 };
@@ -66,6 +69,9 @@ class DemSystem {
   long steps = 0;
   ForceField* external = nullptr;
   std::mt19937_64 rng{12345};  ///< the scene's random stream (saved in checkpoints)
+  /// Walls forming a rectangular box: indices of left, right, bottom, top (-1 = none). When
+  /// set, each wall's loaded length is the current distance between the two walls across it.
+  std::array<int, 4> box{-1, -1, -1, -1};
   DemStats stats;
 
   /// Critical step 2 sqrt(m_eff/k_eff): lightest pair (m/2), stiffest spring including the
@@ -73,8 +79,13 @@ class DemSystem {
   double critical_timestep() const;
   /// One velocity-Verlet step (dissipative forces see the half-step velocity).
   void step();
-  /// Recompute forces at the start of the next step (particles, walls or fields changed).
+  /// Rebuild lists and recompute forces at the next step (particles or walls were added or
+  /// moved by hand). Not for a mere change of external fields: a recompute would apply the
+  /// contact history increments of this step a second time.
   void invalidate_forces() { forces_valid_ = false; lists_valid_ = false; }
+  /// The external field changed (new fluid state): swap the old external forces (held in
+  /// particles.ffx/ffy) for new ones, keeping the contact forces of this step.
+  void refresh_external_forces();
   /// Throws SolverError naming the particle if a state is not finite.
   void check_finite() const;
 
@@ -82,6 +93,11 @@ class DemSystem {
   PairList& pairs_mut() { return pairs_; }
   const WallPairs& wall_pairs() const { return wpairs_; }
   WallPairs& wall_pairs_mut() { return wpairs_; }
+  /// Box size from the wall positions (needs `box`).
+  double box_width() const;
+  double box_height() const;
+  /// Set the loaded lengths of the box walls from the current box size.
+  void update_box_lengths();
   /// Coordination number 2 N_c / N (particle-particle contacts).
   double coordination_number() const;
   /// Kinetic energy [J] and the ratio mean |unbalanced force| / mean |contact force|.
@@ -89,6 +105,9 @@ class DemSystem {
   double unbalanced_force_ratio() const;
   /// Bytes held by particle, contact and neighbour storage.
   size_t memory_bytes() const;
+  /// After restoring a checkpoint: the saved forces are those of the saved state (they must
+  /// not be recomputed, which would apply history increments twice); rebuild the lists.
+  void mark_restored() { forces_valid_ = true; lists_valid_ = false; }
   /// Force the next step to rebuild the neighbour lists.
   void request_rebuild() { lists_valid_ = false; }
   /// Set the friction of every existing and future contact (history kept; capped on next step).

@@ -1,0 +1,242 @@
+// DEM mechanics: restitution, sliding on a slope, rolling resistance, servo walls, stress
+// measurement, bitwise restart, seeds and threads.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "mhbs/core/parallel.hpp"
+#include "mhbs/dem/psd.hpp"
+#include "mhbs/dem/sample.hpp"
+#include "mhbs/dem/serialize.hpp"
+#include "mhbs/dem/stress.hpp"
+#include "mhbs/io/checkpoint.hpp"
+
+using namespace mhbs;
+using namespace mhbs::dem;
+
+namespace {
+
+// A small dense sample: n disks (d 6-9 mm) compacted in a box by four servo walls.
+DemSystem small_sample(int n, uint64_t seed, double stress) {
+  DemSystem s;
+  s.rng.seed(seed);
+  s.contact.damping_ratio = 0.1;
+  s.contact.friction = 0.0;  // frictionless compaction: homogeneous, no stiff crust at the walls
+  Wall proto;
+  proto.kn = 6e7; proto.ks = 4e7; proto.friction = 0.0; proto.damping_ratio = 0.1;
+  const double W = 0.18;
+  add_box(s, 0, 0, W, W, proto, 0.05);
+  Psd psd{{6e-3, 7.6e-3, 9e-3}, {0.0, 0.5, 1.0}};
+  REQUIRE(place_random(s, sample_diameters(psd, static_cast<size_t>(n), s.rng), 2600, 0, 0, W, W) == static_cast<size_t>(n));
+  s.dt = 0.1 * s.critical_timestep();
+  s.local_damping = 0.3;
+  for (int w = 0; w < 4; ++w) {
+    auto& sv = s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])].servo;
+    sv.active = true;
+    sv.target_stress = stress;
+    sv.max_speed = 1.0;
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("dem: binary collision restitution follows the damping ratio") {
+  for (double zeta : {0.05, 0.1, 0.3, 0.5}) {
+    CAPTURE(zeta);
+    DemSystem s;
+    s.contact.damping_ratio = zeta;
+    s.contact.friction = 0.0;
+    s.particles.add(0.0, 0.0, 0.004, 2600, 1.0, VolumeModel::Disk);
+    s.particles.add(0.0085, 0.0, 0.004, 2600, 1.0, VolumeModel::Disk);
+    s.particles.vx = {0.1, -0.1};
+    s.dt = 0.005 * s.critical_timestep();
+    for (int k = 0; k < 200000 && !(s.particles.vx[0] < 0 && s.particles.x[1] - s.particles.x[0] > 0.0085); ++k) s.step();
+    const double e = (s.particles.vx[1] - s.particles.vx[0]) / 0.2;
+    CHECK(e == doctest::Approx(restitution_no_tension(zeta)).epsilon(1e-3));
+  }
+  // Without damping the collision is elastic.
+  CHECK(restitution_no_tension(0.0) == 1.0);
+}
+
+TEST_CASE("dem: a disk that cannot roll sticks below atan(mu) and slides above it") {
+  const double mu = 0.5;
+  for (double deg : {20.0, 25.0, 30.0, 35.0}) {
+    CAPTURE(deg);
+    DemSystem s;
+    s.contact.friction = mu;
+    Wall w = make_wall("slope", -1.0, 0.0, 1.0, 0.0);
+    w.friction = mu;
+    w.damping_ratio = 0.3;
+    s.walls.push_back(w);
+    s.particles.add(0.0, 0.004 - 6.5e-7, 0.004, 2600, 1.0, VolumeModel::Disk);
+    s.particles.inertia[0] = 1e9;  // no rolling: isolates the Coulomb limit
+    const double th = deg * M_PI / 180.0, g = 9.81;
+    s.gx = g * std::sin(th);
+    s.gy = -g * std::cos(th);
+    s.dt = 0.05 * s.critical_timestep();
+    // Let the contact settle for 0.05 s, then watch 0.15 s.
+    for (int k = 0; k < static_cast<int>(0.05 / s.dt); ++k) s.step();
+    const double x0 = s.particles.x[0], v0 = s.particles.vx[0];
+    const double T = 0.15;
+    for (int k = 0; k < static_cast<int>(T / s.dt); ++k) s.step();
+    const double travelled = s.particles.x[0] - x0;
+    const double a = g * (std::sin(th) - mu * std::cos(th));
+    if (std::tan(th) < mu) {
+      CHECK(std::abs(travelled) < 1e-7);  // stuck: elastic tangential spring only
+    } else {
+      CHECK(travelled == doctest::Approx(v0 * T + 0.5 * a * T * T).epsilon(0.01));
+    }
+  }
+}
+
+TEST_CASE("dem: rolling resistance stops a rolling disk in the distance the law predicts") {
+  // KE = (3/4) m v0^2 is dissipated by the rolling limit M* = m g B/6 over the rotation s/r:
+  // s = 4.5 v0^2 / (g beta) for B = beta r.
+  const double r = 0.004, v0 = 0.05, g = 9.81, beta = 0.5;
+  DemSystem s;
+  Wall w = make_wall("floor", -1.0, 0.0, 1.0, 0.0);
+  w.friction = 1.0;
+  w.damping_ratio = 0.0;
+  w.rolling_beta = beta;
+  s.walls.push_back(w);
+  s.particles.add(0.0, r - 2600 * M_PI * r * r * g / 6e7, r, 2600, 1.0, VolumeModel::Disk);
+  s.gy = -g;
+  s.particles.vx[0] = v0;
+  s.particles.omega[0] = -v0 / r;
+  s.dt = 0.05 * s.critical_timestep();
+  double xmax = 0;
+  for (int k = 0; k < static_cast<int>(0.5 / s.dt); ++k) {
+    s.step();
+    xmax = std::max(xmax, s.particles.x[0]);
+  }
+  CHECK(xmax == doctest::Approx(4.5 * v0 * v0 / (g * beta)).epsilon(0.02));
+  CHECK(std::abs(s.particles.vx[0]) < 1e-2 * v0);  // stopped (rocks elastically in the rolling spring)
+  // Without rolling resistance it keeps rolling.
+  DemSystem s2 = s;
+  s2.model = ContactModel::Linear;
+  s2.particles.x[0] = 0; s2.particles.vx[0] = v0; s2.particles.omega[0] = -v0 / r;
+  s2.invalidate_forces();
+  for (int k = 0; k < static_cast<int>(0.2 / s2.dt); ++k) s2.step();
+  CHECK(s2.particles.vx[0] == doctest::Approx(v0).epsilon(0.01));
+}
+
+TEST_CASE("dem: servo walls reach and hold 200 kPa and 3 MPa; wall and Love-Weber stresses agree") {
+  for (double target : {2e5, 3e6}) {
+    CAPTURE(target);
+    DemSystem s = small_sample(250, 42, target);
+    for (int k = 0; k < 60000; ++k) s.step();
+    s.local_damping = 0.0;
+    double worst = 0;
+    for (int k = 0; k < 4000; ++k) {
+      s.step();
+      for (int w = 0; w < 4; ++w)
+        worst = std::max(worst, std::abs(s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])].normal_stress(1.0) / target - 1.0));
+    }
+    CHECK(worst < 0.01);
+    const double W = s.box_width(), H = s.box_height();
+    const Stress2 lw = love_weber(s, W * H);
+    const double sx = 0.5 * (s.walls[static_cast<size_t>(s.box[0])].normal_stress(1.0) + s.walls[static_cast<size_t>(s.box[1])].normal_stress(1.0));
+    const double sy = 0.5 * (s.walls[static_cast<size_t>(s.box[2])].normal_stress(1.0) + s.walls[static_cast<size_t>(s.box[3])].normal_stress(1.0));
+    CHECK(lw.xx == doctest::Approx(sx).epsilon(0.02));
+    CHECK(lw.yy == doctest::Approx(sy).epsilon(0.02));
+    // A measurement circle inside the sample sees the same mean stress within 10 %.
+    const Stress2 c = love_weber_circle(s, s.walls[static_cast<size_t>(s.box[0])].x0 + 0.5 * W,
+                                        s.walls[static_cast<size_t>(s.box[2])].y0 + 0.5 * H, 0.4 * std::min(W, H));
+    CHECK(c.mean() == doctest::Approx(target).epsilon(0.1));
+  }
+}
+
+TEST_CASE("dem: restart from a checkpoint continues bitwise; corrupt checkpoints are refused") {
+  DemSystem a = small_sample(150, 7, 2e5);
+  a.contact.friction = 0.5;
+  for (int k = 0; k < 3000; ++k) a.step();
+  DemSystem b = a;
+  const auto path = (std::filesystem::temp_directory_path() / "mhbs_test.ckpt").string();
+  io::Checkpoint ck;
+  ck.scene = "test";
+  ck.stage = "mid";
+  ck.set("dem", save_dem(a));
+  io::write_checkpoint(path, ck);
+  for (int k = 0; k < 3000; ++k) a.step();
+  DemSystem c;
+  load_dem(*io::read_checkpoint(path).blob("dem"), c, path);
+  for (int k = 0; k < 3000; ++k) c.step();
+  CHECK(a.particles.x == c.particles.x);
+  CHECK(a.particles.y == c.particles.y);
+  CHECK(a.particles.vx == c.particles.vx);
+  CHECK(a.particles.omega == c.particles.omega);
+  CHECK(a.time == c.time);
+  (void)b;
+  // Truncated file.
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  {
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() / 2);
+  }
+  CHECK_THROWS_WITH_AS(io::read_checkpoint(path), doctest::Contains("truncated"), mhbs::Error);
+  // One flipped byte.
+  std::string bad = bytes;
+  bad[bad.size() / 2] ^= 0x5a;
+  {
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bad;
+  }
+  CHECK_THROWS_WITH_AS(io::read_checkpoint(path), doctest::Contains("checksum"), mhbs::Error);
+  // Another format version.
+  std::string other = bytes;
+  other[8] = 99;
+  {
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << other;
+  }
+  CHECK_THROWS_WITH_AS(io::read_checkpoint(path), doctest::Contains("format 99"), mhbs::Error);
+}
+
+TEST_CASE("dem: the same seed gives the same sample; 1 and 2 threads give the same result") {
+  DemSystem a = small_sample(200, 99, 2e5), b = small_sample(200, 99, 2e5), c = small_sample(200, 100, 2e5);
+  CHECK(a.particles.x == b.particles.x);
+  CHECK(a.particles.r == b.particles.r);
+  CHECK(a.particles.x != c.particles.x);
+  // A pre-compressed hexagonal packing, large enough for the parallel loops (> 2048 contacts).
+  auto big = [] {
+    DemSystem s;
+    s.rng.seed(5);
+    Wall proto;
+    const int nx = 40, ny = 40;
+    const double d = 8e-3, a = 0.99 * d;
+    add_box(s, 0, 0, nx * a + 0.5 * a, ny * a * std::sqrt(0.75) + a, proto, 0.05);
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const double r = 0.5 * d * (1.0 - 0.005 * uniform01(s.rng));
+        s.particles.add(0.5 * a + i * a + (j % 2) * 0.5 * a, 0.5 * a + j * a * std::sqrt(0.75), r, 2600, 1.0, VolumeModel::Disk);
+      }
+    s.gy = -9.81;
+    s.dt = 0.1 * s.critical_timestep();
+    return s;
+  };
+  DemSystem s1 = big(), s2 = big();
+  parallel::set_threads(1);
+  for (int k = 0; k < 1500; ++k) s1.step();
+  parallel::set_threads(2);
+  for (int k = 0; k < 1500; ++k) s2.step();
+  parallel::set_threads(1);
+  CHECK(s1.stats.contacts > 2048);
+  CHECK(s1.particles.x == s2.particles.x);
+  CHECK(s1.particles.vy == s2.particles.vy);
+  CHECK(s1.particles.omega == s2.particles.omega);
+}
+
+TEST_CASE("dem: PSD sampling follows the sieve curve by mass") {
+  Psd psd{{5.6e-3, 6.2e-3, 7.6e-3, 8.06e-3, 9.4e-3}, {0.0, 0.1, 0.5, 0.6, 1.0}};
+  CHECK(psd.d_at(0.5) == doctest::Approx(7.6e-3));
+  CHECK(psd.cu() == doctest::Approx(1.3).epsilon(1e-3));
+  std::mt19937_64 rng(1);
+  const auto d = sample_diameters(psd, 20000, rng);
+  CHECK(mass_d_at(d, 0.5) == doctest::Approx(7.6e-3).epsilon(0.01));
+  CHECK(mass_d_at(d, 0.6) / mass_d_at(d, 0.1) == doctest::Approx(1.3).epsilon(0.02));
+  CHECK_THROWS(Psd({{5e-3, 4e-3}, {0.0, 1.0}}).validate());
+}
