@@ -12,6 +12,8 @@
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
 #include "mhbs/core/units.hpp"
+#include "mhbs/core/parallel.hpp"
+#include "mhbs/scenes/bench.hpp"
 #include "mhbs/scenes/props.hpp"
 #include "mhbs/scenes/scene.hpp"
 
@@ -59,6 +61,17 @@ int main(int argc, char** argv) {
   props->add_option("--reference-density", p_rho0, "Density at the reference pressure")->capture_default_str();
   props->add_option("--reference-pressure", p_P0, "Pressure at which rho = rho0")->capture_default_str();
 
+  // bench
+  auto* bench = app.add_subcommand("bench", "Benchmarks (print JSON)");
+  auto* bench_dem = bench->add_subcommand("dem", "DEM throughput: 6000 disks, 20 000 steps with a moving top wall");
+  mhbs::scenes::BenchDemOptions bo;
+  bench_dem->add_option("--particles", bo.particles, "Number of disks")->capture_default_str();
+  bench_dem->add_option("--steps", bo.steps, "Timed steps")->capture_default_str();
+  bench_dem->add_option("--threads", bo.threads, "OpenMP threads")->capture_default_str();
+  bench_dem->add_option("--seed", bo.seed, "Random seed")->capture_default_str();
+  bench_dem->add_option("--write-lammps", bo.lammps_dir, "Also write the settled state and a LAMMPS input into this folder");
+  bench->require_subcommand(1);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -70,6 +83,10 @@ int main(int argc, char** argv) {
   try {
     if (*run) {
       mhbs::scenes::run_config(config, ro);
+      return 0;
+    }
+    if (*bench_dem) {
+      std::cout << mhbs::scenes::bench_dem(bo).dump() << "\n";
       return 0;
     }
     if (*props) {

@@ -176,14 +176,6 @@ void DemSystem::rebuild_lists() {
       adj_[fill[pairs_.j[k]]++] = static_cast<uint32_t>(2 * k + 1);
     }
   }
-  wadj_start_.assign(n + 1, 0);
-  for (size_t k = 0; k < wpairs_.size(); ++k) ++wadj_start_[wpairs_.p[k] + 1];
-  for (size_t k = 0; k < n; ++k) wadj_start_[k + 1] += wadj_start_[k];
-  wadj_.resize(wpairs_.size());
-  {
-    std::vector<uint32_t> fill(wadj_start_.begin(), wadj_start_.end() - 1);
-    for (size_t k = 0; k < wpairs_.size(); ++k) wadj_[fill[wpairs_.p[k]]++] = static_cast<uint32_t>(k);
-  }
   ref_x_ = p.x;
   ref_y_ = p.y;
   ref_wall_.resize(2 * walls.size());
@@ -192,54 +184,72 @@ void DemSystem::rebuild_lists() {
 }
 
 // ------------------------------------------------------------------ forces
-template <bool Rolling>
-void DemSystem::pair_forces() {
-  const Particles& p = particles;
-  const ContactParams c = contact;
-  const double h = dt;
-  const long np = static_cast<long>(pairs_.size());
-  const uint32_t* I = pairs_.i.data();
-  const uint32_t* J = pairs_.j.data();
-  double* FS = pairs_.fs.data();
-  double* MR = pairs_.mr.data();
-  double* FX = pairs_.fx.data();
-  double* FY = pairs_.fy.data();
-  double* TI = pairs_.ti.data();
-  double* TJ = pairs_.tj.data();
-  double* FN = pairs_.fn.data();
-  const double* X = p.x.data();
-  const double* Y = p.y.data();
-  const double* VX = p.vx.data();
-  const double* VY = p.vy.data();
-  const double* W = p.omega.data();
-  const double* R = p.r.data();
-  const double* M = p.mass.data();
-  const double zeta2 = 2.0 * c.damping_ratio;
-  // Each pair returns 1 if touching, +2 if sliding (one counting pass).
-  const long counts = parallel_count(np, [&](long k) -> long {
+namespace {
+
+// Pointers of one pair-force evaluation; kept in locals so the compiler can keep them in
+// registers (no aliasing through a closure).
+struct PairData {
+  const uint32_t* I;
+  const uint32_t* J;
+  double *FS, *MR, *FX, *FY, *TI, *TJ, *FN;
+  const double *X, *Y, *VX, *VY, *W, *R, *M;
+  double *PFX, *PFY, *PTQ;
+  ContactParams c;
+  double h;
+};
+
+// Pairs [begin, end). Returns touching + (sliding << 32).
+template <bool Rolling, bool Scatter>
+long pair_range(const PairData& d, long begin, long end) {
+  const uint32_t* __restrict I = d.I;
+  const uint32_t* __restrict J = d.J;
+  double* __restrict FS = d.FS;
+  double* __restrict MR = d.MR;
+  double* __restrict FX = d.FX;
+  double* __restrict FY = d.FY;
+  double* __restrict TI = d.TI;
+  double* __restrict TJ = d.TJ;
+  double* __restrict FN = d.FN;
+  const double* __restrict X = d.X;
+  const double* __restrict Y = d.Y;
+  const double* __restrict VX = d.VX;
+  const double* __restrict VY = d.VY;
+  const double* __restrict W = d.W;
+  const double* __restrict R = d.R;
+  const double* __restrict M = d.M;
+  double* __restrict PFX = d.PFX;
+  double* __restrict PFY = d.PFY;
+  double* __restrict PTQ = d.PTQ;
+  const double kn = d.c.kn, ks = d.c.ks, mu = d.c.friction, beta = d.c.rolling_beta, h = d.h;
+  const double zeta2 = 2.0 * d.c.damping_ratio;
+  const double sqrt_ks_kn = std::sqrt(ks / kn);
+  long flags = 0;
+  for (long k = begin; k < end; ++k) {
     const uint32_t a = I[k], b = J[k];
     const double dx = X[b] - X[a], dy = Y[b] - Y[a];
     const double rs = R[a] + R[b];
     const double d2 = dx * dx + dy * dy;
     if (d2 >= rs * rs) {
-      FS[k] = MR[k] = FX[k] = FY[k] = TI[k] = TJ[k] = FN[k] = 0.0;
-      return 0;
+      if (FN[k] != 0.0 || FS[k] != 0.0 || MR[k] != 0.0)
+        FS[k] = MR[k] = FX[k] = FY[k] = TI[k] = TJ[k] = FN[k] = 0.0;
+      continue;
     }
-    long flags = 1;
+    flags += 1;
     const double dist = std::sqrt(d2);
-    const double nx = dx / dist, ny = dy / dist;  // from a to b
+    const double inv = 1.0 / dist;
+    const double nx = dx * inv, ny = dy * inv;  // from a to b
     const double overlap = rs - dist;
     const double dvx = VX[b] - VX[a], dvy = VY[b] - VY[a];
     const double vn = dvx * nx + dvy * ny;  // > 0 separating
     const double vt = -dvx * ny + dvy * nx - (W[a] * R[a] + W[b] * R[b]);
     const double meff = M[a] * M[b] / (M[a] + M[b]);
-    const double cn = zeta2 * std::sqrt(meff * c.kn);
-    const double cs = zeta2 * std::sqrt(meff * c.ks);
-    double fn = c.kn * overlap - cn * vn;
+    const double cn = zeta2 * std::sqrt(meff * kn);
+    const double cs = cn * sqrt_ks_kn;
+    double fn = kn * overlap - cn * vn;
     if (fn < 0) fn = 0;
     // Tangential spring (on b, along t), Coulomb cap on spring + dashpot.
-    const double fsmax = c.friction * fn;
-    double fs = FS[k] - c.ks * vt * h;
+    const double fsmax = mu * fn;
+    double fs = FS[k] - ks * vt * h;
     double fst = fs - cs * vt;
     if (std::abs(fst) > fsmax) {
       fst = std::copysign(fsmax, fst);
@@ -249,12 +259,13 @@ void DemSystem::pair_forces() {
     FS[k] = fs;
     double mt = 0.0;
     if constexpr (Rolling) {
-      const double B = c.rolling_beta * common_radius(R[a], R[b]);
-      const double kr = rolling_stiffness(c.kn, B);
-      const double mmax = rolling_limit(fn, B);
+      const double B = beta * (2.0 * R[a] * R[b] / rs);
+      const double B2 = B * B * (1.0 / 12.0);
+      const double kr = kn * B2;              // K_r = K_n B^2 / 12
+      const double mmax = fn * B * (1.0 / 6.0);  // M* = F_n B / 6
       const double wr = W[a] - W[b];
       double m = MR[k] - kr * wr * h;
-      double mtot = m - cn * B * B / 12.0 * wr;
+      double mtot = m - cn * B2 * wr;
       if (std::abs(mtot) > mmax) {
         mtot = std::copysign(mmax, mtot);
         m = mtot;
@@ -262,13 +273,43 @@ void DemSystem::pair_forces() {
       MR[k] = m;
       mt = mtot;
     }
+    const double fx = fn * nx - fst * ny, fy = fn * ny + fst * nx;
+    const double ti = -fst * R[a] + mt, tj = -fst * R[b] - mt;
     FN[k] = fn;
-    FX[k] = fn * nx - fst * ny;
-    FY[k] = fn * ny + fst * nx;
-    TI[k] = -fst * R[a] + mt;
-    TJ[k] = -fst * R[b] - mt;
-    return flags;
-  });
+    FX[k] = fx;
+    FY[k] = fy;
+    TI[k] = ti;
+    TJ[k] = tj;
+    if constexpr (Scatter) {  // serial only: same summation order as gather()
+      PFX[a] -= fx; PFY[a] -= fy; PTQ[a] += ti;
+      PFX[b] += fx; PFY[b] += fy; PTQ[b] += tj;
+    }
+  }
+  return flags;
+}
+
+}  // namespace
+
+template <bool Rolling, bool Scatter>
+void DemSystem::pair_forces() {
+  Particles& p = particles;
+  const PairData d{pairs_.i.data(), pairs_.j.data(), pairs_.fs.data(), pairs_.mr.data(),
+                   pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(),
+                   pairs_.fn.data(), p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
+                   p.omega.data(), p.r.data(), p.mass.data(), p.fx.data(), p.fy.data(),
+                   p.tq.data(), contact, dt};
+  const long np = static_cast<long>(pairs_.size());
+  long counts = 0;
+  if (Scatter) {
+    counts = pair_range<Rolling, Scatter>(d, 0, np);
+  } else {
+    // Fixed chunks: the result of each pair does not depend on how pairs are split.
+    const long chunk = 1024;
+    const long nchunks = (np + chunk - 1) / chunk;
+    counts = parallel_count(nchunks, [&](long c) {
+      return pair_range<Rolling, false>(d, c * chunk, std::min(np, (c + 1) * chunk));
+    }, 1);
+  }
   stats.contacts = counts & 0xffffffffL;
   stats.sliding = counts >> 32;
 }
@@ -351,34 +392,37 @@ void DemSystem::wall_forces() {
   }
 }
 
-void DemSystem::gather() {
+void DemSystem::gather(bool pairs_done) {
   Particles& p = particles;
   const long n = static_cast<long>(p.size());
-  parallel_for(n, [&](long k) {
-    double fx = p.mass[k] * gx, fy = p.mass[k] * gy, tq = 0;
-    for (uint32_t q = adj_start_[k]; q < adj_start_[k + 1]; ++q) {
-      const uint32_t e = adj_[q];
-      const uint32_t pi = e >> 1;
-      if (e & 1u) {  // particle is j
-        fx += pairs_.fx[pi];
-        fy += pairs_.fy[pi];
-        tq += pairs_.tj[pi];
-      } else {
-        fx -= pairs_.fx[pi];
-        fy -= pairs_.fy[pi];
-        tq += pairs_.ti[pi];
+  if (!pairs_done) {
+    parallel_for(n, [&](long k) {
+      double fx = p.mass[k] * gx, fy = p.mass[k] * gy, tq = 0;
+      for (uint32_t q = adj_start_[k]; q < adj_start_[k + 1]; ++q) {
+        const uint32_t e = adj_[q];
+        const uint32_t pi = e >> 1;
+        if (e & 1u) {  // particle is j
+          fx += pairs_.fx[pi];
+          fy += pairs_.fy[pi];
+          tq += pairs_.tj[pi];
+        } else {
+          fx -= pairs_.fx[pi];
+          fy -= pairs_.fy[pi];
+          tq += pairs_.ti[pi];
+        }
       }
-    }
-    for (uint32_t q = wadj_start_[k]; q < wadj_start_[k + 1]; ++q) {
-      const uint32_t wi = wadj_[q];
-      fx += wpairs_.fx[wi];
-      fy += wpairs_.fy[wi];
-      tq += wpairs_.tq[wi];
-    }
-    p.fx[k] = fx;
-    p.fy[k] = fy;
-    p.tq[k] = tq;
-  });
+      p.fx[k] = fx;
+      p.fy[k] = fy;
+      p.tq[k] = tq;
+    });
+  }
+  // Wall contributions after all pairs, in wall order (the same for both paths).
+  for (size_t q = 0; q < wpairs_.size(); ++q) {
+    const uint32_t a = wpairs_.p[q];
+    p.fx[a] += wpairs_.fx[q];
+    p.fy[a] += wpairs_.fy[q];
+    p.tq[a] += wpairs_.tq[q];
+  }
   if (external) external->add_forces(p, time);
   if (local_damping > 0) {
     const double a = local_damping;
@@ -392,10 +436,24 @@ void DemSystem::gather() {
 }
 
 void DemSystem::compute_forces() {
-  if (model == ContactModel::JiangRolling) pair_forces<true>();
-  else pair_forces<false>();
+  // One thread: scatter pair forces as they are computed, in ascending pair order, which is
+  // the order gather() sums them in, so both paths give bitwise the same forces.
+  const bool scatter = parallel::threads() == 1 || static_cast<long>(pairs_.size()) <= parallel::kMinItems;
+  if (scatter) {
+    Particles& p = particles;
+    for (size_t k = 0; k < p.size(); ++k) {
+      p.fx[k] = p.mass[k] * gx;
+      p.fy[k] = p.mass[k] * gy;
+      p.tq[k] = 0.0;
+    }
+    if (model == ContactModel::JiangRolling) pair_forces<true, true>();
+    else pair_forces<false, true>();
+  } else {
+    if (model == ContactModel::JiangRolling) pair_forces<true, false>();
+    else pair_forces<false, false>();
+  }
   wall_forces();
-  gather();
+  gather(scatter);
   forces_valid_ = true;
 }
 
@@ -430,11 +488,14 @@ void DemSystem::update_box_lengths() {
 
 void DemSystem::servo_walls() {
   update_box_lengths();
-  double mmean = 0;
-  for (double m : particles.mass) mmean += m;
-  mmean = particles.size() ? mmean / static_cast<double>(particles.size()) : 0.0;
+  double mmean = -1.0;
   for (auto& w : walls) {
     if (!w.servo.active) continue;
+    if (mmean < 0) {
+      mmean = 0;
+      for (double m : particles.mass) mmean += m;
+      mmean = particles.size() ? mmean / static_cast<double>(particles.size()) : 0.0;
+    }
     const double sigma = w.normal_stress(thickness) + w.servo.extra_stress;
     // PFC-style gain: a wall speed v changes the wall force by N_c (kn dt + cn) v within one
     // step; the dashpot part acts at once, so it belongs in the gain (else the servo rings).
@@ -517,7 +578,7 @@ size_t DemSystem::memory_bytes() const {
   size_t b = p.size() * sizeof(double) * 18;
   b += pairs_.size() * (2 * sizeof(uint32_t) + 7 * sizeof(double));
   b += wpairs_.size() * (2 * sizeof(uint32_t) + 6 * sizeof(double));
-  b += (adj_.size() + adj_start_.size() + wadj_.size() + wadj_start_.size() + cell_items_.size() + cell_start_.size()) * sizeof(uint32_t);
+  b += (adj_.size() + adj_start_.size() + cell_items_.size() + cell_start_.size()) * sizeof(uint32_t);
   b += (ref_x_.size() + ref_y_.size()) * sizeof(double);
   return b;
 }

@@ -28,10 +28,10 @@ inline void parallel_for(long n, F&& body) {
 
 /// Sum over k of body(k) (an integer count), in parallel when worthwhile.
 template <class F>
-inline long parallel_count(long n, F&& body) {
+inline long parallel_count(long n, F&& body, long min_items = kMinItems) {
   long total = 0;
 #ifdef MHBS_HAVE_OPENMP
-  if (threads() > 1 && n > kMinItems) {
+  if (threads() > 1 && n > min_items) {
 #pragma omp parallel for schedule(static) num_threads(threads()) reduction(+ : total)
     for (long k = 0; k < n; ++k) total += body(k);
     return total;

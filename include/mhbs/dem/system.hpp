@@ -121,10 +121,10 @@ class DemSystem {
 
  private:
   void compute_forces();
-  template <bool Rolling>
+  template <bool Rolling, bool Scatter>
   void pair_forces();
   void wall_forces();
-  void gather();
+  void gather(bool pairs_done);
   void rebuild_lists();
   bool needs_rebuild() const;
   void servo_walls();
@@ -133,7 +133,6 @@ class DemSystem {
   WallPairs wpairs_;
   // Gather tables (CSR over particles): entries of pairs_ as 2*index (+1 when the particle is j).
   std::vector<uint32_t> adj_start_, adj_;
-  std::vector<uint32_t> wadj_start_, wadj_;
   // Cell grid scratch
   std::vector<uint32_t> cell_start_, cell_items_;
   std::vector<double> ref_x_, ref_y_, ref_wall_;

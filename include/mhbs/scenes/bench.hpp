@@ -1,0 +1,21 @@
+// `mhbs bench dem`: DEM throughput on a fixed workload (issue 3): 6000 disks of the
+// manuscript's PSD (d50 = 7.6 mm, Cu = 1.3) in a 400 mm wide box, settled dense under
+// gravity (not timed), then `steps` steps with the top wall moving down (timed).
+#pragma once
+#include <string>
+
+#include "mhbs/io/json.hpp"
+
+namespace mhbs::scenes {
+
+struct BenchDemOptions {
+  long particles = 6000;
+  long steps = 20000;
+  int threads = 1;
+  unsigned long seed = 1;
+  std::string lammps_dir;  ///< if set: write the settled state and a LAMMPS input here
+};
+
+io::Json bench_dem(const BenchDemOptions& o);
+
+}  // namespace mhbs::scenes

@@ -1,0 +1,147 @@
+#include "mhbs/scenes/bench.hpp"
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "mhbs/core/error.hpp"
+#include "mhbs/core/log.hpp"
+#include "mhbs/core/parallel.hpp"
+#include "mhbs/dem/psd.hpp"
+#include "mhbs/dem/sample.hpp"
+#include "mhbs/io/output.hpp"
+
+namespace mhbs::scenes {
+namespace {
+
+// The PSD used for the manuscript's sample (its Fig. 9 is not legible): d50 = 7.6 mm, Cu = 1.3.
+dem::Psd manuscript_psd() {
+  return dem::Psd{{5.6e-3, 6.2e-3, 7.6e-3, 8.06e-3, 9.4e-3}, {0.0, 0.10, 0.50, 0.60, 1.0}};
+}
+
+long peak_rss_bytes() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss * 1024L;
+}
+
+void write_lammps(const dem::DemSystem& s, const std::string& dir, long steps, double wall_speed) {
+  std::filesystem::create_directories(dir);
+  const auto& p = s.particles;
+  const double W = s.box_width();
+  double ymax = 0;
+  for (size_t k = 0; k < p.size(); ++k) ymax = std::max(ymax, p.y[k] + p.r[k]);
+  std::string d = "mhbs bench dem: settled state\n\n" + std::to_string(p.size()) + " atoms\n1 atom types\n\n";
+  d += strfmt("0 %.10g xlo xhi\n0 %.10g ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n", W, ymax + 0.05);
+  for (size_t k = 0; k < p.size(); ++k) {
+    // LAMMPS 2d discs: density entered as mass / (4/3 pi r^3) so the mass equals ours.
+    const double rho3 = p.mass[k] / (4.0 / 3.0 * M_PI * p.r[k] * p.r[k] * p.r[k]);
+    d += strfmt("%zu 1 %.12g %.12g %.12g %.12g 0\n", k + 1, 2 * p.r[k], rho3, p.x[k], p.y[k]);
+  }
+  io::write_file_atomic(dir + "/bench.data", d);
+  const double ytop = ymax;
+  std::string in;
+  in += "# LAMMPS input for the mhbs DEM benchmark workload (same particles, stiffness, friction, dt)\n";
+  in += "units si\ndimension 2\natom_style sphere\nboundary f f p\ncomm_modify vel yes\nnewton off\n";
+  in += "read_data bench.data\n";
+  in += "neighbor " + strfmt("%.6g", 0.3 * 2.8e-3) + " bin\nneigh_modify delay 0 every 1 check yes\n";
+  // Hooke with history: kn, kt, gamma_n, gamma_t, mu, dampflag. gamma_n = 2 zeta sqrt(kn/m_eff)
+  // gives the same normal dashpot as ours (zeta = 5 %) for a pair of mean grains.
+  double mmean = 0;
+  for (double m : p.mass) mmean += m;
+  mmean /= static_cast<double>(p.size());
+  const double gn = 2.0 * s.contact.damping_ratio * std::sqrt(s.contact.kn / (0.5 * mmean));
+  in += strfmt("pair_style gran/hooke/history %.6g %.6g %.6g %.6g %.3g 1\npair_coeff * *\n", s.contact.kn,
+               s.contact.ks, gn, 0.5 * gn, s.contact.friction);
+  in += "fix integ all nve/sphere disc\nfix grav all gravity 9.81 vector 0 -1 0\nfix 2d all enforce2d\n";
+  in += strfmt("fix walls all wall/gran hooke/history %.6g %.6g 0 0 0 1 xplane 0 %.10g\n", s.contact.kn,
+               s.contact.ks, W);
+  in += "fix bottom all wall/gran hooke/history " + strfmt("%.6g %.6g 0 0 0 1 yplane 0 NULL\n", s.contact.kn, s.contact.ks);
+  in += strfmt("variable ylid equal -%.6g*time\n", wall_speed);
+  in += strfmt("region lid block INF INF %.10g %.10g INF INF units box move NULL v_ylid NULL\n", ytop, ytop + 0.1);
+  in += strfmt("fix top all wall/gran/region hooke/history %.6g %.6g 0 0 0 1 region lid\n", s.contact.kn, s.contact.ks);
+  in += strfmt("timestep %.10g\nthermo 5000\nrun %ld\n", s.dt, steps);
+  io::write_file_atomic(dir + "/in.bench", in);
+}
+
+}  // namespace
+
+io::Json bench_dem(const BenchDemOptions& o) {
+  if (o.particles < 10 || o.steps < 1) throw ConfigError("bench dem: needs --particles >= 10 and --steps >= 1");
+  parallel::set_threads(o.threads);
+  dem::DemSystem s;
+  s.rng.seed(o.seed);
+  s.contact = dem::ContactParams{};  // Kn 6e7, Ks 4e7, mu 0.5, beta 0.5, zeta 0.05
+  const dem::Psd psd = manuscript_psd();
+  auto d = dem::sample_diameters(psd, static_cast<size_t>(o.particles), s.rng);
+  // Dense start: a hexagonal lattice at the largest diameter, 400 mm wide, then settle.
+  const double W = 0.4, dmax = psd.diameter.back(), a = 1.01 * dmax;
+  const int per_row = static_cast<int>(W / a - 0.5);
+  const int rows = static_cast<int>((o.particles + per_row - 1) / per_row);
+  const double H = (rows + 2) * a * std::sqrt(0.75) + a;
+  dem::Wall proto;
+  proto.friction = 0.0;
+  proto.damping_ratio = 0.05;
+  dem::add_box(s, 0, 0, W, H, proto, 0.1 * W);
+  for (long k = 0; k < o.particles; ++k) {
+    const int i = static_cast<int>(k % per_row), j = static_cast<int>(k / per_row);
+    const double x = 0.5 * a + i * a + (j % 2) * 0.5 * a, y = 0.5 * a + j * a * std::sqrt(0.75);
+    s.particles.add(x, y, 0.5 * d[static_cast<size_t>(k)], 2600, 1.0, dem::VolumeModel::Disk);
+  }
+  // Settle (untimed): 30 000 steps at 10 g with strong contact damping, then 10 000 at 1 g
+  // with local damping (coordination number about 3, kinetic energy ~1e-6 J per grain).
+  s.dt = 0.2 * s.critical_timestep();
+  s.contact.damping_ratio = 0.5;
+  s.gy = -98.1;
+  const long settle = 40000;
+  for (long k = 0; k < settle; ++k) {
+    if (k == 30000) {
+      s.gy = -9.81;
+      s.local_damping = 0.7;
+    }
+    s.step();
+  }
+  s.local_damping = 0.0;
+  s.contact.damping_ratio = 0.05;
+  const double coordination0 = s.coordination_number();
+  const double ke0 = s.kinetic_energy();
+  // Top wall: just above the highest grain, moving down at 0.05 m/s.
+  double ytop = 0;
+  for (size_t k = 0; k < s.particles.size(); ++k) ytop = std::max(ytop, s.particles.y[k] + s.particles.r[k]);
+  auto& top = s.walls[static_cast<size_t>(s.box[3])];
+  top.y0 = top.y1 = ytop;
+  const double wall_speed = 0.05;
+  top.vy = -wall_speed;
+  s.invalidate_forces();
+  if (!o.lammps_dir.empty()) write_lammps(s, o.lammps_dir, o.steps, wall_speed);
+  const long rebuilds0 = s.stats.rebuilds;
+  double contacts = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (long k = 0; k < o.steps; ++k) {
+    s.step();
+    if (k % 100 == 0) contacts += static_cast<double>(s.stats.contacts);
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  io::Json j = io::Json::object();
+  j["benchmark"] = "dem";
+  j["particles"] = o.particles;
+  j["steps"] = o.steps;
+  j["threads"] = o.threads;
+  j["timestep_s"] = s.dt;
+  j["settle_steps"] = settle;
+  j["wall_time_s"] = wall;
+  j["particle_steps_per_s"] = static_cast<double>(o.particles) * static_cast<double>(o.steps) / wall;
+  j["steps_per_s"] = static_cast<double>(o.steps) / wall;
+  j["contacts_per_particle"] = 2.0 * contacts / (static_cast<double>((o.steps + 99) / 100) * static_cast<double>(o.particles));
+  j["coordination_number_at_start"] = coordination0;
+  j["kinetic_energy_at_start_J"] = ke0;
+  j["neighbour_rebuilds"] = s.stats.rebuilds - rebuilds0;
+  j["dem_memory_bytes"] = static_cast<double>(s.memory_bytes());
+  j["peak_rss_bytes"] = static_cast<double>(peak_rss_bytes());
+  return j;
+}
+
+}  // namespace mhbs::scenes
