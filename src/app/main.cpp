@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
                   "Override a config key: --set section.key=value (TOML value; unit strings "
                   "like \"2 mm\" need quotes)")->take_all()->allow_extra_args(false);
   run->add_flag("-f,--force", ro.force, "Overwrite an existing run folder");
+  run->add_flag("-r,--restart", ro.restart, "Continue the run in --output from its checkpoint.ckpt");
   run->footer("Example:\n  mhbs run configs/settling.toml --output runs/settling\n"
               "  mhbs run configs/settling.toml --set particle.diameter=\"2 mm\" --set fluid.viscosity=1e-3");
 

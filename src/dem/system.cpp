@@ -73,6 +73,7 @@ void DemSystem::rebuild_lists() {
     ymin = std::min(ymin, p.y[k]); ymax = std::max(ymax, p.y[k]);
   }
   cutoff_skin_ = skin > 0 ? skin : (n ? 0.3 * rmin : 0.0);
+  check_contained();
   PairList np;
   if (n > 1) {
     const double cell = 2.0 * rmax + cutoff_skin_;
@@ -539,6 +540,20 @@ void DemSystem::step() {
     p.vy[k] += h * p.fy[k] * im;
     p.omega[k] += h * p.tq[k] / p.inertia[k];
   });
+}
+
+void DemSystem::check_contained() const {
+  if (box[0] < 0) return;
+  const double xl = walls[static_cast<size_t>(box[0])].x0, xr = walls[static_cast<size_t>(box[1])].x0;
+  const double yb = walls[static_cast<size_t>(box[2])].y0, yt = walls[static_cast<size_t>(box[3])].y0;
+  const Particles& p = particles;
+  for (size_t k = 0; k < p.size(); ++k) {
+    const double tol = p.r[k];
+    if (!(p.x[k] > xl - tol && p.x[k] < xr + tol && p.y[k] > yb - tol && p.y[k] < yt + tol))
+      throw SolverError(strfmt("DEM: particle %zu escaped the box at t = %.9g s (step %ld): centre "
+                               "(%.6g, %.6g) m, box [%.6g, %.6g] x [%.6g, %.6g] m",
+                               k, time, steps, p.x[k], p.y[k], xl, xr, yb, yt));
+  }
 }
 
 void DemSystem::check_finite() const {

@@ -95,6 +95,17 @@ VtkSeries::VtkSeries(std::string dir, std::string pvd_path, std::string base, st
   rel_ = fs::relative(dir_, fs::path(pvd_).parent_path()).string();
 }
 
+void VtkSeries::restore(const std::vector<double>& times) {
+  times_.clear();
+  files_.clear();
+  for (double t : times) {
+    char name[256];
+    std::snprintf(name, sizeof name, "%s_%06d.%s", base_.c_str(), frames(), ext_.c_str());
+    times_.push_back(t);
+    files_.push_back(rel_ + "/" + name);
+  }
+}
+
 void VtkSeries::add(double t, const std::string& content) {
   char name[256];
   std::snprintf(name, sizeof name, "%s_%06d.%s", base_.c_str(), frames(), ext_.c_str());

@@ -35,7 +35,7 @@ void array3(std::string& out, const char* name, const std::vector<double>& a,
 
 }  // namespace
 
-std::string vtp_particles(const dem::Particles& p, const VtkLines* lines) {
+std::string vtp_particles(const dem::Particles& p, const VtkLines* lines, const VtkScalars* extra) {
   const size_t n = p.size();
   const size_t nl = lines ? lines->pairs.size() : 0;
   std::string out;
@@ -49,6 +49,8 @@ std::string vtp_particles(const dem::Particles& p, const VtkLines* lines) {
   array1(out, "angular_velocity_rad_s", p.omega);
   array1(out, "rotation_rad", p.theta);
   array3(out, "fluid_force_N", p.ffx, p.ffy);
+  if (extra)
+    for (const auto& [name, v] : *extra) array1(out, name.c_str(), v);
   out += "</PointData>\n";
   if (nl) {
     out += "<CellData>\n";

@@ -19,7 +19,7 @@ namespace {
 
 // The PSD used for the manuscript's sample (its Fig. 9 is not legible): d50 = 7.6 mm, Cu = 1.3.
 dem::Psd manuscript_psd() {
-  return dem::Psd{{5.6e-3, 6.2e-3, 7.6e-3, 8.06e-3, 9.4e-3}, {0.0, 0.10, 0.50, 0.60, 1.0}};
+  return dem::Psd{{5.9e-3, 6.2e-3, 7.6e-3, 8.06e-3, 9.8e-3}, {0.0, 0.10, 0.50, 0.60, 1.0}};
 }
 
 long peak_rss_bytes() {

@@ -53,7 +53,7 @@ CouplingConfig read_coupling(const Section& s) {
 
 TimestepConfig read_timestep(const Section& dem) {
   TimestepConfig t;
-  t.factor = dem.number("timestep_factor", 0.1, Range{0.0, 1.0, true, false});
+  t.factor = dem.number("timestep_factor", 0.2, Range{0.0, 1.0, true, false});
   t.explicit_dt = dem.quantity("timestep", Dim::Time, 0.0, Range::non_negative());
   return t;
 }

@@ -19,6 +19,8 @@ struct SceneEntry {
 
 const SceneEntry kScenes[] = {
     {"settling", &make_settling_scene},
+    {"sample_prep", &make_sample_prep_scene},
+    {"biaxial", &make_biaxial_scene},
 };
 
 std::string now_iso() {
@@ -52,7 +54,12 @@ std::string run_config(const std::string& config_path, const RunOptions& opt) {
 
   std::string out = opt.output;
   if (out.empty()) out = "runs/" + std::filesystem::path(config_path).stem().string();
-  io::RunDirectory dir(out, opt.force);
+  io::RunDirectory dir(out, opt.force || opt.restart);
+  if (opt.restart) {
+    if (!std::filesystem::exists(dir.file("checkpoint.ckpt")))
+      throw Error("--restart: " + dir.file("checkpoint.ckpt") + " does not exist (nothing to continue)");
+    scene->restart = true;
+  }
   dir.write("config.resolved.toml", cfg.resolved_toml());
   log::set_file(dir.file("log.txt"));
   log::info("mhbs " MHBS_VERSION ": scene '" + type + "' from " + config_path + " -> " + out);
@@ -66,6 +73,15 @@ std::string run_config(const std::string& config_path, const RunOptions& opt) {
   dir.write("summary.json", summary.dump() + "\n");
   try {
     scene->run(dir, summary);
+  } catch (const StoppedEarly& e) {
+    summary["status"] = "stopped";
+    summary["message"] = e.what();
+    scene->on_failure(summary);
+    summary["finished"] = now_iso();
+    dir.write("summary.json", summary.dump() + "\n");
+    log::info(std::string(e.what()) + "; continue with --restart");
+    log::set_file("");
+    return out;
   } catch (const std::exception& e) {
     summary["status"] = "failed";
     summary["error"] = e.what();

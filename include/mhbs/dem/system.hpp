@@ -88,6 +88,8 @@ class DemSystem {
   void refresh_external_forces();
   /// Throws SolverError naming the particle if a state is not finite.
   void check_finite() const;
+  /// Throws SolverError naming the first particle outside the box walls (needs `box`).
+  void check_contained() const;
 
   const PairList& pairs() const { return pairs_; }
   PairList& pairs_mut() { return pairs_; }

@@ -56,6 +56,9 @@ class VtkSeries {
   VtkSeries(std::string dir, std::string pvd_path, std::string base, std::string ext);
   void add(double t, const std::string& content);
   int frames() const { return static_cast<int>(times_.size()); }
+  /// Frame times so far (checkpoints) and their restoration after a restart.
+  const std::vector<double>& times() const { return times_; }
+  void restore(const std::vector<double>& times);
 
  private:
   std::string dir_, pvd_, base_, ext_, rel_;

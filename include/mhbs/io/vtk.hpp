@@ -16,7 +16,11 @@ struct VtkLines {
   std::string value_name = "force_N";
 };
 
-std::string vtp_particles(const dem::Particles& p, const VtkLines* lines = nullptr);
+/// Extra per-particle scalars: name (with unit) and values.
+using VtkScalars = std::vector<std::pair<std::string, std::vector<double>>>;
+
+std::string vtp_particles(const dem::Particles& p, const VtkLines* lines = nullptr,
+                          const VtkScalars* extra = nullptr);
 std::string vtr_fluid(const fluid::FluidModel& m);
 
 }  // namespace mhbs::io

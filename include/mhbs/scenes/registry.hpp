@@ -6,4 +6,6 @@
 
 namespace mhbs::scenes {
 std::unique_ptr<Scene> make_settling_scene();
+std::unique_ptr<Scene> make_sample_prep_scene();
+std::unique_ptr<Scene> make_biaxial_scene();
 }  // namespace mhbs::scenes

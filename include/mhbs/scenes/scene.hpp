@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "mhbs/core/config.hpp"
+#include "mhbs/core/error.hpp"
 #include "mhbs/io/json.hpp"
 #include "mhbs/io/output.hpp"
 
@@ -22,6 +23,14 @@ class Scene {
   virtual void run(io::RunDirectory& dir, io::Json& summary) = 0;
   /// After an exception in run(): close partial outputs and note where the run stopped.
   virtual void on_failure(io::Json& summary) { (void)summary; }
+  /// Continue from the run folder's checkpoint.ckpt (set by run_config for --restart).
+  bool restart = false;
+};
+
+/// Thrown by a scene that stopped on purpose (scene.stop_after_steps) after writing its
+/// checkpoint; run_config records "status": "stopped".
+struct StoppedEarly : Error {
+  using Error::Error;
 };
 
 std::vector<std::string> scene_names();
@@ -30,6 +39,7 @@ std::unique_ptr<Scene> make_scene(const std::string& type);
 struct RunOptions {
   std::string output;                  ///< run folder ("" = runs/<config name>)
   bool force = false;                  ///< overwrite an existing run folder
+  bool restart = false;                ///< continue from <output>/checkpoint.ckpt
   std::vector<std::string> overrides;  ///< --set key=value
 };
 

@@ -1,0 +1,334 @@
+// Scene "biaxial": isotropic consolidation by servo walls to sigma_3' and biaxial compression
+// ([M] §5.3-5.4): platens at a constant axial strain rate, lateral walls at constant stress.
+// Drained (DEM only) here; the undrained coupled test builds on the same stages.
+//   mhbs run configs/biaxial_cd_clean.toml --output runs/cd
+//   mhbs run configs/biaxial_cd_clean.toml --set stages.consolidate.confining_pressure="2 MPa"
+// 2D invariants as in [M] §6: p = (sigma1 + sigma3)/2, q = (sigma1 - sigma3)/2.
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include "mhbs/core/error.hpp"
+#include "mhbs/dem/sample.hpp"
+#include "mhbs/dem/serialize.hpp"
+#include "mhbs/dem/stress.hpp"
+#include "mhbs/io/output.hpp"
+#include "mhbs/scenes/granular.hpp"
+#include "mhbs/scenes/registry.hpp"
+
+namespace mhbs::scenes {
+namespace {
+
+using units::Dim;
+
+enum Stage { kConsolidate = 0, kShear = 1, kDone = 2 };
+
+class BiaxialScene final : public Scene {
+ public:
+  std::string type() const override { return "biaxial"; }
+
+  void configure(Config& cfg) override {
+    Section root = cfg.root();
+    const Section sc = root.sub("scene");
+    sc.choice("type", scene_names(), "biaxial");
+    out_strain_ = sc.number("output_strain_interval", 1e-3, Range::positive());
+    vtk_strain_ = sc.number("vtk_strain_interval", 0.01, Range::non_negative());
+    ckpt_interval_ = sc.quantity("checkpoint_interval", Dim::Time, 600.0, Range::positive());
+    stop_after_steps_ = sc.integer("stop_after_steps", 0, 0, 1000000000000L);
+    const Section sm = root.sub("sample");
+    sample_ckpt_ = sm.string("checkpoint", std::nullopt);
+    prepare_cfg_ = sm.string("prepare", "");
+    dem_ = read_dem(root.sub("dem"));
+    const Section st = root.sub("stages");
+    const Section co = st.sub("consolidate");
+    sigma3_ = co.quantity("confining_pressure", Dim::Pressure, std::nullopt, Range::positive());
+    servo_speed_ = co.quantity("servo_max_speed", Dim::Velocity, 0.2, Range::positive());
+    cons_damping_ = co.number("local_damping", 0.7, Range::closed(0.0, 0.99));
+    cons_tol_ = co.number("tolerance", 0.005, Range::positive());
+    cons_ratio_ = co.number("unbalanced_force_ratio", 1e-3, Range::positive());
+    cons_max_steps_ = co.integer("max_steps", 200000, 100, 1000000000L);
+    const Section sh = st.sub("shear");
+    sh.choice("drainage", {"drained"}, "drained");
+    strain_rate_ = sh.quantity("strain_rate", Dim::Rate, 0.05, Range::positive());
+    max_strain_ = sh.number("max_strain", 0.15, Range{0.0, 0.9, true, false});
+    residual_from_ = sh.number("residual_from", 0.12, Range::closed(0.0, 0.9));
+    if (residual_from_ >= max_strain_) sh.fail("residual_from", "must be below max_strain");
+  }
+
+  void run(io::RunDirectory& dir, io::Json& summary) override {
+    const auto t_wall0 = std::chrono::steady_clock::now();
+    Stopwatch dem_time, out_time;
+    dem::DemSystem s;
+    ckpt_path_ = dir.file("checkpoint.ckpt");
+    rec_ = std::make_unique<SeriesRecorder>(dir.file("timeseries.csv"), columns());
+    const std::string vtk = dir.subdir("vtk");
+    io::VtkSeries series(vtk, dir.file("particles.pvd"), "particles", "vtp");
+    if (restart) {
+      const io::Checkpoint ck = io::read_checkpoint(ckpt_path_);
+      if (ck.scene != "biaxial" || !ck.blob("dem") || !ck.blob("biaxial"))
+        throw Error(ckpt_path_ + " is not a checkpoint of a biaxial run");
+      dem::load_dem(*ck.blob("dem"), s, ckpt_path_);
+      load_state(*ck.blob("biaxial"), series);
+      log::info(strfmt("biaxial: restarting at t = %.6g s, stage %s", s.time, stage_name()));
+    } else {
+      load_sample(s);
+    }
+    apply_dem(dem_, s);
+    d50_ = psd_d50(s);
+    auto record = [&](bool force) {
+      out_time.start();
+      const double ea = axial_strain(s);
+      if (force || ea >= next_out_) {
+        rec_->add(row(s));
+        while (next_out_ <= ea) next_out_ += out_strain_;
+      }
+      if (vtk_strain_ > 0 && (force || ea >= next_vtk_)) {
+        series.add(s.time, vtp_dem(s));
+        while (next_vtk_ <= ea) next_vtk_ += vtk_strain_;
+      }
+      out_time.stop();
+    };
+    auto last_ckpt = std::chrono::steady_clock::now();
+    long run_steps = 0;
+    auto maybe_checkpoint = [&](bool force) {
+      const auto now = std::chrono::steady_clock::now();
+      if (force || std::chrono::duration<double>(now - last_ckpt).count() > ckpt_interval_) {
+        write_ckpt(s, series);
+        last_ckpt = now;
+      }
+      if (stop_after_steps_ > 0 && run_steps >= stop_after_steps_) {
+        write_ckpt(s, series);
+        throw StoppedEarly(strfmt("stopped after %ld steps at t = %.6g s (stage %s), checkpoint %s",
+                                  run_steps, s.time, stage_name(), ckpt_path_.c_str()));
+      }
+    };
+
+    if (stage_ == kConsolidate) {
+      // Isotropic consolidation: four servo walls at sigma_3'.
+      for (int w = 0; w < 4; ++w) {
+        auto& wl = s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])];
+        wl.servo.active = true;
+        wl.servo.target_stress = sigma3_;
+        wl.servo.max_speed = servo_speed_;
+      }
+      s.local_damping = cons_damping_;
+      dem_time.start();
+      Progress prog("consolidation", static_cast<double>(cons_max_steps_));
+      long k = 0;
+      bool done = false;
+      while (!done && k < cons_max_steps_) {
+        s.step();
+        ++k;
+        ++run_steps;
+        if (k % 100 == 0) {
+          done = s.unbalanced_force_ratio() < cons_ratio_;
+          for (int w = 0; w < 4; ++w) {
+            const auto& wl = s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])];
+            if (std::abs(wl.normal_stress(s.thickness) / sigma3_ - 1.0) > cons_tol_) done = false;
+          }
+          prog.update(static_cast<double>(k));
+          if (!done) maybe_checkpoint(false);
+        }
+      }
+      prog.finish(static_cast<double>(k));
+      dem_time.stop();
+      if (!done)
+        log::warn(strfmt("biaxial: consolidation did not settle within %ld steps (walls %.4g %.4g %.4g %.4g Pa)",
+                         cons_max_steps_, wall_stress(s, 0), wall_stress(s, 1), wall_stress(s, 2), wall_stress(s, 3)));
+      cons_steps_ = k;
+      // Shear set-up: the platens move at +-eps_dot H0 / 2; the lateral walls hold sigma_3.
+      stage_ = kShear;
+      H0_ = s.box_height();
+      W0_ = s.box_width();
+      e0_ = dem::planar_void_ratio(s);
+      y_bottom0_ = s.walls[static_cast<size_t>(s.box[2])].y0;
+      next_out_ = 0.0;
+      next_vtk_ = 0.0;
+      s.local_damping = dem_.local_damping;
+      for (int w : {2, 3}) s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])].servo.active = false;
+      log::info(strfmt("biaxial: consolidated to %.4g Pa in %ld steps: e_p = %.4f, %.1f x %.1f mm", sigma3_, k, e0_,
+                       1e3 * W0_, 1e3 * H0_));
+      maybe_checkpoint(true);
+    }
+    if (stage_ == kShear) {
+      const double v = 0.5 * strain_rate_ * H0_;
+      s.walls[static_cast<size_t>(s.box[2])].vy = v;
+      s.walls[static_cast<size_t>(s.box[3])].vy = -v;
+      s.walls[static_cast<size_t>(s.box[2])].vx = s.walls[static_cast<size_t>(s.box[3])].vx = 0;
+      const double t_total = max_strain_ / strain_rate_;
+      Progress prog("shear", max_strain_);
+      record(true);
+      dem_time.start();
+      while (axial_strain(s) < max_strain_) {
+        s.step();
+        ++run_steps;
+        if (s.steps % 20 == 0) {
+          dem_time.stop();
+          record(false);
+          if (s.steps % 1000 == 0) {
+            s.check_finite();
+            prog.update(axial_strain(s));
+            maybe_checkpoint(false);
+          }
+          dem_time.start();
+        }
+      }
+      dem_time.stop();
+      record(true);
+      prog.finish(axial_strain(s));
+      (void)t_total;
+      stage_ = kDone;
+      maybe_checkpoint(true);
+    }
+    rec_->close();
+    summarise(s, summary);
+    summary["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_wall0).count();
+    io::Json split = io::Json::object();
+    split["dem_s"] = dem_time.seconds();
+    split["output_s"] = out_time.seconds();
+    summary["wall_time_split"] = split;
+  }
+
+  void on_failure(io::Json& summary) override {
+    if (rec_) rec_->close();
+    summary["stopped_in_stage"] = stage_name();
+  }
+
+ private:
+  static std::vector<std::string> columns() {
+    return {"t_s", "axial_strain", "volumetric_strain", "sigma1_Pa", "sigma3_Pa", "p_Pa", "q_Pa",
+            "sigma_xx_love_weber_Pa", "sigma_yy_love_weber_Pa", "sigma_xy_love_weber_Pa", "void_ratio",
+            "coordination_number", "sliding_fraction", "inertial_number", "kinetic_energy_J", "width_m",
+            "height_m"};
+  }
+  const char* stage_name() const { return stage_ == kConsolidate ? "consolidate" : stage_ == kShear ? "shear" : "done"; }
+  double wall_stress(const dem::DemSystem& s, int w) const {
+    return s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])].normal_stress(s.thickness);
+  }
+  double axial_strain(const dem::DemSystem& s) const { return H0_ > 0 ? 1.0 - s.box_height() / H0_ : 0.0; }
+  static double psd_d50(const dem::DemSystem& s) {
+    std::vector<double> d(s.particles.r.size());
+    for (size_t k = 0; k < d.size(); ++k) d[k] = 2 * s.particles.r[k];
+    return dem::mass_d_at(d, 0.5);
+  }
+  std::vector<double> row(const dem::DemSystem& s) const {
+    const double W = s.box_width(), H = s.box_height();
+    const double s1 = 0.5 * (wall_stress(s, 2) + wall_stress(s, 3));
+    const double s3 = 0.5 * (wall_stress(s, 0) + wall_stress(s, 1));
+    const double p = 0.5 * (s1 + s3), q = 0.5 * (s1 - s3);
+    const dem::Stress2 lw = dem::love_weber(s, W * H);
+    const double ev = W0_ > 0 ? 1.0 - (W * H) / (W0_ * H0_) : 0.0;
+    const double inertial = strain_rate_ * d50_ * std::sqrt(s.particles.mass.empty() ? 0.0 : density(s) / std::max(p, 1.0));
+    const double slide = s.stats.contacts ? static_cast<double>(s.stats.sliding) / static_cast<double>(s.stats.contacts) : 0.0;
+    return {s.time, axial_strain(s), ev, s1, s3, p, q, lw.xx, lw.yy, lw.xy, dem::planar_void_ratio(s),
+            s.coordination_number(), slide, inertial, s.kinetic_energy(), W, H};
+  }
+  static double density(const dem::DemSystem& s) { return s.particles.mass[0] / s.particles.volume[0]; }
+
+  void load_sample(dem::DemSystem& s) {
+    if (!std::filesystem::exists(sample_ckpt_)) {
+      if (prepare_cfg_.empty())
+        throw Error("sample checkpoint " + sample_ckpt_ + " does not exist; prepare it with "
+                    "`mhbs run configs/sample_prep.toml --output " +
+                    std::filesystem::path(sample_ckpt_).parent_path().string() +
+                    "` or set sample.prepare to that config");
+      const std::string out = std::filesystem::path(sample_ckpt_).parent_path().string();
+      log::info("biaxial: " + sample_ckpt_ + " is missing; preparing it from " + prepare_cfg_);
+      RunOptions o;
+      o.output = out;
+      o.force = true;
+      const std::string logfile_note = out;
+      run_config(prepare_cfg_, o);
+      if (!std::filesystem::exists(sample_ckpt_))
+        throw Error(prepare_cfg_ + " did not write " + sample_ckpt_ + " (is it a sample_prep config writing there?)");
+    }
+    const io::Checkpoint ck = io::read_checkpoint(sample_ckpt_);
+    if (!ck.blob("dem")) throw Error(sample_ckpt_ + " holds no DEM state");
+    dem::load_dem(*ck.blob("dem"), s, sample_ckpt_);
+    if (s.box[0] < 0) throw Error(sample_ckpt_ + ": the sample has no box walls");
+    for (auto& w : s.walls) { w.vx = w.vy = 0; w.servo.active = false; }
+    log::info(strfmt("biaxial: sample %s: %zu particles, e_p = %.4f, %.1f x %.1f mm", sample_ckpt_.c_str(),
+                     s.particles.size(), dem::planar_void_ratio(s), 1e3 * s.box_width(), 1e3 * s.box_height()));
+  }
+
+  void write_ckpt(dem::DemSystem& s, const io::VtkSeries& series) {
+    io::Checkpoint ck;
+    ck.scene = "biaxial";
+    ck.stage = stage_name();
+    ck.set("dem", dem::save_dem(s));
+    io::BinaryWriter w;
+    w.put<int32_t>(stage_);
+    for (double v : {H0_, W0_, e0_, y_bottom0_, next_out_, next_vtk_}) w.put(v);
+    w.put<int64_t>(cons_steps_);
+    w.put_vec(series.times());
+    w.put_str(rec_->save());
+    ck.set("biaxial", w.data());
+    io::write_checkpoint(ckpt_path_, ck);
+  }
+  void load_state(const std::string& blob, io::VtkSeries& series) {
+    io::BinaryReader r(blob, ckpt_path_);
+    stage_ = static_cast<Stage>(r.get<int32_t>());
+    for (double* v : {&H0_, &W0_, &e0_, &y_bottom0_, &next_out_, &next_vtk_}) *v = r.get<double>();
+    cons_steps_ = r.get<int64_t>();
+    series.restore(r.get_vec<double>());
+    rec_->load(r.get_str());
+  }
+
+  void summarise(const dem::DemSystem& s, io::Json& summary) const {
+    const auto& rows = rec_->rows();
+    const size_t ie = rec_->column("axial_strain"), iq = rec_->column("q_Pa"), ip = rec_->column("p_Pa"),
+                 iv = rec_->column("volumetric_strain"), ii = rec_->column("inertial_number");
+    double qmax = -1e300, e_at = 0, p_at = 0, qres = 0, imax = 0;
+    int nres = 0;
+    for (const auto& r : rows) {
+      if (r[iq] > qmax) { qmax = r[iq]; e_at = r[ie]; p_at = r[ip]; }
+      if (r[ie] >= residual_from_) { qres += r[iq]; ++nres; }
+      imax = std::max(imax, r[ii]);
+    }
+    summary["scene"] = "biaxial";
+    summary["drainage"] = "drained";
+    summary["confining_pressure_eff_Pa"] = sigma3_;
+    summary["strain_rate_1_s"] = strain_rate_;
+    summary["peak_q_Pa"] = qmax;
+    summary["axial_strain_at_peak"] = e_at;
+    summary["p_at_peak_Pa"] = p_at;
+    summary["residual_q_Pa"] = nres ? qres / nres : NAN;
+    summary["volumetric_strain_final"] = rows.empty() ? NAN : rows.back()[iv];
+    summary["inertial_number_max"] = imax;
+    summary["void_ratio_consolidated"] = e0_;
+    summary["size_consolidated_m"] = io::Json(io::Json::Array{W0_, H0_});
+    summary["consolidation_steps"] = cons_steps_;
+    summary["particles"] = static_cast<long>(s.particles.size());
+    summary["dem_steps"] = s.steps;
+    summary["timestep_s"] = s.dt;
+    summary["simulated_time_s"] = s.time;
+    summary["d50_m"] = d50_;
+    if (imax > 1e-3)
+      log::warn(strfmt("biaxial: inertial number reached %.3g > 1e-3: the test is not quasi-static "
+                       "(lower stages.shear.strain_rate)", imax));
+    log::info(strfmt("biaxial: peak q = %.4g Pa at eps_a = %.4f, residual q = %.4g Pa, eps_v(end) = %.4f, I_max = %.2g",
+                     qmax, e_at, nres ? qres / nres : NAN, rows.empty() ? NAN : rows.back()[iv], imax));
+  }
+
+  // settings
+  double out_strain_ = 1e-3, vtk_strain_ = 0.01, ckpt_interval_ = 600;
+  long stop_after_steps_ = 0;
+  std::string sample_ckpt_, prepare_cfg_;
+  DemConfig dem_;
+  double sigma3_ = 1e6, servo_speed_ = 0.2, cons_damping_ = 0.7, cons_tol_ = 0.005, cons_ratio_ = 1e-3;
+  long cons_max_steps_ = 200000;
+  double strain_rate_ = 0.05, max_strain_ = 0.15, residual_from_ = 0.12;
+  // state (checkpointed)
+  Stage stage_ = kConsolidate;
+  double H0_ = 0, W0_ = 0, e0_ = 0, y_bottom0_ = 0, next_out_ = 0, next_vtk_ = 0;
+  long cons_steps_ = 0;
+  double d50_ = 0;
+  std::string ckpt_path_;
+  std::unique_ptr<SeriesRecorder> rec_;
+};
+
+}  // namespace
+
+std::unique_ptr<Scene> make_biaxial_scene() { return std::make_unique<BiaxialScene>(); }
+
+}  // namespace mhbs::scenes
