@@ -103,6 +103,7 @@ class BiaxialScene final : public Scene {
       }
     };
 
+    const bool resumed_in_shear = restart && stage_ == kShear;
     if (stage_ == kConsolidate) {
       // Isotropic consolidation: four servo walls at sigma_3'.
       for (int w = 0; w < 4; ++w) {
@@ -114,7 +115,7 @@ class BiaxialScene final : public Scene {
       s.local_damping = cons_damping_;
       dem_time.start();
       Progress prog("consolidation", static_cast<double>(cons_max_steps_));
-      long k = 0;
+      long& k = cons_steps_;  // checkpointed: a restart keeps the check schedule
       bool done = false;
       while (!done && k < cons_max_steps_) {
         s.step();
@@ -135,7 +136,6 @@ class BiaxialScene final : public Scene {
       if (!done)
         log::warn(strfmt("biaxial: consolidation did not settle within %ld steps (walls %.4g %.4g %.4g %.4g Pa)",
                          cons_max_steps_, wall_stress(s, 0), wall_stress(s, 1), wall_stress(s, 2), wall_stress(s, 3)));
-      cons_steps_ = k;
       // Shear set-up: the platens move at +-eps_dot H0 / 2; the lateral walls hold sigma_3.
       stage_ = kShear;
       H0_ = s.box_height();
@@ -157,7 +157,7 @@ class BiaxialScene final : public Scene {
       s.walls[static_cast<size_t>(s.box[2])].vx = s.walls[static_cast<size_t>(s.box[3])].vx = 0;
       const double t_total = max_strain_ / strain_rate_;
       Progress prog("shear", max_strain_);
-      record(true);
+      if (!resumed_in_shear) record(true);
       dem_time.start();
       while (axial_strain(s) < max_strain_) {
         s.step();

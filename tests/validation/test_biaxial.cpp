@@ -1,0 +1,161 @@
+// Validation of the granular stages on a small sample: preparation, isotropic consolidation,
+// drained biaxial compression; servo and Love-Weber checks along the way; bitwise restart.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "mhbs/core/config.hpp"
+#include "mhbs/core/log.hpp"
+#include "mhbs/scenes/scene.hpp"
+
+using namespace mhbs;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kWork = fs::temp_directory_path() / "mhbs_val_biaxial";
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Prepare the small sample once for all cases here.
+std::string small_sample() {
+  const fs::path ck = kWork / "sample" / "sample.ckpt";
+  if (!fs::exists(ck)) {
+    log::set_level(log::Level::Warn);
+    scenes::RunOptions o;
+    o.output = (kWork / "sample").string();
+    o.force = true;
+    scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/tests/data/sample_small.toml", o);
+  }
+  return ck.string();
+}
+
+std::string biaxial(const std::string& name, std::vector<std::string> sets, bool restart = false) {
+  log::set_level(log::Level::Warn);
+  scenes::RunOptions o;
+  o.output = (kWork / name).string();
+  o.force = !restart;
+  o.restart = restart;
+  sets.push_back("sample.checkpoint=\"" + small_sample() + "\"");
+  sets.push_back("sample.prepare=\"\"");
+  sets.push_back("stages.shear.max_strain=0.04");
+  sets.push_back("stages.shear.residual_from=0.03");
+  sets.push_back("stages.shear.strain_rate=\"20 %/s\"");
+  sets.push_back("scene.vtk_strain_interval=0.02");
+  o.overrides = sets;
+  return scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/biaxial_cd_clean.toml", o);
+}
+
+std::vector<std::vector<double>> csv_rows(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> r;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) r.push_back(std::stod(cell));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("biaxial: small sample is prepared, consolidated and sheared; walls hold sigma_3") {
+  const std::string out = biaxial("cd", {});
+  const auto rows = csv_rows(fs::path(out) / "timeseries.csv");
+  REQUIRE(rows.size() > 10);
+  // Columns: t, ea, ev, s1, s3, p, q, lwxx, lwyy, lwxy, e, Z, ...
+  for (const auto& r : rows) {
+    CHECK(r[4] == doctest::Approx(1e6).epsilon(0.02));   // lateral servo holds sigma_3
+    CHECK(r[7] == doctest::Approx(r[4]).epsilon(0.03));  // Love-Weber xx vs lateral walls
+    CHECK(r[8] == doctest::Approx(r[3]).epsilon(0.03));  // Love-Weber yy vs platens
+  }
+  double qmax = 0;
+  for (const auto& r : rows) qmax = std::max(qmax, r[6]);
+  CHECK(qmax > 2e5);  // a frictional sample carries shear
+  const std::string summary = read(fs::path(out) / "summary.json");
+  CHECK(summary.find("\"status\": \"completed\"") != std::string::npos);
+  CHECK(summary.find("\"peak_q_Pa\"") != std::string::npos);
+  CHECK(fs::exists(fs::path(out) / "particles.pvd"));
+}
+
+TEST_CASE("biaxial: a run stopped midway and restarted gives the same results bitwise") {
+  const std::string full = biaxial("full", {});
+  const auto a = csv_rows(fs::path(full) / "timeseries.csv");
+  for (long stop : {250L, 3000L}) {  // in the consolidation stage, then in the shear stage
+    CAPTURE(stop);
+    const std::string name = "part" + std::to_string(stop);
+    const std::string part = biaxial(name, {"scene.stop_after_steps=" + std::to_string(stop)});
+    CHECK(read(fs::path(part) / "summary.json").find("\"status\": \"stopped\"") != std::string::npos);
+    biaxial(name, {}, true);
+    const auto b = csv_rows(fs::path(part) / "timeseries.csv");
+    REQUIRE(a.size() == b.size());
+    for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == b[k]);
+    const std::string sa = read(fs::path(full) / "summary.json"), sb = read(fs::path(part) / "summary.json");
+    auto peak = [](const std::string& s) { return s.substr(s.find("\"peak_q_Pa\""), 40); };
+    CHECK(peak(sa) == peak(sb));
+  }
+}
+
+TEST_CASE("biaxial: invalid stage settings are refused with the key") {
+  scenes::RunOptions o;
+  o.output = (kWork / "bad").string();
+  o.force = true;
+  o.overrides = {"stages.shear.strain_rate=-1"};
+  CHECK_THROWS_WITH_AS(scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/biaxial_cd_clean.toml", o),
+                       doctest::Contains("stages.shear.strain_rate"), ConfigError);
+  o.overrides = {"stages.consolidate.confining_pressure=0"};
+  CHECK_THROWS_WITH_AS(scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/biaxial_cd_clean.toml", o),
+                       doctest::Contains("confining_pressure"), ConfigError);
+}
+
+TEST_CASE("sample_prep: the same seed gives the same sample, another seed another") {
+  log::set_level(log::Level::Warn);
+  auto prep = [](const std::string& name, const std::string& seed) {
+    scenes::RunOptions o;
+    o.output = (kWork / name).string();
+    o.force = true;
+    o.overrides = {"sample.seed=" + seed};
+    scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/tests/data/sample_small.toml", o);
+    std::ifstream in(kWork / name / "sample.ckpt", std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string a = prep("seed_a", "11"), b = prep("seed_b", "11"), c = prep("seed_c", "12");
+  CHECK(a.size() > 1000);
+  CHECK(a == b);
+  CHECK(a != c);
+}
+
+TEST_CASE("slow: the manuscript's sample reaches e_p = 0.22 +- 0.005 at 400 x 800 mm") {
+  log::set_level(log::Level::Warn);
+  scenes::RunOptions o;
+  o.output = (kWork / "sample_full").string();
+  o.force = true;
+  scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/sample_prep.toml", o);
+  const std::string s = read(kWork / "sample_full" / "summary.json");
+  auto value = [&](const std::string& key) {
+    const auto at = s.rfind("\"" + key + "\": ");  // the top-level key comes last
+    REQUIRE(at != std::string::npos);
+    return std::stod(s.substr(at + key.size() + 4));
+  };
+  CHECK(std::abs(value("void_ratio_compacted") - 0.22) <= 0.005);
+  CHECK(std::abs(value("void_ratio") - 0.22) <= 0.005);  // after the 1D consolidation at 200 kPa
+  const auto at = s.find("\"size_m\": [");
+  REQUIRE(at != std::string::npos);
+  std::stringstream ss(s.substr(at + 11));
+  double w = 0, h = 0;
+  char comma;
+  ss >> w >> comma >> h;
+  CHECK(w == doctest::Approx(0.4).epsilon(1e-9));
+  CHECK(h == doctest::Approx(0.8).epsilon(0.02));
+}
