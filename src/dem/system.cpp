@@ -565,6 +565,84 @@ void DemSystem::check_finite() const {
                                "at x = %.6g m, y = %.6g m", i, time, steps, p.x[i], p.y[i]));
 }
 
+std::vector<uint32_t> DemSystem::spatial_sort() {
+  Particles& p = particles;
+  const size_t n = p.size();
+  std::vector<uint32_t> order(n), perm(n);
+  if (n == 0) return perm;
+  double rmax = 0, xmin = 1e300, ymin = 1e300;
+  for (size_t k = 0; k < n; ++k) { rmax = std::max(rmax, p.r[k]); xmin = std::min(xmin, p.x[k]); ymin = std::min(ymin, p.y[k]); }
+  const double cell = 2 * rmax;
+  std::vector<uint64_t> key(n);
+  for (size_t k = 0; k < n; ++k) {
+    const auto cy = static_cast<uint64_t>((p.y[k] - ymin) / cell);
+    const auto cx = static_cast<uint64_t>((p.x[k] - xmin) / cell);
+    // Rows of cells, alternating direction (a boustrophedon), then the index.
+    key[k] = (cy << 40) | ((cy % 2 ? (0xfffff - cx) : cx) << 20);
+  }
+  for (size_t k = 0; k < n; ++k) order[k] = static_cast<uint32_t>(k);
+  std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
+  for (size_t k = 0; k < n; ++k) perm[order[k]] = static_cast<uint32_t>(k);
+  auto apply = [&](std::vector<double>& v) {
+    std::vector<double> t(n);
+    for (size_t k = 0; k < n; ++k) t[k] = v[order[k]];
+    v.swap(t);
+  };
+  for (auto* v : {&p.x, &p.y, &p.vx, &p.vy, &p.theta, &p.omega, &p.fx, &p.fy, &p.tq, &p.ffx, &p.ffy,
+                  &p.r, &p.volume, &p.mass, &p.inertia})
+    apply(*v);
+  // Pair histories: renumber, keep i < j, re-sort by (i, j).
+  const size_t np = pairs_.size();
+  std::vector<size_t> idx(np);
+  for (size_t k = 0; k < np; ++k) {
+    uint32_t a = perm[pairs_.i[k]], b = perm[pairs_.j[k]];
+    if (a > b) {
+      std::swap(a, b);
+      // Swapping flips n and t = (-n_y, n_x); the tangential force on the new j is minus that
+      // on the old j, so fs (along t) keeps its value. The rolling moment (on i) flips.
+      pairs_.mr[k] = -pairs_.mr[k];
+      pairs_.fx[k] = -pairs_.fx[k];
+      pairs_.fy[k] = -pairs_.fy[k];
+      std::swap(pairs_.ti[k], pairs_.tj[k]);
+    }
+    pairs_.i[k] = a;
+    pairs_.j[k] = b;
+    idx[k] = k;
+  }
+  std::sort(idx.begin(), idx.end(), [&](size_t a, size_t b) {
+    return pairs_.i[a] != pairs_.i[b] ? pairs_.i[a] < pairs_.i[b] : pairs_.j[a] < pairs_.j[b];
+  });
+  PairList np2;
+  np2.resize(np);
+  for (size_t k = 0; k < np; ++k) {
+    const size_t q = idx[k];
+    np2.i[k] = pairs_.i[q]; np2.j[k] = pairs_.j[q]; np2.fs[k] = pairs_.fs[q]; np2.mr[k] = pairs_.mr[q];
+    np2.fx[k] = pairs_.fx[q]; np2.fy[k] = pairs_.fy[q]; np2.ti[k] = pairs_.ti[q]; np2.tj[k] = pairs_.tj[q];
+    np2.fn[k] = pairs_.fn[q];
+  }
+  pairs_ = std::move(np2);
+  // Wall pairs: renumber and re-sort by (wall, particle).
+  const size_t nw = wpairs_.size();
+  std::vector<size_t> widx(nw);
+  for (size_t k = 0; k < nw; ++k) { wpairs_.p[k] = perm[wpairs_.p[k]]; widx[k] = k; }
+  std::sort(widx.begin(), widx.end(), [&](size_t a, size_t b) {
+    return wpairs_.w[a] != wpairs_.w[b] ? wpairs_.w[a] < wpairs_.w[b] : wpairs_.p[a] < wpairs_.p[b];
+  });
+  WallPairs nw2;
+  nw2.resize(nw);
+  for (size_t k = 0; k < nw; ++k) {
+    const size_t q = widx[k];
+    nw2.w[k] = wpairs_.w[q]; nw2.p[k] = wpairs_.p[q];
+    for (auto [dst, src] : {std::pair{&nw2.fs, &wpairs_.fs}, {&nw2.mr, &wpairs_.mr}, {&nw2.fx, &wpairs_.fx},
+                            {&nw2.fy, &wpairs_.fy}, {&nw2.tq, &wpairs_.tq}, {&nw2.fn, &wpairs_.fn},
+                            {&nw2.nx, &wpairs_.nx}, {&nw2.ny, &wpairs_.ny}, {&nw2.dist, &wpairs_.dist}})
+      (*dst)[k] = (*src)[q];
+  }
+  wpairs_ = std::move(nw2);
+  lists_valid_ = false;
+  return perm;
+}
+
 double DemSystem::coordination_number() const {
   return particles.size() ? 2.0 * static_cast<double>(stats.contacts) / static_cast<double>(particles.size()) : 0.0;
 }

@@ -239,6 +239,7 @@ io::Json prepare_sample(dem::DemSystem& s, const SamplePrepConfig& c, const DemC
       s.walls[static_cast<size_t>(s.box[0])].normal_stress(1.0), s.walls[static_cast<size_t>(s.box[1])].normal_stress(1.0),
       s.walls[static_cast<size_t>(s.box[2])].normal_stress(1.0), s.walls[static_cast<size_t>(s.box[3])].normal_stress(1.0)});
   rep["psd"] = psd_report(s.particles);
+  s.spatial_sort();  // locality for the test stages that start from this sample
   log::info(strfmt("sample: after 1D consolidation at %.4g Pa: e_p = %.4f, %.1f x %.1f mm, coordination %.2f",
                    c.consolidation_stress, dem::planar_void_ratio(s), 1e3 * s.box_width(),
                    1e3 * s.box_height(), s.coordination_number()));

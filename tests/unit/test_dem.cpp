@@ -240,3 +240,19 @@ TEST_CASE("dem: PSD sampling follows the sieve curve by mass") {
   CHECK(mass_d_at(d, 0.6) / mass_d_at(d, 0.1) == doctest::Approx(1.3).epsilon(0.02));
   CHECK_THROWS(Psd({{5e-3, 4e-3}, {0.0, 1.0}}).validate());
 }
+
+TEST_CASE("dem: renumbering particles for locality keeps the physics and the histories") {
+  DemSystem a = small_sample(200, 21, 2e5);
+  a.contact.friction = 0.5;
+  for (int k = 0; k < 20000; ++k) a.step();
+  DemSystem b = a;
+  const auto perm = b.spatial_sort();
+  for (int k = 0; k < 200; ++k) { a.step(); b.step(); }
+  double dmax = 0;
+  for (size_t k = 0; k < a.particles.size(); ++k) {
+    dmax = std::max(dmax, std::abs(a.particles.x[k] - b.particles.x[perm[k]]));
+    dmax = std::max(dmax, std::abs(a.particles.omega[k] - b.particles.omega[perm[k]]) * a.particles.r[k]);
+  }
+  CHECK(dmax < 1e-12);
+  CHECK(b.stats.contacts == a.stats.contacts);
+}

@@ -112,6 +112,9 @@ class DemSystem {
   void mark_restored() { forces_valid_ = true; lists_valid_ = false; }
   /// Force the next step to rebuild the neighbour lists.
   void request_rebuild() { lists_valid_ = false; }
+  /// Renumber the particles along rows of cells (better memory locality in the force loop);
+  /// contact histories follow their particles. Returns old index -> new index.
+  std::vector<uint32_t> spatial_sort();
   /// Set the friction of every existing and future contact (history kept; capped on next step).
   void set_friction(double mu) { contact.friction = mu; }
 
