@@ -15,7 +15,7 @@ Coupler::Coupler(fluid::FluidModel& model, dem::DemSystem& dem, const DragLaw& d
 }
 
 void Coupler::initialize_solid() {
-  map_particles(dem_.particles, model_.grid(), 0.0, cells_);
+  map_particles(dem_.particles, model_.grid(), 0.0, cells_, settings_.smoothing_radius);
   auto& sf = model_.solid();
   sf.n_start = cells_.porosity;
   sf.n_end = cells_.porosity;
@@ -39,7 +39,8 @@ void Coupler::step() {
   // 1. Map: porosity ramps from the last interval's end value to the predicted one.
   timers.coupling.start();
   auto& sf = model_.solid();
-  map_particles(dem_.particles, model_.grid(), settings_.predict_porosity ? dtf : 0.0, cells_);
+  map_particles(dem_.particles, model_.grid(), settings_.predict_porosity ? dtf : 0.0, cells_,
+                settings_.smoothing_radius);
   sf.n_start = sf.n_end;
   sf.n_end = cells_.porosity;
   // A cell the grains are leaving still has solid while n ramps up: keep its last
@@ -127,6 +128,23 @@ void Coupler::add_forces(dem::Particles& p, double) {
   }
 }
 
+// Stiffness of the pore water against one grain's displacement (undrained, before flow):
+// moving a grain by dx changes the porosity of the cells it straddles by ~2 V_p dx /
+// (pi R_s V_cell), the pressure by K dn / n, and the grain feels V_p * 2 dP / dy.
+double Coupler::grain_fluid_frequency() const {
+  const auto& g = model_.grid();
+  const auto& p = dem_.particles;
+  double wmax = 0;
+  const double K = model_.eos().bulk_modulus(model_.P.empty() ? model_.eos().P0() : model_.P[0]);
+  for (size_t k = 0; k < p.size(); ++k) {
+    const double Rs = std::max(p.r[k], settings_.smoothing_radius);
+    const double n = std::max(at.n.empty() ? 1.0 : at.n[k], model_.params().porosity_floor);
+    const double kf = 4.0 * p.volume[k] * p.volume[k] * K / (M_PI * Rs * n * g.cell_volume() * std::min(g.dx, g.dy));
+    wmax = std::max(wmax, std::sqrt(kf / p.mass[k]));
+  }
+  return wmax;
+}
+
 void Coupler::report_rules_of_thumb() const {
   const auto& g = model_.grid();
   const auto& p = dem_.particles;
@@ -156,6 +174,12 @@ void Coupler::report_rules_of_thumb() const {
                      "(reduce coupling.dem_substeps)", fluid_dt() / tau_min));
   if (dem_.dt * 2.0 / tau_min > 1.0)
     log::warn("coupling: explicit drag is unstable with this DEM time step (dt > tau_p / 2)");
+  const double w = grain_fluid_frequency();
+  log::info(strfmt("coupling: grain-pore-water stiffness: omega_f * fluid dt = %.3g (omega_f = %.3g rad/s; "
+                   "the explicit coupling goes unstable near 2)", w * fluid_dt(), w));
+  if (w * fluid_dt() > 2.0)
+    log::warn("coupling: omega_f * fluid dt > 2: the pore-pressure response to grain motion will likely "
+              "blow up; lower coupling.dem_substeps or raise coupling.smoothing_radius");
 }
 
 }  // namespace mhbs::coupling

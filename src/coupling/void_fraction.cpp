@@ -47,14 +47,16 @@ double disk_rect_overlap(double cx, double cy, double r, double x0, double x1, d
   return std::max(0.0, A);
 }
 
-void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out) {
+void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out,
+                   double smoothing_radius) {
   const auto nc = static_cast<size_t>(g.ncells());
   std::vector<double> solid(nc, 0.0), mx(nc, 0.0), my(nc, 0.0), md(nc, 0.0);
   const double Vcell = g.cell_volume();
   for (size_t k = 0; k < p.size(); ++k) {
     const double cx = p.x[k] + dt_predict * p.vx[k];
     const double cy = p.y[k] + dt_predict * p.vy[k];
-    const double r = p.r[k];
+    // Smoothing: the grain's solid volume is spread over a disk of radius max(r, smoothing).
+    const double r = std::max(p.r[k], smoothing_radius);
     const double area = M_PI * r * r;
     const int i0 = std::max(0, static_cast<int>(std::floor((cx - r - g.x0) / g.dx)));
     const int i1 = std::min(g.nx - 1, static_cast<int>(std::floor((cx + r - g.x0) / g.dx)));

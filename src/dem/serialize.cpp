@@ -36,6 +36,7 @@ std::string save_dem(DemSystem& s) {
   w.put_vec(wp.w); w.put_vec(wp.p);
   for (const auto* v : {&wp.fs, &wp.mr, &wp.fx, &wp.fy, &wp.tq, &wp.fn, &wp.nx, &wp.ny, &wp.dist}) w.put_vec(*v);
   w.put_vec(s.ref_x()); w.put_vec(s.ref_y()); w.put_vec(s.ref_wall());
+  w.put_vec(s.load_x); w.put_vec(s.load_y);
   std::ostringstream rng;
   rng << s.rng;
   w.put_str(rng.str());
@@ -79,6 +80,9 @@ void load_dem(const std::string& blob, DemSystem& s, const std::string& what) {
   wp.w = r.get_vec<uint32_t>(); wp.p = r.get_vec<uint32_t>();
   for (auto* v : {&wp.fs, &wp.mr, &wp.fx, &wp.fy, &wp.tq, &wp.fn, &wp.nx, &wp.ny, &wp.dist}) *v = r.get_vec<double>();
   s.ref_x() = r.get_vec<double>(); s.ref_y() = r.get_vec<double>(); s.ref_wall() = r.get_vec<double>();
+  s.load_x = r.get_vec<double>(); s.load_y = r.get_vec<double>();
+  if ((!s.load_x.empty() && s.load_x.size() != n) || s.load_x.size() != s.load_y.size())
+    throw Error(what + ": applied loads do not match the particles (corrupt checkpoint)");
   std::istringstream rng(r.get_str());
   rng >> s.rng;
   for (uint32_t a : pl.i) if (a >= n) throw Error(what + ": contact refers to a missing particle (corrupt checkpoint)");

@@ -424,6 +424,11 @@ void DemSystem::gather(bool pairs_done) {
     p.fy[a] += wpairs_.fy[q];
     p.tq[a] += wpairs_.tq[q];
   }
+  if (!load_x.empty())
+    for (long k = 0; k < n; ++k) {
+      p.fx[k] += load_x[static_cast<size_t>(k)];
+      p.fy[k] += load_y[static_cast<size_t>(k)];
+    }
   if (external) external->add_forces(p, time);
   if (local_damping > 0) {
     const double a = local_damping;
@@ -591,6 +596,7 @@ std::vector<uint32_t> DemSystem::spatial_sort() {
   for (auto* v : {&p.x, &p.y, &p.vx, &p.vy, &p.theta, &p.omega, &p.fx, &p.fy, &p.tq, &p.ffx, &p.ffy,
                   &p.r, &p.volume, &p.mass, &p.inertia})
     apply(*v);
+  if (!load_x.empty()) { apply(load_x); apply(load_y); }
   // Pair histories: renumber, keep i < j, re-sort by (i, j).
   const size_t np = pairs_.size();
   std::vector<size_t> idx(np);
@@ -662,7 +668,9 @@ double DemSystem::unbalanced_force_ratio() const {
   long nc = 0;
   for (size_t k = 0; k < pairs_.size(); ++k)
     if (pairs_.fn[k] > 0) { fc += std::hypot(pairs_.fx[k], pairs_.fy[k]); ++nc; }
-  if (nc == 0 || p.size() == 0) return 0.0;
+  if (p.size() == 0) return 0.0;
+  // No contacts yet: balanced only if nothing pushes (else, e.g. grains still falling).
+  if (nc == 0) return fu > 0 ? std::numeric_limits<double>::infinity() : 0.0;
   return (fu / static_cast<double>(p.size())) / (fc / static_cast<double>(nc));
 }
 

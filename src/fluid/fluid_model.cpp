@@ -200,6 +200,7 @@ void FluidModel::rhs(double t, const double* y, double* ydot) const {
     }
   momentum_rhs<0>(ydot + offset_fx());
   momentum_rhs<1>(ydot + offset_fy());
+  if (params_.track_outflow) ydot[offset_outflow()] = boundary_outflow(y);
   for (size_t k = 0; k < size(); ++k)
     if (!std::isfinite(ydot[k])) throw RecoverableRhsError{"non-finite rate", static_cast<long>(k)};
 }
@@ -291,6 +292,17 @@ CscPattern FluidModel::jacobian_pattern(bool compact) const {
     for (int i = 0; i < g.nx; ++i)
       if (index_at(2 * i + 1, 2 * j) >= 0)
         fill(static_cast<int64_t>(offset_fy()) + g.fy(i, j), 2 * i + 1, 2 * j, 2, 3);
+  if (params_.track_outflow) {
+    auto& row = rows[offset_outflow()];
+    for (int j = 0; j < g.ny; ++j) {
+      if (bc_[kLeft].type == BoundaryType::Pressure) row.push_back(static_cast<int64_t>(offset_fx()) + g.fx(0, j));
+      if (bc_[kRight].type == BoundaryType::Pressure) row.push_back(static_cast<int64_t>(offset_fx()) + g.fx(g.nx, j));
+    }
+    for (int i = 0; i < g.nx; ++i) {
+      if (bc_[kBottom].type == BoundaryType::Pressure) row.push_back(static_cast<int64_t>(offset_fy()) + g.fy(i, 0));
+      if (bc_[kTop].type == BoundaryType::Pressure) row.push_back(static_cast<int64_t>(offset_fy()) + g.fy(i, g.ny));
+    }
+  }
   return CscPattern::from_rows(static_cast<int64_t>(size()), std::move(rows));
 }
 
@@ -305,6 +317,7 @@ std::vector<double> FluidModel::absolute_tolerances(double atol_P, double atol_U
   const double c2 = eos_.dP_drho(eos_.rho0());
   for (size_t k = 0; k < size(); ++k)
     a[k] = k < static_cast<size_t>(nc_) ? atol_P / c2 : atol_U * eos_.rho0();
+  if (params_.track_outflow) a[offset_outflow()] = atol_U * eos_.rho0() * grid_.dx * grid_.thickness * 1e-3;
   return a;
 }
 

@@ -21,6 +21,7 @@ const SceneEntry kScenes[] = {
     {"settling", &make_settling_scene},
     {"sample_prep", &make_sample_prep_scene},
     {"biaxial", &make_biaxial_scene},
+    {"consolidation_1d", &make_consolidation_scene},
 };
 
 std::string now_iso() {

@@ -23,6 +23,7 @@ struct CouplingSettings {
   int dem_substeps = 50;            ///< DEM steps per fluid step
   bool xu_yu = false;               ///< porosity_conversion = "xu_yu"
   bool predict_porosity = true;     ///< ramp n towards x + v dt_f (no jumps in pore volume)
+  double smoothing_radius = 0.0;    ///< [m] porosity deposition radius (0 = exact overlap)
 };
 
 /// Wall-clock split of a coupled run [s].
@@ -56,6 +57,8 @@ class Coupler final : public dem::ForceField {
 
   /// Start-up report of the CFD-DEM rules of thumb (logged; warnings when broken).
   void report_rules_of_thumb() const;
+  /// Estimated angular frequency of a grain on the pore-water "spring" [rad/s].
+  double grain_fluid_frequency() const;
 
   void add_forces(dem::Particles& p, double t) override;
 

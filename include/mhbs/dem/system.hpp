@@ -68,6 +68,8 @@ class DemSystem {
   double time = 0;             ///< [s]
   long steps = 0;
   ForceField* external = nullptr;
+  /// Constant applied loads per particle [N] (surcharges, membrane forces); empty = none.
+  std::vector<double> load_x, load_y;
   std::mt19937_64 rng{12345};  ///< the scene's random stream (saved in checkpoints)
   /// Walls forming a rectangular box: indices of left, right, bottom, top (-1 = none). When
   /// set, each wall's loaded length is the current distance between the two walls across it.

@@ -25,6 +25,7 @@ struct FluidParams {
   bool advection = true;                  ///< include div(J U) (first-order upwind)
   bool xu_yu = false;                     ///< drag sees the Xu-Yu 3D porosity
   double porosity_floor = 0.05;           ///< n used by the fluid is at least this
+  bool track_outflow = false;             ///< one more unknown: mass out through pressure faces [kg]
 };
 
 /// Particle-derived cell fields (set by the coupler).
@@ -60,7 +61,9 @@ class FluidModel {
   SolidFields& solid() { return solid_; }
   const SolidFields& solid() const { return solid_; }
 
-  size_t size() const { return static_cast<size_t>(nc_ + nfx_ + nfy_); }
+  size_t size() const { return static_cast<size_t>(nc_ + nfx_ + nfy_) + (params_.track_outflow ? 1 : 0); }
+  /// Index of the cumulative outflow [kg] (track_outflow only).
+  size_t offset_outflow() const { return static_cast<size_t>(nc_ + nfx_ + nfy_); }
   int ncells() const { return nc_; }
   size_t offset_fx() const { return static_cast<size_t>(nc_); }
   size_t offset_fy() const { return static_cast<size_t>(nc_ + nfx_); }
