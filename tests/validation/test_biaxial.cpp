@@ -24,26 +24,25 @@ std::string read(const fs::path& p) {
   return ss.str();
 }
 
-// Prepare the small sample once for all cases here.
-std::string small_sample() {
-  const fs::path ck = kWork / "sample" / "sample.ckpt";
-  if (!fs::exists(ck)) {
-    log::set_level(log::Level::Warn);
-    scenes::RunOptions o;
-    o.output = (kWork / "sample").string();
-    o.force = true;
-    scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/tests/data/sample_small.toml", o);
-  }
+// The small sample, prepared afresh in each test's own folder (tests may run in parallel).
+std::string small_sample(const std::string& tag) {
+  const fs::path ck = kWork / ("sample_" + tag) / "sample.ckpt";
+  log::set_level(log::Level::Warn);
+  scenes::RunOptions o;
+  o.output = ck.parent_path().string();
+  o.force = true;
+  scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/tests/data/sample_small.toml", o);
   return ck.string();
 }
 
-std::string biaxial(const std::string& name, std::vector<std::string> sets, bool restart = false) {
+std::string biaxial(const std::string& name, std::vector<std::string> sets, bool restart = false,
+                    const std::string& sample = "") {
   log::set_level(log::Level::Warn);
   scenes::RunOptions o;
   o.output = (kWork / name).string();
   o.force = !restart;
   o.restart = restart;
-  sets.push_back("sample.checkpoint=\"" + small_sample() + "\"");
+  sets.push_back("sample.checkpoint=\"" + (sample.empty() ? small_sample(name) : sample) + "\"");
   sets.push_back("sample.prepare=\"\"");
   sets.push_back("stages.shear.max_strain=0.04");
   sets.push_back("stages.shear.residual_from=0.03");
@@ -90,14 +89,15 @@ TEST_CASE("biaxial: small sample is prepared, consolidated and sheared; walls ho
 }
 
 TEST_CASE("biaxial: a run stopped midway and restarted gives the same results bitwise") {
-  const std::string full = biaxial("full", {});
+  const std::string sample = small_sample("restart");
+  const std::string full = biaxial("full", {}, false, sample);
   const auto a = csv_rows(fs::path(full) / "timeseries.csv");
   for (long stop : {250L, 3000L}) {  // in the consolidation stage, then in the shear stage
     CAPTURE(stop);
     const std::string name = "part" + std::to_string(stop);
-    const std::string part = biaxial(name, {"scene.stop_after_steps=" + std::to_string(stop)});
+    const std::string part = biaxial(name, {"scene.stop_after_steps=" + std::to_string(stop)}, false, sample);
     CHECK(read(fs::path(part) / "summary.json").find("\"status\": \"stopped\"") != std::string::npos);
-    biaxial(name, {}, true);
+    biaxial(name, {}, true, sample);
     const auto b = csv_rows(fs::path(part) / "timeseries.csv");
     REQUIRE(a.size() == b.size());
     for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == b[k]);
