@@ -14,8 +14,13 @@ Coupler::Coupler(fluid::FluidModel& model, dem::DemSystem& dem, const DragLaw& d
   dem_.external = this;
 }
 
+void Coupler::map(double dt_predict) {
+  if (settings_.cic) map_particles_cic(dem_.particles, model_.grid(), dt_predict, cells_);
+  else map_particles(dem_.particles, model_.grid(), dt_predict, cells_, settings_.smoothing_radius);
+}
+
 void Coupler::initialize_solid() {
-  map_particles(dem_.particles, model_.grid(), 0.0, cells_, settings_.smoothing_radius);
+  map(0.0);
   auto& sf = model_.solid();
   sf.n_start = cells_.porosity;
   sf.n_end = cells_.porosity;
@@ -39,8 +44,7 @@ void Coupler::step() {
   // 1. Map: porosity ramps from the last interval's end value to the predicted one.
   timers.coupling.start();
   auto& sf = model_.solid();
-  map_particles(dem_.particles, model_.grid(), settings_.predict_porosity ? dtf : 0.0, cells_,
-                settings_.smoothing_radius);
+  map(settings_.predict_porosity ? dtf : 0.0);
   sf.n_start = sf.n_end;
   sf.n_end = cells_.porosity;
   // A cell the grains are leaving still has solid while n ramps up: keep its last
@@ -102,6 +106,15 @@ void Coupler::interpolate_to_particles() {
     at.gpx[k] = bilinear(model_.gpx, ifx, g.nx + 1, g.ny, g.x0, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
     at.uy[k] = bilinear(model_.ufy, ify, g.nx, g.ny + 1, g.x0 + 0.5 * g.dx, g.y0, g.dx, g.dy, x, y);
     at.gpy[k] = bilinear(model_.gpy, ify, g.nx, g.ny + 1, g.x0 + 0.5 * g.dx, g.y0, g.dx, g.dy, x, y);
+    if (settings_.cic) {
+      // Gradient of the bilinear interpolant of the cell pressures: the exact derivative of
+      // the fluid energy with respect to the grain position under cloud-in-cell mapping.
+      const coupling::CicWeights w = cic_weights(g, x, y);
+      const auto& P = model_.P;
+      auto Pc = [&](int i, int j) { return P[static_cast<size_t>(g.cell(i, j))]; };
+      at.gpx[k] = w.free_x ? ((1 - w.wy) * (Pc(w.i1, w.j0) - Pc(w.i0, w.j0)) + w.wy * (Pc(w.i1, w.j1) - Pc(w.i0, w.j1))) / g.dx : 0.0;
+      at.gpy[k] = w.free_y ? ((1 - w.wx) * (Pc(w.i0, w.j1) - Pc(w.i0, w.j0)) + w.wx * (Pc(w.i1, w.j1) - Pc(w.i1, w.j0))) / g.dy : 0.0;
+    }
     at.n[k] = bilinear(model_.n, ic, g.nx, g.ny, g.x0 + 0.5 * g.dx, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
     at.rho[k] = bilinear(model_.rho, ic, g.nx, g.ny, g.x0 + 0.5 * g.dx, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
   }

@@ -47,6 +47,56 @@ double disk_rect_overlap(double cx, double cy, double r, double x0, double x1, d
   return std::max(0.0, A);
 }
 
+CicWeights cic_weights(const fluid::Grid& g, double x, double y) {
+  CicWeights w{};
+  const double fx = (x - g.x0) / g.dx - 0.5, fy = (y - g.y0) / g.dy - 0.5;
+  auto axis = [](double f, int n, int& k0, int& k1, double& wt, bool& free) {
+    if (n == 1 || f <= 0.0) { k0 = 0; k1 = std::min(1, n - 1); wt = 0.0; free = false; return; }
+    if (f >= n - 1) { k0 = n - 2; k1 = n - 1; wt = 1.0; free = false; return; }
+    k0 = static_cast<int>(std::floor(f));
+    k1 = k0 + 1;
+    wt = f - k0;
+    free = true;
+  };
+  axis(fx, g.nx, w.i0, w.i1, w.wx, w.free_x);
+  axis(fy, g.ny, w.j0, w.j1, w.wy, w.free_y);
+  return w;
+}
+
+void map_particles_cic(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out) {
+  const auto nc = static_cast<size_t>(g.ncells());
+  std::vector<double> solid(nc, 0.0), mx(nc, 0.0), my(nc, 0.0), md(nc, 0.0);
+  for (size_t k = 0; k < p.size(); ++k) {
+    const CicWeights w = cic_weights(g, p.x[k] + dt_predict * p.vx[k], p.y[k] + dt_predict * p.vy[k]);
+    const int is[2] = {w.i0, w.i1}, js[2] = {w.j0, w.j1};
+    const double wxs[2] = {1 - w.wx, w.wx}, wys[2] = {1 - w.wy, w.wy};
+    for (int a = 0; a < 2; ++a)
+      for (int b = 0; b < 2; ++b) {
+        const double wt = wxs[a] * wys[b];
+        if (wt == 0.0) continue;
+        const auto c = static_cast<size_t>(g.cell(is[a], js[b]));
+        const double vs = p.volume[k] * wt;
+        solid[c] += vs;
+        mx[c] += vs * p.vx[k];
+        my[c] += vs * p.vy[k];
+        md[c] += vs * 2.0 * p.r[k];
+      }
+  }
+  const double Vcell = g.cell_volume();
+  out.porosity.resize(nc);
+  out.vx.resize(nc);
+  out.vy.resize(nc);
+  out.diameter.resize(nc);
+  out.min_porosity = 1.0;
+  for (size_t c = 0; c < nc; ++c) {
+    out.porosity[c] = 1.0 - solid[c] / Vcell;
+    out.min_porosity = std::min(out.min_porosity, out.porosity[c]);
+    out.vx[c] = solid[c] > 0 ? mx[c] / solid[c] : 0.0;
+    out.vy[c] = solid[c] > 0 ? my[c] / solid[c] : 0.0;
+    out.diameter[c] = solid[c] > 0 ? md[c] / solid[c] : 0.0;
+  }
+}
+
 void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out,
                    double smoothing_radius) {
   const auto nc = static_cast<size_t>(g.ncells());

@@ -48,6 +48,7 @@ CouplingConfig read_coupling(const Section& s) {
   c.settings.xu_yu = s.choice("porosity_conversion", {"none", "xu_yu"}, "none") == "xu_yu";
   c.settings.predict_porosity = s.boolean("predict_porosity", true);
   c.settings.smoothing_radius = s.quantity("smoothing_radius", units::Dim::Length, 0.0, Range::non_negative());
+  c.settings.cic = s.choice("void_fraction", {"exact", "cic"}, "exact") == "cic";
   c.drag = s.sub("drag").choice("type", coupling::drag_law_names(), "gidaspow");
   return c;
 }

@@ -49,6 +49,8 @@ class Consolidation1dScene final : public Scene {
     density_ = col.quantity("density", Dim::Density, 2650.0, Range::positive());
     seed_ = static_cast<uint64_t>(col.integer("seed", 1, 0, 4294967295L));
     margin_ = col.number("fluid_margin", 1.0, Range::closed(0.0, 100.0));
+    settle_friction_ = col.number("settle_friction", 0.0, Range::closed(0.0, 10.0));
+    preload_ = col.number("preload", 1.5, Range::closed(0.0, 100.0));
     const Section dom = root.sub("domain");
     gravity_ = dom.quantity("gravity", Dim::Acceleration, 9.81, Range::positive());
     dem_ = read_dem(root.sub("dem"));
@@ -59,6 +61,9 @@ class Consolidation1dScene final : public Scene {
     increments_ = ld.integer("increments", 4, 2, 100);
     eq_tol_ = ld.number("equilibrium_tolerance", 2e-3, Range::positive());
     inc_max_time_ = ld.quantity("max_time_per_increment", Dim::Time, 0.2, Range::positive());
+    platen_ = ld.choice("method", {"platen", "top_row"}, "platen") == "platen";
+    seating_ = ld.quantity("seating_stress", Dim::Pressure, 1e4, Range::non_negative());
+    if (!platen_ && seating_ > 0) ld.fail("seating_stress", "a seating stress needs method = \"platen\"");
     const Section sp = root.sub("seepage");
     seep_dp_ = sp.quantity("pressure_difference", Dim::Pressure, 100.0, Range::positive());
     seep_time_ = sp.quantity("max_time", Dim::Time, 0.5, Range::positive());
@@ -92,7 +97,17 @@ class Consolidation1dScene final : public Scene {
         const double t_end = s.time + inc_max_time_;
         double umax = 1e300;
         while (s.time < t_end) {
-          for (int q = 0; q < 20; ++q) c.cpl->step();
+          for (int q = 0; q < 20; ++q) {
+            c.cpl->step();
+            if (log::level() == log::Level::Debug) {
+              double vmax = 0; size_t kmax = 0;
+              for (size_t kk = 0; kk < s.particles.size(); ++kk) { double v = std::hypot(s.particles.vx[kk], s.particles.vy[kk]); if (v > vmax) { vmax = v; kmax = kk; } }
+              double dn = 0; size_t cmax = 0;
+              const auto& sf = c.model->solid();
+              for (size_t cc = 0; cc < sf.n_end.size(); ++cc) if (std::abs(sf.n_end[cc] - sf.n_start[cc]) > dn) { dn = std::abs(sf.n_end[cc] - sf.n_start[cc]); cmax = cc; }
+              log::debug(strfmt("t %.8f vmax %.3g (p%zu y %.5f ffy %.3g ext %.3g) umax %.3g dn %.3g (cell %zu) steps %ld", s.time, vmax, kmax, s.particles.y[kmax], s.particles.ffy[kmax], s.load_y[kmax], max_excess(c), dn, cmax, c.cpl->integrator().stats().steps));
+            }
+          }
           umax = max_excess(c);
           if (umax < eq_tol_ * p0_ && s.kinetic_energy() < 1e-12) break;
         }
@@ -220,6 +235,7 @@ class Consolidation1dScene final : public Scene {
     summary["particles"] = static_cast<long>(s.particles.size());
     summary["column_height_m"] = H;
     summary["column_width_m"] = W;
+    summary["grid_height_m"] = c.model->grid().ly();
     summary["void_ratio_initial"] = e0;
     summary["surcharge_Pa"] = p0_;
     summary["mv_1_Pa"] = mv;
@@ -286,14 +302,27 @@ class Consolidation1dScene final : public Scene {
     s.invalidate_forces();
     s.gy = -gravity_ * (1.0 - fluid_.reference_density / density_);
     s.local_damping = 0.7;
+    s.contact.friction = settle_friction_;
     relax(s, 1e-4, 400000, 0.01);
+    s.contact.friction = dem_.contact.friction;
+    relax(s, 1e-4, 100000, 0.01);
+    // Preload (DEM only): a concentrated surcharge on the top grains first rearranges the loose
+    // top of a freshly settled column (mm of plastic settlement); loading to preload x p0 and
+    // unloading leaves a column that responds elastically to the test load, as Terzaghi assumes.
+    s.load_x.assign(s.particles.size(), 0.0);
+    s.load_y.assign(s.particles.size(), 0.0);
+    if (platen_) seat_platen(s);
+    if (preload_ > 0) {
+      apply_surcharge(s, preload_ * p0_);
+      relax(s, 1e-4, 200000, 0.01);
+      apply_surcharge(s, 0.0);
+      relax(s, 1e-4, 200000, 0.01);
+    }
     s.local_damping = 0.0;
     s.gy = -gravity_;
     for (auto& p : s.particles.vx) p = 0;
     for (auto& p : s.particles.vy) p = 0;
     for (auto& p : s.particles.omega) p = 0;
-    s.load_x.assign(s.particles.size(), 0.0);
-    s.load_y.assign(s.particles.size(), 0.0);
     s.invalidate_forces();
     return s;
   }
@@ -312,16 +341,37 @@ class Consolidation1dScene final : public Scene {
   }
 
   void apply_surcharge(dem::DemSystem& s, double p) const {
+    dem::Wall& top = s.walls[static_cast<size_t>(s.box[3])];
+    std::fill(s.load_y.begin(), s.load_y.end(), 0.0);
+    if (platen_) {
+      // A rigid porous platen (the pore water drains through it) held at stress p by a servo,
+      // on top of the seating stress that keeps the skeleton in its elastic range.
+      top.servo.active = p + seating_ > 0;
+      top.servo.target_stress = seating_ + p;
+      top.servo.max_speed = 0.05;
+      if (p + seating_ <= 0) top.vx = top.vy = 0;
+      return;
+    }
     // Concentrated forces on the top row of grains, shared by diameter: total p W t.
     double ymax = -1e300;
     for (size_t k = 0; k < s.particles.size(); ++k) ymax = std::max(ymax, s.particles.y[k] + s.particles.r[k]);
     double dsum = 0;
-    std::vector<size_t> top;
+    std::vector<size_t> row;
     for (size_t k = 0; k < s.particles.size(); ++k)
-      if (s.particles.y[k] + s.particles.r[k] > ymax - 2 * s.particles.r[k]) { top.push_back(k); dsum += 2 * s.particles.r[k]; }
+      if (s.particles.y[k] + s.particles.r[k] > ymax - 2 * s.particles.r[k]) { row.push_back(k); dsum += 2 * s.particles.r[k]; }
     const double F = p * s.box_width() * s.thickness;
-    std::fill(s.load_y.begin(), s.load_y.end(), 0.0);
-    for (size_t k : top) s.load_y[k] = -F * 2 * s.particles.r[k] / dsum;
+    for (size_t k : row) s.load_y[k] = -F * 2 * s.particles.r[k] / dsum;
+  }
+
+  // Put the (unloaded) platen on top of the grains.
+  void seat_platen(dem::DemSystem& s) const {
+    double ymax = -1e300;
+    for (size_t k = 0; k < s.particles.size(); ++k) ymax = std::max(ymax, s.particles.y[k] + s.particles.r[k]);
+    dem::Wall& top = s.walls[static_cast<size_t>(s.box[3])];
+    top.y0 = top.y1 = ymax;
+    top.vx = top.vy = 0;
+    top.servo.active = false;
+    s.invalidate_forces();
   }
 
   Coupled couple(dem::DemSystem& s, double H, bool track_outflow) {
@@ -399,7 +449,8 @@ class Consolidation1dScene final : public Scene {
     auto bc = fluid_.bc;
     fluid::FluidModel probe(grid, bc, eos, fp, drag_.get());
     coupling::CellMap cm;
-    coupling::map_particles(s.particles, grid, 0.0, cm, coupling_.settings.smoothing_radius);
+    if (coupling_.settings.cic) coupling::map_particles_cic(s.particles, grid, 0.0, cm);
+    else coupling::map_particles(s.particles, grid, 0.0, cm, coupling_.settings.smoothing_radius);
     auto& sf = probe.solid();
     sf.n_start = sf.n_end = cm.porosity;
     sf.vx = cm.vx; sf.vy = cm.vy; sf.diameter = cm.diameter;
@@ -431,13 +482,15 @@ class Consolidation1dScene final : public Scene {
 
   double final_tv_ = 2, output_tv_ = 0.005, vtk_tv_ = 0.25;
   long particles_ = 200, per_row_ = 4;
-  double radius_ = 1e-3, density_ = 2650, margin_ = 1, gravity_ = 9.81;
+  double radius_ = 1e-3, density_ = 2650, margin_ = 1, gravity_ = 9.81, settle_friction_ = 0.0, preload_ = 1.5;
   uint64_t seed_ = 1;
   DemConfig dem_;
   FluidConfig fluid_;
   CouplingConfig coupling_;
   double p0_ = 1000, eq_tol_ = 2e-3, inc_max_time_ = 0.2, seep_dp_ = 100, seep_time_ = 0.5;
   long increments_ = 4;
+  bool platen_ = true;
+  double seating_ = 1e4;
   std::unique_ptr<coupling::DragLaw> drag_;
   std::unique_ptr<SeriesRecorder> series_;
 };

@@ -138,3 +138,41 @@ TEST_CASE("fluid: a closed box conserves fluid mass while a pressure pulse rings
   CHECK(std::abs(m1 - m0) / m0 < 1e-12);
   CHECK(integ->stats().steps > 0);
 }
+
+TEST_CASE("fluid: water squeezed out of a compacting column leaves through the drained face") {
+  // Porosity falls by 1e-4 in every cell over 1 ms (a compacting skeleton); the fluid mass
+  // that leaves through the top equals the loss of pore volume times the density.
+  Grid grid(1, 20, 0.0, 0.0, 0.01, 0.1, 1.0);
+  std::array<Boundary, 4> bc;
+  bc[kTop] = Boundary{BoundaryType::Pressure, 101325.0};
+  TaitEos eos(1000.0, 101325.0, 293.15, 0.0);
+  FluidParams fp;
+  fp.viscosity = 2e-3;
+  fp.gravity = {0.0, -9.81};
+  fp.track_outflow = true;
+  auto drag = mhbs::coupling::make_drag_law("gidaspow");
+  FluidModel m(grid, bc, eos, fp, drag.get());
+  auto& sf = m.solid();
+  for (int c = 0; c < grid.ncells(); ++c) {
+    sf.n_start[c] = sf.n_end[c] = 0.35;
+    sf.diameter[c] = 2e-3;
+  }
+  auto y = m.hydrostatic_state(101325.0);
+  const double mass0 = m.fluid_mass(y.data());
+  double pore0 = 0;
+  for (int c = 0; c < grid.ncells(); ++c) pore0 += m.porosity(c, 0.0) * grid.cell_volume();
+  for (int c = 0; c < grid.ncells(); ++c) sf.n_end[c] = 0.35 - 1e-4;
+  sf.t_start = 0.0;
+  sf.t_end = 1e-3;
+  IntegratorSettings s;
+  auto integ = make_fluid_integrator(s, m, 0.0, y);
+  for (int k = 1; k <= 50; ++k) integ->advance(1e-3 * k);  // compaction, then drainage to rest
+  const double* yy = integ->state();
+  const double out = yy[m.offset_outflow()];
+  double pore1 = 0;
+  for (int c = 0; c < grid.ncells(); ++c) pore1 += m.porosity(c, 0.05) * grid.cell_volume();
+  const double mass1 = m.fluid_mass(yy);
+  CHECK(out > 0);
+  CHECK(std::abs(mass0 - mass1 - out) / out < 1e-6);                 // conservation
+  CHECK(out / (1000.0 * (pore0 - pore1)) == doctest::Approx(1.0).epsilon(1e-3));  // = rho dV_pore
+}

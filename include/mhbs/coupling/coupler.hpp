@@ -24,6 +24,7 @@ struct CouplingSettings {
   bool xu_yu = false;               ///< porosity_conversion = "xu_yu"
   bool predict_porosity = true;     ///< ramp n towards x + v dt_f (no jumps in pore volume)
   double smoothing_radius = 0.0;    ///< [m] porosity deposition radius (0 = exact overlap)
+  bool cic = false;                 ///< void_fraction = "cic": cloud-in-cell + consistent pressure force
 };
 
 /// Wall-clock split of a coupled run [s].
@@ -64,6 +65,7 @@ class Coupler final : public dem::ForceField {
 
  private:
   void interpolate_to_particles();
+  void map(double dt_predict);
   fluid::FluidModel& model_;
   dem::DemSystem& dem_;
   const DragLaw& drag_;

@@ -25,4 +25,21 @@ struct CellMap {
 void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out,
                    double smoothing_radius = 0.0);
 
+/// Cloud-in-cell mapping: each grain's volume goes to the four nearest cell centres with
+/// bilinear weights. Paired with the pressure force -V_p grad(bilinear interpolant of P),
+/// the grain-pore-water interaction derives from one energy (it is conservative), which the
+/// exact overlap with a point-interpolated gradient is not: in dense packings on small
+/// cells that mismatch feeds energy into the grains and the coupling blows up.
+void map_particles_cic(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out);
+
+/// Bilinear weights of (x, y) on the cell-centre lattice: lower-left cell (i0, j0), weights
+/// wx, wy of the upper neighbours, and whether each direction is clamped (outside the
+/// centres, where the weights, and so the pressure force, do not vary).
+struct CicWeights {
+  int i0, j0, i1, j1;
+  double wx, wy;
+  bool free_x, free_y;
+};
+CicWeights cic_weights(const fluid::Grid& g, double x, double y);
+
 }  // namespace mhbs::coupling
