@@ -1,0 +1,48 @@
+// Methane-hydrate properties and MH bond formulas (physics.md §2-§3, [M] eq. 7-12 corrected).
+// All pure functions of scalars in SI units unless stated.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace mhbs::dem {
+
+/// Pure-MH strength and stiffness fits (physics.md §2, [M] eq. 8, 10), p_a = 0.1 MPa:
+///   q_t/p_a = 0.45 p_c/p_a - 1.15 T/T0 + 101.75 rho/rho_w - 74.39
+///   q_c/p_a = 0.81 p_c/p_a - 2.08 T/T0 + 184.16 rho/rho_w - 134.65
+///   E/p_a   = 3.00 p_c/p_a - 1.98 T/T0 + 4950.50 rho/rho_w - 1821.78
+/// T/T0 is the Celsius temperature (T0 = 1 degC) unless `kelvin_ratio` (T/274.15 K, the
+/// reading that reproduces [M]'s 11.45 MPa).
+struct HydrateProps {
+  double q_t = 0, q_c = 0, E = 0;      ///< [Pa], clamped at >= 0
+  std::vector<std::string> warnings;   ///< validity range, clamping
+};
+HydrateProps hydrate_properties(double p_c_Pa, double T_K, double rho_ratio, bool kelvin_ratio = false);
+
+/// MH area between two disks within |y| <= B/2 (physics.md §3.1), B in (0, 2 Rbar]:
+///   A_b = h_min B + 2 Rbar B - B sqrt(Rbar^2 - B^2/4) - 2 Rbar^2 asin(B / (2 Rbar))
+double bond_area(double B, double h_min, double Rbar);
+
+/// Fitting functions of h_min [m] (physics.md §3.3), dimensionless.
+double bond_fs(double h_min);
+double bond_fr(double h_min);
+double bond_kappa_s(double h_min);
+double bond_kappa_r(double h_min);
+
+enum class EnvelopeReading { A, B };
+/// Shear and rolling strengths of a bond at total normal force F_n (compression positive),
+/// physics.md §3.4. `length` is the moment arm of R_r (the bond width B). Zero outside
+/// (-R_tb, R_cb).
+struct BondEnvelope {
+  double Rs = 0;  ///< [N]
+  double Rr = 0;  ///< [N m]
+};
+BondEnvelope bond_envelope(double Fn, double Rtb, double Rcb, double h_min, double length,
+                           EnvelopeReading reading);
+
+enum class BondFailure { None = 0, Tension = 1, Compression = 2, Shear = 3 };
+/// Failure test of physics.md §3.6 (the corrected [M] eq. 12).
+BondFailure bond_failure(double Fn, double Fs, double M, double Rtb, double Rcb, double h_min,
+                         double length, EnvelopeReading reading);
+const char* bond_failure_name(BondFailure f);
+
+}  // namespace mhbs::dem
