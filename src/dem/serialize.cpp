@@ -37,6 +37,10 @@ std::string save_dem(DemSystem& s) {
   for (const auto* v : {&wp.fs, &wp.mr, &wp.fx, &wp.fy, &wp.tq, &wp.fn, &wp.nx, &wp.ny, &wp.dist}) w.put_vec(*v);
   w.put_vec(s.ref_x()); w.put_vec(s.ref_y()); w.put_vec(s.ref_wall());
   w.put_vec(s.load_x); w.put_vec(s.load_y);
+  w.put_vec(pl.bond);
+  w.put_vec(s.bonds);
+  w.put<int32_t>(static_cast<int32_t>(s.envelope));
+  w.put(s.rolling_length_factor);
   std::ostringstream rng;
   rng << s.rng;
   w.put_str(rng.str());
@@ -83,6 +87,15 @@ void load_dem(const std::string& blob, DemSystem& s, const std::string& what) {
   s.load_x = r.get_vec<double>(); s.load_y = r.get_vec<double>();
   if ((!s.load_x.empty() && s.load_x.size() != n) || s.load_x.size() != s.load_y.size())
     throw Error(what + ": applied loads do not match the particles (corrupt checkpoint)");
+  pl.bond = r.get_vec<int32_t>();
+  s.bonds = r.get_vec<Bond>();
+  s.envelope = static_cast<EnvelopeReading>(r.get<int32_t>());
+  s.rolling_length_factor = r.get<double>();
+  if (pl.bond.size() != pl.i.size()) throw Error(what + ": pair bond table does not match (corrupt checkpoint)");
+  for (const auto& b : s.bonds)
+    if (b.i >= n || b.j >= n) throw Error(what + ": a bond refers to a missing particle (corrupt checkpoint)");
+  for (int32_t bi : pl.bond)
+    if (bi >= static_cast<int32_t>(s.bonds.size())) throw Error(what + ": a pair refers to a missing bond (corrupt checkpoint)");
   std::istringstream rng(r.get_str());
   rng >> s.rng;
   for (uint32_t a : pl.i) if (a >= n) throw Error(what + ": contact refers to a missing particle (corrupt checkpoint)");

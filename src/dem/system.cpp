@@ -14,6 +14,7 @@ using parallel::parallel_for;
 
 void PairList::resize(size_t n) {
   for (auto* v : {&i, &j}) v->resize(n);
+  bond.resize(n, -1);
   for (auto* v : {&fs, &mr, &fx, &fy, &ti, &tj, &fn}) v->resize(n, 0.0);
 }
 
@@ -31,10 +32,13 @@ double DemSystem::critical_timestep() const {
     if (w.friction > 0) kws = std::max(kws, w.ks);  // a frictionless tangential spring carries nothing
   }
   const double ks = contact.friction > 0 ? contact.ks : 0.0;
+  double kbn = 0, kbs = 0;  // bonds act in parallel with the contact
+  for (const auto& b : bonds)
+    if (b.state == 0) { kbn = std::max(kbn, b.kn); kbs = std::max(kbs, b.ks); }
   for (size_t k = 0; k < p.size(); ++k) {
     const double rot = 1.0 + p.mass[k] * p.r[k] * p.r[k] / p.inertia[k];
     // Pair of equal grains: reduced mass m/2.
-    const double kp = std::max(contact.kn, ks * rot);
+    const double kp = std::max(contact.kn + kbn, (ks + kbs) * rot);
     if (p.size() > 1) dtc = std::min(dtc, 2.0 * std::sqrt(0.5 * p.mass[k] / kp));
     if (!walls.empty()) {
       const double kwall = std::max(kw, kws * rot);
@@ -117,6 +121,34 @@ void DemSystem::rebuild_lists() {
       }
     }
   }
+  // Intact bonds keep their pair in the list whatever their distance.
+  {
+    std::vector<std::pair<uint64_t, int32_t>> bk;
+    for (size_t b = 0; b < bonds.size(); ++b)
+      if (bonds[b].state == 0) bk.emplace_back((static_cast<uint64_t>(bonds[b].i) << 32) | bonds[b].j, static_cast<int32_t>(b));
+    std::sort(bk.begin(), bk.end());
+    std::vector<uint64_t> keys(np.i.size());
+    for (size_t k = 0; k < keys.size(); ++k) keys[k] = (static_cast<uint64_t>(np.i[k]) << 32) | np.j[k];
+    std::vector<uint64_t> merged;
+    merged.reserve(keys.size() + bk.size());
+    size_t a = 0, b = 0;
+    while (a < keys.size() || b < bk.size()) {
+      if (b >= bk.size() || (a < keys.size() && keys[a] < bk[b].first)) merged.push_back(keys[a++]);
+      else if (a >= keys.size() || bk[b].first < keys[a]) merged.push_back(bk[b++].first);
+      else { merged.push_back(keys[a++]); ++b; }
+    }
+    np.i.resize(merged.size());
+    np.j.resize(merged.size());
+    for (size_t k = 0; k < merged.size(); ++k) {
+      np.i[k] = static_cast<uint32_t>(merged[k] >> 32);
+      np.j[k] = static_cast<uint32_t>(merged[k] & 0xffffffffu);
+    }
+    np.resize(merged.size());
+    for (size_t k = 0, q = 0; k < merged.size() && q < bk.size(); ++k) {
+      while (q < bk.size() && bk[q].first < merged[k]) ++q;
+      if (q < bk.size() && bk[q].first == merged[k]) np.bond[k] = bk[q].second;
+    }
+  }
   // Carry the contact histories over: both lists are sorted by (i, j).
   np.resize(np.i.size());
   {
@@ -192,6 +224,10 @@ namespace {
 struct PairData {
   const uint32_t* I;
   const uint32_t* J;
+  const int32_t* BI;
+  Bond* bonds;
+  EnvelopeReading reading;
+  double rolling_length_factor;
   double *FS, *MR, *FX, *FY, *TI, *TJ, *FN;
   const double *X, *Y, *VX, *VY, *W, *R, *M;
   double *PFX, *PFY, *PTQ;
@@ -199,7 +235,87 @@ struct PairData {
   double h;
 };
 
-// Pairs [begin, end). Returns touching + (sliding << 32).
+constexpr long kBondBroke = 1L << 52;  // summed over chunks: up to 2^10 chunks report it
+
+// A bonded pair: the grain contact (if touching) in parallel with the bond (physics.md §3.6).
+// Returns the same flags as pair_range, plus kBondBroke when the bond fails now.
+template <bool Rolling, bool Scatter>
+inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, double dx, double dy,
+                        double rs, double d2) {
+  Bond& bd = d.bonds[d.BI[k]];
+  const double kn = d.c.kn, ks = d.c.ks, mu = d.c.friction, beta = d.c.rolling_beta, h = d.h;
+  const double zeta2 = 2.0 * d.c.damping_ratio;
+  const double dist = std::sqrt(d2);
+  const double nx = dx / dist, ny = dy / dist;
+  const double overlap = rs - dist;  // negative across a gap
+  const double dvx = d.VX[b] - d.VX[a], dvy = d.VY[b] - d.VY[a];
+  const double vn = dvx * nx + dvy * ny;
+  const double vt = -dvx * ny + dvy * nx - (d.W[a] * d.R[a] + d.W[b] * d.R[b]);
+  const double wr = d.W[a] - d.W[b];
+  const double meff = d.M[a] * d.M[b] / (d.M[a] + d.M[b]);
+  long flags = 0;
+  // Grain contact part, exactly as unbonded.
+  double fnp = 0, fst = 0, mt = 0;
+  if (overlap > 0) {
+    flags += 1;
+    const double cn = zeta2 * std::sqrt(meff * kn);
+    const double cs = cn * std::sqrt(ks / kn);
+    fnp = std::max(0.0, kn * overlap - cn * vn);
+    double fs = d.FS[k] - ks * vt * h;
+    fst = fs - cs * vt;
+    if (std::abs(fst) > mu * fnp) { fst = std::copysign(mu * fnp, fst); fs = fst; }
+    d.FS[k] = fs;
+    if constexpr (Rolling) {
+      const double B = beta * (2.0 * d.R[a] * d.R[b] / rs);
+      double m = d.MR[k] - kn * B * B / 12.0 * wr * h;
+      double mtot = m - cn * B * B / 12.0 * wr;
+      const double mmax = fnp * B / 6.0;
+      if (std::abs(mtot) > mmax) { mtot = std::copysign(mmax, mtot); m = mtot; }
+      d.MR[k] = m;
+      mt = mtot;
+    }
+  } else {
+    d.FS[k] = d.MR[k] = 0.0;
+  }
+  // Bond part: springs from the bonding instant, with dashpots at the contact damping ratio.
+  const double cbn = zeta2 * std::sqrt(meff * bd.kn);
+  const double cbs = zeta2 * std::sqrt(meff * bd.ks);
+  const double fnb = bd.kn * (overlap - bd.un0) - cbn * vn;
+  bd.fs -= bd.ks * vt * h;
+  bd.m -= bd.kr * wr * h;
+  const double fsb = bd.fs - cbs * vt;
+  const double mb = bd.m - cbn * bd.B * bd.B / 12.0 * wr;
+  const double Fn = fnp + fnb;
+  const BondFailure mode = bond_failure(Fn, fsb, mb, bd.Rtb, bd.Rcb, bd.h_min,
+                                        d.rolling_length_factor * bd.B, d.reading);
+  bd.fn = fnb;
+  double fn_tot = fnp, fs_tot = fst, m_tot = mt;
+  if (mode != BondFailure::None) {
+    bd.state = static_cast<uint8_t>(mode);  // removed from now on; the contact carries on
+    bd.fs = fsb;
+    bd.m = mb;
+    bd.fn = Fn;
+    flags += kBondBroke;
+  } else {
+    fn_tot += fnb;
+    fs_tot += fsb;
+    m_tot += mb;
+  }
+  const double fx = fn_tot * nx - fs_tot * ny, fy = fn_tot * ny + fs_tot * nx;
+  const double ti = -fs_tot * d.R[a] + m_tot, tj = -fs_tot * d.R[b] - m_tot;
+  d.FN[k] = fn_tot;
+  d.FX[k] = fx;
+  d.FY[k] = fy;
+  d.TI[k] = ti;
+  d.TJ[k] = tj;
+  if constexpr (Scatter) {
+    d.PFX[a] -= fx; d.PFY[a] -= fy; d.PTQ[a] += ti;
+    d.PFX[b] += fx; d.PFY[b] += fy; d.PTQ[b] += tj;
+  }
+  return flags;
+}
+
+// Pairs [begin, end). Returns touching + (sliding << 32) (+ kBondBroke).
 template <bool Rolling, bool Scatter>
 long pair_range(const PairData& d, long begin, long end) {
   const uint32_t* __restrict I = d.I;
@@ -230,6 +346,10 @@ long pair_range(const PairData& d, long begin, long end) {
     const double dx = X[b] - X[a], dy = Y[b] - Y[a];
     const double rs = R[a] + R[b];
     const double d2 = dx * dx + dy * dy;
+    if (d.BI[k] >= 0 && d.bonds[d.BI[k]].state == 0) {
+      flags += bonded_pair<Rolling, Scatter>(d, k, a, b, dx, dy, rs, d2);
+      continue;
+    }
     if (d2 >= rs * rs) {
       if (FN[k] != 0.0 || FS[k] != 0.0 || MR[k] != 0.0)
         FS[k] = MR[k] = FX[k] = FY[k] = TI[k] = TJ[k] = FN[k] = 0.0;
@@ -294,7 +414,8 @@ long pair_range(const PairData& d, long begin, long end) {
 template <bool Rolling, bool Scatter>
 void DemSystem::pair_forces() {
   Particles& p = particles;
-  const PairData d{pairs_.i.data(), pairs_.j.data(), pairs_.fs.data(), pairs_.mr.data(),
+  const PairData d{pairs_.i.data(), pairs_.j.data(), pairs_.bond.data(), bonds.data(), envelope,
+                   rolling_length_factor, pairs_.fs.data(), pairs_.mr.data(),
                    pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(),
                    pairs_.fn.data(), p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
                    p.omega.data(), p.r.data(), p.mass.data(), p.fx.data(), p.fy.data(),
@@ -312,7 +433,33 @@ void DemSystem::pair_forces() {
     }, 1);
   }
   stats.contacts = counts & 0xffffffffL;
-  stats.sliding = counts >> 32;
+  stats.sliding = (counts >> 32) & 0xfffffL;
+  if (counts >= kBondBroke) record_bond_events();
+}
+
+void DemSystem::record_bond_events() {
+  const Particles& p = particles;
+  for (size_t k = 0; k < pairs_.size(); ++k) {
+    const int32_t bi = pairs_.bond[k];
+    if (bi < 0) continue;
+    const Bond& b = bonds[static_cast<size_t>(bi)];
+    if (b.state == 0) continue;
+    bond_events.push_back(BondEvent{time, static_cast<uint32_t>(bi), b.i, b.j, 0.5 * (p.x[b.i] + p.x[b.j]),
+                                    0.5 * (p.y[b.i] + p.y[b.j]), b.state, b.fn, b.fs, b.m});
+    pairs_.bond[k] = -1;  // a broken bond never heals
+  }
+}
+
+long DemSystem::intact_bonds() const {
+  long n = 0;
+  for (const auto& b : bonds) n += b.state == 0;
+  return n;
+}
+
+long DemSystem::broken_bonds(BondFailure mode) const {
+  long n = 0;
+  for (const auto& b : bonds) n += b.state == static_cast<uint8_t>(mode);
+  return n;
 }
 
 void DemSystem::wall_forces() {
@@ -627,6 +774,13 @@ std::vector<uint32_t> DemSystem::spatial_sort() {
     np2.fn[k] = pairs_.fn[q];
   }
   pairs_ = std::move(np2);
+  for (size_t k = 0; k < pairs_.size(); ++k) pairs_.bond[k] = -1;  // relinked on the next rebuild
+  for (auto& b : bonds) {
+    uint32_t a = perm[b.i], c = perm[b.j];
+    if (a > c) { std::swap(a, c); b.m = -b.m; }
+    b.i = a;
+    b.j = c;
+  }
   // Wall pairs: renumber and re-sort by (wall, particle).
   const size_t nw = wpairs_.size();
   std::vector<size_t> widx(nw);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "mhbs/dem/contact.hpp"
+#include "mhbs/dem/hydrate.hpp"
 #include "mhbs/dem/particles.hpp"
 #include "mhbs/dem/walls.hpp"
 
@@ -23,9 +24,32 @@ class ForceField {
   virtual void add_forces(Particles& p, double t) = 0;
 };
 
+/// A methane-hydrate bond between two grains (physics.md §3.6), in parallel with their
+/// contact: F_n = F_n^p + F_n^b with F_n^b = K_n^b (u_n - u_n0) (tension allowed), incremental
+/// F_s^b and M^b from the bonding instant. Broken bonds stay in the list with their mode.
+struct Bond {
+  uint32_t i = 0, j = 0;
+  double B = 0;        ///< bond width [m]
+  double h_min = 0;    ///< thickness at the centre line [m]
+  double un0 = 0;      ///< overlap at bonding [m] (the bond is unstressed there)
+  double Rtb = 0, Rcb = 0;       ///< tensile and compressive strength [N]
+  double kn = 0, ks = 0, kr = 0; ///< [N/m], [N/m], [N m/rad]
+  double fn = 0, fs = 0, m = 0;  ///< bond forces at the last evaluation [N], [N], [N m]
+  uint8_t state = 0;   ///< 0 intact, else the BondFailure mode
+};
+
+struct BondEvent {
+  double t;            ///< [s]
+  uint32_t bond, i, j;
+  double x, y;         ///< mid-point [m]
+  uint8_t mode;        ///< BondFailure
+  double fn, fs, m;    ///< forces at failure
+};
+
 /// Candidate contacts within r_i + r_j + skin, sorted by (i, j), i < j, with history.
 struct PairList {
   std::vector<uint32_t> i, j;
+  std::vector<int32_t> bond;   ///< index into DemSystem::bonds, -1 if none
   std::vector<double> fs;      ///< tangential spring force on j along t = (-n_y, n_x) [N]
   std::vector<double> mr;      ///< rolling spring moment on i [N m]
   // Outputs of the last force evaluation:
@@ -71,6 +95,13 @@ class DemSystem {
   /// Constant applied loads per particle [N] (surcharges, membrane forces); empty = none.
   std::vector<double> load_x, load_y;
   std::mt19937_64 rng{12345};  ///< the scene's random stream (saved in checkpoints)
+  /// MH bonds (none unless activated) and how they fail.
+  std::vector<Bond> bonds;
+  EnvelopeReading envelope = EnvelopeReading::A;
+  double rolling_length_factor = 1.0;  ///< moment arm of R_r = factor x B ("rolling_length")
+  std::vector<BondEvent> bond_events;  ///< breakages since the last take_bond_events()
+  long intact_bonds() const;
+  long broken_bonds(BondFailure mode) const;
   /// Walls forming a rectangular box: indices of left, right, bottom, top (-1 = none). When
   /// set, each wall's loaded length is the current distance between the two walls across it.
   std::array<int, 4> box{-1, -1, -1, -1};
@@ -135,6 +166,7 @@ class DemSystem {
   void rebuild_lists();
   bool needs_rebuild() const;
   void servo_walls();
+  void record_bond_events();
 
   PairList pairs_;
   WallPairs wpairs_;

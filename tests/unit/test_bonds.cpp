@@ -1,0 +1,135 @@
+// Two bonded disks driven kinematically (huge masses) fail at the strengths of physics.md §3;
+// bond sizing reaches the target saturation; broken bonds never heal; restarts keep bonds.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "mhbs/dem/bonds.hpp"
+#include "mhbs/dem/psd.hpp"
+#include "mhbs/dem/sample.hpp"
+#include "mhbs/dem/serialize.hpp"
+#include "mhbs/io/checkpoint.hpp"
+
+using namespace mhbs::dem;
+
+namespace {
+
+const double kR = 3.8e-3, kB = 3e-3, kH = 0.0;
+
+// Two touching disks of huge mass (their velocities are imposed) joined by one bond.
+DemSystem bonded_pair() {
+  DemSystem s;
+  s.contact.damping_ratio = 0.0;
+  s.contact.friction = 0.5;
+  s.particles.add(0.0, 0.0, kR, 2600, 1.0, VolumeModel::Disk);
+  s.particles.add(2 * kR, 0.0, kR, 2600, 1.0, VolumeModel::Disk);
+  for (size_t k = 0; k < 2; ++k) { s.particles.mass[k] = 1e12; s.particles.inertia[k] = 1e12; }
+  const auto hp = hydrate_properties(10e6, 268.15, 0.8);
+  Bond b;
+  b.i = 0; b.j = 1; b.B = kB; b.h_min = kH; b.un0 = 0.0;
+  b.Rtb = hp.q_t * kB; b.Rcb = hp.q_c * kB;
+  b.kn = 2 * hp.E; b.ks = 2.0 / 3.0 * b.kn; b.kr = b.kn * kB * kB / 12;
+  s.bonds.push_back(b);
+  s.dt = 1e-6;
+  s.request_rebuild();
+  return s;
+}
+
+// Drive the pair until its bond breaks; returns the event.
+BondEvent drive(DemSystem& s, double vx1, double vy1, double w0, double w1) {
+  for (long k = 0; k < 5000000 && s.bond_events.empty(); ++k) {
+    s.particles.vx = {0.0, vx1};
+    s.particles.vy = {0.0, vy1};
+    s.particles.omega = {w0, w1};
+    s.step();
+  }
+  REQUIRE(s.bond_events.size() == 1);
+  return s.bond_events.front();
+}
+
+}  // namespace
+
+TEST_CASE("bond: pulled apart it breaks in tension at R_tb") {
+  DemSystem s = bonded_pair();
+  const auto e = drive(s, 0.01, 0.0, 0.0, 0.0);
+  CHECK(e.mode == static_cast<uint8_t>(BondFailure::Tension));
+  CHECK(-e.fn == doctest::Approx(s.bonds[0].Rtb).epsilon(5e-3));
+}
+
+TEST_CASE("bond: pushed together it crushes at R_cb") {
+  DemSystem s = bonded_pair();
+  const auto e = drive(s, -0.01, 0.0, 0.0, 0.0);
+  CHECK(e.mode == static_cast<uint8_t>(BondFailure::Compression));
+  CHECK(e.fn == doctest::Approx(s.bonds[0].Rcb).epsilon(5e-3));
+}
+
+TEST_CASE("bond: sheared at constant normal force it breaks at R_s(F_n)") {
+  DemSystem s = bonded_pair();
+  const auto e = drive(s, 0.0, 0.01, 0.0, 0.0);
+  CHECK(e.mode == static_cast<uint8_t>(BondFailure::Shear));
+  const auto env = bond_envelope(e.fn, s.bonds[0].Rtb, s.bonds[0].Rcb, kH, kB, EnvelopeReading::A);
+  CHECK(std::abs(e.fn) < 0.01 * s.bonds[0].Rtb);  // the sliding hardly changes the normal force
+  CHECK(std::abs(e.fs) == doctest::Approx(env.Rs).epsilon(5e-3));
+}
+
+TEST_CASE("bond: bent (relative rotation) it breaks at R_r(F_n)") {
+  DemSystem s = bonded_pair();
+  // Counter-rotation with no tangential slip at the contact: omega_0 r = -omega_1 r.
+  const auto e = drive(s, 0.0, 0.0, 2.0, -2.0);
+  CHECK(e.mode == static_cast<uint8_t>(BondFailure::Shear));
+  const auto env = bond_envelope(e.fn, s.bonds[0].Rtb, s.bonds[0].Rcb, kH, kB, EnvelopeReading::A);
+  CHECK(std::abs(e.m) == doctest::Approx(env.Rr).epsilon(5e-3));
+  CHECK(std::abs(e.fs) < 0.01 * env.Rs);
+}
+
+TEST_CASE("bond: a broken bond never heals, and bonds survive a restart bitwise") {
+  DemSystem s = bonded_pair();
+  drive(s, 0.01, 0.0, 0.0, 0.0);
+  // Push back into contact: the pair is an ordinary contact again, no bond force.
+  for (int k = 0; k < 20000; ++k) {
+    s.particles.vx = {0.0, -0.01};
+    s.particles.vy = {0.0, 0.0};
+    s.step();
+  }
+  CHECK(s.intact_bonds() == 0);
+  CHECK(s.broken_bonds(BondFailure::Tension) == 1);
+  CHECK(s.bond_events.size() == 1);
+  // Restart with bonds: a small bonded sample, checkpoint, continue, compare.
+  DemSystem a;
+  a.rng.seed(4);
+  Wall proto;
+  add_box(a, 0, 0, 0.12, 0.12, proto, 0.02);
+  Psd psd{{6e-3, 9e-3}, {0.0, 1.0}};
+  place_random(a, sample_diameters(psd, 150, a.rng), 2600, 0, 0, 0.12, 0.12);
+  a.dt = 0.1 * a.critical_timestep();
+  a.local_damping = 0.3;
+  for (int w = 0; w < 4; ++w) {
+    auto& sv = a.walls[static_cast<size_t>(a.box[static_cast<size_t>(w)])].servo;
+    sv.active = true;
+    sv.target_stress = 2e5;
+  }
+  for (int k = 0; k < 40000; ++k) a.step();
+  BondSettings bs;
+  bs.saturation = 0.2;
+  bs.props = hydrate_properties(10e6, 268.15, 0.8);
+  const BondReport rep = activate_bonds(a, bs);
+  CHECK(rep.bonds > 50);
+  CHECK(std::abs(rep.saturation - 0.2) < 0.005);
+  a.dt = 0.1 * a.critical_timestep();
+  for (auto w : {2, 3}) a.walls[static_cast<size_t>(a.box[static_cast<size_t>(w)])].servo.target_stress = 3e6;
+  for (int k = 0; k < 3000; ++k) a.step();
+  const auto path = (std::filesystem::temp_directory_path() / "mhbs_bonds.ckpt").string();
+  mhbs::io::Checkpoint ck;
+  ck.set("dem", save_dem(a));
+  mhbs::io::write_checkpoint(path, ck);
+  DemSystem b;
+  load_dem(*mhbs::io::read_checkpoint(path).blob("dem"), b, path);
+  for (int k = 0; k < 3000; ++k) { a.step(); b.step(); }
+  CHECK(a.particles.x == b.particles.x);
+  CHECK(a.particles.omega == b.particles.omega);
+  REQUIRE(a.bonds.size() == b.bonds.size());
+  long same = 0;
+  for (size_t k = 0; k < a.bonds.size(); ++k) same += a.bonds[k].state == b.bonds[k].state && a.bonds[k].fs == b.bonds[k].fs;
+  CHECK(same == static_cast<long>(a.bonds.size()));
+}
