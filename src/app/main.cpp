@@ -61,6 +61,10 @@ int main(int argc, char** argv) {
   props->add_option("--salinity", p_S, "Salinity in g/kg (or \"3.5 %\")")->capture_default_str();
   props->add_option("--reference-density", p_rho0, "Density at the reference pressure")->capture_default_str();
   props->add_option("--reference-pressure", p_P0, "Pressure at which rho = rho0")->capture_default_str();
+  double p_hyd = 0.8;
+  bool p_kelvin = false;
+  props->add_option("--hydrate-density", p_hyd, "Pure-hydrate density ratio rho_MH / rho_w")->capture_default_str();
+  props->add_flag("--T-ratio-kelvin", p_kelvin, "Read T/T0 in kelvin (reproduces the manuscript's 11.45 MPa)");
 
   // bench
   auto* bench = app.add_subcommand("bench", "Benchmarks (print JSON)");
@@ -98,6 +102,8 @@ int main(int argc, char** argv) {
       in.salinity_g_kg = parse_cli("--salinity", p_S, Dim::Salinity);
       in.reference_density = parse_cli("--reference-density", p_rho0, Dim::Density);
       in.reference_pressure = parse_cli("--reference-pressure", p_P0, Dim::Pressure);
+      in.hydrate_density_ratio = p_hyd;
+      in.kelvin_ratio = p_kelvin;
       std::cout << mhbs::scenes::properties_json(in).dump() << "\n";
       return 0;
     }

@@ -9,10 +9,12 @@
 #include <filesystem>
 
 #include "mhbs/core/error.hpp"
+#include "mhbs/dem/bonds.hpp"
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/dem/serialize.hpp"
 #include "mhbs/dem/stress.hpp"
 #include "mhbs/io/output.hpp"
+#include "mhbs/io/vtk.hpp"
 #include "mhbs/scenes/granular.hpp"
 #include "mhbs/scenes/registry.hpp"
 
@@ -21,7 +23,7 @@ namespace {
 
 using units::Dim;
 
-enum Stage { kConsolidate = 0, kShear = 1, kDone = 2 };
+enum Stage { kBond = -1, kConsolidate = 0, kShear = 1, kDone = 2 };
 
 class BiaxialScene final : public Scene {
  public:
@@ -39,6 +41,21 @@ class BiaxialScene final : public Scene {
     sample_ckpt_ = sm.string("checkpoint", std::nullopt);
     prepare_cfg_ = sm.string("prepare", "");
     dem_ = read_dem(root.sub("dem"));
+    const Section cond = root.sub("conditions");
+    temperature_ = cond.quantity("temperature", Dim::Temperature, 268.15, Range::closed(200.0, 330.0));
+    back_pressure_ = cond.quantity("back_pressure", Dim::Pressure, 10e6, Range::non_negative());
+    saturation_ = cond.number("hydrate_saturation", 0.0, Range::closed(0.0, 1.0));
+    const Section bd = root.sub("dem").sub("bonds");
+    bonds_.gap_fraction = bd.number("activation_gap", 0.05, Range::closed(0.0, 1.0));
+    hydrate_density_ = bd.number("hydrate_density", 0.8, Range{0.0, 1.2, true, false});
+    kelvin_ratio_ = bd.boolean("T_ratio_kelvin", false);
+    bonds_.reading = bd.choice("envelope_reading", {"A", "B"}, "A") == "A" ? dem::EnvelopeReading::A : dem::EnvelopeReading::B;
+    bd.choice("rolling_length", {"B"}, "B");
+    bonds_.rolling_length_factor = bd.number("rolling_length_factor", 1.0, Range::positive());
+    bonds_.stiffness = bd.choice("bond_stiffness_rule", {"2Et", "EBt/h"}, "2Et") == "2Et" ? dem::BondStiffnessRule::TwoEt
+                                                                                           : dem::BondStiffnessRule::EBtOverH;
+    s_h0_ = bd.number("S_H0", 0.26, Range::closed(0.0, 1.0));
+    bonds_.saturation = saturation_;
     const Section st = root.sub("stages");
     const Section co = st.sub("consolidate");
     sigma3_ = co.quantity("confining_pressure", Dim::Pressure, std::nullopt, Range::positive());
@@ -72,18 +89,51 @@ class BiaxialScene final : public Scene {
       log::info(strfmt("biaxial: restarting at t = %.6g s, stage %s", s.time, stage_name()));
     } else {
       load_sample(s);
+      stage_ = kBond;
     }
     apply_dem(dem_, s);
+    bond_csv_ = std::make_unique<SeriesRecorder>(dir.file("bonds_broken.csv"),
+        std::vector<std::string>{"t_s", "axial_strain", "x_m", "y_m", "mode", "normal_force_N",
+                                 "shear_force_N", "moment_N_m", "bond"});
+    io::VtkSeries bond_vtk(vtk, dir.file("bonds.pvd"), "bonds", "vtp");
+    if (restart) {
+      const io::Checkpoint ck = io::read_checkpoint(ckpt_path_);
+      if (const auto* b = ck.blob("bonds_broken")) bond_csv_->load(*b);
+      if (const auto* b = ck.blob("bond_vtk")) {
+        io::BinaryReader r(*b, ckpt_path_);
+        bond_vtk.restore(r.get_vec<double>());
+      }
+    }
+    bond_vtk_ = &bond_vtk;
+    if (stage_ == kBond) {
+      const auto hp = dem::hydrate_properties(back_pressure_, temperature_, hydrate_density_, kelvin_ratio_);
+      for (const auto& w : hp.warnings) log::warn("hydrate: " + w);
+      bonds_.props = hp;
+      if (saturation_ > 0) {
+        bond_report_ = dem::activate_bonds(s, bonds_);
+        log::info(strfmt("biaxial: %ld bonds, S_Hb = %.4f (target %.4f), B = %.3g..%.3g mm (mean %.3g), "
+                         "h_min mean %.3g mm; q_t = %.4g MPa, q_c = %.4g MPa, E = %.4g MPa",
+                         bond_report_.bonds, bond_report_.saturation, saturation_, 1e3 * bond_report_.B_min,
+                         1e3 * bond_report_.B_max, 1e3 * bond_report_.B_mean, 1e3 * bond_report_.h_mean,
+                         hp.q_t / 1e6, hp.q_c / 1e6, hp.E / 1e6));
+      }
+      hydrate_ = hp;
+      stage_ = kConsolidate;
+      // Bonds stiffen the contacts: the step follows (fixed from here on, also across restarts).
+      s.dt = choose_timestep(dem_.timestep, s.critical_timestep());
+    }
     d50_ = psd_d50(s);
     auto record = [&](bool force) {
       out_time.start();
       const double ea = axial_strain(s);
+      flush_bond_events(s, ea);
       if (force || ea >= next_out_) {
         rec_->add(row(s));
         while (next_out_ <= ea) next_out_ += out_strain_;
       }
       if (vtk_strain_ > 0 && (force || ea >= next_vtk_)) {
         series.add(s.time, vtp_dem(s));
+        if (!s.bonds.empty()) bond_vtk.add(s.time, vtp_bonds(s));
         while (next_vtk_ <= ea) next_vtk_ += vtk_strain_;
       }
       out_time.stop();
@@ -122,6 +172,7 @@ class BiaxialScene final : public Scene {
         ++k;
         ++run_steps;
         if (k % 100 == 0) {
+          flush_bond_events(s, 0.0);
           done = s.unbalanced_force_ratio() < cons_ratio_;
           for (int w = 0; w < 4; ++w) {
             const auto& wl = s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])];
@@ -181,6 +232,7 @@ class BiaxialScene final : public Scene {
       maybe_checkpoint(true);
     }
     rec_->close();
+    bond_csv_->close();
     summarise(s, summary);
     summary["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_wall0).count();
     io::Json split = io::Json::object();
@@ -191,6 +243,7 @@ class BiaxialScene final : public Scene {
 
   void on_failure(io::Json& summary) override {
     if (rec_) rec_->close();
+    if (bond_csv_) bond_csv_->close();
     summary["stopped_in_stage"] = stage_name();
   }
 
@@ -199,9 +252,25 @@ class BiaxialScene final : public Scene {
     return {"t_s", "axial_strain", "volumetric_strain", "sigma1_Pa", "sigma3_Pa", "p_Pa", "q_Pa",
             "sigma_xx_love_weber_Pa", "sigma_yy_love_weber_Pa", "sigma_xy_love_weber_Pa", "void_ratio",
             "coordination_number", "sliding_fraction", "inertial_number", "kinetic_energy_J", "width_m",
-            "height_m"};
+            "height_m", "bonds_intact", "bonds_broken_tension", "bonds_broken_compression", "bonds_broken_shear"};
   }
-  const char* stage_name() const { return stage_ == kConsolidate ? "consolidate" : stage_ == kShear ? "shear" : "done"; }
+  void flush_bond_events(dem::DemSystem& s, double ea) {
+    for (const auto& e : s.bond_events)
+      bond_csv_->add({e.t, ea, e.x, e.y, static_cast<double>(e.mode), e.fn, e.fs, e.m, static_cast<double>(e.bond)});
+    s.bond_events.clear();
+  }
+  static std::string vtp_bonds(const dem::DemSystem& s) {
+    io::VtkLines lines;
+    lines.value_name = "bond_state";  // 0 intact, 1 tension, 2 compression, 3 shear
+    for (const auto& b : s.bonds) {
+      lines.pairs.emplace_back(b.i, b.j);
+      lines.value.push_back(b.state);
+    }
+    return io::vtp_particles(s.particles, &lines);
+  }
+  const char* stage_name() const {
+    return stage_ == kBond ? "bond" : stage_ == kConsolidate ? "consolidate" : stage_ == kShear ? "shear" : "done";
+  }
   double wall_stress(const dem::DemSystem& s, int w) const {
     return s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])].normal_stress(s.thickness);
   }
@@ -221,12 +290,24 @@ class BiaxialScene final : public Scene {
     const double inertial = strain_rate_ * d50_ * std::sqrt(s.particles.mass.empty() ? 0.0 : density(s) / std::max(p, 1.0));
     const double slide = s.stats.contacts ? static_cast<double>(s.stats.sliding) / static_cast<double>(s.stats.contacts) : 0.0;
     return {s.time, axial_strain(s), ev, s1, s3, p, q, lw.xx, lw.yy, lw.xy, dem::planar_void_ratio(s),
-            s.coordination_number(), slide, inertial, s.kinetic_energy(), W, H};
+            s.coordination_number(), slide, inertial, s.kinetic_energy(), W, H,
+            static_cast<double>(s.intact_bonds()), static_cast<double>(s.broken_bonds(dem::BondFailure::Tension)),
+            static_cast<double>(s.broken_bonds(dem::BondFailure::Compression)),
+            static_cast<double>(s.broken_bonds(dem::BondFailure::Shear))};
   }
   static double density(const dem::DemSystem& s) { return s.particles.mass[0] / s.particles.volume[0]; }
 
   void load_sample(dem::DemSystem& s) {
-    if (!std::filesystem::exists(sample_ckpt_)) {
+    bool usable = std::filesystem::exists(sample_ckpt_);
+    if (usable && !prepare_cfg_.empty()) {
+      try {
+        io::read_checkpoint(sample_ckpt_);
+      } catch (const Error& e) {
+        log::warn(std::string("biaxial: ") + e.what() + "; preparing the sample again");
+        usable = false;
+      }
+    }
+    if (!usable) {
       if (prepare_cfg_.empty())
         throw Error("sample checkpoint " + sample_ckpt_ + " does not exist; prepare it with "
                     "`mhbs run configs/sample_prep.toml --output " +
@@ -260,9 +341,15 @@ class BiaxialScene final : public Scene {
     w.put<int32_t>(stage_);
     for (double v : {H0_, W0_, e0_, y_bottom0_, next_out_, next_vtk_}) w.put(v);
     w.put<int64_t>(cons_steps_);
+    w.put(bond_report_);
+    for (double v : {hydrate_.q_t, hydrate_.q_c, hydrate_.E}) w.put(v);
     w.put_vec(series.times());
     w.put_str(rec_->save());
     ck.set("biaxial", w.data());
+    ck.set("bonds_broken", bond_csv_->save());
+    io::BinaryWriter bv;
+    bv.put_vec(bond_vtk_ ? bond_vtk_->times() : std::vector<double>{});
+    ck.set("bond_vtk", bv.data());
     io::write_checkpoint(ckpt_path_, ck);
   }
   void load_state(const std::string& blob, io::VtkSeries& series) {
@@ -270,6 +357,8 @@ class BiaxialScene final : public Scene {
     stage_ = static_cast<Stage>(r.get<int32_t>());
     for (double* v : {&H0_, &W0_, &e0_, &y_bottom0_, &next_out_, &next_vtk_}) *v = r.get<double>();
     cons_steps_ = r.get<int64_t>();
+    bond_report_ = r.get<dem::BondReport>();
+    for (double* v : {&hydrate_.q_t, &hydrate_.q_c, &hydrate_.E}) *v = r.get<double>();
     series.restore(r.get_vec<double>());
     rec_->load(r.get_str());
   }
@@ -287,6 +376,35 @@ class BiaxialScene final : public Scene {
     }
     summary["scene"] = "biaxial";
     summary["drainage"] = "drained";
+    io::Json cond = io::Json::object();
+    cond["T_K"] = temperature_;
+    cond["back_pressure_Pa"] = back_pressure_;
+    cond["S_Hb"] = saturation_;
+    cond["S_H_total"] = saturation_ > 0 ? saturation_ + s_h0_ : 0.0;
+    cond["confining_pressure_eff_Pa"] = sigma3_;
+    summary["conditions"] = cond;
+    io::Json hj = io::Json::object();
+    hj["q_t_max_Pa"] = hydrate_.q_t;
+    hj["q_c_max_Pa"] = hydrate_.q_c;
+    hj["E_Pa"] = hydrate_.E;
+    hj["density_ratio"] = hydrate_density_;
+    hj["T_ratio_kelvin"] = kelvin_ratio_;
+    summary["hydrate"] = hj;
+    io::Json bj = io::Json::object();
+    bj["bonds_initial"] = static_cast<long>(s.bonds.size());
+    bj["saturation_achieved"] = bond_report_.saturation;
+    bj["lambda"] = bond_report_.lambda;
+    bj["B_mean_m"] = bond_report_.B_mean;
+    bj["B_min_m"] = bond_report_.B_min;
+    bj["B_max_m"] = bond_report_.B_max;
+    bj["h_min_mean_m"] = bond_report_.h_mean;
+    bj["h_min_max_m"] = bond_report_.h_max;
+    bj["envelope_reading"] = s.envelope == dem::EnvelopeReading::A ? "A" : "B";
+    summary["bonding"] = bj;
+    summary["bonds_initial"] = static_cast<long>(s.bonds.size());
+    summary["bonds_broken_tension"] = s.broken_bonds(dem::BondFailure::Tension);
+    summary["bonds_broken_compression"] = s.broken_bonds(dem::BondFailure::Compression);
+    summary["bonds_broken_shear"] = s.broken_bonds(dem::BondFailure::Shear);
     summary["confining_pressure_eff_Pa"] = sigma3_;
     summary["strain_rate_1_s"] = strain_rate_;
     summary["peak_q_Pa"] = qmax;
@@ -318,6 +436,13 @@ class BiaxialScene final : public Scene {
   double sigma3_ = 1e6, servo_speed_ = 0.2, cons_damping_ = 0.7, cons_tol_ = 0.005, cons_ratio_ = 1e-3;
   long cons_max_steps_ = 200000;
   double strain_rate_ = 0.05, max_strain_ = 0.15, residual_from_ = 0.12;
+  double temperature_ = 268.15, back_pressure_ = 10e6, saturation_ = 0, hydrate_density_ = 0.8, s_h0_ = 0.26;
+  bool kelvin_ratio_ = false;
+  dem::BondSettings bonds_;
+  dem::BondReport bond_report_;
+  dem::HydrateProps hydrate_;
+  std::unique_ptr<SeriesRecorder> bond_csv_;
+  io::VtkSeries* bond_vtk_ = nullptr;
   // state (checkpointed)
   Stage stage_ = kConsolidate;
   double H0_ = 0, W0_ = 0, e0_ = 0, y_bottom0_ = 0, next_out_ = 0, next_vtk_ = 0;

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "mhbs/core/error.hpp"
+#include "mhbs/dem/hydrate.hpp"
 #include "mhbs/fluid/tait.hpp"
 
 namespace mhbs::scenes {
@@ -29,7 +30,19 @@ io::Json properties_json(const PropsInput& in) {
   f["sound_speed_m_s"] = std::sqrt(eos.dP_drho(eos.density(in.pressure_Pa)));
   f["tait_bstar_Pa"] = eos.bstar_Pa();
   j["fluid"] = f;
+  if (!(in.hydrate_density_ratio > 0)) throw ConfigError("--hydrate-density must be > 0 (rho_MH / rho_w)");
+  const auto hp = dem::hydrate_properties(in.pressure_Pa, in.temperature_K, in.hydrate_density_ratio, in.kelvin_ratio);
+  io::Json h = io::Json::object();
+  h["fits"] = "physics.md 2 (Hyodo et al. fits, p_a = 0.1 MPa, T0 = 1 degC)";
+  h["confining_pressure_Pa"] = in.pressure_Pa;
+  h["density_ratio"] = in.hydrate_density_ratio;
+  h["T_ratio_kelvin"] = in.kelvin_ratio;
+  h["q_t_max_Pa"] = hp.q_t;
+  h["q_c_max_Pa"] = hp.q_c;
+  h["E_Pa"] = hp.E;
+  j["hydrate"] = h;
   io::Json w = io::Json::array();
+  for (const auto& msg : hp.warnings) w.push_back("hydrate: " + msg);
   const double tC = in.temperature_K - 273.15;
   if (tC < -1.9)
     w.push_back(strfmt("seawater at %.2f degC is below its freezing point (about -1.9 degC at S = 35): "

@@ -196,6 +196,12 @@ TEST_CASE("cli: props prints the Tait density and bulk modulus as JSON") {
   CHECK(run_mhbs("props --temperature \"274 K\" --pressure \"10 MPa\" --salinity 35", out) == 0);
   CHECK(out.find("\"density_kg_m3\"") != std::string::npos);
   CHECK(out.find("\"bulk_modulus_Pa\": 230") != std::string::npos);  // 2.30 GPa at 0.85 degC
+  CHECK(run_mhbs("props --temperature \"268.15 K\" --pressure \"10 MPa\" --salinity 35 --hydrate-density 0.8", out) == 0);
+  CHECK(out.find("\"q_c_max_Pa\": 10408") != std::string::npos);  // 10.408 MPa (physics.md §2)
+  CHECK(out.find("\"q_t_max_Pa\": 5776") != std::string::npos);
+  CHECK(out.find("\"E_Pa\": 2449") != std::string::npos);
+  CHECK(run_mhbs("props --temperature \"283 K\"", out) == 0);
+  CHECK(out.find("outside the fit") != std::string::npos);  // 10 degC is an extrapolation
   CHECK(run_mhbs("props --salinity 60", out) != 0);
   CHECK(out.find("salinity") != std::string::npos);
   CHECK(run_mhbs("props --temperature \"3 MPa\"", out) != 0);
