@@ -197,9 +197,14 @@ TEST_CASE("cli: props prints the Tait density and bulk modulus as JSON") {
   CHECK(out.find("\"density_kg_m3\"") != std::string::npos);
   CHECK(out.find("\"bulk_modulus_Pa\": 230") != std::string::npos);  // 2.30 GPa at 0.85 degC
   CHECK(run_mhbs("props --temperature \"268.15 K\" --pressure \"10 MPa\" --salinity 35 --hydrate-density 0.8", out) == 0);
-  CHECK(out.find("\"q_c_max_Pa\": 10408") != std::string::npos);  // 10.408 MPa (physics.md §2)
-  CHECK(out.find("\"q_t_max_Pa\": 5776") != std::string::npos);
-  CHECK(out.find("\"E_Pa\": 2449") != std::string::npos);
+  auto number = [&](const std::string& key) {
+    const auto at = out.find("\"" + key + "\": ");
+    REQUIRE(at != std::string::npos);
+    return std::stod(out.substr(at + key.size() + 4));
+  };
+  CHECK(number("q_c_max_Pa") == doctest::Approx(10.408e6).epsilon(1e-3));  // physics.md §2 table
+  CHECK(number("q_t_max_Pa") == doctest::Approx(5.776e6).epsilon(1e-3));
+  CHECK(number("E_Pa") == doctest::Approx(244.9e6).epsilon(1e-3));
   CHECK(run_mhbs("props --temperature \"283 K\"", out) == 0);
   CHECK(out.find("outside the fit") != std::string::npos);  // 10 degC is an extrapolation
   CHECK(run_mhbs("props --salinity 60", out) != 0);
