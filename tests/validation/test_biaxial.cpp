@@ -159,3 +159,21 @@ TEST_CASE("slow: the manuscript's sample reaches e_p = 0.22 +- 0.005 at 400 x 80
   CHECK(w == doctest::Approx(0.4).epsilon(1e-9));
   CHECK(h == doctest::Approx(0.8).epsilon(0.02));
 }
+
+TEST_CASE("biaxial: MH bonds raise the peak strength; S_Hb = 0 bonds nothing") {
+  const std::string sample = small_sample("bonds");
+  auto peak = [](const std::string& dir) {
+    const std::string s = read(fs::path(dir) / "summary.json");
+    const auto at = s.find("\"peak_q_Pa\": ");
+    REQUIRE(at != std::string::npos);
+    return std::stod(s.substr(at + 13));
+  };
+  const std::string clean = biaxial("clean", {"conditions.hydrate_saturation=0"}, false, sample);
+  const std::string bonded = biaxial("bonded", {"conditions.hydrate_saturation=\"25 %\""}, false, sample);
+  CHECK(read(fs::path(clean) / "summary.json").find("\"bonds_initial\": 0") != std::string::npos);
+  CHECK(peak(bonded) > 1.2 * peak(clean));
+  const std::string s = read(fs::path(bonded) / "summary.json");
+  CHECK(s.find("\"saturation_achieved\": 0.2") != std::string::npos);
+  CHECK(fs::exists(fs::path(bonded) / "bonds_broken.csv"));
+  CHECK(fs::exists(fs::path(bonded) / "bonds.pvd"));
+}
