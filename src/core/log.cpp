@@ -50,8 +50,8 @@ void file_only(const std::string& msg) {
 
 namespace mhbs {
 
-Progress::Progress(std::string label, double t_end_s, double plain_interval_s)
-    : label_(std::move(label)), t_end_(t_end_s), plain_interval_(plain_interval_s) {
+Progress::Progress(std::string label, double t_end_s, double plain_interval_s, std::string unit)
+    : label_(std::move(label)), unit_(std::move(unit)), t_end_(t_end_s), plain_interval_(plain_interval_s) {
   tty_ = isatty(STDERR_FILENO) != 0;
   start_ = last_ = std::chrono::steady_clock::now();
   if (log::level() > log::Level::Info) active_ = false;
@@ -77,8 +77,10 @@ void Progress::print(double t_s, bool final) {
   const double frac = t_end_ > 0 ? std::min(1.0, std::max(0.0, t_s / t_end_)) : 1.0;
   const double eta = frac > 1e-9 ? wall * (1.0 - frac) / frac : 0.0;
   const std::string line =
-      strfmt("%s: %5.1f%%  t = %.6g s of %.6g s  wall %.1f s  ETA %.1f s", label_.c_str(),
-             100.0 * frac, t_s, t_end_, wall, final ? 0.0 : eta);
+      unit_ == "s" ? strfmt("%s: %5.1f%%  t = %.6g s of %.6g s  wall %.1f s  ETA %.1f s", label_.c_str(),
+                            100.0 * frac, t_s, t_end_, wall, final ? 0.0 : eta)
+                   : strfmt("%s: %5.1f%%  %s = %.6g of %.6g  wall %.1f s  ETA %.1f s", label_.c_str(),
+                            100.0 * frac, unit_.c_str(), t_s, t_end_, wall, final ? 0.0 : eta);
   if (tty_) {
     std::fprintf(stderr, "\r%s\033[K%s", line.c_str(), final ? "\n" : "");
     std::fflush(stderr);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "mhbs/core/error.hpp"
 
@@ -10,17 +11,32 @@ namespace mhbs::coupling {
 Coupler::Coupler(fluid::FluidModel& model, dem::DemSystem& dem, const DragLaw& drag,
                  const CouplingSettings& s)
     : model_(model), dem_(dem), drag_(drag), settings_(s) {
-  if (s.dem_substeps < 1) throw ConfigError("coupling.dem_substeps must be >= 1");
+  if (s.dem_substeps < 0) throw ConfigError("coupling.dem_substeps must be >= 1 (or 0 = automatic)");
   dem_.external = this;
 }
 
-void Coupler::map(double dt_predict) {
-  if (settings_.cic) map_particles_cic(dem_.particles, model_.grid(), dt_predict, cells_);
-  else map_particles(dem_.particles, model_.grid(), dt_predict, cells_, settings_.smoothing_radius);
+void Coupler::map(double dt_predict, const fluid::Grid& g) {
+  if (settings_.cic) map_particles_cic(dem_.particles, g, dt_predict, cells_);
+  else map_particles(dem_.particles, g, dt_predict, cells_, settings_.smoothing_radius);
+}
+
+fluid::GridBox Coupler::wall_box(double dt_ahead) const {
+  const auto& w = dem_.walls;
+  const auto& b = dem_.box;
+  const auto& L = w[static_cast<size_t>(b[0])];
+  const auto& R = w[static_cast<size_t>(b[1])];
+  const auto& B = w[static_cast<size_t>(b[2])];
+  const auto& T = w[static_cast<size_t>(b[3])];
+  fluid::GridBox g;
+  g.x0 = L.x0 + dt_ahead * L.vx;
+  g.y0 = B.y0 + dt_ahead * B.vy;
+  g.lx = (R.x0 + dt_ahead * R.vx) - g.x0;
+  g.ly = (T.y0 + dt_ahead * T.vy) - g.y0;
+  return g;
 }
 
 void Coupler::initialize_solid() {
-  map(0.0);
+  map(0.0, model_.grid());
   auto& sf = model_.solid();
   sf.n_start = cells_.porosity;
   sf.n_end = cells_.porosity;
@@ -35,6 +51,13 @@ void Coupler::start_fluid(const fluid::IntegratorSettings& is, double t0,
   integ_ = fluid::make_fluid_integrator(is, model_, t0, y0);
   model_.evaluate(t0, integ_->state());
   interpolate_to_particles();
+  if (settings_.dem_substeps == 0) {
+    // Automatic: the largest interval that keeps omega_f * fluid dt below 1 (stable split).
+    const double w = grain_fluid_frequency();
+    settings_.dem_substeps = static_cast<int>(std::clamp(std::floor(1.0 / (w * dem_.dt)), 1.0, 100.0));
+    log::info(strfmt("coupling: dem_substeps = auto -> %d (omega_f = %.3g rad/s, DEM dt = %.3g s)",
+                     settings_.dem_substeps, w, dem_.dt));
+  }
 }
 
 void Coupler::step() {
@@ -44,7 +67,8 @@ void Coupler::step() {
   // 1. Map: porosity ramps from the last interval's end value to the predicted one.
   timers.coupling.start();
   auto& sf = model_.solid();
-  map(settings_.predict_porosity ? dtf : 0.0);
+  if (follow_walls_) model_.set_motion(wall_box(0.0), t0, wall_box(dtf), t1);
+  map(settings_.predict_porosity ? dtf : 0.0, model_.grid_at(t1));
   sf.n_start = sf.n_end;
   sf.n_end = cells_.porosity;
   // A cell the grains are leaving still has solid while n ramps up: keep its last
@@ -75,18 +99,25 @@ void Coupler::step() {
   timers.dem.stop();
 }
 
+
 namespace {
-// Bilinear interpolation on a lattice of ni x nj nodes at (ox + i hx, oy + j hy).
-template <class Index>
-double bilinear(const std::vector<double>& f, Index idx, int ni, int nj, double ox, double oy,
-                double hx, double hy, double x, double y) {
-  int i0, j0;
+// Bilinear weights on a lattice of ni x nj nodes at (ox + i hx, oy + j hy), clamped.
+struct Lattice {
+  int i0, i1, j0, j1;
   double wx, wy;
-  fluid::lattice_weights(x, ox, hx, ni, i0, wx);
-  fluid::lattice_weights(y, oy, hy, nj, j0, wy);
-  const int i1 = std::min(i0 + 1, ni - 1), j1 = std::min(j0 + 1, nj - 1);
-  return (1 - wx) * (1 - wy) * f[idx(i0, j0)] + wx * (1 - wy) * f[idx(i1, j0)] +
-         (1 - wx) * wy * f[idx(i0, j1)] + wx * wy * f[idx(i1, j1)];
+  template <class F, class Index>
+  double operator()(const F& f, Index idx) const {
+    return (1 - wx) * (1 - wy) * f[idx(i0, j0)] + wx * (1 - wy) * f[idx(i1, j0)] +
+           (1 - wx) * wy * f[idx(i0, j1)] + wx * wy * f[idx(i1, j1)];
+  }
+};
+inline Lattice lattice(int ni, int nj, double ox, double oy, double hx, double hy, double x, double y) {
+  Lattice L{};
+  fluid::lattice_weights(x, ox, hx, ni, L.i0, L.wx);
+  fluid::lattice_weights(y, oy, hy, nj, L.j0, L.wy);
+  L.i1 = std::min(L.i0 + 1, ni - 1);
+  L.j1 = std::min(L.j0 + 1, nj - 1);
+  return L;
 }
 }  // namespace
 
@@ -99,24 +130,30 @@ void Coupler::interpolate_to_particles() {
   auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
   auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
   auto ic = [&](int i, int j) { return static_cast<size_t>(g.cell(i, j)); };
+  const auto& P = model_.P;
   for (size_t k = 0; k < n; ++k) {
     const double x = p.x[k], y = p.y[k];
     // x-faces: nodes (x0 + i dx, yc(j)); y-faces: (xc(i), y0 + j dy); cells: (xc, yc).
-    at.ux[k] = bilinear(model_.ufx, ifx, g.nx + 1, g.ny, g.x0, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
-    at.gpx[k] = bilinear(model_.gpx, ifx, g.nx + 1, g.ny, g.x0, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
-    at.uy[k] = bilinear(model_.ufy, ify, g.nx, g.ny + 1, g.x0 + 0.5 * g.dx, g.y0, g.dx, g.dy, x, y);
-    at.gpy[k] = bilinear(model_.gpy, ify, g.nx, g.ny + 1, g.x0 + 0.5 * g.dx, g.y0, g.dx, g.dy, x, y);
+    const Lattice lx = lattice(g.nx + 1, g.ny, g.x0, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
+    const Lattice ly = lattice(g.nx, g.ny + 1, g.x0 + 0.5 * g.dx, g.y0, g.dx, g.dy, x, y);
+    const Lattice lc = lattice(g.nx, g.ny, g.x0 + 0.5 * g.dx, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
+    at.ux[k] = lx(model_.ufx, ifx);
+    at.uy[k] = ly(model_.ufy, ify);
+    at.n[k] = lc(model_.n, ic);
+    at.rho[k] = lc(model_.rho, ic);
     if (settings_.cic) {
       // Gradient of the bilinear interpolant of the cell pressures: the exact derivative of
       // the fluid energy with respect to the grain position under cloud-in-cell mapping.
-      const coupling::CicWeights w = cic_weights(g, x, y);
-      const auto& P = model_.P;
-      auto Pc = [&](int i, int j) { return P[static_cast<size_t>(g.cell(i, j))]; };
-      at.gpx[k] = w.free_x ? ((1 - w.wy) * (Pc(w.i1, w.j0) - Pc(w.i0, w.j0)) + w.wy * (Pc(w.i1, w.j1) - Pc(w.i0, w.j1))) / g.dx : 0.0;
-      at.gpy[k] = w.free_y ? ((1 - w.wx) * (Pc(w.i0, w.j1) - Pc(w.i0, w.j0)) + w.wx * (Pc(w.i1, w.j1) - Pc(w.i1, w.j0))) / g.dy : 0.0;
+      // (as in cic_weights: the weights vary only between the first and last cell centres)
+      const double fx = (x - g.x0) / g.dx - 0.5, fy = (y - g.y0) / g.dy - 0.5;
+      const bool free_x = g.nx > 1 && fx > 0 && fx < g.nx - 1, free_y = g.ny > 1 && fy > 0 && fy < g.ny - 1;
+      auto Pc = [&](int i, int j) { return P[ic(i, j)]; };
+      at.gpx[k] = free_x ? ((1 - lc.wy) * (Pc(lc.i1, lc.j0) - Pc(lc.i0, lc.j0)) + lc.wy * (Pc(lc.i1, lc.j1) - Pc(lc.i0, lc.j1))) / g.dx : 0.0;
+      at.gpy[k] = free_y ? ((1 - lc.wx) * (Pc(lc.i0, lc.j1) - Pc(lc.i0, lc.j0)) + lc.wx * (Pc(lc.i1, lc.j1) - Pc(lc.i1, lc.j0))) / g.dy : 0.0;
+    } else {
+      at.gpx[k] = lx(model_.gpx, ifx);
+      at.gpy[k] = ly(model_.gpy, ify);
     }
-    at.n[k] = bilinear(model_.n, ic, g.nx, g.ny, g.x0 + 0.5 * g.dx, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
-    at.rho[k] = bilinear(model_.rho, ic, g.nx, g.ny, g.x0 + 0.5 * g.dx, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
   }
 }
 
@@ -125,7 +162,7 @@ void Coupler::add_forces(dem::Particles& p, double) {
   const size_t n = p.size();
   for (size_t k = 0; k < n; ++k) {
     const double sx = at.ux[k] - p.vx[k], sy = at.uy[k] - p.vy[k];
-    const double slip = std::hypot(sx, sy);
+    const double slip = std::sqrt(sx * sx + sy * sy);
     const double n2 = std::min(at.n[k], 1.0 - 1e-9);
     const double nd = settings_.xu_yu ? xu_yu_porosity(n2) : n2;
     // beta V_p / (1 - n): the 2D solid fraction, so the sum over a cell is beta V_cell (U - v).
@@ -141,19 +178,23 @@ void Coupler::add_forces(dem::Particles& p, double) {
   }
 }
 
-// Stiffness of the pore water against one grain's displacement (undrained, before flow):
-// moving a grain by dx changes the porosity of the cells it straddles by ~2 V_p dx /
-// (pi R_s V_cell), the pressure by K dn / n, and the grain feels V_p * 2 dP / dy.
+// Highest frequency of the grains on the pore water (undrained): the water's stiffness K/n
+// against the grains' inertia gives a wave speed c_u = sqrt((1-n)/n K / rho_p), and the
+// shortest porosity wavelength the mapping resolves is about 2 l (l = cell size for
+// cloud-in-cell, else the grain or smoothing diameter, if smaller), so omega = 2 c_u / l.
+// The operator split (pressure frozen over a fluid step) is stable for omega dt_f < ~1.4.
 double Coupler::grain_fluid_frequency() const {
   const auto& g = model_.grid();
   const auto& p = dem_.particles;
   double wmax = 0;
   const double K = model_.eos().bulk_modulus(model_.P.empty() ? model_.eos().P0() : model_.P[0]);
   for (size_t k = 0; k < p.size(); ++k) {
-    const double Rs = std::max(p.r[k], settings_.smoothing_radius);
-    const double n = std::max(at.n.empty() ? 1.0 : at.n[k], model_.params().porosity_floor);
-    const double kf = 4.0 * p.volume[k] * p.volume[k] * K / (M_PI * Rs * n * g.cell_volume() * std::min(g.dx, g.dy));
-    wmax = std::max(wmax, std::sqrt(kf / p.mass[k]));
+    const double n = std::clamp(at.n.empty() ? 1.0 : at.n[k], model_.params().porosity_floor, 1.0 - 1e-9);
+    double ell = std::min(g.dx, g.dy);
+    if (!settings_.cic) ell = std::min(ell, 2.0 * std::max(p.r[k], settings_.smoothing_radius));
+    const double rho_p = p.mass[k] / p.volume[k];
+    const double cu = std::sqrt((1.0 - n) / n * K / rho_p);
+    wmax = std::max(wmax, 2.0 * cu / ell);
   }
   return wmax;
 }

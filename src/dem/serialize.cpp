@@ -17,9 +17,11 @@ std::string save_dem(DemSystem& s) {
     w.put_str(wl.name);
     for (double v : {wl.x0, wl.y0, wl.x1, wl.y1, wl.nx, wl.ny, wl.vx, wl.vy, wl.kn, wl.ks, wl.friction,
                      wl.rolling_beta, wl.damping_ratio, wl.loaded_length, wl.servo.target_stress,
-                     wl.servo.relaxation, wl.servo.max_speed, wl.servo.extra_stress, wl.force_x, wl.force_y})
+                     wl.servo.relaxation, wl.servo.max_speed, wl.servo.extra_stress, wl.servo.extra_stiffness,
+                     wl.force_x, wl.force_y})
       w.put(v);
     w.put<int32_t>(wl.servo.active ? 1 : 0);
+    w.put<int64_t>(wl.servo.update_every);
     w.put<int32_t>(wl.contacts);
   }
   const ContactParams& c = s.contact;
@@ -64,9 +66,10 @@ void load_dem(const std::string& blob, DemSystem& s, const std::string& what) {
     for (double* v : {&wl.x0, &wl.y0, &wl.x1, &wl.y1, &wl.nx, &wl.ny, &wl.vx, &wl.vy, &wl.kn, &wl.ks,
                       &wl.friction, &wl.rolling_beta, &wl.damping_ratio, &wl.loaded_length,
                       &wl.servo.target_stress, &wl.servo.relaxation, &wl.servo.max_speed,
-                      &wl.servo.extra_stress, &wl.force_x, &wl.force_y})
+                      &wl.servo.extra_stress, &wl.servo.extra_stiffness, &wl.force_x, &wl.force_y})
       *v = r.get<double>();
     wl.servo.active = r.get<int32_t>() != 0;
+    wl.servo.update_every = r.get<int64_t>();
     wl.contacts = r.get<int32_t>();
     s.walls.push_back(wl);
   }

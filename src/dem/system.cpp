@@ -649,12 +649,17 @@ void DemSystem::servo_walls() {
       for (double m : particles.mass) mmean += m;
       mmean = particles.size() ? mmean / static_cast<double>(particles.size()) : 0.0;
     }
+    if (w.servo.update_every > 1 && steps % w.servo.update_every != 0) continue;
     const double sigma = w.normal_stress(thickness) + w.servo.extra_stress;
-    // PFC-style gain: a wall speed v changes the wall force by N_c (kn dt + cn) v within one
-    // step; the dashpot part acts at once, so it belongs in the gain (else the servo rings).
+    // PFC-style gain: a wall speed v held for T = update_every dt changes the wall stress by
+    // v (T (N_c kn / A + S_extra) + N_c cn / A), A = L t; the dashpot part acts at once, so it
+    // belongs in the gain (else the servo rings), and so does a stiff pore-water path.
     const double cn = 2.0 * w.damping_ratio * std::sqrt(mmean * w.kn);
-    const double gain = w.servo.relaxation * w.loaded_length * thickness /
-                        ((w.kn * dt + cn) * std::max(1, w.contacts));
+    const double A = w.loaded_length * thickness;
+    const double T = dt * static_cast<double>(std::max(1L, w.servo.update_every));
+    const double Nc = std::max(1, w.contacts);
+    const double gain = w.servo.relaxation /
+                        (T * (Nc * w.kn / A + w.servo.extra_stiffness) + Nc * cn / A);
     double v = gain * (w.servo.target_stress - sigma);
     v = std::clamp(v, -w.servo.max_speed, w.servo.max_speed);
     w.vx = v * w.nx;

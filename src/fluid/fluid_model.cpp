@@ -18,7 +18,7 @@ void SolidFields::resize(int nc) {
 
 FluidModel::FluidModel(const Grid& grid, const std::array<Boundary, 4>& bc, const TaitEos& eos,
                        const FluidParams& params, const coupling::DragLaw* drag)
-    : grid_(grid), bc_(bc), eos_(eos), params_(params), drag_(drag) {
+    : grid_(grid), ref_(grid), bc_(bc), eos_(eos), params_(params), drag_(drag) {
   nc_ = grid_.ncells();
   nfx_ = grid_.nfx();
   nfy_ = grid_.nfy();
@@ -32,6 +32,39 @@ FluidModel::FluidModel(const Grid& grid, const std::array<Boundary, 4>& bc, cons
   }
 }
 
+void FluidModel::set_motion(const GridBox& b0, double t0, const GridBox& b1, double t1) {
+  for (const auto& b : {b0, b1})
+    if (!(b.lx > 0) || !(b.ly > 0)) throw SolverError("fluid: the moving box collapsed (non-positive size)");
+  for (const auto& bc : bc_)
+    if (bc.type == BoundaryType::Pressure)
+      throw ConfigError("fluid: a moving grid needs wall boundaries on all four sides");
+  motion_ = true;
+  box0_ = b0;
+  box1_ = b1;
+  mt0_ = t0;
+  mt1_ = t1;
+}
+
+Grid FluidModel::grid_at(double t) const {
+  set_geometry(t);
+  return grid_;
+}
+
+void FluidModel::set_geometry(double t) const {
+  if (!motion_) return;
+  const double T = mt1_ - mt0_;
+  const double w = T > 0 ? std::clamp((t - mt0_) / T, 0.0, 1.0) : 1.0;
+  auto lerp = [w](double a, double b) { return a + w * (b - a); };
+  grid_.x0 = lerp(box0_.x0, box1_.x0);
+  grid_.y0 = lerp(box0_.y0, box1_.y0);
+  grid_.dx = lerp(box0_.lx, box1_.lx) / grid_.nx;
+  grid_.dy = lerp(box0_.ly, box1_.ly) / grid_.ny;
+  gvx0_ = T > 0 ? (box1_.x0 - box0_.x0) / T : 0.0;
+  gvy0_ = T > 0 ? (box1_.y0 - box0_.y0) / T : 0.0;
+  gvlx_ = T > 0 ? (box1_.lx - box0_.lx) / T : 0.0;
+  gvly_ = T > 0 ? (box1_.ly - box0_.ly) / T : 0.0;
+}
+
 double FluidModel::porosity(int c, double t) const {
   const auto k = static_cast<size_t>(c);
   double n = solid_.n_end[k];
@@ -43,10 +76,12 @@ double FluidModel::porosity(int c, double t) const {
 }
 
 void FluidModel::face_fields(double t, const double* y) const {
+  set_geometry(t);
   const Grid& g = grid_;
+  const double vr = ref_.cell_volume() / g.cell_volume();  // reference / current cell volume
   for (int c = 0; c < nc_; ++c) {
     const auto k = static_cast<size_t>(c);
-    const double m = m_ref_[k] + y[k];
+    const double m = (m_ref_[k] + y[k]) * vr;
     if (!(m > 0.0) || !std::isfinite(m)) throw RecoverableRhsError{"non-positive fluid mass", c};
     m_[k] = m;
     n_[k] = porosity(c, t);
@@ -70,10 +105,12 @@ void FluidModel::face_fields(double t, const double* y) const {
         else { mf = 0.5 * (m_[C(a - 1)] + m_[C(a)]); nf = 0.5 * (n_[C(a - 1)] + n_[C(a)]); }
         const bool wall = (a == 0 && lo.type == BoundaryType::Wall) ||
                           (a == na && hi.type == BoundaryType::Wall);
+        // Grid velocity normal to this face (moving boxes): U = J_rel / m + U_g.
+        const double ug = D == 0 ? gvx0_ + gvlx_ * a / na : gvy0_ + gvly_ * a / na;
         mf_[D][fk] = mf;
         nf_[D][fk] = nf;
         jf_[D][fk] = wall ? 0.0 : J[fk];
-        uf_[D][fk] = wall ? 0.0 : J[fk] / mf;
+        uf_[D][fk] = (wall ? 0.0 : J[fk] / mf) + ug;
       }
   }
   for (int j = 0; j < g.ny; ++j)
@@ -191,12 +228,13 @@ void FluidModel::rhs(double t, const double* y, double* ydot) const {
   ++counters.evals;
   face_fields(t, y);
   const Grid& g = grid_;
-  // Continuity (eq. 1): dm/dt = -div J.
+  // Continuity (eq. 1): d(m V)/dt = -sum_faces J_rel A, per reference volume V_ref.
+  const double ax = g.dy / (ref_.dx * ref_.dy), ay = g.dx / (ref_.dx * ref_.dy);
   for (int j = 0; j < g.ny; ++j)
     for (int i = 0; i < g.nx; ++i) {
       const auto c = static_cast<size_t>(g.cell(i, j));
-      ydot[c] = -(jf_[0][static_cast<size_t>(g.fx(i + 1, j))] - jf_[0][static_cast<size_t>(g.fx(i, j))]) / g.dx -
-                (jf_[1][static_cast<size_t>(g.fy(i, j + 1))] - jf_[1][static_cast<size_t>(g.fy(i, j))]) / g.dy;
+      ydot[c] = -(jf_[0][static_cast<size_t>(g.fx(i + 1, j))] - jf_[0][static_cast<size_t>(g.fx(i, j))]) * ax -
+                (jf_[1][static_cast<size_t>(g.fy(i, j + 1))] - jf_[1][static_cast<size_t>(g.fy(i, j))]) * ay;
     }
   momentum_rhs<0>(ydot + offset_fx());
   momentum_rhs<1>(ydot + offset_fy());
@@ -373,7 +411,7 @@ void FluidModel::evaluate(double t, const double* y) {
 double FluidModel::fluid_mass(const double* y) const {
   double s = 0;
   for (int c = 0; c < nc_; ++c) s += m_ref_[static_cast<size_t>(c)] + y[c];
-  return s * grid_.cell_volume();
+  return s * ref_.cell_volume();
 }
 
 double FluidModel::boundary_outflow(const double* y) const {

@@ -11,23 +11,4 @@ int Grid::cell_at(double x, double y) const {
   return cell(i, j);
 }
 
-void lattice_weights(double s, double origin, double h, int n, int& k0, double& w) {
-  if (n <= 1) {
-    k0 = 0;
-    w = 0.0;
-    return;
-  }
-  const double f = (s - origin) / h;
-  if (f <= 0.0) {
-    k0 = 0;
-    w = 0.0;
-  } else if (f >= n - 1) {
-    k0 = n - 2;
-    w = 1.0;
-  } else {
-    k0 = static_cast<int>(std::floor(f));
-    w = f - k0;
-  }
-}
-
 }  // namespace mhbs::fluid

@@ -17,6 +17,7 @@
 #include "mhbs/io/vtk.hpp"
 #include "mhbs/scenes/granular.hpp"
 #include "mhbs/scenes/registry.hpp"
+#include "mhbs/scenes/undrained.hpp"
 
 namespace mhbs::scenes {
 namespace {
@@ -65,7 +66,16 @@ class BiaxialScene final : public Scene {
     cons_ratio_ = co.number("unbalanced_force_ratio", 1e-3, Range::positive());
     cons_max_steps_ = co.integer("max_steps", 200000, 100, 1000000000L);
     const Section sh = st.sub("shear");
-    sh.choice("drainage", {"drained"}, "drained");
+    undrained_ = sh.choice("drainage", {"drained", "undrained"}, "drained") == "undrained";
+    sh.choice("pressure_transfer", {"wall"}, "wall");
+    reset_interval_ = sh.integer("fluid_reset_interval", 500, 1, 100000000);
+    if (undrained_) {
+      fluid_cfg_ = read_fluid(root.sub("fluid"), false);
+      for (const auto& b : fluid_cfg_.bc)
+        if (b.type != fluid::BoundaryType::Wall)
+          root.sub("fluid").sub("boundary").fail("top", "the undrained test allows no flow: every side must be \"wall\"");
+      coupling_cfg_ = read_coupling(root.sub("coupling"));
+    }
     strain_rate_ = sh.quantity("strain_rate", Dim::Rate, 0.05, Range::positive());
     max_strain_ = sh.number("max_strain", 0.15, Range{0.0, 0.9, true, false});
     residual_from_ = sh.number("residual_from", 0.12, Range::closed(0.0, 0.9));
@@ -103,6 +113,10 @@ class BiaxialScene final : public Scene {
         io::BinaryReader r(*b, ckpt_path_);
         bond_vtk.restore(r.get_vec<double>());
       }
+      if (const auto* b = ck.blob("fluid_vtk")) {
+        io::BinaryReader r(*b, ckpt_path_);
+        fluid_vtk_times_ = r.get_vec<double>();
+      }
     }
     bond_vtk_ = &bond_vtk;
     if (stage_ == kBond) {
@@ -134,6 +148,7 @@ class BiaxialScene final : public Scene {
       if (vtk_strain_ > 0 && (force || ea >= next_vtk_)) {
         series.add(s.time, vtp_dem(s));
         if (!s.bonds.empty()) bond_vtk.add(s.time, vtp_bonds(s));
+        if (fluid_ && fluid_vtk_) fluid_vtk_->add(s.time, io::vtr_fluid(fluid_->model()));
         while (next_vtk_ <= ea) next_vtk_ += vtk_strain_;
       }
       out_time.stop();
@@ -164,7 +179,7 @@ class BiaxialScene final : public Scene {
       }
       s.local_damping = cons_damping_;
       dem_time.start();
-      Progress prog("consolidation", static_cast<double>(cons_max_steps_));
+      Progress prog("consolidation", static_cast<double>(cons_max_steps_), 10.0, "steps");
       long& k = cons_steps_;  // checkpointed: a restart keeps the check schedule
       bool done = false;
       while (!done && k < cons_max_steps_) {
@@ -207,10 +222,72 @@ class BiaxialScene final : public Scene {
       s.walls[static_cast<size_t>(s.box[3])].vy = -v;
       s.walls[static_cast<size_t>(s.box[2])].vx = s.walls[static_cast<size_t>(s.box[3])].vx = 0;
       const double t_total = max_strain_ / strain_rate_;
-      Progress prog("shear", max_strain_);
+      Progress prog("shear", max_strain_, 10.0, "axial strain");
+      std::unique_ptr<UndrainedFluid> fl;
+      if (undrained_) {
+        UndrainedSettings us;
+        us.fluid = fluid_cfg_;
+        us.coupling = coupling_cfg_;
+        us.back_pressure = back_pressure_;
+        us.temperature = temperature_;
+        us.reset_interval = reset_interval_;
+        std::unique_ptr<io::Checkpoint> ck;
+        const std::string* blob = nullptr;
+        if (resumed_in_shear) {
+          ck = std::make_unique<io::Checkpoint>(io::read_checkpoint(ckpt_path_));
+          blob = ck->blob("fluid");
+          if (!blob) throw Error(ckpt_path_ + ": no fluid state in the checkpoint of an undrained run");
+        }
+        fl = std::make_unique<UndrainedFluid>(us, s, blob, ckpt_path_);
+        fluid_ = fl.get();
+        // Lateral walls hold the total stress sigma_3' + back pressure: contact stress plus the
+        // pore pressure next to the wall; the water's stiffness and its once-per-step update
+        // enter the servo gain.
+        for (int w : {0, 1}) {  // set once at the start; a restart keeps the checkpoint's
+          auto& sv = s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])].servo;
+          if (!resumed_in_shear) {
+            sv.target_stress = sigma3_ + back_pressure_;
+            sv.extra_stiffness = fl->stiffness_against_wall(w);
+            sv.update_every = fl->substeps();
+          }
+          sv.extra_stress = fl->wall_pressure(w);
+        }
+        if (!resumed_in_shear) {
+          log::info(strfmt("biaxial: undrained shear: %ld x %ld cells, %d DEM steps per fluid step, "
+                           "back pressure %.4g Pa, pore-pressure equalisation time %.3g s (loading %.3g s)",
+                           fluid_cfg_.cells[0], fluid_cfg_.cells[1], fl->substeps(), back_pressure_,
+                           fl->equalisation_time(), max_strain_ / strain_rate_));
+          fl->coupler().report_rules_of_thumb();
+        }
+        fluid_vtk_ = std::make_unique<io::VtkSeries>(vtk, dir.file("fluid.pvd"), "fluid", "vtr");
+        if (resumed_in_shear) fluid_vtk_->restore(fluid_vtk_times_);
+      }
       if (!resumed_in_shear) record(true);
       dem_time.start();
       while (axial_strain(s) < max_strain_) {
+        if (fl) {
+          for (int w : {0, 1})
+            s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])].servo.extra_stress = fl->wall_pressure(w);
+          fl->step();
+          run_steps += fl->substeps();
+          if (log::level() == log::Level::Debug) {
+            double vmax = 0;
+            for (size_t k = 0; k < s.particles.size(); ++k) vmax = std::max(vmax, std::hypot(s.particles.vx[k], s.particles.vy[k]));
+            log::debug(strfmt("undrained t %.7f vmax %.3g umax %.4g umean %.4g vL %.3g vR %.3g sL %.4g W %.6f", s.time, vmax,
+                              fl->max_excess(), fl->mean_pressure() - back_pressure_,
+                              s.walls[static_cast<size_t>(s.box[0])].vx, s.walls[static_cast<size_t>(s.box[1])].vx,
+                              wall_stress(s, 0), s.box_width()));
+          }
+          dem_time.stop();
+          record(false);
+          if (fl->at_reset_point()) {
+            s.check_finite();
+            prog.update(axial_strain(s));
+            maybe_checkpoint(false);
+          }
+          dem_time.start();
+          continue;
+        }
         s.step();
         ++run_steps;
         if (s.steps % 20 == 0) {
@@ -225,18 +302,34 @@ class BiaxialScene final : public Scene {
         }
       }
       dem_time.stop();
+      if (fl) {
+        fluid_stats_ = integrator_stats_json(fl->stats(), fl->coupler().integrator().name());
+        fluid_split_[0] = fl->coupler().timers.dem.seconds();
+        fluid_split_[1] = fl->coupler().timers.fluid.seconds();
+        fluid_split_[2] = fl->coupler().timers.coupling.seconds();
+        equalisation_time_ = fl->equalisation_time();
+        substeps_ = fl->substeps();
+      }
       record(true);
       prog.finish(axial_strain(s));
       (void)t_total;
       stage_ = kDone;
       maybe_checkpoint(true);
+      fluid_ = nullptr;
     }
     rec_->close();
     bond_csv_->close();
     summarise(s, summary);
     summary["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_wall0).count();
     io::Json split = io::Json::object();
-    split["dem_s"] = dem_time.seconds();
+    if (undrained_) {
+      split["dem_s"] = fluid_split_[0];
+      split["fluid_s"] = fluid_split_[1];
+      split["coupling_s"] = fluid_split_[2];
+      split["consolidation_and_other_s"] = dem_time.seconds() - fluid_split_[0] - fluid_split_[1] - fluid_split_[2];
+    } else {
+      split["dem_s"] = dem_time.seconds();
+    }
     split["output_s"] = out_time.seconds();
     summary["wall_time_split"] = split;
   }
@@ -252,7 +345,9 @@ class BiaxialScene final : public Scene {
     return {"t_s", "axial_strain", "volumetric_strain", "sigma1_Pa", "sigma3_Pa", "p_Pa", "q_Pa",
             "sigma_xx_love_weber_Pa", "sigma_yy_love_weber_Pa", "sigma_xy_love_weber_Pa", "void_ratio",
             "coordination_number", "sliding_fraction", "inertial_number", "kinetic_energy_J", "width_m",
-            "height_m", "bonds_intact", "bonds_broken_tension", "bonds_broken_compression", "bonds_broken_shear"};
+            "height_m", "bonds_intact", "bonds_broken_tension", "bonds_broken_compression", "bonds_broken_shear",
+            "u_excess_mean_Pa", "u_excess_max_Pa", "sigma1_eff_Pa", "sigma3_eff_Pa", "p_eff_Pa",
+            "fluid_mass_drift"};
   }
   void flush_bond_events(dem::DemSystem& s, double ea) {
     for (const auto& e : s.bond_events)
@@ -282,18 +377,31 @@ class BiaxialScene final : public Scene {
   }
   std::vector<double> row(const dem::DemSystem& s) const {
     const double W = s.box_width(), H = s.box_height();
-    const double s1 = 0.5 * (wall_stress(s, 2) + wall_stress(s, 3));
-    const double s3 = 0.5 * (wall_stress(s, 0) + wall_stress(s, 1));
+    // Contact stresses on the walls are effective (grain) stresses; the totals add the pore
+    // pressure next to each wall ([M] eq. 29: sigma' = sigma - u).
+    double up = 0, ul = 0, um = back_pressure_, umax = 0, drift = 0;
+    if (fluid_) {
+      up = 0.5 * (fluid_->wall_pressure(2) + fluid_->wall_pressure(3));
+      ul = 0.5 * (fluid_->wall_pressure(0) + fluid_->wall_pressure(1));
+      um = fluid_->mean_pressure();
+      umax = fluid_->max_excess();
+      drift = fluid_->mass_drift();
+    }
+    const double s1 = 0.5 * (wall_stress(s, 2) + wall_stress(s, 3)) + up;
+    const double s3 = 0.5 * (wall_stress(s, 0) + wall_stress(s, 1)) + ul;
+    const double u = fluid_ ? um : 0.0;
     const double p = 0.5 * (s1 + s3), q = 0.5 * (s1 - s3);
+    const double s1e = s1 - u, s3e = s3 - u, pe = 0.5 * (s1e + s3e);
     const dem::Stress2 lw = dem::love_weber(s, W * H);
     const double ev = W0_ > 0 ? 1.0 - (W * H) / (W0_ * H0_) : 0.0;
-    const double inertial = strain_rate_ * d50_ * std::sqrt(s.particles.mass.empty() ? 0.0 : density(s) / std::max(p, 1.0));
+    const double inertial = strain_rate_ * d50_ * std::sqrt(s.particles.mass.empty() ? 0.0 : density(s) / std::max(pe, 1.0));
     const double slide = s.stats.contacts ? static_cast<double>(s.stats.sliding) / static_cast<double>(s.stats.contacts) : 0.0;
     return {s.time, axial_strain(s), ev, s1, s3, p, q, lw.xx, lw.yy, lw.xy, dem::planar_void_ratio(s),
             s.coordination_number(), slide, inertial, s.kinetic_energy(), W, H,
             static_cast<double>(s.intact_bonds()), static_cast<double>(s.broken_bonds(dem::BondFailure::Tension)),
             static_cast<double>(s.broken_bonds(dem::BondFailure::Compression)),
-            static_cast<double>(s.broken_bonds(dem::BondFailure::Shear))};
+            static_cast<double>(s.broken_bonds(dem::BondFailure::Shear)),
+            fluid_ ? um - back_pressure_ : 0.0, fluid_ ? umax : 0.0, s1e, s3e, pe, drift};
   }
   static double density(const dem::DemSystem& s) { return s.particles.mass[0] / s.particles.volume[0]; }
 
@@ -347,6 +455,10 @@ class BiaxialScene final : public Scene {
     w.put_str(rec_->save());
     ck.set("biaxial", w.data());
     ck.set("bonds_broken", bond_csv_->save());
+    if (fluid_) ck.set("fluid", fluid_->save());
+    io::BinaryWriter fv;
+    fv.put_vec(fluid_vtk_ ? fluid_vtk_->times() : std::vector<double>{});
+    ck.set("fluid_vtk", fv.data());
     io::BinaryWriter bv;
     bv.put_vec(bond_vtk_ ? bond_vtk_->times() : std::vector<double>{});
     ck.set("bond_vtk", bv.data());
@@ -375,7 +487,7 @@ class BiaxialScene final : public Scene {
       imax = std::max(imax, r[ii]);
     }
     summary["scene"] = "biaxial";
-    summary["drainage"] = "drained";
+    summary["drainage"] = undrained_ ? "undrained" : "drained";
     io::Json cond = io::Json::object();
     cond["T_K"] = temperature_;
     cond["back_pressure_Pa"] = back_pressure_;
@@ -408,6 +520,25 @@ class BiaxialScene final : public Scene {
     summary["confining_pressure_eff_Pa"] = sigma3_;
     summary["strain_rate_1_s"] = strain_rate_;
     summary["peak_q_Pa"] = qmax;
+    {
+      const size_t iu = rec_->column("u_excess_mean_Pa"), ipe = rec_->column("p_eff_Pa"), idr = rec_->column("fluid_mass_drift");
+      double umax = -1e300, e_umax = 0, pe_peak = 0, drift = 0;
+      for (const auto& r : rows) {
+        if (r[iu] > umax) { umax = r[iu]; e_umax = r[ie]; }
+        if (r[iq] == qmax) pe_peak = r[ipe];
+        drift = std::max(drift, std::abs(r[idr]));
+      }
+      summary["max_excess_pore_pressure_Pa"] = undrained_ ? umax : 0.0;
+      summary["axial_strain_at_max_excess_pore_pressure"] = undrained_ ? e_umax : NAN;
+      summary["p_eff_at_peak_Pa"] = pe_peak;
+      summary["fluid_mass_drift_rel"] = undrained_ ? drift : 0.0;
+      if (undrained_) {
+        summary["fluid_solver"] = fluid_stats_;
+        summary["pore_pressure_equalisation_time_s"] = equalisation_time_;
+        summary["loading_time_over_equalisation_time"] = (max_strain_ / strain_rate_) / equalisation_time_;
+        summary["dem_substeps"] = substeps_;
+      }
+    }
     summary["axial_strain_at_peak"] = e_at;
     summary["p_at_peak_Pa"] = p_at;
     summary["residual_q_Pa"] = nres ? qres / nres : NAN;
@@ -443,6 +574,17 @@ class BiaxialScene final : public Scene {
   dem::HydrateProps hydrate_;
   std::unique_ptr<SeriesRecorder> bond_csv_;
   io::VtkSeries* bond_vtk_ = nullptr;
+  bool undrained_ = false;
+  long reset_interval_ = 500;
+  FluidConfig fluid_cfg_;
+  CouplingConfig coupling_cfg_;
+  UndrainedFluid* fluid_ = nullptr;
+  std::unique_ptr<io::VtkSeries> fluid_vtk_;
+  std::vector<double> fluid_vtk_times_;
+  io::Json fluid_stats_ = io::Json::object();
+  double fluid_split_[3] = {0, 0, 0};
+  double equalisation_time_ = 0;
+  int substeps_ = 0;
   // state (checkpointed)
   Stage stage_ = kConsolidate;
   double H0_ = 0, W0_ = 0, e0_ = 0, y_bottom0_ = 0, next_out_ = 0, next_vtk_ = 0;

@@ -44,7 +44,7 @@ FluidConfig read_fluid(const Section& f, bool default_open_top) {
 
 CouplingConfig read_coupling(const Section& s) {
   CouplingConfig c;
-  c.settings.dem_substeps = static_cast<int>(s.integer("dem_substeps", 50, 1, 1000000));
+  c.settings.dem_substeps = static_cast<int>(s.integer("dem_substeps", 50, 0, 1000000));  // 0 = automatic
   c.settings.xu_yu = s.choice("porosity_conversion", {"none", "xu_yu"}, "none") == "xu_yu";
   c.settings.predict_porosity = s.boolean("predict_porosity", true);
   c.settings.smoothing_radius = s.quantity("smoothing_radius", units::Dim::Length, 0.0, Range::non_negative());

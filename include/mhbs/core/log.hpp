@@ -29,12 +29,12 @@ namespace mhbs {
 /// percent, simulated time and ETA. Otherwise: a plain line every `plain_interval_s`.
 class Progress {
  public:
-  Progress(std::string label, double t_end_s, double plain_interval_s = 10.0);
+  Progress(std::string label, double t_end_s, double plain_interval_s = 10.0, std::string unit = "s");
   void update(double t_s);
   void finish(double t_s);
 
  private:
-  std::string label_;
+  std::string label_, unit_;
   double t_end_;
   double plain_interval_;
   bool tty_;

@@ -39,6 +39,8 @@ class Coupler final : public dem::ForceField {
 
   /// Map the particles at the current time (no prediction): porosity at t0.
   void initialize_solid();
+  /// The fluid grid follows the DEM box walls (undrained tests; needs dem.box).
+  void follow_walls() { follow_walls_ = true; }
   /// Create the fluid integrator from state y0 at time t0.
   void start_fluid(const fluid::IntegratorSettings& is, double t0, const std::vector<double>& y0);
 
@@ -46,6 +48,7 @@ class Coupler final : public dem::ForceField {
   void step();
 
   double fluid_dt() const { return dem_.dt * settings_.dem_substeps; }
+  void set_substeps(int n) { settings_.dem_substeps = n; }
   fluid::FluidIntegrator& integrator() { return *integ_; }
   const CellMap& cells() const { return cells_; }
   CouplingTimers timers;
@@ -65,7 +68,9 @@ class Coupler final : public dem::ForceField {
 
  private:
   void interpolate_to_particles();
-  void map(double dt_predict);
+  void map(double dt_predict, const fluid::Grid& g);
+  fluid::GridBox wall_box(double dt_ahead) const;
+  bool follow_walls_ = false;
   fluid::FluidModel& model_;
   dem::DemSystem& dem_;
   const DragLaw& drag_;

@@ -13,6 +13,8 @@ struct WallServo {
   double relaxation = 0.5;     ///< alpha of the PFC-style gain, in (0, 1]
   double max_speed = 0.5;      ///< [m/s] velocity limit along the normal
   double extra_stress = 0.0;   ///< [Pa] stress carried by something else (pore pressure), added to the measured one
+  double extra_stiffness = 0.0;  ///< [Pa/m] stiffness of that other load path (pore water: K_f/(n W))
+  long update_every = 1;       ///< steps between velocity updates (the pore pressure changes once per coupling step)
 };
 
 struct Wall {

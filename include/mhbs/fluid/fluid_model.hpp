@@ -49,12 +49,27 @@ struct RecoverableRhsError {
   long index = -1;  ///< unknown or cell concerned
 };
 
+/// The moving box of an undrained test: the grid stretches affinely with the walls.
+struct GridBox {
+  double x0 = 0, y0 = 0, lx = 1, ly = 1;
+};
+
 class FluidModel {
  public:
   FluidModel(const Grid& grid, const std::array<Boundary, 4>& bc, const TaitEos& eos,
              const FluidParams& params, const coupling::DragLaw* drag);
 
+  /// Geometry at the time of the last evaluation (moving grids) or the fixed grid.
   const Grid& grid() const { return grid_; }
+  /// The grid geometry at time t (moving grids interpolate the box linearly in time).
+  Grid grid_at(double t) const;
+  /// Move the box from b0 at t0 to b1 at t1 (ALE: the state holds the fluid mass per
+  /// *reference* cell volume and the face fluxes relative to the grid, so mass is conserved
+  /// exactly and no flux crosses a moving wall).
+  void set_motion(const GridBox& b0, double t0, const GridBox& b1, double t1);
+  bool moving() const { return motion_; }
+  struct Motion { GridBox b0, b1; double t0, t1; };
+  Motion motion() const { return {box0_, box1_, mt0_, mt1_}; }
   const TaitEos& eos() const { return eos_; }
   const FluidParams& params() const { return params_; }
   const std::array<Boundary, 4>& boundaries() const { return bc_; }
@@ -72,6 +87,7 @@ class FluidModel {
   /// pressure P_top at the top face (y = y0 + ly). Sets m_ref and returns the state y.
   std::vector<double> hydrostatic_state(double P_top);
   const std::vector<double>& m_ref() const { return m_ref_; }
+  void set_m_ref(std::vector<double> m) { m_ref_ = std::move(m); }
 
   /// f(t, y). Not thread-safe (scratch arrays). Throws RecoverableRhsError.
   void rhs(double t, const double* y, double* ydot) const;
@@ -106,7 +122,13 @@ class FluidModel {
   void momentum_rhs(double* dJ) const;
   void face_fields(double t, const double* y) const;
 
-  Grid grid_;
+  void set_geometry(double t) const;
+  mutable Grid grid_;  // current geometry
+  Grid ref_;           // geometry at construction (reference cell volume)
+  bool motion_ = false;
+  GridBox box0_, box1_;
+  double mt0_ = 0, mt1_ = 0;
+  mutable double gvx0_ = 0, gvlx_ = 0, gvy0_ = 0, gvly_ = 0;  // grid velocity: U_g = v0 + xi * vL
   std::array<Boundary, 4> bc_;
   TaitEos eos_;
   FluidParams params_;

@@ -13,7 +13,7 @@
 
 namespace mhbs::io {
 
-constexpr uint32_t kCheckpointFormat = 3;  // bump whenever a blob layout changes
+constexpr uint32_t kCheckpointFormat = 4;  // bump whenever a blob layout changes
 
 class BinaryWriter {
  public:

@@ -1,0 +1,65 @@
+// The pore water of an undrained biaxial test ([M] §4, §5.4): a fluid grid that covers the
+// sample and stretches with its four walls, no flow through any of them, initial pressure
+// equal to the back pressure; the coupler of DESIGN.md §3 between it and the DEM.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "mhbs/coupling/coupler.hpp"
+#include "mhbs/dem/system.hpp"
+#include "mhbs/scenes/common.hpp"
+
+namespace mhbs::scenes {
+
+struct UndrainedSettings {
+  FluidConfig fluid;
+  CouplingConfig coupling;
+  double back_pressure = 10e6;  ///< [Pa] absolute
+  double temperature = 283.15;  ///< [K]
+  long reset_interval = 500;    ///< coupling steps between integrator restarts (restart points)
+};
+
+class UndrainedFluid {
+ public:
+  /// Grid over the current box of `s` (the reference geometry); with `restore` (a blob of
+  /// save()) the reference geometry and the fluid state come from the checkpoint instead.
+  UndrainedFluid(const UndrainedSettings& u, dem::DemSystem& s, const std::string* restore = nullptr,
+                 const std::string& what = "");
+  /// One coupling interval (the DEM substeps run inside).
+  void step();
+  /// Restart the fluid integrator (fixed schedule: the only points where checkpoints are written).
+  void reset_integrator();
+  long coupling_steps() const { return steps_; }
+  bool at_reset_point() const { return steps_ % settings_.reset_interval == 0; }
+  int substeps() const { return static_cast<int>(std::lround(cpl_->fluid_dt() / dem_.dt)); }
+
+  double wall_pressure(int side) const;  ///< mean absolute pore pressure next to a box side
+  double mean_pressure() const;
+  double max_excess() const;             ///< max over cells of P - back pressure
+  double mass_drift() const;             ///< (M - M0) / M0
+  double equalisation_time() const;      ///< sample height^2 / (n K / beta) [s]
+  double stiffness_against_wall(int side) const;  ///< K_f / (n dx) of the wall cells [Pa/m]
+
+  std::string save() const;
+
+  /// Solver statistics summed over the integrator restarts (this process only).
+  fluid::IntegratorStats stats();
+  fluid::FluidModel& model() { return *model_; }
+  coupling::Coupler& coupler() { return *cpl_; }
+  double back_pressure() const { return settings_.back_pressure; }
+
+ private:
+  UndrainedSettings settings_;
+  dem::DemSystem& dem_;
+  std::unique_ptr<coupling::DragLaw> drag_;
+  std::unique_ptr<fluid::FluidModel> model_;
+  std::unique_ptr<coupling::Coupler> cpl_;
+  double mass0_ = 0;
+  long steps_ = 0;
+  fluid::GridBox ref_box_;
+  fluid::IntegratorStats total_;
+  void accumulate_stats();
+  void load(const std::string& blob, const std::string& what);
+};
+
+}  // namespace mhbs::scenes

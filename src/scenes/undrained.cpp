@@ -1,0 +1,196 @@
+#include "mhbs/scenes/undrained.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "mhbs/core/error.hpp"
+#include "mhbs/io/checkpoint.hpp"
+
+namespace mhbs::scenes {
+
+UndrainedFluid::UndrainedFluid(const UndrainedSettings& u, dem::DemSystem& s, const std::string* restore,
+                               const std::string& what)
+    : settings_(u), dem_(s) {
+  if (s.box[0] < 0) throw Error("undrained stage: the sample has no box walls");
+  drag_ = coupling::make_drag_law(u.coupling.drag);
+  const auto& w = s.walls;
+  ref_box_.x0 = w[static_cast<size_t>(s.box[0])].x0;
+  ref_box_.y0 = w[static_cast<size_t>(s.box[2])].y0;
+  ref_box_.lx = s.box_width();
+  ref_box_.ly = s.box_height();
+  if (restore) {  // the reference geometry of the original run sits after the solid fields
+    io::BinaryReader r(*restore, what);
+    r.get_vec<double>();
+    r.get_vec<double>();
+    for (int k = 0; k < 5; ++k) r.get_vec<double>();
+    r.get<double>(); r.get<double>(); r.get<double>(); r.get<int64_t>();
+    ref_box_ = r.get<fluid::GridBox>();
+  }
+  fluid::Grid grid(static_cast<int>(u.fluid.cells[0]), static_cast<int>(u.fluid.cells[1]), ref_box_.x0, ref_box_.y0,
+                   ref_box_.lx, ref_box_.ly, s.thickness);
+  fluid::TaitEos eos(u.fluid.reference_density, u.fluid.reference_pressure, u.temperature, u.fluid.salinity);
+  fluid::FluidParams fp;
+  fp.viscosity = u.fluid.viscosity;
+  fp.gravity = {s.gx, s.gy};
+  fp.advection = u.fluid.advection;
+  fp.xu_yu = u.coupling.settings.xu_yu;
+  fp.porosity_floor = u.fluid.porosity_floor;
+  std::array<fluid::Boundary, 4> bc;  // four walls: no flow through any of them
+  model_ = std::make_unique<fluid::FluidModel>(grid, bc, eos, fp, drag_.get());
+  cpl_ = std::make_unique<coupling::Coupler>(*model_, s, *drag_, u.coupling.settings);
+  cpl_->follow_walls();
+  cpl_->initialize_solid();
+  auto y0 = model_->hydrostatic_state(u.back_pressure);
+  cpl_->start_fluid(u.fluid.integrator, s.time, y0);
+  mass0_ = model_->fluid_mass(cpl_->integrator().state());
+  if (restore) {
+    load(*restore, what);  // the DEM forces of the checkpoint stay as they are
+  } else {
+    s.refresh_external_forces();
+  }
+}
+
+void UndrainedFluid::step() {
+  cpl_->step();
+  ++steps_;
+  if (at_reset_point()) reset_integrator();
+}
+
+void UndrainedFluid::reset_integrator() {
+  // A new integrator from (t, y), exactly what a restart from this point builds, so both
+  // continue bit for bit.
+  const double* y = cpl_->integrator().state();
+  std::vector<double> v(y, y + model_->size());
+  accumulate_stats();
+  cpl_->start_fluid(settings_.fluid.integrator, dem_.time, v);
+}
+
+void UndrainedFluid::accumulate_stats() {
+  const auto s = cpl_->integrator().stats();
+  for (auto [dst, src] : {std::pair{&total_.steps, s.steps}, {&total_.rhs_evals, s.rhs_evals},
+                          {&total_.jacobian_evals, s.jacobian_evals}, {&total_.nonlinear_iterations, s.nonlinear_iterations},
+                          {&total_.nonlinear_failures, s.nonlinear_failures}, {&total_.error_test_failures, s.error_test_failures},
+                          {&total_.linear_setups, s.linear_setups}, {&total_.rhs_evals_jacobian, s.rhs_evals_jacobian}})
+    *dst += src;
+  total_.jacobian_colors = s.jacobian_colors;
+  total_.jacobian_nnz = s.jacobian_nnz;
+  total_.lu_nnz = s.lu_nnz;
+  total_.last_step_s = s.last_step_s;
+}
+
+fluid::IntegratorStats UndrainedFluid::stats() {
+  fluid::IntegratorStats t = total_;
+  const auto s = cpl_->integrator().stats();
+  t.steps += s.steps; t.rhs_evals += s.rhs_evals; t.jacobian_evals += s.jacobian_evals;
+  t.nonlinear_iterations += s.nonlinear_iterations; t.nonlinear_failures += s.nonlinear_failures;
+  t.error_test_failures += s.error_test_failures; t.linear_setups += s.linear_setups;
+  t.rhs_evals_jacobian += s.rhs_evals_jacobian;
+  t.jacobian_colors = s.jacobian_colors; t.jacobian_nnz = s.jacobian_nnz; t.lu_nnz = s.lu_nnz;
+  t.last_step_s = s.last_step_s;
+  t.recoverable_rhs_failures = s.recoverable_rhs_failures;
+  return t;
+}
+
+double UndrainedFluid::wall_pressure(int side) const {
+  const auto& g = model_->grid();
+  const auto& P = model_->P;
+  double sum = 0;
+  int n = 0;
+  if (side <= 1) {
+    const int i = side == 0 ? 0 : g.nx - 1;
+    for (int j = 0; j < g.ny; ++j) { sum += P[static_cast<size_t>(g.cell(i, j))]; ++n; }
+  } else {
+    const int j = side == 2 ? 0 : g.ny - 1;
+    for (int i = 0; i < g.nx; ++i) { sum += P[static_cast<size_t>(g.cell(i, j))]; ++n; }
+  }
+  return n ? sum / n : settings_.back_pressure;
+}
+
+double UndrainedFluid::mean_pressure() const {
+  double s = 0;
+  for (double p : model_->P) s += p;
+  return model_->P.empty() ? settings_.back_pressure : s / static_cast<double>(model_->P.size());
+}
+
+double UndrainedFluid::max_excess() const {
+  double m = -1e300;
+  for (double p : model_->P) m = std::max(m, p - settings_.back_pressure);
+  return m;
+}
+
+double UndrainedFluid::mass_drift() const {
+  return (model_->fluid_mass(cpl_->integrator().state()) - mass0_) / mass0_;
+}
+
+double UndrainedFluid::equalisation_time() const {
+  // Pore-pressure diffusion in the averaged equations: D = n K / beta (Darcy limit).
+  double n = 0;
+  for (double x : model_->n) n += x;
+  n /= static_cast<double>(model_->n.size());
+  double d = 0, cnt = 0;
+  for (double x : model_->solid().diameter) if (x > 0) { d += x; cnt += 1; }
+  d = cnt > 0 ? d / cnt : 7.6e-3;
+  const double nd = settings_.coupling.settings.xu_yu ? coupling::xu_yu_porosity(n) : n;
+  const double beta = drag_->beta(nd, d, settings_.fluid.reference_density, settings_.fluid.viscosity, 0.0);
+  const double K = model_->eos().bulk_modulus(settings_.back_pressure);
+  const double D = n * K / beta;
+  const double L = model_->grid().ly();
+  return L * L / D;
+}
+
+double UndrainedFluid::stiffness_against_wall(int side) const {
+  double n = 0;
+  for (double x : model_->n) n += x;
+  n /= static_cast<double>(std::max<size_t>(1, model_->n.size()));
+  const double K = model_->eos().bulk_modulus(settings_.back_pressure);
+  // The wall first compresses the water of the cells next to it (one cell wide) before the
+  // pressure evens out over the sample: the local stiffness sets the servo gain.
+  const double L = side <= 1 ? model_->grid().dx : model_->grid().dy;
+  return K / (n * L);
+}
+
+std::string UndrainedFluid::save() const {
+  io::BinaryWriter w;
+  const double* y = cpl_->integrator().state();
+  w.put_vec(std::vector<double>(y, y + model_->size()));
+  w.put_vec(model_->m_ref());
+  const auto& sf = model_->solid();
+  for (const auto* v : {&sf.n_start, &sf.n_end, &sf.vx, &sf.vy, &sf.diameter}) w.put_vec(*v);
+  w.put(sf.t_start);
+  w.put(sf.t_end);
+  w.put(mass0_);
+  w.put<int64_t>(steps_);
+  w.put(ref_box_);
+  w.put<int32_t>(substeps());
+  w.put<int32_t>(model_->moving() ? 1 : 0);
+  w.put(model_->motion());
+  return w.data();
+}
+
+void UndrainedFluid::load(const std::string& blob, const std::string& what) {
+  io::BinaryReader r(blob, what);
+  const auto y = r.get_vec<double>();
+  auto mref = r.get_vec<double>();
+  if (y.size() != model_->size() || mref.size() != static_cast<size_t>(model_->ncells()))
+    throw Error(what + ": the fluid state does not match the grid (other fluid.cells?)");
+  model_->set_m_ref(std::move(mref));
+  auto& sf = model_->solid();
+  for (auto* v : {&sf.n_start, &sf.n_end, &sf.vx, &sf.vy, &sf.diameter}) *v = r.get_vec<double>();
+  sf.t_start = r.get<double>();
+  sf.t_end = r.get<double>();
+  mass0_ = r.get<double>();
+  steps_ = r.get<int64_t>();
+  const auto box = r.get<fluid::GridBox>();
+  const int sub = r.get<int32_t>();
+  if (box.lx != ref_box_.lx || box.ly != ref_box_.ly)
+    log::debug("undrained: restored reference box differs from the rebuilt one");
+  cpl_->set_substeps(sub);
+  const bool moving = r.get<int32_t>() != 0;
+  const auto mo = r.get<fluid::FluidModel::Motion>();
+  if (moving) model_->set_motion(mo.b0, mo.t0, mo.b1, mo.t1);
+  // A fresh integrator: its finite-difference scales come from the restored reference mass,
+  // as those of the original run did (which was restarted at this very point).
+  cpl_->start_fluid(settings_.fluid.integrator, dem_.time, y);
+}
+
+}  // namespace mhbs::scenes

@@ -1,0 +1,153 @@
+// The undrained pore water: a small sample squeezed by four walls at constant speed builds
+// the excess pore pressure of the water's compressibility, du = K_f d(eps_v) / n, with the
+// fluid mass conserved; a CU run stopped mid-shear and restarted continues identically;
+// bad test conditions are refused.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "mhbs/core/log.hpp"
+#include "mhbs/dem/psd.hpp"
+#include "mhbs/dem/sample.hpp"
+#include "mhbs/scenes/scene.hpp"
+#include "mhbs/scenes/undrained.hpp"
+
+using namespace mhbs;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kWork = fs::temp_directory_path() / "mhbs_val_undrained";
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::vector<double>> csv_rows(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> r;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) r.push_back(std::stod(cell));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+std::string small_sample(const std::string& tag) {
+  const fs::path ck = kWork / ("sample_" + tag) / "sample.ckpt";
+  log::set_level(log::Level::Warn);
+  scenes::RunOptions o;
+  o.output = ck.parent_path().string();
+  o.force = true;
+  scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/tests/data/sample_small.toml", o);
+  return ck.string();
+}
+
+std::string cu(const std::string& name, std::vector<std::string> sets, const std::string& sample, bool restart = false) {
+  log::set_level(log::Level::Warn);
+  scenes::RunOptions o;
+  o.output = (kWork / name).string();
+  o.force = !restart;
+  o.restart = restart;
+  sets.push_back("sample.checkpoint=\"" + sample + "\"");
+  sets.push_back("sample.prepare=\"\"");
+  sets.push_back("fluid.cells=[3, 4]");
+  sets.push_back("stages.shear.max_strain=0.01");
+  sets.push_back("stages.shear.residual_from=0.005");
+  sets.push_back("stages.shear.strain_rate=\"20 %/s\"");
+  sets.push_back("stages.shear.fluid_reset_interval=200");
+  sets.push_back("scene.vtk_strain_interval=0");
+  o.overrides = sets;
+  return scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/cu_clean.toml", o);
+}
+
+}  // namespace
+
+TEST_CASE("undrained: squeezing the sample builds du = K_f d(eps_v)/n, mass conserved") {
+  log::set_level(log::Level::Warn);
+  dem::DemSystem s;
+  s.rng.seed(8);
+  dem::Wall proto;
+  dem::add_box(s, 0, 0, 0.12, 0.12, proto, 0.02);
+  dem::Psd psd{{6e-3, 9e-3}, {0.0, 1.0}};
+  dem::place_random(s, dem::sample_diameters(psd, 150, s.rng), 2600, 0, 0, 0.12, 0.12);
+  s.dt = 0.1 * s.critical_timestep();
+  s.local_damping = 0.3;
+  for (int w = 0; w < 4; ++w) {
+    auto& sv = s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])].servo;
+    sv.active = true;
+    sv.target_stress = 2e5;
+  }
+  for (int k = 0; k < 40000; ++k) s.step();
+  s.local_damping = 0.0;
+  for (auto& w : s.walls) { w.servo.active = false; w.vx = w.vy = 0; }
+  scenes::UndrainedSettings us;
+  us.fluid.cells = {3, 3};
+  us.fluid.salinity = 35;
+  us.fluid.viscosity = 2e-3;
+  us.coupling.settings.dem_substeps = 0;
+  us.coupling.settings.cic = true;
+  us.back_pressure = 10e6;
+  us.temperature = 278.15;
+  scenes::UndrainedFluid fl(us, s);
+  const double V0 = s.box_width() * s.box_height();
+  const double n0 = 1.0 - dem::solid_area(s.particles) / V0;
+  // All four walls move in at 1 mm/s: a volumetric strain rate of 2 (1e-3 / 0.12) per second.
+  const double v = 1e-3;
+  auto& W = s.walls;
+  W[static_cast<size_t>(s.box[0])].vx = v;
+  W[static_cast<size_t>(s.box[1])].vx = -v;
+  W[static_cast<size_t>(s.box[2])].vy = v;
+  W[static_cast<size_t>(s.box[3])].vy = -v;
+  while (1.0 - s.box_width() * s.box_height() / V0 < 2e-5) fl.step();
+  const double ev = 1.0 - s.box_width() * s.box_height() / V0;
+  const double du = fl.mean_pressure() - us.back_pressure;
+  const double K = fl.model().eos().bulk_modulus(us.back_pressure + 0.5 * du);
+  CHECK(du == doctest::Approx(K * ev / n0).epsilon(0.05));
+  CHECK(std::abs(fl.mass_drift()) < 1e-9);
+}
+
+TEST_CASE("undrained: a CU run stopped mid-shear and restarted continues identically") {
+  const std::string sample = small_sample("restart");
+  const std::string full = cu("full", {}, sample);
+  const auto a = csv_rows(fs::path(full) / "timeseries.csv");
+  REQUIRE(a.size() > 5);
+  const std::string s = read(fs::path(full) / "summary.json");
+  CHECK(s.find("\"drainage\": \"undrained\"") != std::string::npos);
+  const auto at = s.find("\"fluid_mass_drift_rel\": ");
+  REQUIRE(at != std::string::npos);
+  CHECK(std::abs(std::stod(s.substr(at + 24))) < 1e-9);
+  const std::string part = cu("part", {"scene.stop_after_steps=2500"}, sample);
+  CHECK(read(fs::path(part) / "summary.json").find("\"status\": \"stopped\"") != std::string::npos);
+  cu("part", {}, sample, true);
+  const auto b = csv_rows(fs::path(part) / "timeseries.csv");
+  REQUIRE(a.size() == b.size());
+  for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == b[k]);
+}
+
+TEST_CASE("undrained: bad test conditions are refused with the key") {
+  scenes::RunOptions o;
+  o.output = (kWork / "bad").string();
+  o.force = true;
+  for (const auto& [set, key] : std::vector<std::pair<std::string, std::string>>{
+           {"conditions.hydrate_saturation=\"120 %\"", "conditions.hydrate_saturation"},
+           {"stages.consolidate.confining_pressure=\"-1 MPa\"", "stages.consolidate.confining_pressure"},
+           {"stages.shear.strain_rate=0", "stages.shear.strain_rate"},
+           {"fluid.boundary.top=\"pressure\"", "fluid.boundary"}}) {
+    CAPTURE(set);
+    o.overrides = {set};
+    CHECK_THROWS_WITH_AS(scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/cu_reference.toml", o),
+                         doctest::Contains(key.c_str()), ConfigError);
+  }
+}
