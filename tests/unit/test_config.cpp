@@ -168,7 +168,7 @@ TEST_CASE("cli: bad configs exit non-zero with a message naming the key") {
       {"--set particle.density=true", "particle.density"},
       {"--set fluid.viscostiy=1e-3", "unknown key 'fluid.viscostiy'"},
       {"--set fluid.integrator.type=rk4", "fluid.integrator.type"},
-      {"--set coupling.dem_substeps=0", "coupling.dem_substeps"},
+      {"--set coupling.dem_substeps=-1", "coupling.dem_substeps"},
   };
   for (const auto& c : cases) {
     CAPTURE(c.args);
