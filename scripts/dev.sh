@@ -50,11 +50,12 @@ case "$cmd" in
   run)
     install_missing
     build
-    build/mhbs run configs/settling.toml --output runs/default --force "$@"
+    # A short consolidated-undrained test: the reference conditions on a 1500-disk sample.
+    build/mhbs run configs/cu_quick.toml --output runs/default --force "$@"
     if py=$(python_with_matplotlib); then
-      "$py" analysis/plot_settling.py runs/default
+      "$py" analysis/plot_cu.py runs/default
     fi
-    echo "dev.sh: results in runs/default (summary.json, timeseries.csv, particles.pvd, fluid.pvd)"
+    echo "dev.sh: results in runs/default (summary.json, timeseries.csv, particles.pvd, fluid.pvd, cu.png)"
     ;;
   test)
     install_missing

@@ -22,3 +22,9 @@ endif()
 add_test(NAME "analysis: plot_settling.py"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/plot_settling.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_plot_settling)
+add_test(NAME "analysis: plot_cu.py"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/plot_cu.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_plot_cu)
+add_test(NAME "analysis: plot_consolidation.py"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/plot_consolidation.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_plot_consolidation)

@@ -557,6 +557,17 @@ class BiaxialScene final : public Scene {
                        "(lower stages.shear.strain_rate)", imax));
     log::info(strfmt("biaxial: peak q = %.4g Pa at eps_a = %.4f, residual q = %.4g Pa, eps_v(end) = %.4f, I_max = %.2g",
                      qmax, e_at, nres ? qres / nres : NAN, rows.empty() ? NAN : rows.back()[iv], imax));
+    if (undrained_) {
+      const auto* u = summary.find("max_excess_pore_pressure_Pa");
+      const auto* eu = summary.find("axial_strain_at_max_excess_pore_pressure");
+      const auto* md = summary.find("fluid_mass_drift_rel");
+      log::info(strfmt("biaxial: max excess pore pressure %.4g Pa at eps_a = %.4f; fluid mass drift %.2e; "
+                       "bonds broken %ld of %zu", u ? u->number() : NAN, eu ? eu->number() : NAN,
+                       md ? md->number() : NAN,
+                       s.broken_bonds(dem::BondFailure::Tension) + s.broken_bonds(dem::BondFailure::Compression) +
+                           s.broken_bonds(dem::BondFailure::Shear),
+                       s.bonds.size()));
+    }
   }
 
   // settings
