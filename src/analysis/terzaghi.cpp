@@ -50,22 +50,4 @@ SeriesResult terzaghi_degree(double Tv, int min_terms, double tol) {
   return r;
 }
 
-LinearFit fit_line(const std::vector<double>& x, const std::vector<double>& y) {
-  if (x.size() != y.size() || x.size() < 2) throw Error("fit_line: needs at least two points");
-  LinearFit f;
-  double c00, c01, c11, sumsq;
-  gsl_fit_linear(x.data(), 1, y.data(), 1, x.size(), &f.c0, &f.c1, &c00, &c01, &c11, &sumsq);
-  const double dof = static_cast<double>(x.size()) - 2.0;
-  // gsl_fit_linear's covariance is scaled by the residual variance already.
-  f.se_c0 = std::sqrt(c00);
-  f.se_c1 = std::sqrt(c11);
-  double mean = 0, tss = 0;
-  for (double v : y) mean += v;
-  mean /= static_cast<double>(y.size());
-  for (double v : y) tss += (v - mean) * (v - mean);
-  f.r2 = tss > 0 ? 1.0 - sumsq / tss : 1.0;
-  (void)dof;
-  return f;
-}
-
 }  // namespace mhbs::analysis

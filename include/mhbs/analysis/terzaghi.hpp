@@ -3,6 +3,7 @@
 //   M = (2m+1) pi/2,  T_v = C_v t / H^2.
 // Summed with GSL special functions until the terms are below `tol` (at least `min_terms`).
 #pragma once
+#include "mhbs/analysis/fits.hpp"  // fit_line
 #include <vector>
 
 namespace mhbs::analysis {
@@ -15,11 +16,5 @@ struct SeriesResult {
 
 SeriesResult terzaghi_u_over_p0(double z_over_H, double Tv, int min_terms = 50, double tol = 1e-15);
 SeriesResult terzaghi_degree(double Tv, int min_terms = 50, double tol = 1e-15);
-
-/// Least-squares line y = c0 + c1 x with standard errors and R^2 (GSL gsl_fit_linear).
-struct LinearFit {
-  double c0 = 0, c1 = 0, se_c0 = 0, se_c1 = 0, r2 = 0;
-};
-LinearFit fit_line(const std::vector<double>& x, const std::vector<double>& y);
 
 }  // namespace mhbs::analysis

@@ -1,4 +1,4 @@
-// A small ordered JSON value for summaries (writing only; keys keep insertion order).
+// A small ordered JSON value for summaries and manifests (keys keep insertion order).
 #pragma once
 #include <map>
 #include <memory>
@@ -32,8 +32,22 @@ class Json {
   const Json* find(const std::string& key) const;
   void push_back(Json v);
   bool is_object() const { return std::holds_alternative<Object>(v_); }
+  bool is_array() const { return std::holds_alternative<Array>(v_); }
+  bool is_number() const { return std::holds_alternative<double>(v_); }
+  bool is_string() const { return std::holds_alternative<std::string>(v_); }
+  bool is_null() const { return std::holds_alternative<std::nullptr_t>(v_); }
   double number() const { return std::get<double>(v_); }
   const std::string& str() const { return std::get<std::string>(v_); }
+  const Array& items() const { return std::get<Array>(v_); }
+  const Object& members() const { return std::get<Object>(v_); }
+  /// Member `key` as a number / string, or `def` when missing or of another type.
+  double number_or(const std::string& key, double def) const;
+  std::string string_or(const std::string& key, const std::string& def) const;
+
+  /// Parse JSON text; throws Error naming `origin` and the offset on bad input.
+  static Json parse(const std::string& text, const std::string& origin);
+  /// Read and parse a file; throws Error naming the file.
+  static Json read_file(const std::string& path);
 
   /// Serialise; non-finite numbers become null (JSON has no NaN).
   std::string dump(int indent = 2) const;
