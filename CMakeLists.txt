@@ -29,6 +29,7 @@ file(GLOB_RECURSE MHBS_LIB_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/src/coupling/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/src/scenes/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/src/analysis/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/campaign/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
 
 add_library(mhbs_lib STATIC ${MHBS_LIB_SOURCES})

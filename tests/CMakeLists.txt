@@ -28,3 +28,8 @@ add_test(NAME "analysis: plot_cu.py"
 add_test(NAME "analysis: plot_consolidation.py"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/plot_consolidation.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_plot_consolidation)
+
+# The smoke campaign: runner, manifest, kill and resume, a failed case, fits (about a minute).
+add_test(NAME "campaign: smoke campaign killed, resumed, fitted"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/smoke.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign_smoke)

@@ -5,6 +5,7 @@
 #include <gsl/gsl_fit.h>
 #include <gsl/gsl_multifit_nlinear.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -106,10 +107,16 @@ SantamarinaRuppel fit_santamarina_ruppel(const std::vector<double>& sigma3_eff, 
   const size_t n = sigma_peak.size();
   if (sigma3_eff.size() != n || s.size() != n) throw Error("Santamarina-Ruppel fit: inputs differ in length");
   size_t with_hydrate = 0;
-  for (double v : s) with_hydrate += v > 0;
+  double s_lo = 1e300, s_hi = 0;
+  for (double v : s)
+    if (v > 0) { ++with_hydrate; s_lo = std::min(s_lo, v); s_hi = std::max(s_hi, v); }
   if (n < 4 || with_hydrate < 2)
     throw Error("Santamarina-Ruppel fit: needs at least 4 peak states, 2 of them with hydrate (got " +
                 std::to_string(n) + ", " + std::to_string(with_hydrate) + " with S_Hb > 0)");
+  // the exponent c is identifiable only across saturations (void-ratio scatter is not enough)
+  if (s_hi < 1.15 * s_lo)
+    throw Error("Santamarina-Ruppel fit: S_Hb/n spans only " + std::to_string(s_lo) + ".." + std::to_string(s_hi) +
+                "; the exponent c needs at least two hydrate saturations");
   if (!(q_maxc > 0)) throw Error("Santamarina-Ruppel fit: q_max,c must be positive");
   std::vector<double> s3(n), y(n);
   for (size_t i = 0; i < n; ++i) { s3[i] = sigma3_eff[i] * 1e-6; y[i] = sigma_peak[i] * 1e-6; }

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "mhbs/campaign/campaign.hpp"
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
 #include "mhbs/core/units.hpp"
@@ -53,6 +54,24 @@ int main(int argc, char** argv) {
   run->footer("Example:\n  mhbs run configs/settling.toml --output runs/settling\n"
               "  mhbs run configs/settling.toml --set particle.diameter=\"2 mm\" --set fluid.viscosity=1e-3");
 
+  // campaign
+  auto* camp = app.add_subcommand("campaign", "Run a CU test programme: every condition at every confining pressure");
+  std::string camp_file;
+  mhbs::campaign::CampaignOptions co;
+  bool camp_no_fit = false;
+  camp->add_option("file", camp_file, "Campaign file (TOML), e.g. configs/campaign_table1.toml")->required()->check(CLI::ExistingFile);
+  camp->add_option("-o,--output", co.output, "Campaign folder (default runs/<file name>)");
+  camp->add_option("-j,--jobs", co.jobs, "Cases run at a time (separate processes)")->capture_default_str()->check(CLI::PositiveNumber);
+  camp->add_flag("--dry-run", co.dry_run, "List the cases and the estimated cost; run nothing");
+  camp->add_flag("--no-fit", camp_no_fit, "Do not fit the envelopes at the end");
+  camp->footer("Rerunning the same command resumes: finished cases are kept, half-finished ones continue\n"
+               "from their checkpoint. State: <output>/manifest.json; logs: <output>/logs/.");
+
+  // fit
+  auto* fit = app.add_subcommand("fit", "Strength fits (Mohr-Coulomb envelopes, Santamarina-Ruppel) of a campaign folder");
+  std::string fit_dir;
+  fit->add_option("dir", fit_dir, "Campaign folder (with manifest.json)")->required()->check(CLI::ExistingDirectory);
+
   // props
   auto* props = app.add_subcommand("props", "Print fluid (and hydrate) properties as JSON");
   std::string p_T = "283.15 K", p_P = "10 MPa", p_S = "35", p_rho0 = "1000 kg/m^3", p_P0 = "101325 Pa";
@@ -88,6 +107,15 @@ int main(int argc, char** argv) {
   try {
     if (*run) {
       mhbs::scenes::run_config(config, ro);
+      return 0;
+    }
+    if (*camp) {
+      co.fit = !camp_no_fit;
+      return mhbs::campaign::run_campaign(camp_file, co);
+    }
+    if (*fit) {
+      const mhbs::io::Json j = mhbs::campaign::fit_campaign(fit_dir);
+      std::cout << mhbs::campaign::fits_text(j);
       return 0;
     }
     if (*bench_dem) {

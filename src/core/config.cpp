@@ -1,5 +1,7 @@
 #include "mhbs/core/config.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -340,6 +342,42 @@ std::string Section::choice(const std::string& key, const std::vector<std::strin
   if (!ok) fail(key, "'" + v + "' is not a valid choice; expected one of: " + join(options));
   cfg_->record(full(key), toml::value<std::string>(v));
   return v;
+}
+
+std::vector<std::string> Section::strings(const std::string& key, std::optional<std::vector<std::string>> def,
+                                          size_t min_len) const {
+  cfg_->declare(full(key));
+  const toml::node* n = node(key);
+  std::vector<std::string> out;
+  if (!n) {
+    if (!def) fail(key, "missing key; expected an array of strings");
+    out = *def;
+  } else if (const auto* a = n->as_array()) {
+    for (size_t i = 0; i < a->size(); ++i) {
+      auto v = a->get(i)->value_exact<std::string>();
+      if (!v) fail(key, "expected an array of strings; element " + std::to_string(i) + " is " + type_name(*a->get(i)));
+      out.push_back(*v);
+    }
+  } else {
+    fail(key, "expected an array of strings, got " + type_name(*n));
+  }
+  if (out.size() < min_len) fail(key, "expected at least " + std::to_string(min_len) + " entries, got " + std::to_string(out.size()));
+  toml::array rec;
+  for (const auto& v : out) rec.push_back(v);
+  cfg_->record(full(key), std::move(rec));
+  return out;
+}
+
+std::vector<std::string> Section::keys() const {
+  std::vector<std::pair<size_t, std::string>> k;
+  const toml::node* n = path_.empty() ? nullptr : cfg_->find(path_);
+  const toml::table* t = path_.empty() ? &cfg_->table_ : (n ? n->as_table() : nullptr);
+  if (!t) return {};
+  for (const auto& [key, val] : *t) k.emplace_back(val.source().begin.line, std::string(key.str()));
+  std::stable_sort(k.begin(), k.end());  // toml++ keeps keys sorted; the file order is the line order
+  std::vector<std::string> out;
+  for (auto& e : k) out.push_back(std::move(e.second));
+  return out;
 }
 
 std::vector<double> Section::list(const std::string& key, units::Dim dim,

@@ -46,6 +46,8 @@ std::string save_dem(DemSystem& s) {
   std::ostringstream rng;
   rng << s.rng;
   w.put_str(rng.str());
+  // force-evaluation statistics, so output rows written before the first step match
+  for (long v : {s.stats.rebuilds, s.stats.contacts, s.stats.wall_contacts, s.stats.sliding}) w.put<int64_t>(v);
   return w.data();
 }
 
@@ -101,6 +103,8 @@ void load_dem(const std::string& blob, DemSystem& s, const std::string& what) {
     if (bi >= static_cast<int32_t>(s.bonds.size())) throw Error(what + ": a pair refers to a missing bond (corrupt checkpoint)");
   std::istringstream rng(r.get_str());
   rng >> s.rng;
+  if (!r.done())  // absent in checkpoints written before the statistics were saved
+    for (long* v : {&s.stats.rebuilds, &s.stats.contacts, &s.stats.wall_contacts, &s.stats.sliding}) *v = r.get<int64_t>();
   for (uint32_t a : pl.i) if (a >= n) throw Error(what + ": contact refers to a missing particle (corrupt checkpoint)");
   for (uint32_t b : pl.j) if (b >= n) throw Error(what + ": contact refers to a missing particle (corrupt checkpoint)");
   for (uint32_t b : wp.p) if (b >= n) throw Error(what + ": wall contact refers to a missing particle (corrupt checkpoint)");

@@ -116,6 +116,11 @@ std::string Json::string_or(const std::string& key, const std::string& def) cons
   return j && j->is_string() ? j->str() : def;
 }
 
+bool Json::bool_or(const std::string& key, bool def) const {
+  const Json* j = find(key);
+  return j && std::holds_alternative<bool>(j->v_) ? std::get<bool>(j->v_) : def;
+}
+
 namespace {
 
 // Recursive-descent reader for the JSON this program writes (and any standard JSON).

@@ -168,7 +168,8 @@ class BiaxialScene final : public Scene {
       }
     };
 
-    const bool resumed_in_shear = restart && stage_ == kShear;
+    // a checkpoint written between consolidation and the first shear output starts the shear afresh
+    const bool resumed_in_shear = restart && stage_ == kShear && next_out_ > 0.0;
     if (stage_ == kConsolidate) {
       // Isotropic consolidation: four servo walls at sigma_3'.
       for (int w = 0; w < 4; ++w) {

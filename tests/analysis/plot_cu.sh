@@ -8,7 +8,7 @@ for c in /usr/bin/python3 python3; do
 done
 if [ -z "$py" ]; then echo "FAIL: no python3 with matplotlib (install python3-matplotlib)"; exit 1; fi
 rm -rf "$work"; mkdir -p "$work"
-"$mhbs" -q run "$src/tests/data/sample_small.toml" --output "$work/sample"
+"$mhbs" -q run "$src/configs/sample_small.toml" --output "$work/sample"
 "$mhbs" -q run "$src/configs/cu_clean.toml" --output "$work/cu" \
   --set "sample.checkpoint=\"$work/sample/sample.ckpt\"" --set 'sample.prepare=""' \
   --set 'fluid.cells=[3, 4]' --set stages.shear.max_strain=0.005 --set stages.shear.residual_from=0.004 \

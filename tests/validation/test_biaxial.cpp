@@ -31,7 +31,7 @@ std::string small_sample(const std::string& tag) {
   scenes::RunOptions o;
   o.output = ck.parent_path().string();
   o.force = true;
-  scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/tests/data/sample_small.toml", o);
+  scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/configs/sample_small.toml", o);
   return ck.string();
 }
 
@@ -126,7 +126,7 @@ TEST_CASE("sample_prep: the same seed gives the same sample, another seed anothe
     o.output = (kWork / name).string();
     o.force = true;
     o.overrides = {"sample.seed=" + seed};
-    scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/tests/data/sample_small.toml", o);
+    scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/configs/sample_small.toml", o);
     std::ifstream in(kWork / name / "sample.ckpt", std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(in), {});
   };

@@ -50,7 +50,7 @@ std::string small_sample(const std::string& tag) {
   scenes::RunOptions o;
   o.output = ck.parent_path().string();
   o.force = true;
-  scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/tests/data/sample_small.toml", o);
+  scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/configs/sample_small.toml", o);
   return ck.string();
 }
 
@@ -134,6 +134,17 @@ TEST_CASE("undrained: a CU run stopped mid-shear and restarted continues identic
   const auto b = csv_rows(fs::path(part) / "timeseries.csv");
   REQUIRE(a.size() == b.size());
   for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == b[k]);
+
+  // stopped exactly at the end of consolidation (a checkpoint with no fluid state yet)
+  const auto c_at = s.find("\"consolidation_steps\": ");
+  REQUIRE(c_at != std::string::npos);
+  const long cons = std::stol(s.substr(c_at + 23));
+  const std::string edge = cu("edge", {"scene.stop_after_steps=" + std::to_string(cons)}, sample);
+  CHECK(read(fs::path(edge) / "summary.json").find("stage shear") != std::string::npos);
+  cu("edge", {}, sample, true);
+  const auto e = csv_rows(fs::path(edge) / "timeseries.csv");
+  REQUIRE(a.size() == e.size());
+  for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == e[k]);
 }
 
 TEST_CASE("undrained: bad test conditions are refused with the key") {

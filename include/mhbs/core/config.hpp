@@ -67,6 +67,12 @@ class Section {
                            std::optional<std::vector<double>> def, size_t min_len = 1,
                            Range range = Range::any()) const;
 
+  /// A list of strings (any length >= min_len).
+  std::vector<std::string> strings(const std::string& key, std::optional<std::vector<std::string>> def,
+                                   size_t min_len = 0) const;
+  /// The keys of this table, in file order (empty if the table is missing).
+  std::vector<std::string> keys() const;
+
   /// "file:line: key" for messages about this key (key need not be present).
   std::string where(const std::string& key) const;
   [[noreturn]] void fail(const std::string& key, const std::string& what) const;

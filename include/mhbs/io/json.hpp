@@ -43,6 +43,7 @@ class Json {
   /// Member `key` as a number / string, or `def` when missing or of another type.
   double number_or(const std::string& key, double def) const;
   std::string string_or(const std::string& key, const std::string& def) const;
+  bool bool_or(const std::string& key, bool def) const;
 
   /// Parse JSON text; throws Error naming `origin` and the offset on bad input.
   static Json parse(const std::string& text, const std::string& origin);

@@ -1,0 +1,65 @@
+// A CU test programme ([M] Table 1): a base config, a list of test conditions and the
+// effective confining pressures, run as one resumable campaign; and the strength fits over
+// its finished cases (Mohr-Coulomb envelopes, [M] eq. 30).
+//
+//   mhbs campaign configs/campaign_table1.toml --output runs/table1 --jobs 2
+//   mhbs fit runs/table1
+#pragma once
+#include <string>
+#include <vector>
+
+#include "mhbs/campaign/runner.hpp"
+#include "mhbs/io/json.hpp"
+
+namespace mhbs::campaign {
+
+struct Condition {
+  std::string name;
+  double T_K = 0, back_pressure_Pa = 0, S_Hb = 0;
+  std::vector<std::string> series;  ///< "temperature", "back_pressure", "saturation", ...
+  std::vector<std::string> set;     ///< extra --set for this condition's cases
+};
+
+struct FitSettings {
+  double qc_T_K = 283.0, qc_back_pressure_Pa = 10e6;  ///< where q_max,c is evaluated ([M] §6.3)
+  double hydrate_density = 0.8;                      ///< from the base config's dem.bonds
+  bool T_ratio_kelvin = false;
+  std::string sr_series = "saturation";              ///< conditions in the SR fit
+  std::string sr_normaliser = "void_ratio";          ///< n in S_Hb/n: void_ratio ([M]) | porosity
+};
+
+struct CampaignSpec {
+  std::string file, base;
+  std::vector<double> confining_pressures_Pa;
+  std::vector<std::string> set;  ///< extra --set for every case
+  std::vector<Condition> conditions;
+  FitSettings fit;
+  std::string sample_checkpoint, sample_prepare;  ///< from the base config
+  double cost_per_particle_second_clean = 0, cost_per_particle_second_bonded = 0;  ///< [s wall / (particle s)]
+};
+
+/// Parse and validate a campaign file (errors name the file, key and expectation).
+CampaignSpec read_campaign(const std::string& path);
+
+/// The cases: every condition at every confining pressure, named "<condition>_<p>MPa".
+std::vector<Job> campaign_jobs(const CampaignSpec& spec, const std::string& sample_checkpoint, size_t particles);
+
+struct CampaignOptions {
+  std::string output;
+  int jobs = 1;
+  bool dry_run = false;
+  bool fit = true;
+};
+
+/// Prepare the sample once, run the cases, fit. Returns the process exit code: 0 when every
+/// case finished, 1 when some failed, 130 when interrupted.
+int run_campaign(const std::string& campaign_file, const CampaignOptions& opt);
+
+/// Fits over the finished cases of a campaign folder; writes fits.json and fits.csv there and
+/// returns the fits.json content.
+io::Json fit_campaign(const std::string& dir);
+
+/// The fits as a short text table (what `mhbs fit` prints).
+std::string fits_text(const io::Json& fits);
+
+}  // namespace mhbs::campaign

@@ -1,0 +1,412 @@
+#include "mhbs/campaign/runner.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <thread>
+
+#include "mhbs/core/error.hpp"
+#include "mhbs/core/log.hpp"
+
+namespace fs = std::filesystem;
+
+namespace mhbs::campaign {
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+double now_s() {
+  using namespace std::chrono;
+  return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+std::string now_iso() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+std::string self_exe() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw Error("cannot find the mhbs executable (/proc/self/exe): " + ec.message());
+  return p.string();
+}
+
+struct Case {
+  Job job;
+  std::string dir, log;
+  std::string state = "pending";  // pending | running | done | failed | interrupted
+  std::string mode;               // new | restart
+  int attempts = 0;
+  double wall_s = 0;              // over all attempts
+  int exit_code = 0;
+  std::string error, started, finished;
+  pid_t pid = -1;
+  double t0 = 0;
+};
+
+void write_atomic(const fs::path& p, const std::string& text) {
+  const fs::path tmp = p.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    if (!out) throw Error("cannot write " + tmp.string());
+    out << text;
+    if (!out) throw Error("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, p);
+}
+
+std::string last_error_line(const std::string& log) {
+  std::ifstream in(log);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (line.rfind("error:", 0) == 0) last = line.substr(6 + (line.size() > 6 && line[6] == ' '));
+  return last;
+}
+
+std::string failure_message(const Case& c) {
+  try {
+    const fs::path s = fs::path(c.dir) / "summary.json";
+    if (fs::exists(s)) {
+      const io::Json j = io::Json::read_file(s.string());
+      if (j.string_or("status", "") == "failed" && !j.string_or("error", "").empty()) return j.string_or("error", "");
+    }
+  } catch (const Error&) {
+  }
+  std::string e = last_error_line(c.log);
+  if (!e.empty()) return e;
+  return "exit code " + std::to_string(c.exit_code) + " (see " + c.log + ")";
+}
+
+}  // namespace
+
+std::string format_duration(double s) {
+  if (!(s >= 0)) return "?";
+  const long t = static_cast<long>(s + 0.5);
+  char buf[64];
+  if (t >= 3600) std::snprintf(buf, sizeof buf, "%ld h %02ld min", t / 3600, (t % 3600) / 60);
+  else if (t >= 60) std::snprintf(buf, sizeof buf, "%ld min %02ld s", t / 60, t % 60);
+  else std::snprintf(buf, sizeof buf, "%ld s", t);
+  return buf;
+}
+
+std::string case_state_on_disk(const std::string& case_dir) {
+  const fs::path d(case_dir);
+  if (fs::exists(d / "summary.json")) {
+    try {
+      if (io::Json::read_file((d / "summary.json").string()).string_or("status", "") == "completed") return "done";
+    } catch (const Error&) {
+    }
+  }
+  if (fs::exists(d / "checkpoint.ckpt")) return "restart";
+  return "new";
+}
+
+namespace {
+
+class Runner {
+ public:
+  Runner(const std::vector<Job>& jobs, const RunnerOptions& opt) : opt_(opt) {
+    if (opt_.jobs < 1) throw ConfigError("--jobs must be at least 1, got " + std::to_string(opt_.jobs));
+    manifest_ = fs::path(opt_.output) / "manifest.json";
+    std::map<std::string, const io::Json*> prev;
+    io::Json old;
+    if (fs::exists(manifest_)) {
+      old = io::Json::read_file(manifest_.string());
+      if (const io::Json* cs = old.find("cases"); cs && cs->is_array())
+        for (const auto& c : cs->items()) prev[c.string_or("name", "")] = &c;
+    }
+    for (const auto& j : jobs) {
+      Case c;
+      c.job = j;
+      c.dir = (fs::path(opt_.output) / "cases" / j.name).string();
+      c.log = (fs::path(opt_.output) / "logs" / (j.name + ".log")).string();
+      if (auto it = prev.find(j.name); it != prev.end()) {
+        c.attempts = static_cast<int>(it->second->number_or("attempts", 0));
+        c.wall_s = it->second->number_or("wall_time_s", 0);
+        c.started = it->second->string_or("started", "");
+        c.finished = it->second->string_or("finished", "");
+      }
+      const std::string disk = case_state_on_disk(c.dir);
+      if (disk == "done") c.state = "done";
+      else c.mode = disk;
+      cases_.push_back(std::move(c));
+    }
+    exe_ = opt_.exe.empty() ? self_exe() : opt_.exe;
+  }
+
+  RunnerResult run() {
+    RunnerResult r;
+    for (const auto& c : cases_) r.skipped += c.state == "done";
+    if (opt_.dry_run) {
+      dry_run();
+      return r;
+    }
+    fs::create_directories(fs::path(opt_.output) / "logs");
+    fs::create_directories(fs::path(opt_.output) / "cases");
+    if (r.skipped)
+      log::info(opt_.kind + ": " + std::to_string(r.skipped) + " of " + std::to_string(cases_.size()) +
+                " cases already finished; they are kept");
+    g_stop = 0;
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    struct sigaction old_int {}, old_term {};
+    sigaction(SIGINT, &sa, &old_int);
+    sigaction(SIGTERM, &sa, &old_term);
+    const double t_start = now_s();
+    double last_progress = t_start;
+    write_manifest(t_start);
+    for (;;) {
+      while (!g_stop && running() < opt_.jobs) {
+        Case* next = nullptr;
+        for (auto& c : cases_)
+          if (c.state == "pending") { next = &c; break; }
+        if (!next) break;
+        start(*next);
+        write_manifest(t_start);
+        progress(t_start);
+      }
+      if (running() == 0) break;
+      bool changed = false;
+      for (;;) {
+        int st = 0;
+        const pid_t pid = waitpid(-1, &st, WNOHANG);
+        if (pid <= 0) break;
+        for (auto& c : cases_)
+          if (c.pid == pid) { finish(c, st); changed = true; }
+      }
+      if (changed) {
+        write_manifest(t_start);
+        progress(t_start);
+        last_progress = now_s();
+      }
+      if (g_stop) {
+        stop_all();
+        write_manifest(t_start);
+        break;
+      }
+      if (now_s() - last_progress >= opt_.progress_every_s) {
+        progress(t_start);
+        last_progress = now_s();
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+    r.wall_time_s = now_s() - t_start;
+    for (const auto& c : cases_) {
+      r.done += c.state == "done";
+      r.failed += c.state == "failed";
+      r.interrupted += c.state == "interrupted" || c.state == "pending";
+      if (c.state == "failed") r.failed_names.push_back(c.job.name);
+    }
+    r.done -= r.skipped;
+    write_manifest(t_start, true);
+    return r;
+  }
+
+ private:
+  RunnerOptions opt_;
+  fs::path manifest_;
+  std::vector<Case> cases_;
+  std::string exe_;
+
+  int running() const {
+    int n = 0;
+    for (const auto& c : cases_) n += c.state == "running";
+    return n;
+  }
+
+  void start(Case& c) {
+    std::vector<std::string> args{exe_, "run", c.job.config, "--output", c.dir};
+    args.push_back(c.mode == "restart" ? "--restart" : "--force");
+    for (const auto& o : c.job.overrides) { args.push_back("--set"); args.push_back(o); }
+    {
+      std::ofstream lg(c.log, std::ios::app);
+      lg << "# " << now_iso() << " " << opt_.kind << " case " << c.job.name << " (" << c.mode << "):";
+      for (const auto& a : args) lg << " '" << a << "'";
+      lg << "\n";
+    }
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const pid_t pid = fork();
+    if (pid < 0) throw Error(std::string("fork failed: ") + std::strerror(errno));
+    if (pid == 0) {
+      const int fd = ::open(c.log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+      if (fd >= 0) { dup2(fd, 1); dup2(fd, 2); ::close(fd); }
+      signal(SIGINT, SIG_DFL);
+      signal(SIGTERM, SIG_DFL);
+      execv(exe_.c_str(), argv.data());
+      std::fprintf(stderr, "error: cannot start %s: %s\n", exe_.c_str(), std::strerror(errno));
+      _exit(127);
+    }
+    c.pid = pid;
+    c.state = "running";
+    c.attempts += 1;
+    c.t0 = now_s();
+    c.started = now_iso();
+    c.error.clear();
+    log::info(opt_.kind + ": start " + c.job.name + (c.mode == "restart" ? " (continuing from its checkpoint)" : ""));
+  }
+
+  void finish(Case& c, int st) {
+    c.wall_s += now_s() - c.t0;
+    c.pid = -1;
+    c.finished = now_iso();
+    c.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    if (c.exit_code == 0 && case_state_on_disk(c.dir) == "done") {
+      c.state = "done";
+      log::info(opt_.kind + ": done  " + c.job.name + " in " + format_duration(now_s() - c.t0));
+    } else if (g_stop) {
+      c.state = "interrupted";
+      c.mode = case_state_on_disk(c.dir) == "restart" ? "restart" : "new";
+    } else {
+      c.state = "failed";
+      c.error = failure_message(c);
+      c.mode = case_state_on_disk(c.dir) == "restart" ? "restart" : "new";
+      log::warn(opt_.kind + ": FAILED " + c.job.name + ": " + c.error + " (log: " + c.log + ")");
+    }
+  }
+
+  void stop_all() {
+    log::warn(opt_.kind + ": interrupted; stopping the running cases (rerun the same command to resume)");
+    for (auto& c : cases_)
+      if (c.state == "running") kill(c.pid, SIGTERM);
+    for (auto& c : cases_) {
+      if (c.state != "running") continue;
+      int st = 0;
+      waitpid(c.pid, &st, 0);
+      finish(c, st);
+      if (c.state == "failed") c.state = "interrupted";
+    }
+  }
+
+  double mean_case_time() const {
+    double sum = 0;
+    int n = 0;
+    for (const auto& c : cases_)
+      if (c.state == "done" && c.wall_s > 0) { sum += c.wall_s; ++n; }
+    if (n) return sum / n;
+    for (const auto& c : cases_) { sum += c.job.estimate_s; ++n; }
+    return n ? sum / n : 0;
+  }
+
+  double estimate_of(const Case& c) const {
+    double done = 0, est = 0;
+    int n = 0;
+    for (const auto& o : cases_)
+      if (o.state == "done" && o.wall_s > 0 && o.job.estimate_s > 0) { done += o.wall_s; est += o.job.estimate_s; ++n; }
+    // scale the a-priori estimate by what the finished cases took against theirs
+    const double k = n ? done / est : 1.0;
+    return c.job.estimate_s > 0 ? k * c.job.estimate_s : mean_case_time();
+  }
+
+  void progress(double t_start) {
+    int done = 0, run = 0, left = 0, failed = 0;
+    double work = 0;
+    for (const auto& c : cases_) {
+      if (c.state == "done") ++done;
+      else if (c.state == "failed") ++failed;
+      else if (c.state == "running") { ++run; work += std::max(estimate_of(c) - (now_s() - c.t0), 0.0); }
+      else { ++left; work += estimate_of(c); }
+    }
+    const double eta = work / std::min(opt_.jobs, std::max(run + left, 1));
+    log::info(strfmt("%s: %d done, %d running, %d left, %d failed of %zu; elapsed %s, ETA %s", opt_.kind.c_str(), done,
+                     run, left, failed, cases_.size(), format_duration(now_s() - t_start).c_str(),
+                     (run + left ? format_duration(eta) : std::string("0 s")).c_str()));
+  }
+
+  void dry_run() const {
+    std::printf("%s: %zu cases -> %s (jobs %d)\n", opt_.kind.c_str(), cases_.size(), opt_.output.c_str(), opt_.jobs);
+    double total = 0;
+    for (const auto& c : cases_) {
+      const double e = c.state == "done" ? 0.0 : estimate_of(c);
+      total += e;
+      std::printf("  %-28s %-8s est. %-12s", c.job.name.c_str(),
+                  c.state == "done" ? "done" : c.mode.c_str(), c.state == "done" ? "-" : format_duration(e).c_str());
+      if (c.job.meta.is_object())
+        for (const auto& [k, v] : c.job.meta.members())
+          if (v.is_number() || v.is_string()) std::printf(" %s=%s", k.c_str(), v.dump(0).c_str());
+      std::printf("\n");
+    }
+    std::printf("%s: estimated cost %s of CPU, about %s wall with %d jobs (from %s)\n", opt_.kind.c_str(),
+                format_duration(total).c_str(), format_duration(total / opt_.jobs).c_str(), opt_.jobs,
+                mean_from_runs() ? "the finished cases" : "the per-case cost model");
+  }
+
+  bool mean_from_runs() const {
+    for (const auto& c : cases_)
+      if (c.state == "done" && c.wall_s > 0) return true;
+    return false;
+  }
+
+  void write_manifest(double t_start, bool final = false) {
+    io::Json m = io::Json::object();
+    m["kind"] = opt_.kind;
+    m["source"] = opt_.source;
+    m["output"] = opt_.output;
+    m["updated"] = now_iso();
+    m["jobs"] = opt_.jobs;
+    m["state"] = final ? (g_stop ? "interrupted" : "finished") : "running";
+    m["wall_time_this_invocation_s"] = now_s() - t_start;
+    io::Json counts = io::Json::object();
+    int n_done = 0, n_fail = 0, n_run = 0, n_left = 0;
+    for (const auto& c : cases_) {
+      n_done += c.state == "done";
+      n_fail += c.state == "failed";
+      n_run += c.state == "running";
+      n_left += c.state == "pending" || c.state == "interrupted";
+    }
+    counts["done"] = n_done;
+    counts["failed"] = n_fail;
+    counts["running"] = n_run;
+    counts["left"] = n_left;
+    m["counts"] = counts;
+    io::Json arr = io::Json::array();
+    for (const auto& c : cases_) {
+      io::Json j = io::Json::object();
+      j["name"] = c.job.name;
+      j["state"] = c.state;
+      j["dir"] = c.dir;
+      j["log"] = c.log;
+      j["attempts"] = c.attempts;
+      j["wall_time_s"] = c.wall_s + (c.state == "running" ? now_s() - c.t0 : 0.0);
+      j["estimate_s"] = c.job.estimate_s;
+      if (c.state == "running") j["pid"] = static_cast<long>(c.pid);
+      if (c.state != "done" && c.state != "running") j["next_start"] = c.mode;
+      j["exit_code"] = c.exit_code;
+      j["error"] = c.error.empty() ? io::Json() : io::Json(c.error);
+      j["started"] = c.started;
+      j["finished"] = c.finished;
+      j["config"] = c.job.config;
+      io::Json ov = io::Json::array();
+      for (const auto& o : c.job.overrides) ov.push_back(o);
+      j["overrides"] = ov;
+      j["meta"] = c.job.meta;
+      arr.push_back(j);
+    }
+    m["cases"] = arr;
+    write_atomic(manifest_, m.dump() + "\n");
+  }
+};
+
+}  // namespace
+
+RunnerResult run_jobs(const std::vector<Job>& jobs, const RunnerOptions& opt) { return Runner(jobs, opt).run(); }
+
+}  // namespace mhbs::campaign
