@@ -3,9 +3,11 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <random>
 #include <filesystem>
 
 #include "mhbs/dem/bonds.hpp"
+#include "mhbs/dem/hydrate.hpp"
 #include "mhbs/dem/psd.hpp"
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/dem/serialize.hpp"
@@ -132,4 +134,23 @@ TEST_CASE("bond: a broken bond never heals, and bonds survive a restart bitwise"
   long same = 0;
   for (size_t k = 0; k < a.bonds.size(); ++k) same += a.bonds[k].state == b.bonds[k].state && a.bonds[k].fs == b.bonds[k].fs;
   CHECK(same == static_cast<long>(a.bonds.size()));
+}
+
+TEST_CASE("bonds: the cheap intact-bond screen never changes the failure verdict") {
+  std::mt19937 r(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  long mismatches = 0, shear = 0;
+  for (long i = 0; i < 300000; ++i) {
+    const double Rtb = 1e4 * (0.1 + u(r)), Rcb = 2 * Rtb * (0.5 + u(r)), h = 3e-5 * u(r), len = 4e-3 * (0.5 + u(r));
+    const double Fn = -Rtb + (Rtb + Rcb) * u(r);
+    const auto e = bond_envelope(Fn, Rtb, Rcb, h, len, EnvelopeReading::A);
+    const double Fs = (u(r) - 0.5) * 2.4 * e.Rs, Mb = (u(r) - 0.5) * 2.4 * e.Rr;
+    const double a = Fs / e.Rs, c = Mb / e.Rr;
+    const auto full = a * a + c * c >= 1.0 ? BondFailure::Shear : BondFailure::None;
+    const auto got = bond_failure(Fn, Fs, Mb, Rtb, Rcb, h, len, EnvelopeReading::A);
+    mismatches += got != full;
+    shear += full == BondFailure::Shear;
+  }
+  CHECK(mismatches == 0);
+  CHECK(shear > 10000);  // both verdicts were exercised
 }
