@@ -33,3 +33,8 @@ add_test(NAME "analysis: plot_consolidation.py"
 add_test(NAME "campaign: smoke campaign killed, resumed, fitted"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/smoke.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign_smoke)
+set_tests_properties("campaign: smoke campaign killed, resumed, fitted" PROPERTIES FIXTURES_SETUP smoke_campaign)
+add_test(NAME "analysis: report.py on the smoke campaign"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/report.sh ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/campaign_smoke/c ${CMAKE_CURRENT_BINARY_DIR}/analysis_report)
+set_tests_properties("analysis: report.py on the smoke campaign" PROPERTIES FIXTURES_REQUIRED smoke_campaign)
