@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# report.py on the smoke campaign (fixture of the campaign test): figures and a self-contained
+# report.py and plot_bonds.py on the smoke campaign (fixture of the campaign test): figures and a self-contained
 # report.html with our fits beside the manuscript's and every finding given a verdict; it
 # refuses a folder that is not a campaign; in chromium (when installed) the page renders.
 set -euo pipefail
@@ -26,6 +26,10 @@ for f in ("series_saturation.png", "peak_vs_SHb.png", "phi_c_vs_SHb.png"):
     assert os.path.getsize(os.path.join(sys.argv[2], "figures", f)) > 10000, f
 print("report ok:", len(imgs), "figures,", len(verdicts), "findings")
 PY
+# plot_bonds.py on a bonded case of the same campaign ([M] Fig. 11)
+"$py" "$src/analysis/plot_bonds.py" "$campaign/cases/S50_1MPa" --strains 0.01 0.05 -o "$work/bonds.png" | tee "$work/bonds.txt"
+test -s "$work/bonds.png" || { echo "FAIL: plot_bonds.py wrote no PNG"; exit 1; }
+grep -q "broken bonds, band index" "$work/bonds.txt" || { echo "FAIL: no band index"; exit 1; }
 if "$py" "$src/analysis/report.py" "$src/configs" 2>"$work/err.txt"; then echo "FAIL: accepted a non-campaign folder"; exit 1; fi
 grep -q "manifest.json not found" "$work/err.txt" || { echo "FAIL: unclear error"; cat "$work/err.txt"; exit 1; }
 set +e
