@@ -10,6 +10,7 @@
 #include <iostream>
 
 #include "mhbs/campaign/campaign.hpp"
+#include "mhbs/campaign/study.hpp"
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
 #include "mhbs/core/units.hpp"
@@ -67,6 +68,17 @@ int main(int argc, char** argv) {
   camp->footer("Rerunning the same command resumes: finished cases are kept, half-finished ones continue\n"
                "from their checkpoint. State: <output>/manifest.json; logs: <output>/logs/.");
 
+  // study
+  auto* study = app.add_subcommand("study", "Speed/accuracy study: knobs swept one at a time about reference settings");
+  std::string study_file;
+  mhbs::campaign::StudyOptions so;
+  study->add_option("file", study_file, "Study file (TOML), e.g. configs/studies/settling_timestep.toml")->required()->check(CLI::ExistingFile);
+  study->add_option("-o,--output", so.output, "Study folder (default runs/<file name>)");
+  study->add_option("-j,--jobs", so.jobs, "Variants run at a time (separate processes)")->capture_default_str()->check(CLI::PositiveNumber);
+  study->add_flag("--dry-run", so.dry_run, "List the variants; run nothing");
+  study->footer("Writes <output>/study.csv: each variant's headline results, their error against the reference run,\n"
+                "and the wall-time split. Rerunning resumes like a campaign.");
+
   // fit
   auto* fit = app.add_subcommand("fit", "Strength fits (Mohr-Coulomb envelopes, Santamarina-Ruppel) of a campaign folder");
   std::string fit_dir;
@@ -113,6 +125,7 @@ int main(int argc, char** argv) {
       co.fit = !camp_no_fit;
       return mhbs::campaign::run_campaign(camp_file, co);
     }
+    if (*study) return mhbs::campaign::run_study(study_file, so);
     if (*fit) {
       const mhbs::io::Json j = mhbs::campaign::fit_campaign(fit_dir);
       std::cout << mhbs::campaign::fits_text(j);

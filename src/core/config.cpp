@@ -131,6 +131,15 @@ void Config::apply_override(const std::string& assignment) {
   override_origin_[key] = "--set " + key;
 }
 
+bool Config::apply_preset(const std::string& assignment, const std::string& origin) {
+  std::string key = assignment.substr(0, assignment.find('='));
+  while (!key.empty() && key.back() == ' ') key.pop_back();
+  if (auto it = override_origin_.find(key); it != override_origin_.end() && it->second.rfind("--set", 0) == 0) return false;
+  apply_override(assignment);
+  override_origin_[key] = origin;
+  return true;
+}
+
 const toml::node* Config::find(const std::string& dotted) const {
   if (dotted.empty()) return &table_;
   const toml::node* n = &table_;
@@ -364,6 +373,41 @@ std::vector<std::string> Section::strings(const std::string& key, std::optional<
   if (out.size() < min_len) fail(key, "expected at least " + std::to_string(min_len) + " entries, got " + std::to_string(out.size()));
   toml::array rec;
   for (const auto& v : out) rec.push_back(v);
+  cfg_->record(full(key), std::move(rec));
+  return out;
+}
+
+std::vector<std::pair<std::string, std::string>> Section::raw_list(const std::string& key, size_t min_len) const {
+  cfg_->declare(full(key));
+  const toml::node* n = node(key);
+  if (!n) fail(key, "missing key; expected an array of values");
+  const auto* a = n->as_array();
+  if (!a) fail(key, "expected an array of values, got " + type_name(*n));
+  if (a->size() < min_len) fail(key, "expected at least " + std::to_string(min_len) + " values, got " + std::to_string(a->size()));
+  std::vector<std::pair<std::string, std::string>> out;
+  for (size_t i = 0; i < a->size(); ++i) {
+    const toml::node& e = *a->get(i);
+    std::ostringstream lit;
+    e.visit([&](auto&& x) { lit << x; });
+    std::string label = lit.str();
+    if (auto d = e.value_exact<double>()) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%g", *d);
+      label = buf;
+    } else if (auto str = e.value_exact<std::string>()) {
+      label = *str;
+    } else if (const auto* arr = e.as_array()) {
+      label.clear();
+      for (size_t k = 0; k < arr->size(); ++k) {
+        std::ostringstream el;
+        arr->get(k)->visit([&](auto&& x) { el << x; });
+        label += (k ? "x" : "") + el.str();
+      }
+    }
+    out.emplace_back(lit.str(), label);
+  }
+  toml::array rec;
+  for (const auto& v : out) rec.push_back(v.second);
   cfg_->record(full(key), std::move(rec));
   return out;
 }

@@ -35,8 +35,28 @@ fluid::GridBox Coupler::wall_box(double dt_ahead) const {
   return g;
 }
 
+void Coupler::warn_porosity_floor() {
+  // Overlapping or crowded grains can fill a cell; the fluid model clamps n at the floor
+  // (fluid.porosity_floor) so 1/n stays finite. Say so once, with the worst cell.
+  if (floor_warned_) return;
+  const double floor = model_.params().porosity_floor;
+  size_t worst = 0, below = 0;
+  for (size_t c = 0; c < cells_.porosity.size(); ++c) {
+    if (cells_.porosity[c] < floor) ++below;
+    if (cells_.porosity[c] < cells_.porosity[worst]) worst = c;
+  }
+  if (!below) return;
+  floor_warned_ = true;
+  const auto& g = model_.grid();
+  log::warn(strfmt("coupling: void fraction %.4g in cell (%d, %d) at t = %.6g s is below fluid.porosity_floor = %.3g "
+                   "(%zu cells): clamped to the floor (warned once)",
+                   cells_.porosity[worst], static_cast<int>(worst) % g.nx, static_cast<int>(worst) / g.nx, dem_.time,
+                   floor, below));
+}
+
 void Coupler::initialize_solid() {
   map(0.0, model_.grid());
+  warn_porosity_floor();
   auto& sf = model_.solid();
   sf.n_start = cells_.porosity;
   sf.n_end = cells_.porosity;
@@ -71,6 +91,7 @@ void Coupler::step() {
   map(settings_.predict_porosity ? dtf : 0.0, model_.grid_at(t1));
   sf.n_start = sf.n_end;
   sf.n_end = cells_.porosity;
+  warn_porosity_floor();
   // A cell the grains are leaving still has solid while n ramps up: keep its last
   // particle velocity and diameter until the ramp ends.
   for (size_t c = 0; c < sf.n_end.size(); ++c) {
@@ -96,6 +117,7 @@ void Coupler::step() {
   dem_.refresh_external_forces();
   for (int k = 0; k < settings_.dem_substeps; ++k) dem_.step();
   dem_.check_finite();
+  dem_.check_contained();
   timers.dem.stop();
 }
 

@@ -90,6 +90,7 @@ class BiaxialScene final : public Scene {
     rec_ = std::make_unique<SeriesRecorder>(dir.file("timeseries.csv"), columns());
     const std::string vtk = dir.subdir("vtk");
     io::VtkSeries series(vtk, dir.file("particles.pvd"), "particles", "vtp");
+    try {  // a solver failure (NaN, escaped grain, cavitation) keeps the state for inspection
     if (restart) {
       const io::Checkpoint ck = io::read_checkpoint(ckpt_path_);
       if (ck.scene != "biaxial" || !ck.blob("dem") || !ck.blob("biaxial"))
@@ -225,6 +226,10 @@ class BiaxialScene final : public Scene {
       const double t_total = max_strain_ / strain_rate_;
       Progress prog("shear", max_strain_, 10.0, "axial strain");
       std::unique_ptr<UndrainedFluid> fl;
+      struct ClearOnExit {  // fluid_ must not outlive fl when an exception unwinds this block
+        UndrainedFluid*& p;
+        ~ClearOnExit() { p = nullptr; }
+      } clear_fluid{fluid_};
       if (undrained_) {
         UndrainedSettings us;
         us.fluid = fluid_cfg_;
@@ -265,6 +270,7 @@ class BiaxialScene final : public Scene {
       }
       if (!resumed_in_shear) record(true);
       dem_time.start();
+      try {  // with the fluid state still alive for the failure checkpoint
       while (axial_strain(s) < max_strain_) {
         if (fl) {
           for (int w : {0, 1})
@@ -282,7 +288,6 @@ class BiaxialScene final : public Scene {
           dem_time.stop();
           record(false);
           if (fl->at_reset_point()) {
-            s.check_finite();
             prog.update(axial_strain(s));
             maybe_checkpoint(false);
           }
@@ -293,14 +298,19 @@ class BiaxialScene final : public Scene {
         ++run_steps;
         if (s.steps % 20 == 0) {
           dem_time.stop();
+          s.check_finite();  // a NaN or an escaped grain stops the run within 20 steps
+          s.check_contained();
           record(false);
           if (s.steps % 1000 == 0) {
-            s.check_finite();
             prog.update(axial_strain(s));
             maybe_checkpoint(false);
           }
           dem_time.start();
         }
+      }
+      } catch (const SolverError&) {
+        failure_checkpoint(s, series);
+        throw;
       }
       dem_time.stop();
       if (fl) {
@@ -333,12 +343,31 @@ class BiaxialScene final : public Scene {
     }
     split["output_s"] = out_time.seconds();
     summary["wall_time_split"] = split;
+    } catch (const SolverError&) {
+      if (failed_ckpt_.empty()) failure_checkpoint(s, series);
+      throw;
+    }
+  }
+
+  void failure_checkpoint(dem::DemSystem& s, io::VtkSeries& series) {
+    // not for --restart (which uses checkpoint.ckpt): the state at the failure
+    const std::string keep = ckpt_path_;
+    ckpt_path_ = std::filesystem::path(keep).replace_filename("failed_state.ckpt").string();
+    try {
+      write_ckpt(s, series);
+      failed_ckpt_ = ckpt_path_;
+      log::info("biaxial: the state at the failure is in " + ckpt_path_);
+    } catch (const std::exception& e) {
+      log::warn(std::string("biaxial: could not write the failure state: ") + e.what());
+    }
+    ckpt_path_ = keep;
   }
 
   void on_failure(io::Json& summary) override {
     if (rec_) rec_->close();
     if (bond_csv_) bond_csv_->close();
     summary["stopped_in_stage"] = stage_name();
+    if (!failed_ckpt_.empty()) summary["failed_state_checkpoint"] = failed_ckpt_;
   }
 
  private:
@@ -575,6 +604,7 @@ class BiaxialScene final : public Scene {
   double out_strain_ = 1e-3, vtk_strain_ = 0.01, ckpt_interval_ = 600;
   long stop_after_steps_ = 0;
   std::string sample_ckpt_, prepare_cfg_;
+  std::string failed_ckpt_;
   DemConfig dem_;
   double sigma3_ = 1e6, servo_speed_ = 0.2, cons_damping_ = 0.7, cons_tol_ = 0.005, cons_ratio_ = 1e-3;
   long cons_max_steps_ = 200000;

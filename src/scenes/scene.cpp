@@ -1,5 +1,7 @@
 #include "mhbs/scenes/scene.hpp"
 
+#include "mhbs/scenes/fidelity.hpp"
+
 #include <chrono>
 #include <ctime>
 #include <filesystem>
@@ -50,6 +52,7 @@ std::string run_config(const std::string& config_path, const RunOptions& opt) {
   for (const auto& o : opt.overrides) cfg.apply_override(o);
   const std::string type = cfg.root().sub("scene").choice("type", scene_names(), std::nullopt);
   auto scene = make_scene(type);
+  const io::Json fidelity = apply_fidelity(cfg, type);
   scene->configure(cfg);
   cfg.check_unknown();
 
@@ -71,6 +74,7 @@ std::string run_config(const std::string& config_path, const RunOptions& opt) {
   summary["started"] = now_iso();
   summary["config"] = config_path;
   summary["versions"] = versions_json();
+  summary["fidelity"] = fidelity.is_null() ? io::Json("custom") : fidelity;
   dir.write("summary.json", summary.dump() + "\n");
   try {
     scene->run(dir, summary);

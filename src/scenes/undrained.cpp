@@ -53,7 +53,42 @@ UndrainedFluid::UndrainedFluid(const UndrainedSettings& u, dem::DemSystem& s, co
 void UndrainedFluid::step() {
   cpl_->step();
   ++steps_;
+  if (steps_ == 1) check_coupling_stable();  // omega_f needs the porosity at the grains
+  check_cavitation();
   if (at_reset_point()) reset_integrator();
+}
+
+double water_vapour_pressure(double T_K) {
+  // Buck (1981) over liquid water, T in degC: p_v = 611.21 exp((18.678 - T/234.5) T / (257.14 + T)) [Pa]
+  const double T = T_K - 273.15;
+  return 611.21 * std::exp((18.678 - T / 234.5) * T / (257.14 + T));
+}
+
+void UndrainedFluid::check_coupling_stable() const {
+  // An explicit grain-pore-water exchange with omega_f dt_f > 2 grows without bound (the
+  // undrained water is ~2.2 GPa stiff): refuse it rather than run into NaN or cavitation.
+  if (const double wdt = cpl_->grain_fluid_frequency() * cpl_->fluid_dt(); wdt > 2.0)
+    throw ConfigError(strfmt("coupling.dem_substeps = %d makes the fluid step %.3g s with omega_f * dt_f = %.3g > 2: "
+                             "the explicit grain-pore-water coupling is unstable; use at most %d, or 0 (automatic)",
+                             settings_.coupling.settings.dem_substeps, cpl_->fluid_dt(), wdt,
+                             std::max(1, static_cast<int>(2.0 / (cpl_->grain_fluid_frequency() * dem_.dt)))));
+}
+
+void UndrainedFluid::check_cavitation() const {
+  // Strong dilation lowers the absolute pore pressure; below the vapour pressure the water
+  // would cavitate, which the single-phase Tait model cannot represent: stop, say where.
+  const double pv = water_vapour_pressure(settings_.temperature);
+  const auto& P = model_->P;
+  size_t worst = 0;
+  for (size_t c = 1; c < P.size(); ++c)
+    if (P[c] < P[worst]) worst = c;
+  if (P.empty() || P[worst] >= pv) return;
+  const fluid::Grid g = model_->grid_at(dem_.time);
+  const int i = static_cast<int>(worst) % g.nx, j = static_cast<int>(worst) / g.nx;
+  throw SolverError(strfmt("cavitation: the absolute pore pressure in cell (%d, %d) at (%.4g, %.4g) m fell to %.6g Pa "
+                           "at t = %.9g s, below the vapour pressure of water %.4g Pa at %.2f K (back pressure %.4g Pa); "
+                           "the single-phase pore-water model stops here (raise the back pressure or lower the strain rate)",
+                           i, j, g.xc(i), g.yc(j), P[worst], dem_.time, pv, settings_.temperature, settings_.back_pressure));
 }
 
 void UndrainedFluid::reset_integrator() {

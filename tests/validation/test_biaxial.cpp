@@ -9,31 +9,18 @@
 #include "mhbs/core/config.hpp"
 #include "mhbs/core/log.hpp"
 #include "mhbs/scenes/scene.hpp"
+#include "helpers.hpp"
 
 using namespace mhbs;
 namespace fs = std::filesystem;
+using testing::csv_rows;
+using testing::read;
 
 namespace {
 
 const fs::path kWork = fs::temp_directory_path() / "mhbs_val_biaxial";
 
-std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// The small sample, prepared afresh in each test's own folder (tests may run in parallel).
-std::string small_sample(const std::string& tag) {
-  const fs::path ck = kWork / ("sample_" + tag) / "sample.ckpt";
-  log::set_level(log::Level::Warn);
-  scenes::RunOptions o;
-  o.output = ck.parent_path().string();
-  o.force = true;
-  scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/configs/sample_small.toml", o);
-  return ck.string();
-}
+std::string small_sample(const std::string& tag) { return testing::small_sample(kWork, tag); }
 
 std::string biaxial(const std::string& name, std::vector<std::string> sets, bool restart = false,
                     const std::string& sample = "") {
@@ -50,21 +37,6 @@ std::string biaxial(const std::string& name, std::vector<std::string> sets, bool
   sets.push_back("scene.vtk_strain_interval=0.02");
   o.overrides = sets;
   return scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/biaxial_cd_clean.toml", o);
-}
-
-std::vector<std::vector<double>> csv_rows(const fs::path& p) {
-  std::ifstream in(p);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::vector<double>> rows;
-  while (std::getline(in, line)) {
-    std::vector<double> r;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) r.push_back(std::stod(cell));
-    rows.push_back(r);
-  }
-  return rows;
 }
 
 }  // namespace

@@ -13,63 +13,23 @@
 #include "mhbs/dem/psd.hpp"
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/scenes/scene.hpp"
+#include "helpers.hpp"
 #include "mhbs/scenes/undrained.hpp"
 
 using namespace mhbs;
 namespace fs = std::filesystem;
+using testing::csv_rows;
+using testing::read;
 
 namespace {
 
 const fs::path kWork = fs::temp_directory_path() / "mhbs_val_undrained";
 
-std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string small_sample(const std::string& tag) { return testing::small_sample(kWork, tag); }
 
-std::vector<std::vector<double>> csv_rows(const fs::path& p) {
-  std::ifstream in(p);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::vector<double>> rows;
-  while (std::getline(in, line)) {
-    std::vector<double> r;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) r.push_back(std::stod(cell));
-    rows.push_back(r);
-  }
-  return rows;
-}
-
-std::string small_sample(const std::string& tag) {
-  const fs::path ck = kWork / ("sample_" + tag) / "sample.ckpt";
-  log::set_level(log::Level::Warn);
-  scenes::RunOptions o;
-  o.output = ck.parent_path().string();
-  o.force = true;
-  scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/configs/sample_small.toml", o);
-  return ck.string();
-}
-
-std::string cu(const std::string& name, std::vector<std::string> sets, const std::string& sample, bool restart = false) {
-  log::set_level(log::Level::Warn);
-  scenes::RunOptions o;
-  o.output = (kWork / name).string();
-  o.force = !restart;
-  o.restart = restart;
-  sets.push_back("sample.checkpoint=\"" + sample + "\"");
-  sets.push_back("sample.prepare=\"\"");
-  sets.push_back("fluid.cells=[3, 4]");
-  sets.push_back("stages.shear.max_strain=0.01");
-  sets.push_back("stages.shear.residual_from=0.005");
-  sets.push_back("stages.shear.strain_rate=\"20 %/s\"");
-  sets.push_back("stages.shear.fluid_reset_interval=200");
-  sets.push_back("scene.vtk_strain_interval=0");
-  o.overrides = sets;
-  return scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/cu_clean.toml", o);
+std::string cu(const std::string& name, const std::vector<std::string>& sets, const std::string& sample,
+               bool restart = false) {
+  return testing::cu_small(kWork, name, sets, sample, restart);
 }
 
 }  // namespace

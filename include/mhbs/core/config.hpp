@@ -70,6 +70,8 @@ class Section {
   /// A list of strings (any length >= min_len).
   std::vector<std::string> strings(const std::string& key, std::optional<std::vector<std::string>> def,
                                    size_t min_len = 0) const;
+  /// An array of any TOML values, each as TOML text (for --set) and as a short label.
+  std::vector<std::pair<std::string, std::string>> raw_list(const std::string& key, size_t min_len = 1) const;
   /// The keys of this table, in file order (empty if the table is missing).
   std::vector<std::string> keys() const;
 
@@ -94,6 +96,9 @@ class Config {
 
   /// Apply one "--set key=value" (value in TOML syntax; bare text is taken as a string).
   void apply_override(const std::string& assignment);
+  /// Apply key=value from a preset unless --set gave the key; `origin` names it in messages.
+  /// Returns false when --set won.
+  bool apply_preset(const std::string& assignment, const std::string& origin);
 
   Section root() { return Section(this, ""); }
   Section section(const std::string& path) { return Section(this, path); }

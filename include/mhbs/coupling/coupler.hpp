@@ -63,6 +63,8 @@ class Coupler final : public dem::ForceField {
   void report_rules_of_thumb() const;
   /// Estimated angular frequency of a grain on the pore-water "spring" [rad/s].
   double grain_fluid_frequency() const;
+  /// Cell void fractions (after initialize_solid / step), before the fluid's floor.
+  const std::vector<double>& cell_porosity() const { return cells_.porosity; }
 
   void add_forces(dem::Particles& p, double t) override;
 
@@ -77,6 +79,8 @@ class Coupler final : public dem::ForceField {
   CouplingSettings settings_;
   std::unique_ptr<fluid::FluidIntegrator> integ_;
   CellMap cells_;
+  bool floor_warned_ = false;
+  void warn_porosity_floor();
 };
 
 }  // namespace mhbs::coupling

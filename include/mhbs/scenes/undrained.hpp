@@ -19,6 +19,9 @@ struct UndrainedSettings {
   long reset_interval = 500;    ///< coupling steps between integrator restarts (restart points)
 };
 
+/// Saturation vapour pressure of liquid water [Pa] at T [K] (Buck 1981).
+double water_vapour_pressure(double T_K);
+
 class UndrainedFluid {
  public:
   /// Grid over the current box of `s` (the reference geometry); with `restore` (a blob of
@@ -59,6 +62,8 @@ class UndrainedFluid {
   fluid::GridBox ref_box_;
   fluid::IntegratorStats total_;
   void accumulate_stats();
+  void check_cavitation() const;
+  void check_coupling_stable() const;
   void load(const std::string& blob, const std::string& what);
 };
 

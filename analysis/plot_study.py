@@ -1,0 +1,69 @@
+#!/usr/bin/env python3
+"""Speed against accuracy from a study folder of `mhbs study`: for each headline result, the
+error of every variant against the reference run vs its wall time, one curve per knob (each
+point labelled with the knob value). The reference run is the dashed vertical line.
+
+    python3 analysis/plot_study.py runs/study_settling [-o study.png]
+"""
+import argparse
+import csv
+import math
+import os
+import sys
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("study", help="study folder with study.csv")
+    ap.add_argument("-o", "--output", help="PNG (default <study>/study.png)")
+    args = ap.parse_args()
+    path = os.path.join(args.study, "study.csv")
+    if not os.path.exists(path):
+        sys.exit(f"error: {path} not found (is {args.study} a folder of `mhbs study`?)")
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows or "wall_time_s" not in rows[0]:
+        sys.exit(f"error: {path} has no wall_time_s column")
+    metrics = [k[: -len("_rel_error")] for k in rows[0] if k.endswith("_rel_error")]
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        sys.exit("error: matplotlib is missing; install Debian's python3-matplotlib and run with /usr/bin/python3")
+    ref = [r for r in rows if r["variant"] == "reference"]
+    fig, axes = plt.subplots(1, len(metrics), figsize=(5 * len(metrics), 4.5), squeeze=False)
+    knobs = []
+    for r in rows:
+        if r["knob"] not in ("reference", "") and r["knob"] not in knobs:
+            knobs.append(r["knob"])
+    for ax, m in zip(axes[0], metrics):
+        for k in knobs:
+            pts = []
+            for r in rows:
+                if r["knob"] != k or not r["wall_time_s"] or not r[m + "_rel_error"]:
+                    continue
+                err = abs(float(r[m + "_rel_error"]))
+                pts.append((float(r["wall_time_s"]), max(err, 1e-7), r["value"]))
+            pts.sort()
+            if not pts:
+                continue
+            line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=k)
+            for w, e, v in pts:
+                ax.annotate(v, (w, e), fontsize=6, xytext=(2, 2), textcoords="offset points", color=line.get_color())
+        if ref and ref[0]["wall_time_s"]:
+            ax.axvline(float(ref[0]["wall_time_s"]), ls="--", color="gray", lw=1, label="reference")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel(f"|relative error| of {m} (floor 1e-7)")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    out = args.output or os.path.join(args.study, "study.png")
+    fig.savefig(out, dpi=100)
+    print(out)
+
+
+if __name__ == "__main__":
+    main()

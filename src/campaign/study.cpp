@@ -1,0 +1,232 @@
+#include "mhbs/campaign/study.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "mhbs/campaign/runner.hpp"
+#include "mhbs/core/config.hpp"
+#include "mhbs/core/error.hpp"
+#include "mhbs/core/log.hpp"
+
+namespace fs = std::filesystem;
+
+namespace mhbs::campaign {
+
+namespace {
+
+// The same TOML value written the same way ("0.025" and "2.5e-2", "[28,56]" and "[ 28, 56 ]").
+std::string canonical(const std::string& literal) {
+  try {
+    const toml::table t = toml::parse("v = " + literal);
+    std::ostringstream os;
+    t["v"].node()->visit([&](auto&& x) { os << x; });
+    return os.str();
+  } catch (const std::exception&) {
+    return literal;
+  }
+}
+
+std::string sanitize(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '[' || c == ']' || c == ' ') continue;
+    if (c == ',') { o += 'x'; continue; }
+    o += (std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-') ? c : '_';
+  }
+  while (!o.empty() && o.back() == '_') o.pop_back();
+  return o.empty() ? "v" : o;
+}
+
+std::string key_of(const std::string& assignment) {
+  std::string k = assignment.substr(0, assignment.find('='));
+  while (!k.empty() && k.back() == ' ') k.pop_back();
+  return k;
+}
+
+std::string value_of(const std::string& assignment) {
+  const auto at = assignment.find('=');
+  std::string v = at == std::string::npos ? "" : assignment.substr(at + 1);
+  while (!v.empty() && v.front() == ' ') v.erase(v.begin());
+  return v;
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, double>> headline_results(const io::Json& s) {
+  const std::string scene = s.string_or("scene", "");
+  std::vector<std::string> keys;
+  if (scene == "biaxial") keys = {"peak_q_Pa", "axial_strain_at_peak", "max_excess_pore_pressure_Pa", "residual_q_Pa"};
+  else if (scene == "settling") keys = {"terminal_velocity_m_s", "terminal_slip_velocity_m_s", "time_to_99pct_s"};
+  else if (scene == "consolidation_1d") keys = {"max_abs_error_U", "cv_m2_s", "U_final"};
+  std::vector<std::pair<std::string, double>> out;
+  for (const auto& k : keys) out.emplace_back(k, s.number_or(k, NAN));
+  return out;
+}
+
+namespace {
+
+double split_value(const io::Json& s, const std::string& k) {
+  for (const char* name : {"wall_time_split", "wall_time_split_test_stage"})
+    if (const io::Json* w = s.find(name)) {
+      const double v = w->number_or(k, NAN);
+      if (!std::isnan(v)) return v;
+    }
+  return NAN;
+}
+
+}  // namespace
+
+std::string write_study_csv(const std::string& dir) {
+  const fs::path d(dir);
+  const io::Json man = io::Json::read_file((d / "manifest.json").string());
+  const io::Json* cases = man.find("cases");
+  if (!cases) throw Error((d / "manifest.json").string() + " has no cases");
+  struct Row {
+    std::string variant, knob, key, value, status;
+    io::Json summary;
+  };
+  std::vector<Row> rows;
+  std::map<std::string, const Row*> by_variant;
+  for (const auto& c : cases->items()) {
+    Row r;
+    r.variant = c.string_or("name", "");
+    const io::Json* m = c.find("meta");
+    r.knob = m ? m->string_or("knob", "") : "";
+    r.key = m ? m->string_or("key", "") : "";
+    r.value = m ? m->string_or("value", "") : "";
+    const std::string runs_as = m ? m->string_or("same_as", "") : "";
+    const fs::path sfile = fs::path(c.string_or("dir", "")) / "summary.json";
+    r.status = c.string_or("state", "?");
+    if (fs::exists(sfile)) r.summary = io::Json::read_file(sfile.string());
+    if (!runs_as.empty()) r.status = "same as " + runs_as;
+    rows.push_back(std::move(r));
+  }
+  // variants identical to the reference share its folder (they are not run twice)
+  const Row* ref = nullptr;
+  for (const auto& r : rows)
+    if (r.variant == "reference") ref = &r;
+  if (!ref || ref->summary.string_or("status", "") != "completed")
+    throw Error(dir + ": the reference run has not finished; errors need it");
+  const auto ref_h = headline_results(ref->summary);
+  std::ofstream csv(d / "study.csv");
+  csv << "variant,knob,key,value,status";
+  for (const auto& [k, v] : ref_h) csv << "," << k << "," << k << "_rel_error";
+  csv << ",wall_time_s,dem_s,fluid_s,coupling_s,output_s,speedup_vs_reference\n";
+  const double ref_wall = ref->summary.number_or("wall_time_s", NAN);
+  auto num = [](double v) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.9g", v);
+    return std::isfinite(v) ? std::string(buf) : std::string();
+  };
+  for (const auto& r : rows) {
+    const io::Json& s = r.status.rfind("same as", 0) == 0 ? ref->summary : r.summary;
+    const bool ok = s.string_or("status", "") == "completed";
+    csv << r.variant << "," << r.knob << "," << r.key << ",\"" << r.value << "\"," << (ok ? "completed" : r.status);
+    const auto h = headline_results(s);
+    for (size_t i = 0; i < ref_h.size(); ++i) {
+      const double v = ok && i < h.size() ? h[i].second : NAN, rv = ref_h[i].second;
+      csv << "," << num(v) << "," << num(rv != 0 ? (v - rv) / std::abs(rv) : NAN);
+    }
+    const double w = ok ? s.number_or("wall_time_s", NAN) : NAN;
+    csv << "," << num(w);
+    for (const char* k : {"dem_s", "fluid_s", "coupling_s", "output_s"}) csv << "," << num(ok ? split_value(s, k) : NAN);
+    csv << "," << num(ref_wall / w) << "\n";
+  }
+  return (d / "study.csv").string();
+}
+
+int run_study(const std::string& file, const StudyOptions& opt) {
+  Config cfg = Config::from_file(file);
+  Section st = cfg.section("study");
+  const std::string base = st.string("base", std::nullopt);
+  if (!fs::exists(base)) st.fail("base", "config file '" + base + "' does not exist");
+  const auto reference = st.strings("reference", std::vector<std::string>{});
+  const auto set = st.strings("set", std::vector<std::string>{});
+  for (const auto& v : reference)
+    if (v.find('=') == std::string::npos) st.fail("reference", "each entry is key=value, got '" + v + "'");
+  for (const auto& v : set)
+    if (v.find('=') == std::string::npos) st.fail("set", "each entry is key=value, got '" + v + "'");
+  const double est = st.quantity("estimate_per_run", units::Dim::Time, 60.0, Range::positive());
+  std::map<std::string, std::string> ref_value;
+  for (const auto& v : reference) ref_value[key_of(v)] = value_of(v);
+
+  std::vector<Job> jobs;
+  Job ref;
+  ref.name = "reference";
+  ref.config = base;
+  ref.overrides = set;
+  ref.overrides.insert(ref.overrides.end(), reference.begin(), reference.end());
+  ref.meta["knob"] = "reference";
+  ref.estimate_s = est;
+  jobs.push_back(ref);
+  Section knobs = cfg.section("knobs");
+  const auto names = knobs.keys();
+  if (names.empty()) knobs.fail("", "no knobs; add tables like [knobs.timestep] with key and values");
+  std::vector<std::pair<std::string, std::string>> same;  // variant -> reference (not run)
+  for (const auto& n : names) {
+    Section k = knobs.sub(n);
+    const std::string key = k.string("key", std::nullopt);
+    const auto values = k.raw_list("values", 1);
+    const double scale = k.number("cost_scale", 1.0, Range::positive());
+    for (const auto& [lit, label] : values) {
+      Job j;
+      j.name = sanitize(n) + "_" + sanitize(label);
+      j.config = base;
+      j.overrides = ref.overrides;
+      j.overrides.push_back(key + "=" + lit);
+      j.meta["knob"] = n;
+      j.meta["key"] = key;
+      j.meta["value"] = label;
+      j.estimate_s = est * scale;
+      auto it = ref_value.find(key);
+      if (it != ref_value.end() && canonical(it->second) == canonical(lit)) j.meta["same_as"] = "reference";
+      jobs.push_back(j);
+    }
+  }
+  cfg.check_unknown();
+  // variants equal to the reference are listed but not run
+  std::vector<Job> to_run;
+  for (const auto& j : jobs)
+    if (j.meta.string_or("same_as", "").empty()) to_run.push_back(j);
+  const std::string out = opt.output.empty() ? "runs/" + fs::path(file).stem().string() : opt.output;
+  RunnerOptions ro;
+  ro.output = out;
+  ro.kind = "study";
+  ro.source = file;
+  ro.jobs = opt.jobs;
+  ro.dry_run = opt.dry_run;
+  const RunnerResult r = run_jobs(to_run, ro);
+  if (opt.dry_run) return 0;
+  // the manifest lists what ran; add the variants that share the reference run
+  io::Json man = io::Json::read_file((fs::path(out) / "manifest.json").string());
+  io::Json cases = io::Json::array();
+  for (const auto& c : man.find("cases")->items()) cases.push_back(c);
+  for (const auto& j : jobs) {
+    if (j.meta.string_or("same_as", "").empty()) continue;
+    io::Json c = io::Json::object();
+    c["name"] = j.name;
+    c["state"] = "same as reference";
+    c["dir"] = (fs::path(out) / "cases" / "reference").string();
+    c["meta"] = j.meta;
+    cases.push_back(c);
+  }
+  man["cases"] = cases;
+  std::ofstream(fs::path(out) / "manifest.json") << man.dump() << "\n";
+  try {
+    log::info("study: " + write_study_csv(out));
+  } catch (const Error& e) {
+    log::warn(std::string("study: no study.csv: ") + e.what());
+  }
+  log::info(strfmt("study: %d finished now, %d kept, %d failed; wall %s", r.done, r.skipped, r.failed,
+                   format_duration(r.wall_time_s).c_str()));
+  if (r.interrupted) return 130;
+  return r.failed ? 1 : 0;
+}
+
+}  // namespace mhbs::campaign

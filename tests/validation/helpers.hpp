@@ -1,0 +1,65 @@
+// Shared helpers of the validation tests: read a file, parse a CSV of numbers, prepare the
+// 400-disk sample of configs/sample_small.toml in a test's own folder.
+#pragma once
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "mhbs/core/log.hpp"
+#include "mhbs/scenes/scene.hpp"
+
+namespace mhbs::testing {
+
+inline std::string read(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+inline std::vector<std::vector<double>> csv_rows(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> r;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) r.push_back(std::stod(cell));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+/// The small sample, prepared afresh under `work` (tests may run in parallel).
+inline std::string small_sample(const std::filesystem::path& work, const std::string& tag) {
+  const auto ck = work / ("sample_" + tag) / "sample.ckpt";
+  log::set_level(log::Level::Warn);
+  scenes::RunOptions o;
+  o.output = ck.parent_path().string();
+  o.force = true;
+  scenes::run_config(std::string(MHBS_SOURCE_DIR) + "/configs/sample_small.toml", o);
+  return ck.string();
+}
+
+/// A short undrained CU run of the small sample: 3 x 4 cells, 1 % strain at 20 %/s. `sets`
+/// come after these defaults, so they can change any of them.
+inline std::string cu_small(const std::filesystem::path& work, const std::string& name, const std::vector<std::string>& sets,
+                            const std::string& sample, bool restart = false, const std::string& base = "cu_clean.toml") {
+  log::set_level(log::Level::Warn);
+  scenes::RunOptions o;
+  o.output = (work / name).string();
+  o.force = !restart;
+  o.restart = restart;
+  o.overrides = {"sample.checkpoint=\"" + sample + "\"", "sample.prepare=\"\"", "fluid.cells=[3, 4]",
+                 "stages.shear.max_strain=0.01", "stages.shear.residual_from=0.005",
+                 "stages.shear.strain_rate=\"20 %/s\"", "stages.shear.fluid_reset_interval=200",
+                 "scene.vtk_strain_interval=0"};
+  o.overrides.insert(o.overrides.end(), sets.begin(), sets.end());
+  return scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/" + base, o);
+}
+
+}  // namespace mhbs::testing
