@@ -10,10 +10,12 @@ cd "$(dirname "$0")/.."
 PACKAGES=(cmake ninja-build g++ pkg-config
           libsundials-dev libsuitesparse-dev libeigen3-dev libgsl-dev doctest-dev
           libtomlplusplus-dev libcli11-dev python3-matplotlib python3-numpy)
+# only for the test suite: a real Slurm for the cluster backend, a real browser for the report
+TEST_PACKAGES=(slurm-wlm munge chromium)
 
 install_missing() {
   local missing=()
-  for p in "${PACKAGES[@]}"; do
+  for p in "${PACKAGES[@]}" "$@"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   [ ${#missing[@]} -eq 0 ] && return 0
@@ -58,7 +60,7 @@ case "$cmd" in
     echo "dev.sh: results in runs/default (summary.json, timeseries.csv, particles.pvd, fluid.pvd, cu.png)"
     ;;
   test)
-    install_missing
+    install_missing "${TEST_PACKAGES[@]}"
     build
     ctest --test-dir build --output-on-failure -j2 "$@"
     ;;

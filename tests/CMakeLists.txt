@@ -38,3 +38,10 @@ add_test(NAME "analysis: report.py on the smoke campaign"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/report.sh ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/campaign_smoke/c ${CMAKE_CURRENT_BINARY_DIR}/analysis_report)
 set_tests_properties("analysis: report.py on the smoke campaign" PROPERTIES FIXTURES_REQUIRED smoke_campaign)
+
+# Slurm: a single-node cluster started from Debian's slurm-wlm and munge (as root), the smoke
+# campaign through sbatch. Fails, saying why, where Slurm cannot be started.
+add_test(NAME "slurm: smoke campaign through a single-node Slurm cluster"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_campaign.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/slurm_campaign)
+set_tests_properties("slurm: smoke campaign through a single-node Slurm cluster" PROPERTIES RUN_SERIAL TRUE TIMEOUT 1500)

@@ -29,6 +29,24 @@ double parse_cli(const std::string& flag, const std::string& text, mhbs::units::
   }
 }
 
+// --backend and its Slurm options, --status, and the internal --task / --finalize.
+void add_backend_options(CLI::App* c, std::string& backend, mhbs::campaign::SlurmOptions& so, bool& status, long& task,
+                         bool& finalize) {
+  c->add_option("--backend", backend, "local: processes on this machine; slurm: sbatch (one job array)")
+      ->check(CLI::IsMember({"local", "slurm"}))->capture_default_str();
+  c->add_option("--partition", so.partition, "Slurm partition");
+  c->add_option("--time-limit", so.time_limit, "Slurm time limit per case: auto (estimate x safety), minutes or HH:MM:SS")
+      ->capture_default_str();
+  c->add_option("--time-safety", so.safety, "Safety factor on the estimated case time (auto limit)")->capture_default_str();
+  c->add_option("--cpus-per-task", so.cpus_per_task, "Slurm CPUs per case (OpenMP threads)")->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  c->add_option("--sbatch-arg", so.sbatch_args, "Extra sbatch argument (repeatable), e.g. --sbatch-arg=--account=geo");
+  c->add_option("--job-prefix", so.prefix, "Slurm job-name prefix")->capture_default_str();
+  c->add_flag("--status", status, "Print each case's state (manifest and squeue) and exit");
+  c->add_option("--task", task, "Run one case by index (used by the Slurm array)")->group("");
+  c->add_flag("--finalize", finalize, "Fits/tables and report only (used after the Slurm array)")->group("");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -65,6 +83,7 @@ int main(int argc, char** argv) {
   camp->add_option("-j,--jobs", co.jobs, "Cases run at a time (separate processes)")->capture_default_str()->check(CLI::PositiveNumber);
   camp->add_flag("--dry-run", co.dry_run, "List the cases and the estimated cost; run nothing");
   camp->add_flag("--no-fit", camp_no_fit, "Do not fit the envelopes at the end");
+  add_backend_options(camp, co.backend, co.slurm, co.status, co.task, co.finalize);
   camp->footer("Rerunning the same command resumes: finished cases are kept, half-finished ones continue\n"
                "from their checkpoint. State: <output>/manifest.json; logs: <output>/logs/.");
 
@@ -76,6 +95,7 @@ int main(int argc, char** argv) {
   study->add_option("-o,--output", so.output, "Study folder (default runs/<file name>)");
   study->add_option("-j,--jobs", so.jobs, "Variants run at a time (separate processes)")->capture_default_str()->check(CLI::PositiveNumber);
   study->add_flag("--dry-run", so.dry_run, "List the variants; run nothing");
+  add_backend_options(study, so.backend, so.slurm, so.status, so.task, so.finalize);
   study->footer("Writes <output>/study.csv: each variant's headline results, their error against the reference run,\n"
                 "and the wall-time split. Rerunning resumes like a campaign.");
 

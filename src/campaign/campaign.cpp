@@ -7,6 +7,7 @@
 #include <map>
 
 #include "mhbs/analysis/fits.hpp"
+#include "mhbs/campaign/slurm.hpp"
 #include "mhbs/core/config.hpp"
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
@@ -170,20 +171,33 @@ io::Json fit_settings_json(const FitSettings& f) {
 int run_campaign(const std::string& file, const CampaignOptions& opt) {
   const CampaignSpec sp = read_campaign(file);
   const std::string out = opt.output.empty() ? "runs/" + fs::path(file).stem().string() : opt.output;
+  if (opt.status) return print_status(out);
+  if (opt.finalize) {
+    fit_campaign(out);
+    log::info("campaign: fits written to " + (fs::path(out) / "fits.json").string() + " and fits.csv");
+    run_report(out);
+    return 0;
+  }
   // one prepared sample for every case: the base config's, else prepared into <out>/sample
   std::string ckpt = sp.sample_checkpoint;
-  if (!fs::exists(ckpt)) {
+  bool prepare = false;
+  if (opt.task >= 0) {  // an array task: the submission fixed the sample
+    ckpt = io::Json::read_file((fs::path(out) / "campaign.json").string()).string_or("sample_checkpoint", ckpt);
+  } else if (!fs::exists(ckpt)) {
     if (sp.sample_prepare.empty())
       throw ConfigError(sp.base + ": sample checkpoint " + ckpt + " does not exist and sample.prepare is empty");
     ckpt = (fs::path(out) / "sample" / "sample.ckpt").string();
-    if (!fs::exists(ckpt) && !opt.dry_run) {
-      log::info("campaign: preparing the sample once from " + sp.sample_prepare + " into " + (fs::path(out) / "sample").string());
-      scenes::RunOptions ro;
-      ro.output = (fs::path(out) / "sample").string();
-      ro.force = true;
-      scenes::run_config(sp.sample_prepare, ro);
-      if (!fs::exists(ckpt)) throw Error(sp.sample_prepare + " did not write " + ckpt);
-    }
+    if (opt.backend == "slurm") ckpt = fs::absolute(ckpt).string();
+    prepare = !fs::exists(ckpt);
+  }
+  if (prepare && !opt.dry_run && opt.backend == "local") {
+    log::info("campaign: preparing the sample once from " + sp.sample_prepare + " into " + (fs::path(out) / "sample").string());
+    scenes::RunOptions ro;
+    ro.output = (fs::path(out) / "sample").string();
+    ro.force = true;
+    scenes::run_config(sp.sample_prepare, ro);
+    if (!fs::exists(ckpt)) throw Error(sp.sample_prepare + " did not write " + ckpt);
+    prepare = false;
   }
   const std::vector<Job> jobs = campaign_jobs(sp, ckpt, count_particles(sp, ckpt));
   RunnerOptions ro;
@@ -192,6 +206,7 @@ int run_campaign(const std::string& file, const CampaignOptions& opt) {
   ro.source = file;
   ro.jobs = opt.jobs;
   ro.dry_run = opt.dry_run;
+  if (opt.task >= 0) return run_task(jobs, static_cast<size_t>(opt.task), ro);
   if (!opt.dry_run) {
     fs::create_directories(out);
     io::Json extra = io::Json::object();
@@ -200,6 +215,17 @@ int run_campaign(const std::string& file, const CampaignOptions& opt) {
     extra["sample_checkpoint"] = ckpt;
     extra["fit_settings"] = fit_settings_json(sp.fit);
     std::ofstream(fs::path(out) / "campaign.json") << extra.dump() << "\n";
+  }
+  if (opt.backend == "slurm" && !opt.dry_run) {
+    Submission sub;
+    sub.kind = "campaign";
+    sub.file = file;
+    sub.output = out;
+    sub.jobs = jobs;
+    if (prepare)
+      sub.prepare = "'" + fs::read_symlink("/proc/self/exe").string() + "' run '" + fs::absolute(sp.sample_prepare).string() +
+                    "' --output '" + fs::absolute(fs::path(out) / "sample").string() + "' --force";
+    return slurm_submit(sub, opt.slurm);
   }
   const RunnerResult r = run_jobs(jobs, ro);
   if (opt.dry_run) return 0;
@@ -218,6 +244,20 @@ int run_campaign(const std::string& file, const CampaignOptions& opt) {
   }
   if (r.interrupted) return 130;
   return r.failed ? 1 : 0;
+}
+
+void run_report(const std::string& dir) {
+  // analysis/report.py with an interpreter that has matplotlib, if there is one
+  const std::string script = std::string(MHBS_SOURCE_DIR) + "/analysis/report.py";
+  for (const char* py : {"/usr/bin/python3", "python3"}) {
+    const std::string probe = std::string(py) + " -c 'import matplotlib' >/dev/null 2>&1";
+    if (std::system(probe.c_str()) != 0) continue;
+    const std::string cmd = std::string(py) + " '" + script + "' '" + dir + "'";
+    if (std::system(cmd.c_str()) == 0) log::info("campaign: report in " + (fs::path(dir) / "report.html").string());
+    else log::warn("campaign: " + cmd + " failed");
+    return;
+  }
+  log::warn("campaign: no python3 with matplotlib; run analysis/report.py " + dir + " yourself");
 }
 
 namespace {

@@ -1,6 +1,7 @@
 #include "mhbs/campaign/runner.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -56,7 +57,26 @@ struct Case {
   std::string error, started, finished;
   pid_t pid = -1;
   double t0 = 0;
+  io::Json slurm;                 // job and array index when run by a Slurm array task
 };
+
+void recount(io::Json& m) {
+  int done = 0, failed = 0, running = 0, left = 0;
+  if (const io::Json* cs = m.find("cases"); cs && cs->is_array())
+    for (const auto& c : cs->items()) {
+      const std::string st = c.string_or("state", "");
+      done += st == "done";
+      failed += st == "failed";
+      running += st == "running";
+      left += st == "pending" || st == "interrupted" || st == "submitted";
+    }
+  io::Json counts = io::Json::object();
+  counts["done"] = done;
+  counts["failed"] = failed;
+  counts["running"] = running;
+  counts["left"] = left;
+  m["counts"] = counts;
+}
 
 void write_atomic(const fs::path& p, const std::string& text) {
   const fs::path tmp = p.string() + ".tmp";
@@ -92,6 +112,29 @@ std::string failure_message(const Case& c) {
 }
 
 }  // namespace
+
+void edit_manifest(const std::string& dir, const std::function<void(io::Json&)>& edit) {
+  fs::create_directories(dir);
+  const fs::path path = fs::path(dir) / "manifest.json";
+  const std::string lock = path.string() + ".lock";
+  const int fd = ::open(lock.c_str(), O_CREAT | O_RDWR, 0644);
+  if (fd < 0) throw Error("cannot open " + lock + ": " + std::strerror(errno));
+  if (flock(fd, LOCK_EX) != 0) {
+    ::close(fd);
+    throw Error("cannot lock " + lock + ": " + std::strerror(errno));
+  }
+  try {
+    io::Json m = fs::exists(path) ? io::Json::read_file(path.string()) : io::Json::object();
+    edit(m);
+    write_atomic(path, m.dump() + "\n");
+  } catch (...) {
+    flock(fd, LOCK_UN);
+    ::close(fd);
+    throw;
+  }
+  flock(fd, LOCK_UN);
+  ::close(fd);
+}
 
 std::string format_duration(double s) {
   if (!(s >= 0)) return "?";
@@ -257,6 +300,12 @@ class Runner {
     }
     c.pid = pid;
     c.state = "running";
+    if (const char* a = std::getenv("SLURM_ARRAY_JOB_ID")) {
+      c.slurm = io::Json::object();
+      c.slurm["array_job_id"] = a;
+      if (const char* t = std::getenv("SLURM_ARRAY_TASK_ID")) c.slurm["array_index"] = t;
+      if (const char* j = std::getenv("SLURM_JOB_ID")) c.slurm["job_id"] = j;
+    }
     c.attempts += 1;
     c.t0 = now_s();
     c.started = now_iso();
@@ -356,6 +405,35 @@ class Runner {
   }
 
   void write_manifest(double t_start, bool final = false) {
+    if (opt_.merge) {
+      edit_manifest(opt_.output, [&](io::Json& m) {
+        io::Json mine = manifest_json(t_start, final);
+        io::Json merged = io::Json::array();
+        std::vector<bool> placed(cases_.size(), false);
+        if (const io::Json* old = m.find("cases"); old && old->is_array())
+          for (const auto& c : old->items()) {
+            bool replaced = false;
+            for (size_t k = 0; k < cases_.size(); ++k)
+              if (c.string_or("name", "") == cases_[k].job.name) {
+                merged.push_back(mine.find("cases")->items()[k]);
+                placed[k] = replaced = true;
+              }
+            if (!replaced) merged.push_back(c);
+          }
+        for (size_t k = 0; k < cases_.size(); ++k)
+          if (!placed[k]) merged.push_back(mine.find("cases")->items()[k]);
+        if (!m.find("kind")) m["kind"] = opt_.kind;
+        if (!m.find("source")) m["source"] = opt_.source;
+        m["updated"] = mine.string_or("updated", "");
+        m["cases"] = merged;
+        recount(m);
+      });
+      return;
+    }
+    write_atomic(manifest_, manifest_json(t_start, final).dump() + "\n");
+  }
+
+  io::Json manifest_json(double t_start, bool final) {
     io::Json m = io::Json::object();
     m["kind"] = opt_.kind;
     m["source"] = opt_.source;
@@ -398,15 +476,27 @@ class Runner {
       for (const auto& o : c.job.overrides) ov.push_back(o);
       j["overrides"] = ov;
       j["meta"] = c.job.meta;
+      if (!c.slurm.is_null()) j["slurm"] = c.slurm;
       arr.push_back(j);
     }
     m["cases"] = arr;
-    write_atomic(manifest_, m.dump() + "\n");
+    return m;
   }
 };
 
 }  // namespace
 
 RunnerResult run_jobs(const std::vector<Job>& jobs, const RunnerOptions& opt) { return Runner(jobs, opt).run(); }
+
+int run_task(const std::vector<Job>& jobs, size_t index, const RunnerOptions& opt) {
+  if (index >= jobs.size())
+    throw ConfigError("--task " + std::to_string(index) + ": the list has " + std::to_string(jobs.size()) + " cases");
+  RunnerOptions o = opt;
+  o.merge = true;
+  o.jobs = 1;
+  const RunnerResult r = run_jobs({jobs[index]}, o);
+  if (r.interrupted) return 130;
+  return r.failed ? 1 : 0;
+}
 
 }  // namespace mhbs::campaign

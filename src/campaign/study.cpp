@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include <toml++/toml.h>
@@ -195,31 +196,50 @@ int run_study(const std::string& file, const StudyOptions& opt) {
   for (const auto& j : jobs)
     if (j.meta.string_or("same_as", "").empty()) to_run.push_back(j);
   const std::string out = opt.output.empty() ? "runs/" + fs::path(file).stem().string() : opt.output;
+  if (opt.status) return print_status(out);
   RunnerOptions ro;
   ro.output = out;
   ro.kind = "study";
   ro.source = file;
   ro.jobs = opt.jobs;
   ro.dry_run = opt.dry_run;
+  auto finalize = [&]() {
+    // the manifest lists what ran; add the variants that share the reference run
+    edit_manifest(out, [&](io::Json& man) {
+      io::Json cases = io::Json::array();
+      std::set<std::string> have;
+      if (const io::Json* cs = man.find("cases"); cs && cs->is_array())
+        for (const auto& c : cs->items()) { cases.push_back(c); have.insert(c.string_or("name", "")); }
+      for (const auto& j : jobs) {
+        if (j.meta.string_or("same_as", "").empty() || have.count(j.name)) continue;
+        io::Json c = io::Json::object();
+        c["name"] = j.name;
+        c["state"] = "same as reference";
+        c["dir"] = (fs::path(out) / "cases" / "reference").string();
+        c["meta"] = j.meta;
+        cases.push_back(c);
+      }
+      man["cases"] = cases;
+    });
+    log::info("study: " + write_study_csv(out));
+  };
+  if (opt.finalize) {
+    finalize();
+    return 0;
+  }
+  if (opt.task >= 0) return run_task(to_run, static_cast<size_t>(opt.task), ro);
+  if (opt.backend == "slurm" && !opt.dry_run) {
+    Submission sub;
+    sub.kind = "study";
+    sub.file = file;
+    sub.output = out;
+    sub.jobs = to_run;
+    return slurm_submit(sub, opt.slurm);
+  }
   const RunnerResult r = run_jobs(to_run, ro);
   if (opt.dry_run) return 0;
-  // the manifest lists what ran; add the variants that share the reference run
-  io::Json man = io::Json::read_file((fs::path(out) / "manifest.json").string());
-  io::Json cases = io::Json::array();
-  for (const auto& c : man.find("cases")->items()) cases.push_back(c);
-  for (const auto& j : jobs) {
-    if (j.meta.string_or("same_as", "").empty()) continue;
-    io::Json c = io::Json::object();
-    c["name"] = j.name;
-    c["state"] = "same as reference";
-    c["dir"] = (fs::path(out) / "cases" / "reference").string();
-    c["meta"] = j.meta;
-    cases.push_back(c);
-  }
-  man["cases"] = cases;
-  std::ofstream(fs::path(out) / "manifest.json") << man.dump() << "\n";
   try {
-    log::info("study: " + write_study_csv(out));
+    finalize();
   } catch (const Error& e) {
     log::warn(std::string("study: no study.csv: ") + e.what());
   }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "mhbs/campaign/runner.hpp"
+#include "mhbs/campaign/slurm.hpp"
 #include "mhbs/io/json.hpp"
 
 namespace mhbs::campaign {
@@ -49,6 +50,11 @@ struct CampaignOptions {
   int jobs = 1;
   bool dry_run = false;
   bool fit = true;
+  std::string backend = "local";  ///< "local" (process pool) | "slurm" (sbatch job array)
+  SlurmOptions slurm;
+  bool status = false;            ///< print the manifest's state (and squeue's) and exit
+  long task = -1;                 ///< run only this case (a Slurm array task)
+  bool finalize = false;          ///< fits and report only (the job after the array)
 };
 
 /// Prepare the sample once, run the cases, fit. Returns the process exit code: 0 when every
@@ -58,6 +64,9 @@ int run_campaign(const std::string& campaign_file, const CampaignOptions& opt);
 /// Fits over the finished cases of a campaign folder; writes fits.json and fits.csv there and
 /// returns the fits.json content.
 io::Json fit_campaign(const std::string& dir);
+
+/// analysis/report.py on a campaign folder, when a python3 with matplotlib exists.
+void run_report(const std::string& dir);
 
 /// The fits as a short text table (what `mhbs fit` prints).
 std::string fits_text(const io::Json& fits);

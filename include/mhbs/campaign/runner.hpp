@@ -2,6 +2,7 @@
 // that makes the set resumable: finished cases are kept, a half-finished case continues from
 // its checkpoint.ckpt, a failed case fails alone. Used by `mhbs campaign` (and studies).
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,7 @@ struct RunnerOptions {
   bool dry_run = false;
   std::string exe;             ///< the mhbs binary ("" = this process's executable)
   double progress_every_s = 30;
+  bool merge = false;          ///< update only these jobs' entries of the manifest (array tasks)
 };
 
 struct RunnerResult {
@@ -40,6 +42,13 @@ std::string case_state_on_disk(const std::string& case_dir);
 /// Run (or with dry_run list) the jobs. Writes <output>/manifest.json after every change.
 /// Returns after all jobs ended, or after SIGINT/SIGTERM (children stopped, state kept).
 RunnerResult run_jobs(const std::vector<Job>& jobs, const RunnerOptions& opt);
+
+/// Run jobs[index] alone (a Slurm array task), updating only its manifest entry. Returns 0
+/// when it finished, 1 when it failed, 130 when interrupted (e.g. at the time limit).
+int run_task(const std::vector<Job>& jobs, size_t index, const RunnerOptions& opt);
+
+/// Edit <dir>/manifest.json under an exclusive lock (array tasks write it concurrently).
+void edit_manifest(const std::string& dir, const std::function<void(io::Json&)>& edit);
 
 /// "1 h 05 min", "3 min 20 s", "12 s"
 std::string format_duration(double seconds);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "mhbs/campaign/slurm.hpp"
 #include "mhbs/io/json.hpp"
 
 namespace mhbs::campaign {
@@ -16,6 +17,11 @@ struct StudyOptions {
   std::string output;
   int jobs = 1;
   bool dry_run = false;
+  std::string backend = "local";
+  SlurmOptions slurm;
+  bool status = false;
+  long task = -1;
+  bool finalize = false;
 };
 
 /// Run (or list) the study; writes <output>/study.csv. Exit code as run_campaign.

@@ -39,6 +39,7 @@ class Json {
   double number() const { return std::get<double>(v_); }
   const std::string& str() const { return std::get<std::string>(v_); }
   const Array& items() const { return std::get<Array>(v_); }
+  Array& items() { return std::get<Array>(v_); }
   const Object& members() const { return std::get<Object>(v_); }
   /// Member `key` as a number / string, or `def` when missing or of another type.
   double number_or(const std::string& key, double def) const;

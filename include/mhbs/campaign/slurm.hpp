@@ -1,0 +1,36 @@
+// The Slurm backend of `mhbs campaign` / `mhbs study`: one job that prepares the shared
+// sample, one job array with a task per case (afterok on the preparation), one job that fits
+// and reports after the array (afterany). The manifest stays the single record: array tasks
+// update their own entries under a file lock; --status reads it together with squeue.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "mhbs/campaign/runner.hpp"
+
+namespace mhbs::campaign {
+
+struct SlurmOptions {
+  std::string partition;
+  std::string time_limit = "auto";  ///< per case: "auto" (estimate x safety), minutes, or [D-]HH:MM:SS
+  double safety = 3.0;
+  int cpus_per_task = 1;
+  std::vector<std::string> sbatch_args;
+  std::string prefix = "mhbs";
+};
+
+struct Submission {
+  std::string kind;       ///< "campaign" | "study"
+  std::string file;       ///< the campaign/study file
+  std::string output;
+  std::vector<Job> jobs;  ///< the full list; array index = position
+  std::string prepare;    ///< shell command preparing the sample ("" = nothing to prepare)
+};
+
+/// Submit the cases that are not finished (nor still queued). Returns the exit code.
+int slurm_submit(const Submission& sub, const SlurmOptions& opt);
+
+/// Print done / running / pending / failed of a campaign or study folder (either backend).
+int print_status(const std::string& dir);
+
+}  // namespace mhbs::campaign

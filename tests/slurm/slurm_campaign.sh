@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# The smoke campaign through a real single-node Slurm cluster (tests/slurm/cluster.sh): the
+# sample job, the case array and the finalize job run; the fits equal --backend local's; a case
+# made to fail fails alone and is reported; the array cancelled midway (scancel) and
+# resubmitted finishes without redoing finished cases.   usage: slurm_campaign.sh <mhbs> <src> <work>
+set -euo pipefail
+mhbs=$(realpath "$1"); src=$(realpath "$2"); work=$(realpath -m "$3")
+py=python3
+fail() { echo "FAIL: $*" >&2; exit 1; }
+rm -rf "$work"; mkdir -p "$work"
+"$src/tests/slurm/cluster.sh" start "$work/cluster" || fail "could not start a Slurm cluster on this machine (see above)"
+trap '"$src/tests/slurm/cluster.sh" stop "$work/cluster" >/dev/null 2>&1 || true' EXIT
+export SLURM_CONF="$work/cluster/slurm.conf"
+cd "$src"
+
+wait_idle() {  # until none of our jobs is queued or running
+  for i in $(seq 1 900); do
+    [ -z "$(squeue -h -o %i 2>/dev/null)" ] && return 0
+    sleep 0.5
+  done
+  squeue; fail "Slurm jobs did not finish in 7.5 minutes"
+}
+
+# 1. end to end, and the same fits as the local backend
+"$mhbs" -q campaign configs/campaign_smoke.toml --output "$work/local" --jobs 2 || fail "local smoke campaign failed"
+"$mhbs" campaign configs/campaign_smoke.toml --output "$work/slurm" --backend slurm --job-prefix t1 > "$work/submit1.log" 2>&1 \
+  || fail "submission failed: $(cat "$work/submit1.log")"
+grep -q "case array job" "$work/submit1.log" || fail "no array job submitted"
+wait_idle
+"$mhbs" campaign configs/campaign_smoke.toml --output "$work/slurm" --status > "$work/status1.txt"
+cat "$work/status1.txt"
+grep -q "^4 done, 0 running, 0 pending, 0 failed of 4" "$work/status1.txt" || fail "not all cases done through Slurm"
+diff "$work/local/fits.csv" "$work/slurm/fits.csv" || fail "Slurm fits differ from the local ones"
+$py - "$work/slurm" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1] + "/manifest.json"))
+for c in m["cases"]:
+    assert c["state"] == "done", c
+    assert c["slurm"]["array_job_id"] and c["slurm"]["array_index"] != "", c
+    assert c["wall_time_s"] > 0
+assert m["slurm"]["sample_job_id"] and m["slurm"]["finalize_job_id"]
+print("slurm manifest ok")
+PY
+test -s "$work/slurm/report.html" || echo "note: no report.html (no python3 with matplotlib for the finalize job)"
+
+# 2. a case made to fail fails alone and is reported
+sed -e 's|^\[conditions.S50\]|[conditions.bad]\ntemperature = "283 K"\nback_pressure = "10 MPa"\nhydrate_saturation = "25 %"\nset = ['"'"'stages.shear.strain_rate="-1 %/s"'"'"']\n\n[conditions.S50]|' \
+    -e 's|confining_pressures = \["1 MPa", "2 MPa"\]|confining_pressures = ["1 MPa"]|' \
+    configs/campaign_smoke.toml > "$work/bad.toml"
+"$mhbs" -q campaign "$work/bad.toml" --output "$work/bad" --backend slurm --job-prefix t2 || fail "bad submission failed"
+wait_idle
+"$mhbs" campaign "$work/bad.toml" --output "$work/bad" --status > "$work/status2.txt"
+cat "$work/status2.txt"
+grep -q "^2 done, 0 running, 0 pending, 1 failed of 3" "$work/status2.txt" || fail "the bad case did not fail alone"
+grep "^bad_1MPa" "$work/status2.txt" | grep -q "strain_rate" || fail "the failed case's error is not shown"
+
+# 3. scancel midway, resubmit: finished cases are not redone
+"$mhbs" -q campaign configs/campaign_smoke.toml --output "$work/cancel" --backend slurm --job-prefix t3 --time-limit 10
+for i in $(seq 1 600); do
+  sleep 0.3
+  n=$($py -c "import json; m=json.load(open('$work/cancel/manifest.json')); print(sum(c['state']=='done' for c in m['cases']))" 2>/dev/null || echo 0)
+  [ "$n" -ge 1 ] && break
+done
+[ "$n" -ge 1 ] || fail "no case finished before the cancel"
+scancel -n t3-cases
+scancel -n t3-finalize || true
+wait_idle
+done_before=$($py -c "
+import json; m=json.load(open('$work/cancel/manifest.json'))
+print(' '.join(c['name'] for c in m['cases'] if c['state']=='done'))")
+[ "$(echo $done_before | wc -w)" -lt 4 ] || echo "note: all cases finished before scancel took effect"
+declare -A started
+for n in $done_before; do started[$n]=$($py -c "import json; print(json.load(open('$work/cancel/cases/$n/summary.json'))['started'])"); done
+"$mhbs" campaign configs/campaign_smoke.toml --output "$work/cancel" --status || true
+"$mhbs" campaign configs/campaign_smoke.toml --output "$work/cancel" --backend slurm --job-prefix t4 > "$work/submit4.log" 2>&1
+cat "$work/submit4.log"
+wait_idle
+"$mhbs" campaign configs/campaign_smoke.toml --output "$work/cancel" --status > "$work/status4.txt"
+grep -q "^4 done, 0 running, 0 pending, 0 failed of 4" "$work/status4.txt" || { cat "$work/status4.txt"; fail "resubmission did not finish"; }
+for n in $done_before; do
+  s=$($py -c "import json; print(json.load(open('$work/cancel/cases/$n/summary.json'))['started'])")
+  [ "$s" = "${started[$n]}" ] || fail "finished case $n was run again"
+done
+diff "$work/local/fits.csv" "$work/cancel/fits.csv" || fail "fits after cancel and resubmit differ"
+echo "slurm campaign ok"
