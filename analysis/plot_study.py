@@ -3,7 +3,9 @@
 error of every variant against the reference run vs its wall time, one curve per knob (each
 point labelled with the knob value). The reference run is the dashed vertical line.
 
-    python3 analysis/plot_study.py runs/study_settling [-o study.png]
+    python3 analysis/plot_study.py runs/study_settling [-o study.png] [--table]
+
+--table also prints the study as a Markdown table (errors in %, wall time, speed-up).
 """
 import argparse
 import csv
@@ -16,6 +18,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("study", help="study folder with study.csv")
     ap.add_argument("-o", "--output", help="PNG (default <study>/study.png)")
+    ap.add_argument("--table", action="store_true", help="print a Markdown table of the study")
     args = ap.parse_args()
     path = os.path.join(args.study, "study.csv")
     if not os.path.exists(path):
@@ -25,6 +28,17 @@ def main():
     if not rows or "wall_time_s" not in rows[0]:
         sys.exit(f"error: {path} has no wall_time_s column")
     metrics = [k[: -len("_rel_error")] for k in rows[0] if k.endswith("_rel_error")]
+    if args.table:
+        print("| knob | value | " + " | ".join(f"{m} error [%]" for m in metrics) + " | wall [s] | speed-up |")
+        print("|---" * (len(metrics) + 4) + "|")
+        for r in rows:
+            errs = []
+            for m in metrics:
+                e = r[m + "_rel_error"]
+                errs.append(f"{100 * float(e):+.2f}" if e else r["status"])
+            w = f"{float(r['wall_time_s']):.1f}" if r["wall_time_s"] else "–"
+            sp = f"{float(r['speedup_vs_reference']):.2f}" if r.get("speedup_vs_reference") else "–"
+            print(f"| {r['knob']} | {r['value']} | " + " | ".join(errs) + f" | {w} | {sp} |")
     try:
         import matplotlib
         matplotlib.use("Agg")

@@ -45,3 +45,6 @@ add_test(NAME "slurm: smoke campaign through a single-node Slurm cluster"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_campaign.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/slurm_campaign)
 set_tests_properties("slurm: smoke campaign through a single-node Slurm cluster" PROPERTIES RUN_SERIAL TRUE TIMEOUT 1500)
+add_test(NAME "analysis: plot_study.py on a tiny settling study"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/plot_study.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_plot_study)

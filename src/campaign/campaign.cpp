@@ -24,9 +24,9 @@ namespace mhbs::campaign {
 namespace {
 
 // Measured wall time per particle per simulated second of loading, one core, the default CU
-// settings (cu_clean / cu_reference at 10 %/s, 6000 disks); the bonded DEM step is ~3x
+// settings (cu_clean 224 s, cu_reference 581 s at 10 %/s, 6000 disks); the bonded DEM step is ~3x
 // shorter (bond stiffness). Only for the a-priori estimate; finished cases replace it.
-constexpr double kCostClean = 0.025, kCostBonded = 0.095;
+constexpr double kCostClean = 0.025, kCostBonded = 0.065;
 
 std::string fmt_g(double v) {
   char buf[32];
