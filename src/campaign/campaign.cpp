@@ -53,7 +53,7 @@ CampaignSpec read_campaign(const std::string& path) {
 
   Section conds = cfg.section("conditions");
   const auto names = conds.keys();
-  if (names.empty()) conds.fail("", "no conditions; add tables like [conditions.clean] with temperature, "
+  if (names.empty()) cfg.root().fail("conditions", "no conditions; add tables like [conditions.clean] with temperature, "
                                     "back_pressure and hydrate_saturation");
   for (const auto& n : names) {
     Section s = conds.sub(n);

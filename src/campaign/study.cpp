@@ -170,7 +170,7 @@ int run_study(const std::string& file, const StudyOptions& opt) {
   jobs.push_back(ref);
   Section knobs = cfg.section("knobs");
   const auto names = knobs.keys();
-  if (names.empty()) knobs.fail("", "no knobs; add tables like [knobs.timestep] with key and values");
+  if (names.empty()) cfg.root().fail("knobs", "no knobs; add tables like [knobs.timestep] with key and values");
   std::vector<std::pair<std::string, std::string>> same;  // variant -> reference (not run)
   for (const auto& n : names) {
     Section k = knobs.sub(n);

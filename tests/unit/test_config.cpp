@@ -11,6 +11,8 @@
 
 #include "mhbs/core/config.hpp"
 #include "mhbs/core/error.hpp"
+#include "mhbs/io/json.hpp"
+#include "mhbs/scenes/fidelity.hpp"
 #include "mhbs/core/units.hpp"
 #include "mhbs/scenes/scene.hpp"
 
@@ -215,4 +217,26 @@ TEST_CASE("cli: props prints the Tait density and bulk modulus as JSON") {
   CHECK(out.find("run") != std::string::npos);
   CHECK(run_mhbs("run --help", out) == 0);
   CHECK(out.find("--set") != std::string::npos);
+}
+
+TEST_CASE("config: numerics.fidelity presets set their keys, --set still wins, unknown presets are refused") {
+  auto cfg = Config::from_string("[numerics]\nfidelity = \"fast\"\n[dem]\ntimestep_factor = 0.2\n", "f.toml");
+  cfg.apply_override("fluid.integrator.rtol=1e-7");
+  const io::Json j = scenes::apply_fidelity(cfg, "biaxial");
+  REQUIRE(j.is_object());
+  CHECK(j.string_or("preset", "") == "fast");
+  const auto presets = scenes::fidelity_presets("biaxial");
+  std::string fast_dt;
+  for (const auto& p : presets)
+    if (p.name == "fast")
+      for (const auto& s : p.settings)
+        if (s.rfind("dem.timestep_factor=", 0) == 0) fast_dt = s.substr(20);
+  REQUIRE(!fast_dt.empty());
+  CHECK(cfg.section("dem").number("timestep_factor", std::nullopt) == doctest::Approx(std::stod(fast_dt)));
+  CHECK(cfg.section("fluid").sub("integrator").number("rtol", std::nullopt) == doctest::Approx(1e-7));  // --set won
+  CHECK(j.find("overridden_by_set")->dump(0).find("fluid.integrator.rtol") != std::string::npos);
+  auto bad = Config::from_string("[numerics]\nfidelity = \"ludicrous\"\n", "b.toml");
+  CHECK_THROWS_WITH_AS(scenes::apply_fidelity(bad, "biaxial"), doctest::Contains("numerics.fidelity"), ConfigError);
+  auto other = Config::from_string("[numerics]\nfidelity = \"fast\"\n", "s.toml");
+  CHECK_THROWS_AS(scenes::apply_fidelity(other, "settling"), ConfigError);  // no presets for that scene
 }
