@@ -91,6 +91,8 @@ std::string write_study_csv(const std::string& dir) {
   struct Row {
     std::string variant, knob, key, value, status;
     io::Json summary;
+    double manifest_wall = 0;  // over all attempts (a resumed run's summary has the last one only)
+    int attempts = 0;
   };
   std::vector<Row> rows;
   std::map<std::string, const Row*> by_variant;
@@ -104,6 +106,18 @@ std::string write_study_csv(const std::string& dir) {
     const std::string runs_as = m ? m->string_or("same_as", "") : "";
     const fs::path sfile = fs::path(c.string_or("dir", "")) / "summary.json";
     r.status = c.string_or("state", "?");
+    r.manifest_wall = c.number_or("wall_time_s", 0);
+    // resumed runs: the summary has the last segment only; the manifest sums every attempt,
+    // which is the run's time when it started fresh once and then only continued
+    std::ifstream lg(c.string_or("log", ""));
+    std::string line;
+    int fresh = 0, resumed = 0;
+    while (std::getline(lg, line))
+      if (line.rfind("# ", 0) == 0 && line.find(" case " + r.variant + " (") != std::string::npos) {
+        if (line.find("(new)") != std::string::npos) ++fresh;
+        if (line.find("(restart)") != std::string::npos) ++resumed;
+      }
+    r.attempts = fresh == 1 && resumed > 0 ? 2 : 1;
     if (fs::exists(sfile)) r.summary = io::Json::read_file(sfile.string());
     if (!runs_as.empty()) r.status = "same as " + runs_as;
     rows.push_back(std::move(r));
@@ -136,7 +150,8 @@ std::string write_study_csv(const std::string& dir) {
       const double v = ok && i < h.size() ? h[i].second : NAN, rv = ref_h[i].second;
       csv << "," << num(v) << "," << num(rv != 0 ? (v - rv) / std::abs(rv) : NAN);
     }
-    const double w = ok ? s.number_or("wall_time_s", NAN) : NAN;
+    double w = ok ? s.number_or("wall_time_s", NAN) : NAN;
+    if (ok && !same && r.attempts > 1) w = r.manifest_wall;  // resumed: the time of every attempt
     csv << "," << num(w);
     for (const char* k : {"dem_s", "fluid_s", "coupling_s", "output_s"}) csv << "," << num(ok ? split_value(s, k) : NAN);
     csv << "," << num(ref_wall / w) << "\n";

@@ -7,11 +7,13 @@ std::vector<FidelityPreset> fidelity_presets(const std::string& scene) {
   // Error bands: measured on configs/studies/cu_convergence.toml (README, "Choosing speed or
   // accuracy"): peak q and max excess pore pressure against the reference preset.
   return {
-      {"reference", {"dem.timestep_factor=0.1", "fluid.integrator.rtol=1e-8", "coupling.dem_substeps=0"},
+      {"reference", {"dem.timestep_factor=0.05", "fluid.integrator.rtol=1e-8", "coupling.dem_substeps=0"},
        "the finest settings of the study (error 0 by definition)"},
       {"standard", {"dem.timestep_factor=0.2", "fluid.integrator.rtol=1e-6", "coupling.dem_substeps=0"},
-       "STANDARD_BAND"},
-      {"fast", {"dem.timestep_factor=0.4", "fluid.integrator.rtol=1e-4", "coupling.dem_substeps=0"}, "FAST_BAND"},
+       "vs reference on configs/studies/cu_presets.toml (1500 disks, 5 %): max excess pore pressure +1.4 %, "
+       "peak q +9.3 % (any two settings scatter peak q by +-4 % on that sample), 3.2x faster"},
+      {"fast", {"dem.timestep_factor=0.3", "fluid.integrator.rtol=1e-4", "coupling.dem_substeps=0"}, "vs reference on configs/studies/cu_presets.toml: max excess pore pressure -0.4 %, peak q +3.6 %, "
+       "residual q -22 %, 3.8x faster"},
   };
 }
 

@@ -87,7 +87,9 @@ void UndrainedFluid::check_cavitation() const {
   const int i = static_cast<int>(worst) % g.nx, j = static_cast<int>(worst) / g.nx;
   throw SolverError(strfmt("cavitation: the absolute pore pressure in cell (%d, %d) at (%.4g, %.4g) m fell to %.6g Pa "
                            "at t = %.9g s, below the vapour pressure of water %.4g Pa at %.2f K (back pressure %.4g Pa); "
-                           "the single-phase pore-water model stops here (raise the back pressure or lower the strain rate)",
+                           "the single-phase pore-water model stops here (raise the back pressure or lower the strain rate; "
+                           "if the cells are smaller than ~3 grain diameters or coupling warnings were printed, "
+                           "a numerical instability is the likelier cause)",
                            i, j, g.xc(i), g.yc(j), P[worst], dem_.time, pv, settings_.temperature, settings_.back_pressure));
 }
 
