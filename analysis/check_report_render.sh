@@ -21,11 +21,7 @@ timeout 120 "$browser" "${flags[@]}" --virtual-time-budget=10000 --dump-dom "fil
 result=$(grep -o 'data-result="[^"]*"' "$dom" | head -1 | sed 's/data-result=//; s/"//g')
 rm -f "$dom" "$dom.js.html"
 [ -s "$shot" ] || { echo "FAIL: no screenshot"; exit 1; }
-py=""
-for c in /usr/bin/python3 python3; do
-  if command -v "$c" >/dev/null && "$c" -c "import matplotlib" 2>/dev/null; then py="$c"; break; fi
-done
-if [ -n "$py" ]; then
+if py=$("$(dirname "$0")/../scripts/python-with-matplotlib"); then
   "$py" - "$shot" <<'PY'
 import sys
 import matplotlib.image as mpimg

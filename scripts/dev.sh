@@ -38,14 +38,6 @@ build() {
   cmake --build build
 }
 
-# The interpreter that has matplotlib (Debian's python3-matplotlib lives in /usr/bin/python3).
-python_with_matplotlib() {
-  for py in /usr/bin/python3 python3; do
-    if command -v "$py" >/dev/null && "$py" -c "import matplotlib" 2>/dev/null; then echo "$py"; return 0; fi
-  done
-  return 1
-}
-
 cmd="${1:-}"
 [ $# -gt 0 ] && shift
 case "$cmd" in
@@ -54,7 +46,7 @@ case "$cmd" in
     build
     # A short consolidated-undrained test: the reference conditions on a 1500-disk sample.
     build/mhbs run configs/cu_quick.toml --output runs/default --force "$@"
-    if py=$(python_with_matplotlib); then
+    if py=$(scripts/python-with-matplotlib); then
       "$py" analysis/plot_cu.py runs/default
     fi
     echo "dev.sh: results in runs/default (summary.json, timeseries.csv, particles.pvd, fluid.pvd, cu.png)"

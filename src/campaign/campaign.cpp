@@ -1,5 +1,7 @@
 #include "mhbs/campaign/campaign.hpp"
 
+#include <sys/wait.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -223,7 +225,7 @@ int run_campaign(const std::string& file, const CampaignOptions& opt) {
     sub.output = out;
     sub.jobs = jobs;
     if (prepare)
-      sub.prepare = "'" + fs::read_symlink("/proc/self/exe").string() + "' run '" + fs::absolute(sp.sample_prepare).string() +
+      sub.prepare = "'" + self_executable() + "' run '" + fs::absolute(sp.sample_prepare).string() +
                     "' --output '" + fs::absolute(fs::path(out) / "sample").string() + "' --force";
     return slurm_submit(sub, opt.slurm);
   }
@@ -247,17 +249,15 @@ int run_campaign(const std::string& file, const CampaignOptions& opt) {
 }
 
 void run_report(const std::string& dir) {
-  // analysis/report.py with an interpreter that has matplotlib, if there is one
-  const std::string script = std::string(MHBS_SOURCE_DIR) + "/analysis/report.py";
-  for (const char* py : {"/usr/bin/python3", "python3"}) {
-    const std::string probe = std::string(py) + " -c 'import matplotlib' >/dev/null 2>&1";
-    if (std::system(probe.c_str()) != 0) continue;
-    const std::string cmd = std::string(py) + " '" + script + "' '" + dir + "'";
-    if (std::system(cmd.c_str()) == 0) log::info("campaign: report in " + (fs::path(dir) / "report.html").string());
-    else log::warn("campaign: " + cmd + " failed");
-    return;
-  }
-  log::warn("campaign: no python3 with matplotlib; run analysis/report.py " + dir + " yourself");
+  // analysis/report.py with the interpreter that has matplotlib, if there is one
+  const std::string src = MHBS_SOURCE_DIR;
+  const std::string cmd = "py=$('" + src + "/scripts/python-with-matplotlib') || exit 3; \"$py\" '" + src +
+                          "/analysis/report.py' '" + dir + "'";
+  const int st = std::system(cmd.c_str());
+  if (st == 0) log::info("campaign: report in " + (fs::path(dir) / "report.html").string());
+  else if (WIFEXITED(st) && WEXITSTATUS(st) == 3)
+    log::warn("campaign: no python3 with matplotlib; run analysis/report.py " + dir + " yourself");
+  else log::warn("campaign: analysis/report.py " + dir + " failed");
 }
 
 namespace {

@@ -39,13 +39,6 @@ std::string now_iso() {
   return buf;
 }
 
-std::string self_exe() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw Error("cannot find the mhbs executable (/proc/self/exe): " + ec.message());
-  return p.string();
-}
-
 struct Case {
   Job job;
   std::string dir, log;
@@ -136,6 +129,13 @@ void edit_manifest(const std::string& dir, const std::function<void(io::Json&)>&
   ::close(fd);
 }
 
+std::string self_executable() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw Error("cannot find the mhbs executable (/proc/self/exe): " + ec.message());
+  return p.string();
+}
+
 std::string format_duration(double s) {
   if (!(s >= 0)) return "?";
   const long t = static_cast<long>(s + 0.5);
@@ -188,7 +188,7 @@ class Runner {
       else c.mode = disk;
       cases_.push_back(std::move(c));
     }
-    exe_ = opt_.exe.empty() ? self_exe() : opt_.exe;
+    exe_ = opt_.exe.empty() ? self_executable() : opt_.exe;
   }
 
   RunnerResult run() {
@@ -442,19 +442,6 @@ class Runner {
     m["jobs"] = opt_.jobs;
     m["state"] = final ? (g_stop ? "interrupted" : "finished") : "running";
     m["wall_time_this_invocation_s"] = now_s() - t_start;
-    io::Json counts = io::Json::object();
-    int n_done = 0, n_fail = 0, n_run = 0, n_left = 0;
-    for (const auto& c : cases_) {
-      n_done += c.state == "done";
-      n_fail += c.state == "failed";
-      n_run += c.state == "running";
-      n_left += c.state == "pending" || c.state == "interrupted";
-    }
-    counts["done"] = n_done;
-    counts["failed"] = n_fail;
-    counts["running"] = n_run;
-    counts["left"] = n_left;
-    m["counts"] = counts;
     io::Json arr = io::Json::array();
     for (const auto& c : cases_) {
       io::Json j = io::Json::object();
@@ -480,6 +467,7 @@ class Runner {
       arr.push_back(j);
     }
     m["cases"] = arr;
+    recount(m);
     return m;
   }
 };

@@ -71,8 +71,6 @@ std::string minutes_limit(double seconds) {
   return std::to_string(m);
 }
 
-std::string self_exe() { return fs::read_symlink("/proc/self/exe").string(); }
-
 }  // namespace
 
 int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
@@ -80,7 +78,7 @@ int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
   const fs::path out = fs::absolute(sub.output);
   fs::create_directories(out / "logs");
   fs::create_directories(out / "slurm");
-  const std::string exe = self_exe();
+  const std::string exe = self_executable();
 
   // which cases to submit: not finished, not still in the queue from an earlier submission
   std::set<std::string> arrays;

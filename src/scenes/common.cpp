@@ -42,6 +42,16 @@ FluidConfig read_fluid(const Section& f, bool default_open_top) {
   return c;
 }
 
+fluid::FluidParams fluid_params(const FluidConfig& f, const CouplingConfig& c, std::array<double, 2> gravity) {
+  fluid::FluidParams fp;
+  fp.viscosity = f.viscosity;
+  fp.gravity = gravity;
+  fp.advection = f.advection;
+  fp.xu_yu = c.settings.xu_yu;
+  fp.porosity_floor = f.porosity_floor;
+  return fp;
+}
+
 CouplingConfig read_coupling(const Section& s) {
   CouplingConfig c;
   c.settings.dem_substeps = static_cast<int>(s.integer("dem_substeps", 50, 0, 1000000));  // 0 = automatic

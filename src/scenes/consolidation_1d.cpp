@@ -380,12 +380,7 @@ class Consolidation1dScene final : public Scene {
     const double top = H + margin_ * 2 * radius_;
     fluid::Grid grid(static_cast<int>(fluid_.cells[0]), static_cast<int>(fluid_.cells[1]), 0.0, 0.0, W, top, s.thickness);
     fluid::TaitEos eos(fluid_.reference_density, fluid_.reference_pressure, fluid_.temperature, fluid_.salinity);
-    fluid::FluidParams fp;
-    fp.viscosity = fluid_.viscosity;
-    fp.gravity = {0.0, -gravity_};
-    fp.advection = fluid_.advection;
-    fp.xu_yu = coupling_.settings.xu_yu;
-    fp.porosity_floor = fluid_.porosity_floor;
+    fluid::FluidParams fp = fluid_params(fluid_, coupling_, {0.0, -gravity_});
     fp.track_outflow = track_outflow;
     c.model = std::make_unique<fluid::FluidModel>(grid, fluid_.bc, eos, fp, drag_.get());
     c.cpl = std::make_unique<coupling::Coupler>(*c.model, s, *drag_, coupling_.settings);
@@ -440,12 +435,7 @@ class Consolidation1dScene final : public Scene {
     const double top = H + margin_ * 2 * radius_;
     fluid::Grid grid(static_cast<int>(fluid_.cells[0]), static_cast<int>(fluid_.cells[1]), 0.0, 0.0, W, top, s.thickness);
     fluid::TaitEos eos(fluid_.reference_density, fluid_.reference_pressure, fluid_.temperature, fluid_.salinity);
-    fluid::FluidParams fp;
-    fp.viscosity = fluid_.viscosity;
-    fp.gravity = {0.0, -gravity_};
-    fp.advection = fluid_.advection;
-    fp.xu_yu = coupling_.settings.xu_yu;
-    fp.porosity_floor = fluid_.porosity_floor;
+    fluid::FluidParams fp = fluid_params(fluid_, coupling_, {0.0, -gravity_});
     auto bc = fluid_.bc;
     fluid::FluidModel probe(grid, bc, eos, fp, drag_.get());
     coupling::CellMap cm;

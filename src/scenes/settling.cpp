@@ -86,12 +86,7 @@ class SettlingScene final : public Scene {
     fluid::Grid grid(static_cast<int>(fluid_.cells[0]), static_cast<int>(fluid_.cells[1]), 0.0, 0.0,
                      width_, height_, thickness_);
     fluid::TaitEos eos(fluid_.reference_density, fluid_.reference_pressure, fluid_.temperature, fluid_.salinity);
-    fluid::FluidParams fp;
-    fp.viscosity = fluid_.viscosity;
-    fp.gravity = {0.0, -gravity_};
-    fp.advection = fluid_.advection;
-    fp.xu_yu = coupling_.settings.xu_yu;
-    fp.porosity_floor = fluid_.porosity_floor;
+    fluid::FluidParams fp = fluid_params(fluid_, coupling_, {0.0, -gravity_});
     auto drag = coupling::make_drag_law(coupling_.drag);
     fluid::FluidModel model(grid, fluid_.bc, eos, fp, drag.get());
     coupling::Coupler cpl(model, dem, *drag, coupling_.settings);

@@ -29,12 +29,7 @@ UndrainedFluid::UndrainedFluid(const UndrainedSettings& u, dem::DemSystem& s, co
   fluid::Grid grid(static_cast<int>(u.fluid.cells[0]), static_cast<int>(u.fluid.cells[1]), ref_box_.x0, ref_box_.y0,
                    ref_box_.lx, ref_box_.ly, s.thickness);
   fluid::TaitEos eos(u.fluid.reference_density, u.fluid.reference_pressure, u.temperature, u.fluid.salinity);
-  fluid::FluidParams fp;
-  fp.viscosity = u.fluid.viscosity;
-  fp.gravity = {s.gx, s.gy};
-  fp.advection = u.fluid.advection;
-  fp.xu_yu = u.coupling.settings.xu_yu;
-  fp.porosity_floor = u.fluid.porosity_floor;
+  fluid::FluidParams fp = fluid_params(u.fluid, u.coupling, {s.gx, s.gy});
   std::array<fluid::Boundary, 4> bc;  // four walls: no flow through any of them
   model_ = std::make_unique<fluid::FluidModel>(grid, bc, eos, fp, drag_.get());
   cpl_ = std::make_unique<coupling::Coupler>(*model_, s, *drag_, u.coupling.settings);

@@ -2,11 +2,7 @@
 # plot_consolidation.py draws a reduced consolidation run.
 set -euo pipefail
 mhbs="$1"; src="$2"; work="$3"
-py=""
-for c in /usr/bin/python3 python3; do
-  if command -v "$c" >/dev/null && "$c" -c "import matplotlib" 2>/dev/null; then py="$c"; break; fi
-done
-if [ -z "$py" ]; then echo "FAIL: no python3 with matplotlib (install python3-matplotlib)"; exit 1; fi
+py=$("$src/scripts/python-with-matplotlib") || { echo "FAIL: no python3 with matplotlib (install python3-matplotlib)"; exit 1; }
 rm -rf "$work"
 "$mhbs" -q run "$src/configs/consolidation_1d.toml" --output "$work" --set column.particles=40 \
   --set 'fluid.cells=[1, 10]' --set scene.final_tv=0.3 --set load.increments=2 \

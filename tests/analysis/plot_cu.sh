@@ -2,11 +2,7 @@
 # plot_cu.py draws a short undrained run (small sample) and refuses a folder that is not one.
 set -euo pipefail
 mhbs="$1"; src="$2"; work="$3"
-py=""
-for c in /usr/bin/python3 python3; do
-  if command -v "$c" >/dev/null && "$c" -c "import matplotlib" 2>/dev/null; then py="$c"; break; fi
-done
-if [ -z "$py" ]; then echo "FAIL: no python3 with matplotlib (install python3-matplotlib)"; exit 1; fi
+py=$("$src/scripts/python-with-matplotlib") || { echo "FAIL: no python3 with matplotlib (install python3-matplotlib)"; exit 1; }
 rm -rf "$work"; mkdir -p "$work"
 "$mhbs" -q run "$src/configs/sample_small.toml" --output "$work/sample"
 "$mhbs" -q run "$src/configs/cu_clean.toml" --output "$work/cu" \

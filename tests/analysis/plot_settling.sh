@@ -2,11 +2,7 @@
 # The settling plot script runs on a short settling run and writes a non-empty PNG.
 set -euo pipefail
 mhbs="$1"; src="$2"; work="$3"
-py=""
-for c in /usr/bin/python3 python3; do
-  if command -v "$c" >/dev/null && "$c" -c "import matplotlib" 2>/dev/null; then py="$c"; break; fi
-done
-if [ -z "$py" ]; then echo "FAIL: no python3 with matplotlib (install python3-matplotlib)"; exit 1; fi
+py=$("$src/scripts/python-with-matplotlib") || { echo "FAIL: no python3 with matplotlib (install python3-matplotlib)"; exit 1; }
 rm -rf "$work"
 "$mhbs" -q run "$src/configs/settling.toml" --output "$work" --set scene.duration=0.05 --set scene.vtk_interval=0.025
 "$py" "$src/analysis/plot_settling.py" "$work" -o "$work/settling.png"

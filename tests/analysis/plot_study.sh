@@ -4,11 +4,7 @@
 # resumes; plot_study.py draws it and prints the table; bad study files are refused.
 set -euo pipefail
 mhbs="$1"; src="$2"; work="$3"
-py=""
-for c in /usr/bin/python3 python3; do
-  if command -v "$c" >/dev/null && "$c" -c "import matplotlib" 2>/dev/null; then py="$c"; break; fi
-done
-[ -n "$py" ] || { echo "FAIL: no python3 with matplotlib (install python3-matplotlib)"; exit 1; }
+py=$("$src/scripts/python-with-matplotlib") || { echo "FAIL: no python3 with matplotlib (install python3-matplotlib)"; exit 1; }
 fail() { echo "FAIL: $*" >&2; exit 1; }
 rm -rf "$work"; mkdir -p "$work"
 cat > "$work/study.toml" <<TOML

@@ -4,11 +4,7 @@
 # refuses a folder that is not a campaign; in chromium (when installed) the page renders.
 set -euo pipefail
 src="$1"; campaign="$2"; work="$3"
-py=""
-for c in /usr/bin/python3 python3; do
-  if command -v "$c" >/dev/null && "$c" -c "import matplotlib" 2>/dev/null; then py="$c"; break; fi
-done
-[ -n "$py" ] || { echo "FAIL: no python3 with matplotlib (install python3-matplotlib)"; exit 1; }
+py=$("$src/scripts/python-with-matplotlib") || { echo "FAIL: no python3 with matplotlib (install python3-matplotlib)"; exit 1; }
 rm -rf "$work"; mkdir -p "$work"
 "$py" "$src/analysis/report.py" "$campaign" -o "$work/report.html" > "$work/out.txt"
 cat "$work/out.txt"

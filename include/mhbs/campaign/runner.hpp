@@ -50,6 +50,9 @@ int run_task(const std::vector<Job>& jobs, size_t index, const RunnerOptions& op
 /// Edit <dir>/manifest.json under an exclusive lock (array tasks write it concurrently).
 void edit_manifest(const std::string& dir, const std::function<void(io::Json&)>& edit);
 
+/// The path of the running mhbs binary (what the cases and Slurm tasks run).
+std::string self_executable();
+
 /// "1 h 05 min", "3 min 20 s", "12 s"
 std::string format_duration(double seconds);
 

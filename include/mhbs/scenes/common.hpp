@@ -36,6 +36,9 @@ struct CouplingConfig {
 };
 CouplingConfig read_coupling(const Section& coupling);
 
+/// The fluid model's parameters from the config sections every coupled scene reads.
+fluid::FluidParams fluid_params(const FluidConfig& f, const CouplingConfig& c, std::array<double, 2> gravity);
+
 /// dt = factor x critical step, or an explicit dem.timestep (refused above critical).
 struct TimestepConfig {
   double factor = 0.1;
