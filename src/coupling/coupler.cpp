@@ -177,6 +177,7 @@ void Coupler::interpolate_to_particles() {
       at.gpy[k] = ly(model_.gpy, ify);
     }
   }
+  if (on_fluid_update) on_fluid_update();
 }
 
 void Coupler::add_forces(dem::Particles& p, double) {
@@ -195,6 +196,10 @@ void Coupler::add_forces(dem::Particles& p, double) {
     pgrad_y[k] = -p.volume[k] * at.gpy[k];
     p.ffx[k] = drag_x[k] + pgrad_x[k];
     p.ffy[k] = drag_y[k] + pgrad_y[k];
+    if (!boundary_fx.empty()) {
+      p.ffx[k] += boundary_fx[k];
+      p.ffy[k] += boundary_fy[k];
+    }
     p.fx[k] += p.ffx[k];
     p.fy[k] += p.ffy[k];
   }

@@ -67,7 +67,8 @@ class BiaxialScene final : public Scene {
     cons_max_steps_ = co.integer("max_steps", 200000, 100, 1000000000L);
     const Section sh = st.sub("shear");
     undrained_ = sh.choice("drainage", {"drained", "undrained"}, "drained") == "undrained";
-    sh.choice("pressure_transfer", {"wall"}, "wall");
+    membrane_ = sh.choice("pressure_transfer", {"wall", "membrane"}, "wall") == "membrane";
+    membrane_relaxation_ = sh.integer("membrane_relaxation", 50, 1, 1000000);
     reset_interval_ = sh.integer("fluid_reset_interval", 500, 1, 100000000);
     if (undrained_) {
       fluid_cfg_ = read_fluid(root.sub("fluid"), false);
@@ -237,6 +238,7 @@ class BiaxialScene final : public Scene {
         us.back_pressure = back_pressure_;
         us.temperature = temperature_;
         us.reset_interval = reset_interval_;
+        us.membrane_relaxation = membrane_relaxation_;
         std::unique_ptr<io::Checkpoint> ck;
         const std::string* blob = nullptr;
         if (resumed_in_shear) {
@@ -246,6 +248,10 @@ class BiaxialScene final : public Scene {
         }
         fl = std::make_unique<UndrainedFluid>(us, s, blob, ckpt_path_);
         fluid_ = fl.get();
+        if (membrane_) {
+          fl->use_membrane();
+          if (!resumed_in_shear) s.refresh_external_forces();  // a restart keeps the checkpoint's forces
+        }
         // Lateral walls hold the total stress sigma_3' + back pressure: contact stress plus the
         // pore pressure next to the wall; the water's stiffness and its once-per-step update
         // enter the servo gain.
@@ -256,7 +262,7 @@ class BiaxialScene final : public Scene {
             sv.extra_stiffness = fl->stiffness_against_wall(w);
             sv.update_every = fl->substeps();
           }
-          sv.extra_stress = fl->wall_pressure(w);
+          sv.extra_stress = fl->servo_load(w);
         }
         if (!resumed_in_shear) {
           log::info(strfmt("biaxial: undrained shear: %ld x %ld cells, %d DEM steps per fluid step, "
@@ -274,7 +280,7 @@ class BiaxialScene final : public Scene {
       while (axial_strain(s) < max_strain_) {
         if (fl) {
           for (int w : {0, 1})
-            s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])].servo.extra_stress = fl->wall_pressure(w);
+            s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])].servo.extra_stress = fl->servo_load(w);
           fl->step();
           run_steps += fl->substeps();
           if (log::level() == log::Level::Debug) {
@@ -408,11 +414,12 @@ class BiaxialScene final : public Scene {
   std::vector<double> row(const dem::DemSystem& s) const {
     const double W = s.box_width(), H = s.box_height();
     // Contact stresses on the walls are effective (grain) stresses; the totals add the pore
-    // pressure next to each wall ([M] eq. 29: sigma' = sigma - u).
+    // pressure the wall carries itself ([M] eq. 29: sigma' = sigma - u). With the "membrane"
+    // transfer the excess reaches the lateral walls through the grains' contacts instead.
     double up = 0, ul = 0, um = back_pressure_, umax = 0, drift = 0;
     if (fluid_) {
       up = 0.5 * (fluid_->wall_pressure(2) + fluid_->wall_pressure(3));
-      ul = 0.5 * (fluid_->wall_pressure(0) + fluid_->wall_pressure(1));
+      ul = 0.5 * (fluid_->wall_load(0) + fluid_->wall_load(1));
       um = fluid_->mean_pressure();
       umax = fluid_->max_excess();
       drift = fluid_->mass_drift();
@@ -518,6 +525,7 @@ class BiaxialScene final : public Scene {
     }
     summary["scene"] = "biaxial";
     summary["drainage"] = undrained_ ? "undrained" : "drained";
+    summary["pressure_transfer"] = membrane_ ? "membrane" : "wall";
     io::Json cond = io::Json::object();
     cond["T_K"] = temperature_;
     cond["back_pressure_Pa"] = back_pressure_;
@@ -616,7 +624,8 @@ class BiaxialScene final : public Scene {
   dem::HydrateProps hydrate_;
   std::unique_ptr<SeriesRecorder> bond_csv_;
   io::VtkSeries* bond_vtk_ = nullptr;
-  bool undrained_ = false;
+  bool membrane_ = false, undrained_ = false;
+  long membrane_relaxation_ = 50;
   long reset_interval_ = 500;
   FluidConfig fluid_cfg_;
   CouplingConfig coupling_cfg_;

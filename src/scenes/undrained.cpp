@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "mhbs/core/error.hpp"
 #include "mhbs/io/checkpoint.hpp"
@@ -138,6 +140,107 @@ double UndrainedFluid::wall_pressure(int side) const {
   return n ? sum / n : settings_.back_pressure;
 }
 
+double UndrainedFluid::wall_load(int side) const {
+  if (!membrane_ || side > 1) return wall_pressure(side);
+  return settings_.back_pressure + membrane_left_[side];
+}
+
+double UndrainedFluid::servo_load(int side) const {
+  // With the membrane, the wall contacts carry the membrane forces a moment after they are
+  // applied (through the grains); the servo subtracts them and adds the pore pressure at the
+  // wall, so it acts on the same total stress, with the same stiffness and no lag, as with
+  // the "wall" transfer (a servo on the contacts alone oscillates with the pore water).
+  if (!membrane_ || side > 1) return wall_pressure(side);
+  return wall_pressure(side) - membrane_stress_[side];
+}
+
+void UndrainedFluid::use_membrane() {
+  membrane_ = true;
+  cpl_->on_fluid_update = [this] { update_membrane(); };
+  if (cpl_->boundary_fx.empty()) update_membrane();  // a restart has the checkpoint's forces
+}
+
+void UndrainedFluid::update_membrane() {
+  // [M] eq. 28: the pore pressure against the membrane as concentrated forces on the membrane
+  // grains, F_A = F_AB r_A / (r_A + r_B); summed along a chain of touching grains this is
+  // u d_A t per grain. The membrane grains are those touching the wall (a free grain would be
+  // flung at it); they rarely cover the whole height, so the wall's force u H t is shared among
+  // them by radius, each at the pressure of its cell row: F_k = du_j(k) H t r_k / sum r.
+  // Only the excess over the back pressure moves: the uniform back pressure on a closed
+  // membrane is self-equilibrated on the grains (no net force, no effective stress), and
+  // carrying it through the wall contacts would load them with ~10 MPa for nothing. Outward:
+  // towards the wall. The pressure is the row's mean, not the wall cell's: the grid ends at
+  // the wall, not at the membrane, so a membrane grain moving outwards would move its solid
+  // volume into the wall cell, raise that cell's pressure and be pushed further out (a
+  // negative stiffness); a grain moving across its row leaves the row's mean unchanged.
+  const auto& p = dem_.particles;
+  const size_t n = p.size();
+  std::vector<double> fx(n, 0.0), fy(n, 0.0);
+  const auto& g = model_->grid();
+  const double yb = dem_.walls[static_cast<size_t>(dem_.box[2])].y0;
+  const double H = dem_.box_height(), dy = H / g.ny;
+  std::vector<double> du(static_cast<size_t>(g.ny), 0.0);
+  for (int j = 0; j < g.ny; ++j) {
+    for (int i = 0; i < g.nx; ++i) du[static_cast<size_t>(j)] += model_->P[static_cast<size_t>(g.cell(i, j))];
+    du[static_cast<size_t>(j)] = du[static_cast<size_t>(j)] / g.nx - settings_.back_pressure;
+  }
+  std::vector<size_t> members;
+  for (int side : {0, 1}) {
+    const dem::Wall& w = dem_.walls[static_cast<size_t>(dem_.box[static_cast<size_t>(side)])];
+    members.clear();
+    double rsum = 0;
+    for (size_t k = 0; k < n; ++k)
+      if (p.x[k] * w.nx + p.y[k] * w.ny - w.offset() < p.r[k]) {
+        members.push_back(k);
+        rsum += p.r[k];
+      }
+    if (members.empty()) {  // nothing touches the wall: it carries the excess itself
+      double mean = 0;
+      for (double d : du) mean += d;
+      membrane_left_[side] = mean / g.ny;
+      continue;
+    }
+    membrane_left_[side] = 0;
+    double total = 0;
+    for (size_t k : members) {
+      const int j = std::clamp(static_cast<int>(std::floor((p.y[k] - yb) / dy)), 0, g.ny - 1);
+      const double F = du[static_cast<size_t>(j)] * H * dem_.thickness * p.r[k] / rsum;
+      total += F;
+      fx[k] -= F * w.nx;
+      fy[k] -= F * w.ny;
+    }
+    membrane_stress_[side] = total / (H * dem_.thickness);
+  }
+  // The applied forces follow these targets with a relaxation over membrane_relaxation
+  // coupling steps: a force stepped every interval onto a grain pressed against a rigid wall
+  // rings (undamped grain-wall contact), and through the wall servo and the pore water the
+  // ringing grows without bound (measured at any coupling interval, even one DEM step).
+  auto& bx = cpl_->boundary_fx;
+  auto& by = cpl_->boundary_fy;
+  if (bx.size() != n) { bx.assign(n, 0.0); by.assign(n, 0.0); }
+  const double a = 1.0 / static_cast<double>(std::max(1L, settings_.membrane_relaxation));
+  for (size_t k = 0; k < n; ++k) {
+    bx[k] += a * (fx[k] - bx[k]);
+    by[k] += a * (fy[k] - by[k]);
+  }
+  membrane_stress_from_forces();
+}
+
+void UndrainedFluid::membrane_stress_from_forces() {
+  // The membrane forces now applied, per lateral wall area [Pa] (outward positive).
+  const auto& p = dem_.particles;
+  const auto& bx = cpl_->boundary_fx;
+  const double xmid = dem_.walls[static_cast<size_t>(dem_.box[0])].x0 + 0.5 * dem_.box_width();
+  membrane_stress_[0] = membrane_stress_[1] = 0;
+  for (size_t k = 0; k < bx.size() && k < p.size(); ++k) {
+    if (p.x[k] < xmid) membrane_stress_[0] -= bx[k];
+    else membrane_stress_[1] += bx[k];
+  }
+  const double A = dem_.box_height() * dem_.thickness;
+  membrane_stress_[0] /= A;
+  membrane_stress_[1] /= A;
+}
+
 double UndrainedFluid::mean_pressure() const {
   double s = 0;
   for (double p : model_->P) s += p;
@@ -196,6 +299,8 @@ std::string UndrainedFluid::save() const {
   w.put<int32_t>(substeps());
   w.put<int32_t>(model_->moving() ? 1 : 0);
   w.put(model_->motion());
+  w.put_vec(cpl_->boundary_fx);  // membrane forces: the relaxation's state
+  w.put_vec(cpl_->boundary_fy);
   return w.data();
 }
 
@@ -220,6 +325,13 @@ void UndrainedFluid::load(const std::string& blob, const std::string& what) {
   const bool moving = r.get<int32_t>() != 0;
   const auto mo = r.get<fluid::FluidModel::Motion>();
   if (moving) model_->set_motion(mo.b0, mo.t0, mo.b1, mo.t1);
+  if (!r.done()) {
+    cpl_->boundary_fx = r.get_vec<double>();
+    cpl_->boundary_fy = r.get_vec<double>();
+    if (!cpl_->boundary_fx.empty() && cpl_->boundary_fx.size() != dem_.particles.size())
+      throw Error(what + ": the membrane forces do not match the particles");
+    membrane_stress_from_forces();
+  }
   // A fresh integrator: its finite-difference scales come from the restored reference mass,
   // as those of the original run did (which was restarted at this very point).
   cpl_->start_fluid(settings_.fluid.integrator, dem_.time, y);

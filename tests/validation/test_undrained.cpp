@@ -107,6 +107,55 @@ TEST_CASE("undrained: a CU run stopped mid-shear and restarted continues identic
   for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == e[k]);
 }
 
+// [M] eq. 28: with stages.shear.pressure_transfer = "membrane" the excess pore pressure acts on
+// the grains touching the lateral walls instead of on the walls. In equilibrium both transfers
+// put the same total on the walls and the same effective stress on the skeleton, so on clean
+// sand (no bond can hold a grain against the water) they must give the same test: 10 % on the
+// peak q and the maximum excess pore pressure allows for the force concentration on the few
+// grains that touch the wall and the membrane forces' relaxation. Both hold sigma_3 (contact
+// stress + pore pressure on the wall) within 5 % of sigma_3'; a membrane run restarts exactly.
+TEST_CASE("undrained: membrane pressure transfer (eq. 28) agrees with the wall transfer") {
+  const std::string sample = small_sample("membrane");
+  const std::vector<std::string> sets{"stages.shear.max_strain=0.02", "stages.shear.residual_from=0.015",
+                                      "stages.shear.strain_rate=\"10 %/s\""};
+  auto with = [&](std::vector<std::string> v, const std::string& extra) { v.push_back(extra); return v; };
+  const std::string wall = cu("transfer_wall", sets, sample);
+  const std::string mem = cu("transfer_membrane", with(sets, "stages.shear.pressure_transfer=\"membrane\""), sample);
+  const std::string sm = read(fs::path(mem) / "summary.json");
+  CHECK(sm.find("\"pressure_transfer\": \"membrane\"") != std::string::npos);
+  CHECK(read(fs::path(wall) / "summary.json").find("\"pressure_transfer\": \"wall\"") != std::string::npos);
+  auto number = [](const std::string& js, const std::string& key) {
+    const auto at = js.find("\"" + key + "\": ");
+    REQUIRE(at != std::string::npos);
+    return std::stod(js.substr(at + key.size() + 4));
+  };
+  const std::string sw = read(fs::path(wall) / "summary.json");
+  const double q_w = number(sw, "peak_q_Pa"), q_m = number(sm, "peak_q_Pa");
+  const double u_w = number(sw, "max_excess_pore_pressure_Pa"), u_m = number(sm, "max_excess_pore_pressure_Pa");
+  MESSAGE("peak q wall " << q_w << " membrane " << q_m << "; max u wall " << u_w << " membrane " << u_m);
+  CHECK(q_m == doctest::Approx(q_w).epsilon(0.10));
+  CHECK(u_m == doctest::Approx(u_w).epsilon(0.10));
+  CHECK(u_w > 1e5);  // the test did build pore pressure
+  CHECK(std::abs(number(sm, "fluid_mass_drift_rel")) < 1e-9);
+  const double sigma3 = 1e6, pb = number(sw, "back_pressure_Pa");
+  for (const auto& dir : {wall, mem}) {
+    const auto rows = csv_rows(fs::path(dir) / "timeseries.csv");
+    REQUIRE(rows.size() > 5);
+    double worst = 0;
+    for (size_t k = 1; k < rows.size(); ++k) worst = std::max(worst, std::abs(rows[k][4] - (sigma3 + pb)));
+    MESSAGE(dir << ": largest |sigma_3 - target| " << worst << " Pa");
+    CHECK(worst < 0.05 * sigma3);
+  }
+  const auto a = csv_rows(fs::path(mem) / "timeseries.csv");
+  const std::string part = cu("transfer_membrane_part", with(with(sets, "stages.shear.pressure_transfer=\"membrane\""),
+                                                            "scene.stop_after_steps=3000"), sample);
+  CHECK(read(fs::path(part) / "summary.json").find("\"status\": \"stopped\"") != std::string::npos);
+  cu("transfer_membrane_part", with(sets, "stages.shear.pressure_transfer=\"membrane\""), sample, true);
+  const auto b = csv_rows(fs::path(part) / "timeseries.csv");
+  REQUIRE(a.size() == b.size());
+  for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == b[k]);
+}
+
 TEST_CASE("undrained: bad test conditions are refused with the key") {
   scenes::RunOptions o;
   o.output = (kWork / "bad").string();

@@ -6,6 +6,7 @@
 //   4. run dem_substeps DEM steps; each computes the drag with the particle's current
 //      velocity:  f_i = beta V_p (U - v_i)/(1 - n)  -  V_p grad P   (buoyancy is in grad P).
 #pragma once
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -58,6 +59,12 @@ class Coupler final : public dem::ForceField {
   } at;
   /// Fluid force on particle i split into drag and pressure-gradient parts [N].
   std::vector<double> drag_x, drag_y, pgrad_x, pgrad_y;
+  /// Pore-pressure forces on boundary ("membrane") grains, [M] eq. 28, frozen over the
+  /// interval like the fields above and added to the fluid force [N]; empty: none.
+  std::vector<double> boundary_fx, boundary_fy;
+  /// Called whenever the fluid fields at the particles are refreshed (start, every interval),
+  /// before the DEM substeps: the place to set boundary_fx/fy from the new pressures.
+  std::function<void()> on_fluid_update;
 
   /// Start-up report of the CFD-DEM rules of thumb (logged; warnings when broken).
   void report_rules_of_thumb() const;

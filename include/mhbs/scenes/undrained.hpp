@@ -17,6 +17,7 @@ struct UndrainedSettings {
   double back_pressure = 10e6;  ///< [Pa] absolute
   double temperature = 283.15;  ///< [K]
   long reset_interval = 500;    ///< coupling steps between integrator restarts (restart points)
+  long membrane_relaxation = 50;  ///< coupling steps over which membrane forces follow the pressure
 };
 
 /// Saturation vapour pressure of liquid water [Pa] at T [K] (Buck 1981).
@@ -37,6 +38,15 @@ class UndrainedFluid {
   int substeps() const { return static_cast<int>(std::lround(cpl_->fluid_dt() / dem_.dt)); }
 
   double wall_pressure(int side) const;  ///< mean absolute pore pressure next to a box side
+  /// Pore pressure the wall itself carries [Pa]: wall_pressure() with the "wall" transfer;
+  /// with "membrane" the back pressure plus the excess of rows with no grain at the wall.
+  double wall_load(int side) const;
+  /// Pore-pressure term of a lateral servo's total stress [Pa] (see undrained.cpp).
+  double servo_load(int side) const;
+  /// [M] eq. 28: from now on the excess pore pressure next to each lateral wall acts on the
+  /// grains touching it (updated with every fluid interval) instead of on the wall.
+  void use_membrane();
+  bool membrane() const { return membrane_; }
   double mean_pressure() const;
   double max_excess() const;             ///< max over cells of P - back pressure
   double mass_drift() const;             ///< (M - M0) / M0
@@ -61,6 +71,11 @@ class UndrainedFluid {
   long steps_ = 0;
   fluid::GridBox ref_box_;
   fluid::IntegratorStats total_;
+  bool membrane_ = false;
+  double membrane_left_[2] = {0.0, 0.0};    ///< excess stress left on the lateral walls [Pa]
+  double membrane_stress_[2] = {0.0, 0.0};  ///< membrane forces per wall area [Pa]
+  void update_membrane();
+  void membrane_stress_from_forces();
   void accumulate_stats();
   void check_cavitation() const;
   void check_coupling_stable() const;
