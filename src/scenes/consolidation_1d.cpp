@@ -60,8 +60,8 @@ class Consolidation1dScene final : public Scene {
     p0_ = ld.quantity("surcharge", Dim::Pressure, 1000.0, Range::positive());
     increments_ = ld.integer("increments", 4, 2, 100);
     eq_tol_ = ld.number("equilibrium_tolerance", 2e-3, Range::positive());
-    inc_max_time_ = ld.quantity("max_time_per_increment", Dim::Time, 0.2, Range::positive());
-    platen_ = ld.choice("method", {"platen", "top_row"}, "platen") == "platen";
+    inc_max_time_ = ld.quantity("max_time_per_increment", Dim::Time, 0.05, Range::positive());
+    platen_ = ld.choice("method", {"platen", "top_row"}, "top_row") == "platen";
     seating_ = ld.quantity("seating_stress", Dim::Pressure, 1e4, Range::non_negative());
     if (!platen_ && seating_ > 0) ld.fail("seating_stress", "a seating stress needs method = \"platen\"");
     const Section sp = root.sub("seepage");
@@ -90,7 +90,7 @@ class Consolidation1dScene final : public Scene {
     {
       dem::DemSystem s = base;
       Coupled c = couple(s, H, false);
-      const double y0 = column_top(s);
+      const double y0 = surface(s);
       for (long k = 1; k <= increments_; ++k) {
         const double p = p0_ * static_cast<double>(k) / static_cast<double>(increments_);
         apply_surcharge(s, p);
@@ -109,10 +109,14 @@ class Consolidation1dScene final : public Scene {
             }
           }
           umax = max_excess(c);
-          if (umax < eq_tol_ * p0_ && s.kinetic_energy() < 1e-12) break;
+          // Drained and at rest, with the load fully on: the platen at its stress.
+          const dem::Wall& top = s.walls[static_cast<size_t>(s.box[3])];
+          const bool loaded = !platen_ || std::abs(top.normal_stress(s.thickness) - top.servo.target_stress) <
+                                              eq_tol_ * top.servo.target_stress;
+          if (loaded && umax < eq_tol_ * p0_ && s.kinetic_energy() < 1e-12) break;
         }
         loads.push_back(p);
-        settlements.push_back(y0 - column_top(s));
+        settlements.push_back(y0 - surface(s));
         log::info(strfmt("consolidation: surcharge %.4g Pa -> settlement %.4g m (max excess pore pressure %.3g Pa)",
                          p, settlements.back(), umax));
       }
@@ -146,7 +150,7 @@ class Consolidation1dScene final : public Scene {
     const std::string vtk = dir.subdir("vtk");
     io::VtkSeries vtp(vtk, dir.file("particles.pvd"), "particles", "vtp");
     io::VtkSeries vtr(vtk, dir.file("fluid.pvd"), "fluid", "vtr");
-    const double y_top0 = column_top(s);
+    const double y_top0 = surface(s);
     const double mass0 = c.model->fluid_mass(c.cpl->integrator().state());
     const double pore0 = pore_volume(*c.model);
     const double t0 = s.time;
@@ -155,7 +159,7 @@ class Consolidation1dScene final : public Scene {
     const double s_final = mv * p0_ * H;
     apply_surcharge(s, p0_);
     double next_out = 0.0, next_vtk = 0.0;
-    std::vector<double> tv_rows, usim_rows, uth_rows;
+    std::vector<double> tv_rows, usim_rows, uth_rows, uset_rows;
     std::vector<std::vector<double>> uprof;
     Progress prog("consolidation", final_tv_);
     auto record = [&]() {
@@ -173,13 +177,14 @@ class Consolidation1dScene final : public Scene {
       }
       const double U = 1.0 - integral / (p0_ * H);
       const double Uth = analysis::terzaghi_degree(tv).value;
-      const double settle = y_top0 - column_top(s);
+      const double settle = y_top0 - surface(s);
       std::vector<double> row{s.time - t0, tv, U, Uth, settle / s_final, settle,
                               y[c.model->offset_outflow()], pore0 - pore_volume(*c.model)};
       row.insert(row.end(), ue.begin(), ue.end());
       series_->add(row);
       tv_rows.push_back(tv);
       usim_rows.push_back(U);
+      uset_rows.push_back(settle / s_final);
       uth_rows.push_back(Uth);
       uprof.push_back(ue);
       (void)mass0;
@@ -206,9 +211,12 @@ class Consolidation1dScene final : public Scene {
     wall.stop();
 
     // Errors against Terzaghi.
-    double max_err = 0;
+    double max_err = 0, max_err_settle = 0;
     for (size_t k = 0; k < tv_rows.size(); ++k)
-      if (tv_rows[k] >= 0.02 && tv_rows[k] <= 2.0) max_err = std::max(max_err, std::abs(usim_rows[k] - uth_rows[k]));
+      if (tv_rows[k] >= 0.02 && tv_rows[k] <= 2.0) {
+        max_err = std::max(max_err, std::abs(usim_rows[k] - uth_rows[k]));
+        max_err_settle = std::max(max_err_settle, std::abs(uset_rows[k] - uth_rows[k]));
+      }
     io::Json rms = io::Json::object();
     for (double tv : {0.1, 0.2, 0.5}) {
       size_t best = 0;
@@ -247,7 +255,8 @@ class Consolidation1dScene final : public Scene {
     summary["k_darcy_limit_ergun_m_s"] = k_formula;
     summary["cv_m2_s"] = cv;
     summary["consolidation_time_Tv1_s"] = H * H / cv;
-    summary["max_abs_error_U"] = max_err;
+    summary["max_abs_error_U"] = max_err;  // U from the excess pore pressure
+    summary["max_abs_error_U_settlement"] = max_err_settle;  // U = settlement / (m_v p0 H)
     summary["rms_error_u_over_p0"] = rms;
     summary["U_final"] = usim_rows.back();
     summary["fluid_mass_out_kg"] = out;
@@ -294,7 +303,10 @@ class Consolidation1dScene final : public Scene {
       placed += dem::place_random(s, rest, density_, 0, attempt ? hh / 1.2 : 0.0, W, hh);
       hh *= 1.2;
     }
-    s.dt = choose_timestep(dem_.timestep, s.critical_timestep());
+    // DEM-only stages at 0.3 of the critical step: the coupled stages' step (dem.timestep_factor,
+    // small for the grain-water coupling) would leave the column still collapsing at the test.
+    const double dt_coupled = choose_timestep(dem_.timestep, s.critical_timestep());
+    s.dt = std::max(dt_coupled, 0.3 * s.critical_timestep());
     // Raise the lid out of the way; settle under the buoyant weight with damping.
     auto& top = s.walls[static_cast<size_t>(s.box[3])];
     top.y0 = top.y1 = 2 * hh;
@@ -312,13 +324,20 @@ class Consolidation1dScene final : public Scene {
     s.load_x.assign(s.particles.size(), 0.0);
     s.load_y.assign(s.particles.size(), 0.0);
     if (platen_) seat_platen(s);
+    auto dbg = [&](const char* what, long steps) {
+      const dem::Wall& tw = s.walls[static_cast<size_t>(s.box[3])];
+      log::debug(strfmt("column %s: %ld steps, top %.6f platen %.6f stress %.4g Pa, ubf %.3g", what, steps, column_top(s), tw.y0,
+                        tw.normal_stress(s.thickness), s.unbalanced_force_ratio()));
+    };
+    dbg("settled", 0);
     if (preload_ > 0) {
       apply_surcharge(s, preload_ * p0_);
-      relax(s, 1e-4, 200000, 0.01);
+      dbg("preloaded", relax(s, 1e-4, 200000, 0.01));
       apply_surcharge(s, 0.0);
-      relax(s, 1e-4, 200000, 0.01);
+      dbg("unloaded", relax(s, 1e-4, 200000, 0.01));
     }
-    s.local_damping = 0.0;
+    s.local_damping = dem_.local_damping;  // the coupled stages: dem.local_damping
+    s.dt = dt_coupled;
     s.gy = -gravity_;
     for (auto& p : s.particles.vx) p = 0;
     for (auto& p : s.particles.vy) p = 0;
@@ -340,16 +359,21 @@ class Consolidation1dScene final : public Scene {
     return sum / n;
   }
 
+  // The settling surface: the platen, whose position is exact, or the top grains' mean.
+  double surface(const dem::DemSystem& s) const {
+    return platen_ ? s.walls[static_cast<size_t>(s.box[3])].y0 : column_top(s);
+  }
+
   void apply_surcharge(dem::DemSystem& s, double p) const {
     dem::Wall& top = s.walls[static_cast<size_t>(s.box[3])];
     std::fill(s.load_y.begin(), s.load_y.end(), 0.0);
     if (platen_) {
       // A rigid porous platen (the pore water drains through it) held at stress p by a servo,
       // on top of the seating stress that keeps the skeleton in its elastic range.
-      top.servo.active = p + seating_ > 0;
+      // At zero the servo lifts the platen until it just loses contact (unloading).
+      top.servo.active = true;
       top.servo.target_stress = seating_ + p;
       top.servo.max_speed = 0.05;
-      if (p + seating_ <= 0) top.vx = top.vy = 0;
       return;
     }
     // Concentrated forces on the top row of grains, shared by diameter: total p W t.
@@ -477,9 +501,9 @@ class Consolidation1dScene final : public Scene {
   DemConfig dem_;
   FluidConfig fluid_;
   CouplingConfig coupling_;
-  double p0_ = 1000, eq_tol_ = 2e-3, inc_max_time_ = 0.2, seep_dp_ = 100, seep_time_ = 0.5;
+  double p0_ = 1000, eq_tol_ = 2e-3, inc_max_time_ = 0.05, seep_dp_ = 100, seep_time_ = 0.5;
   long increments_ = 4;
-  bool platen_ = true;
+  bool platen_ = false;
   double seating_ = 1e4;
   std::unique_ptr<coupling::DragLaw> drag_;
   std::unique_ptr<SeriesRecorder> series_;
