@@ -124,7 +124,7 @@ void FluidModel::face_fields(double t, const double* y) const {
 // Momentum balance of the D-faces (D = 0: x, 1: y) in local axes: a along the face normal,
 // b along the face. Each face's control volume spans one cell width (half at the box).
 template <int D>
-void FluidModel::momentum_rhs(double* dJ) const {
+void FluidModel::momentum_rhs(double* dJ, Terms terms) const {
   const Grid& g = grid_;
   const int na = D == 0 ? g.nx : g.ny, nb = D == 0 ? g.ny : g.nx;
   const double da = D == 0 ? g.dx : g.dy, db = D == 0 ? g.dy : g.dx;
@@ -156,12 +156,14 @@ void FluidModel::momentum_rhs(double* dJ) const {
         continue;
       }
       const double U = uf[f], mf = mf_[D][f], nf = nf_[D][f];
+      double r = 0.0;
+      if (terms != Terms::Advection) {
       // -n grad P (eq. 2): one-sided over half a cell at a pressure face.
       double gradP;
       if (lo) gradP = (P_[C(0, b)] - lo_a.pressure) / (0.5 * da);
       else if (hi) gradP = (hi_a.pressure - P_[C(na - 1, b)]) / (0.5 * da);
       else gradP = (P_[C(a, b)] - P_[C(a - 1, b)]) / da;
-      double r = -nf * gradP + mf * g_a;
+      r = -nf * gradP + mf * g_a;
 
       // Drag -beta (U - v_s) (eq. 14-16) with face values weighted by solid fraction.
       {
@@ -191,9 +193,11 @@ void FluidModel::momentum_rhs(double* dJ) const {
         const double uN = b + 1 < nb ? uf[F(a, b + 1)] : (slip_hi_b ? U : -U);
         r += nf * mu * ((uE - 2 * U + uW) / (da * da) + (uN - 2 * U + uS) / (db * db));
       }
+      }
 
-      // -div(J U), first-order upwind.
-      if (params_.advection) {
+      // -div(J U), first-order upwind (the explicit part of the IMEX split: non-stiff at the
+      // pore-water speeds of these tests, |U| dt_f / dx << 1).
+      if (params_.advection && terms != Terms::Stiff) {
         double Fe, Fw;
         if (hi) Fe = jf[f] * U;
         else {
@@ -224,10 +228,18 @@ void FluidModel::momentum_rhs(double* dJ) const {
     }
 }
 
-void FluidModel::rhs(double t, const double* y, double* ydot) const {
+void FluidModel::rhs(double t, const double* y, double* ydot, Terms terms) const {
   ++counters.evals;
   face_fields(t, y);
   const Grid& g = grid_;
+  if (terms == Terms::Advection) {
+    std::fill(ydot, ydot + size(), 0.0);
+    momentum_rhs<0>(ydot + offset_fx(), terms);
+    momentum_rhs<1>(ydot + offset_fy(), terms);
+    for (size_t k = 0; k < size(); ++k)
+      if (!std::isfinite(ydot[k])) throw RecoverableRhsError{"non-finite rate", static_cast<long>(k)};
+    return;
+  }
   // Continuity (eq. 1): d(m V)/dt = -sum_faces J_rel A, per reference volume V_ref.
   const double ax = g.dy / (ref_.dx * ref_.dy), ay = g.dx / (ref_.dx * ref_.dy);
   for (int j = 0; j < g.ny; ++j)
@@ -236,8 +248,8 @@ void FluidModel::rhs(double t, const double* y, double* ydot) const {
       ydot[c] = -(jf_[0][static_cast<size_t>(g.fx(i + 1, j))] - jf_[0][static_cast<size_t>(g.fx(i, j))]) * ax -
                 (jf_[1][static_cast<size_t>(g.fy(i, j + 1))] - jf_[1][static_cast<size_t>(g.fy(i, j))]) * ay;
     }
-  momentum_rhs<0>(ydot + offset_fx());
-  momentum_rhs<1>(ydot + offset_fy());
+  momentum_rhs<0>(ydot + offset_fx(), terms);
+  momentum_rhs<1>(ydot + offset_fy(), terms);
   if (params_.track_outflow) ydot[offset_outflow()] = boundary_outflow(y);
   for (size_t k = 0; k < size(); ++k)
     if (!std::isfinite(ydot[k])) throw RecoverableRhsError{"non-finite rate", static_cast<long>(k)};

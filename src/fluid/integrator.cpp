@@ -76,9 +76,12 @@ class SundialsIntegrator : public FluidIntegrator {
   // C trampolines: no C++ exception may cross into SUNDIALS. A recoverable RHS failure
   // returns +1 (the integrator retries with a smaller step); anything else is stored.
   static int rhs_cb(sunrealtype t, N_Vector y, N_Vector ydot, void* ud) {
+    return terms_cb(t, y, ydot, ud, FluidModel::Terms::All);
+  }
+  static int terms_cb(sunrealtype t, N_Vector y, N_Vector ydot, void* ud, FluidModel::Terms terms) {
     auto* self = static_cast<SundialsIntegrator*>(ud);
     try {
-      self->model_.rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+      self->model_.rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot), terms);
       return 0;
     } catch (const RecoverableRhsError& e) {
       ++self->model_.counters.recoverable_failures;
@@ -208,11 +211,19 @@ class CvodeBdf final : public SundialsIntegrator {
   void* mem_ = nullptr;
 };
 
+// ARKODE ARKStep: implicit DIRK on the whole right-hand side, or IMEX (an ARK pair) with the
+// momentum advection explicit and the stiff rest (pressure waves in near-incompressible Tait
+// water, drag, viscosity) implicit; the Jacobian then covers the implicit part only.
 class ArkodeDirk final : public SundialsIntegrator {
  public:
-  ArkodeDirk(const IntegratorSettings& s, FluidModel& model, double t0, const std::vector<double>& y0)
-      : SundialsIntegrator(s, model, t0, y0) {
-    mem_ = check_ptr(ARKStepCreate(nullptr, rhs_cb, t0, y_, ctx_), "ARKStepCreate");
+  ArkodeDirk(const IntegratorSettings& s, FluidModel& model, double t0, const std::vector<double>& y0, bool imex)
+      : SundialsIntegrator(s, model, t0, y0), imex_(imex) {
+    if (imex_) {
+      rhs_fn_ = [this](double t, const double* y, double* f) { model_.rhs(t, y, f, FluidModel::Terms::Stiff); };
+      mem_ = check_ptr(ARKStepCreate(rhs_explicit_cb, rhs_stiff_cb, t0, y_, ctx_), "ARKStepCreate");
+    } else {
+      mem_ = check_ptr(ARKStepCreate(nullptr, rhs_cb, t0, y_, ctx_), "ARKStepCreate");
+    }
     check(ARKStepSVtolerances(mem_, s.rtol, atol_), "ARKStepSVtolerances");
     check(ARKStepSetUserData(mem_, this), "ARKStepSetUserData");
     check(ARKStepSetErrHandlerFn(mem_, err_cb, this), "ARKStepSetErrHandlerFn");
@@ -252,10 +263,17 @@ class ArkodeDirk final : public SundialsIntegrator {
     fill_common(s);
     return s;
   }
-  std::string name() const override { return "arkode_dirk"; }
+  std::string name() const override { return imex_ ? "arkode_imex" : "arkode_dirk"; }
 
  private:
+  static int rhs_stiff_cb(sunrealtype t, N_Vector y, N_Vector ydot, void* ud) {
+    return terms_cb(t, y, ydot, ud, FluidModel::Terms::Stiff);
+  }
+  static int rhs_explicit_cb(sunrealtype t, N_Vector y, N_Vector ydot, void* ud) {
+    return terms_cb(t, y, ydot, ud, FluidModel::Terms::Advection);
+  }
   void* mem_ = nullptr;
+  bool imex_ = false;
 };
 
 struct IntegratorEntry {
@@ -268,7 +286,9 @@ const IntegratorEntry kIntegrators[] = {
     {"cvode_bdf", [](const IntegratorSettings& s, FluidModel& m, double t0, const std::vector<double>& y0)
                       -> std::unique_ptr<FluidIntegrator> { return std::make_unique<CvodeBdf>(s, m, t0, y0); }},
     {"arkode_dirk", [](const IntegratorSettings& s, FluidModel& m, double t0, const std::vector<double>& y0)
-                        -> std::unique_ptr<FluidIntegrator> { return std::make_unique<ArkodeDirk>(s, m, t0, y0); }},
+                        -> std::unique_ptr<FluidIntegrator> { return std::make_unique<ArkodeDirk>(s, m, t0, y0, false); }},
+    {"arkode_imex", [](const IntegratorSettings& s, FluidModel& m, double t0, const std::vector<double>& y0)
+                        -> std::unique_ptr<FluidIntegrator> { return std::make_unique<ArkodeDirk>(s, m, t0, y0, true); }},
 };
 
 }  // namespace

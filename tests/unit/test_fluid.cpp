@@ -45,7 +45,7 @@ double hydrostatic_exact(const TaitEos& eos, double P_top, double depth, double 
 }  // namespace
 
 TEST_CASE("fluid: water at rest under gravity with a fixed-pressure top stays at rest") {
-  for (const char* type : {"cvode_bdf", "arkode_dirk"}) {
+  for (const char* type : {"cvode_bdf", "arkode_dirk", "arkode_imex"}) {
     CAPTURE(type);
     Box box(14, 28, 0.42, 0.84, true);
     auto y0 = box.model->hydrostatic_state(101325.0);
@@ -114,6 +114,36 @@ TEST_CASE("fluid: coloured FD Jacobian equals a dense FD Jacobian, and the patte
     CHECK(outside == 0.0);
     MESSAGE("unknowns " << n << ", nnz " << p.nnz() << ", colours " << jac.ncolors());
   }
+}
+
+TEST_CASE("fluid: the IMEX split adds up: stiff part + advection = the whole right-hand side") {
+  Box box(4, 5, 0.04, 0.05, true);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto& sf = box.model->solid();
+  for (int c = 0; c < box.grid.ncells(); ++c) {
+    sf.n_start[c] = sf.n_end[c] = 0.4 + 0.55 * u(rng);
+    sf.vx[c] = 0.01 * (u(rng) - 0.5);
+    sf.vy[c] = 0.01 * (u(rng) - 0.5);
+    sf.diameter[c] = 2e-3;
+  }
+  auto y = box.model->hydrostatic_state(2e5);
+  for (size_t k = static_cast<size_t>(box.grid.ncells()); k < y.size(); ++k) y[k] = 5.0 * (u(rng) - 0.5);
+  const size_t n = y.size();
+  std::vector<double> all(n), stiff(n), adv(n);
+  using T = FluidModel::Terms;
+  box.model->rhs(0.0, y.data(), all.data(), T::All);
+  box.model->rhs(0.0, y.data(), stiff.data(), T::Stiff);
+  box.model->rhs(0.0, y.data(), adv.data(), T::Advection);
+  double amax = 0, diff = 0, advmax = 0;
+  for (size_t k = 0; k < n; ++k) {
+    amax = std::max(amax, std::abs(all[k]));
+    diff = std::max(diff, std::abs(stiff[k] + adv[k] - all[k]));
+    advmax = std::max(advmax, std::abs(adv[k]));
+  }
+  CHECK(diff <= 1e-12 * amax);
+  CHECK(advmax > 0.0);  // the moving fluid has advection to split off
+  for (int c = 0; c < box.grid.ncells(); ++c) CHECK(adv[static_cast<size_t>(c)] == 0.0);  // continuity is implicit
 }
 
 TEST_CASE("fluid: the colour count does not grow with the grid") {

@@ -50,6 +50,12 @@ TEST_CASE("settling: terminal velocity within 1% of the drag law (ARKODE DIRK)")
   CHECK(std::abs(num(s, "terminal_slip_rel_error")) < 0.01);
 }
 
+TEST_CASE("settling: terminal velocity within 1% of the drag law (ARKODE IMEX)") {
+  const auto s = run_settling({"scene.vtk_interval=0", "fluid.integrator.type=\"arkode_imex\""}, "imex");
+  CHECK(std::abs(num(s, "terminal_velocity_rel_error")) < 0.01);
+  CHECK(std::abs(num(s, "terminal_slip_rel_error")) < 0.01);
+}
+
 TEST_CASE("settling: a 2 mm grain in a thinner fluid follows its own drag-law velocity") {
   const auto s = run_settling({"scene.vtk_interval=0", "scene.duration=0.5", "particle.diameter=\"2 mm\"",
                                "fluid.viscosity=1e-3"}, "d2mm");

@@ -89,8 +89,11 @@ class FluidModel {
   const std::vector<double>& m_ref() const { return m_ref_; }
   void set_m_ref(std::vector<double> m) { m_ref_ = std::move(m); }
 
+  /// Which terms rhs() evaluates: all of them, all but the momentum advection (the stiff
+  /// part: pressure, compressibility, drag, viscosity) or the advection alone (ARKODE IMEX).
+  enum class Terms { All, Stiff, Advection };
   /// f(t, y). Not thread-safe (scratch arrays). Throws RecoverableRhsError.
-  void rhs(double t, const double* y, double* ydot) const;
+  void rhs(double t, const double* y, double* ydot, Terms terms = Terms::All) const;
 
   /// Jacobian sparsity: continuity rows see their 4 faces; momentum rows a 7x5 window.
   /// `compact` keeps only the stiff couplings (pressure-velocity, drag and viscosity along
@@ -119,7 +122,7 @@ class FluidModel {
 
  private:
   template <int D>
-  void momentum_rhs(double* dJ) const;
+  void momentum_rhs(double* dJ, Terms terms) const;
   void face_fields(double t, const double* y) const;
 
   void set_geometry(double t) const;

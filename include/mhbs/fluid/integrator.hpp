@@ -1,6 +1,7 @@
 // Time integration of the semi-discrete fluid through SUNDIALS (selectable by
-// `fluid.integrator.type`): CVODE BDF (default) or ARKODE implicit DIRK, both with a KLU
-// sparse direct solver on a coloured finite-difference Jacobian.
+// `fluid.integrator.type`): CVODE BDF (default), ARKODE implicit DIRK, or ARKODE IMEX
+// (advection explicit), all with a KLU sparse direct solver on a coloured finite-difference
+// Jacobian of the implicit part.
 #pragma once
 #include <memory>
 #include <string>
@@ -11,7 +12,7 @@
 namespace mhbs::fluid {
 
 struct IntegratorSettings {
-  std::string type = "cvode_bdf";  ///< "cvode_bdf" | "arkode_dirk"
+  std::string type = "cvode_bdf";  ///< "cvode_bdf" | "arkode_dirk" | "arkode_imex"
   double rtol = 1e-6;              ///< relative tolerance
   double atol_pressure = 1.0;      ///< [Pa] absolute tolerance on cell pressure
   double atol_velocity = 1e-6;     ///< [m/s] absolute tolerance on face velocity
