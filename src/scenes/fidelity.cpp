@@ -4,16 +4,18 @@ namespace mhbs::scenes {
 
 std::vector<FidelityPreset> fidelity_presets(const std::string& scene) {
   if (scene != "biaxial") return {};
-  // Error bands: measured on configs/studies/cu_convergence.toml (README, "Choosing speed or
-  // accuracy"): peak q and max excess pore pressure against the reference preset.
+  // Error bands: measured by configs/studies/cu_presets_full.toml and cu_presets.toml (README,
+  // "Choosing speed or accuracy"): peak q and max excess pore pressure against "reference".
   return {
       {"reference", {"dem.timestep_factor=0.05", "fluid.integrator.rtol=1e-8", "coupling.dem_substeps=0"},
        "the finest settings of the study (error 0 by definition)"},
       {"standard", {"dem.timestep_factor=0.2", "fluid.integrator.rtol=1e-6", "coupling.dem_substeps=0"},
-       "vs reference on configs/studies/cu_presets.toml (1500 disks, 5 %): max excess pore pressure +1.4 %, "
-       "peak q +9.3 % (any two settings scatter peak q by +-4 % on that sample), 3.2x faster"},
-      {"fast", {"dem.timestep_factor=0.3", "fluid.integrator.rtol=1e-4", "coupling.dem_substeps=0"}, "vs reference on configs/studies/cu_presets.toml: max excess pore pressure -0.4 %, peak q +3.6 %, "
-       "residual q -22 %, 3.8x faster"},
+       "vs reference on configs/studies/cu_presets_full.toml (6000 disks, 5 %): peak q -0.8 %, max excess pore "
+       "pressure -0.1 %, 3.2x faster (1500 disks, configs/studies/cu_presets.toml: q +9.3 %, u +1.4 %; peak q "
+       "scatters +-4 % there)"},
+      {"fast", {"dem.timestep_factor=0.3", "fluid.integrator.rtol=1e-4", "coupling.dem_substeps=0"},
+       "vs reference on configs/studies/cu_presets_full.toml (6000 disks, 5 %): peak q -2.5 %, max excess pore "
+       "pressure -5.0 %, 3.75x faster (1500 disks: q +3.6 %, u -0.4 %, 3.8x)"},
   };
 }
 
