@@ -72,9 +72,11 @@ void Coupler::start_fluid(const fluid::IntegratorSettings& is, double t0,
   model_.evaluate(t0, integ_->state());
   interpolate_to_particles();
   if (settings_.dem_substeps == 0) {
-    // Automatic: the largest interval that keeps omega_f * fluid dt below 1 (stable split).
+    // Automatic: the largest interval that keeps omega_f * fluid dt below auto_stability (1 by
+    // default; the split is stable to ~1.4).
     const double w = grain_fluid_frequency();
-    settings_.dem_substeps = static_cast<int>(std::clamp(std::floor(1.0 / (w * dem_.dt)), 1.0, 100.0));
+    settings_.dem_substeps =
+        static_cast<int>(std::clamp(std::floor(settings_.auto_stability / (w * dem_.dt)), 1.0, 100.0));
     log::info(strfmt("coupling: dem_substeps = auto -> %d (omega_f = %.3g rad/s, DEM dt = %.3g s)",
                      settings_.dem_substeps, w, dem_.dt));
   }

@@ -55,6 +55,8 @@ fluid::FluidParams fluid_params(const FluidConfig& f, const CouplingConfig& c, s
 CouplingConfig read_coupling(const Section& s) {
   CouplingConfig c;
   c.settings.dem_substeps = static_cast<int>(s.integer("dem_substeps", 50, 0, 1000000));  // 0 = automatic
+  // omega_f dt_f of the automatic interval; the split is stable to ~1.4 (refused above 2).
+  c.settings.auto_stability = s.number("auto_stability", 1.0, Range::closed(0.1, 1.5));
   c.settings.xu_yu = s.choice("porosity_conversion", {"none", "xu_yu"}, "none") == "xu_yu";
   c.settings.predict_porosity = s.boolean("predict_porosity", true);
   c.settings.smoothing_radius = s.quantity("smoothing_radius", units::Dim::Length, 0.0, Range::non_negative());

@@ -13,9 +13,10 @@ std::vector<FidelityPreset> fidelity_presets(const std::string& scene) {
        "vs reference on configs/studies/cu_presets_full.toml (6000 disks, 5 %): peak q -0.8 %, max excess pore "
        "pressure -0.1 %, 3.2x faster (1500 disks, configs/studies/cu_presets.toml: q +9.3 %, u +1.4 %; peak q "
        "scatters +-4 % there)"},
-      {"fast", {"dem.timestep_factor=0.3", "fluid.integrator.rtol=1e-4", "coupling.dem_substeps=0"},
-       "vs reference on configs/studies/cu_presets_full.toml (6000 disks, 5 %): peak q -2.5 %, max excess pore "
-       "pressure -5.0 %, 3.75x faster (1500 disks: q +3.6 %, u -0.4 %, 3.8x)"},
+      {"fast", {"dem.timestep_factor=0.33", "fluid.integrator.rtol=1e-4", "coupling.dem_substeps=0",
+                "coupling.auto_stability=1.25"},
+       "vs reference on configs/studies/cu_presets_full.toml (6000 disks, 5 %): peak q -4.0 %, max excess pore "
+       "pressure +0.0 %, 5.2x faster (1500 disks: q +6.8 %, u +1.5 %, 5.2x)"},
   };
 }
 
