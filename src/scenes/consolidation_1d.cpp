@@ -58,6 +58,7 @@ class Consolidation1dScene final : public Scene {
     coupling_ = read_coupling(root.sub("coupling"));
     const Section ld = root.sub("load");
     p0_ = ld.quantity("surcharge", Dim::Pressure, 1000.0, Range::positive());
+    ramp_tv_ = ld.number("ramp_tv", 0.0, Range::closed(0.0, 0.5));
     increments_ = ld.integer("increments", 4, 2, 100);
     eq_tol_ = ld.number("equilibrium_tolerance", 2e-3, Range::positive());
     inc_max_time_ = ld.quantity("max_time_per_increment", Dim::Time, 0.05, Range::positive());
@@ -157,7 +158,10 @@ class Consolidation1dScene final : public Scene {
     const double t_final = t0 + final_tv_ * H * H / cv;
     // The final settlement for U from settlement: m_v p0 H.
     const double s_final = mv * p0_ * H;
-    apply_surcharge(s, p0_);
+    // The load rises linearly over T_v = ramp_tv (0: a step). A step sends a wave down the
+    // column at ~2 km/s whose pore-pressure share follows the grains' inertia, not Terzaghi.
+    const double t_ramp = ramp_tv_ * H * H / cv;
+    apply_surcharge(s, t_ramp > 0 ? 0.0 : p0_);
     double next_out = 0.0, next_vtk = 0.0;
     std::vector<double> tv_rows, usim_rows, uth_rows, uset_rows;
     std::vector<std::vector<double>> uprof;
@@ -192,6 +196,10 @@ class Consolidation1dScene final : public Scene {
     c.model->evaluate(s.time, c.cpl->integrator().state());
     record();
     while (s.time < t_final) {
+      if (t_ramp > 0 && s.time - t0 < t_ramp + s.dt) {
+        apply_surcharge(s, p0_ * std::min(1.0, (s.time - t0) / t_ramp));
+        s.refresh_external_forces();
+      }
       c.cpl->step();
       const double tv = cv * (s.time - t0) / (H * H);
       if (tv >= next_out) {
@@ -503,6 +511,7 @@ class Consolidation1dScene final : public Scene {
   CouplingConfig coupling_;
   double p0_ = 1000, eq_tol_ = 2e-3, inc_max_time_ = 0.05, seep_dp_ = 100, seep_time_ = 0.5;
   long increments_ = 4;
+  double ramp_tv_ = 0.0;
   bool platen_ = false;
   double seating_ = 1e4;
   std::unique_ptr<coupling::DragLaw> drag_;

@@ -1,9 +1,9 @@
 // Validation: the Terzaghi consolidation scene (manuscript §3.2) on a reduced column of 100
 // grains in 1 x 25 cells. What it asserts is what the benchmark's inputs must satisfy for the
 // comparison to mean anything; the agreement of U(T_v) with Terzaghi itself is NOT asserted:
-// it misses (max |dU| ~ 0.6 here and in the full scene), because the DEM column's contact
-// network is about as stiff as the pore water (K_f/n), so a load step puts only ~0.5 p0 into
-// the water instead of Terzaghi's u(z, 0) = p0 (README "Scenes", issue 4).
+// it misses (max |dU| ~ 0.6 here and in the full scene): after the load the pore pressure is
+// only ~0.35-0.5 p0 instead of Terzaghi's u(z, 0) = p0 (README "Choosing speed or accuracy",
+// issue 4).
 #include <doctest/doctest.h>
 
 #include <cmath>
