@@ -10,6 +10,7 @@
 //   python3 analysis/plot_consolidation.py runs/consol
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "mhbs/analysis/terzaghi.hpp"
 #include "mhbs/core/error.hpp"
@@ -47,6 +48,7 @@ class Consolidation1dScene final : public Scene {
     per_row_ = col.integer("particles_per_row", 4, 1, 10000);
     radius_ = col.quantity("radius", Dim::Length, 1e-3, Range::positive());
     density_ = col.quantity("density", Dim::Density, 2650.0, Range::positive());
+    size_spread_ = col.number("size_spread", 0.0, Range{0.0, 0.5, true, false});
     seed_ = static_cast<uint64_t>(col.integer("seed", 1, 0, 4294967295L));
     margin_ = col.number("fluid_margin", 1.0, Range::closed(0.0, 100.0));
     settle_friction_ = col.number("settle_friction", 0.0, Range::closed(0.0, 10.0));
@@ -297,7 +299,13 @@ class Consolidation1dScene final : public Scene {
     const double h_gen = area / (W * 0.45);
     dem::add_box(s, 0, 0, W, h_gen, dem_.wall, 0.1 * W);
     apply_dem(dem_, s);
+    // Equal disks by default ([M]); size_spread > 0 draws d uniformly in d (1 +- spread), which
+    // breaks the near-hexagonal order of equal disks (porosity 0.12 at the bottom, 0.19 higher up).
     std::vector<double> diam(static_cast<size_t>(particles_), d);
+    if (size_spread_ > 0) {
+      std::uniform_real_distribution<double> u(1.0 - size_spread_, 1.0 + size_spread_);
+      for (auto& x : diam) x = d * u(s.rng);
+    }
     double hh = h_gen;
     size_t placed = 0;
     for (int attempt = 0; placed < diam.size(); ++attempt) {
@@ -511,7 +519,7 @@ class Consolidation1dScene final : public Scene {
   CouplingConfig coupling_;
   double p0_ = 1000, eq_tol_ = 2e-3, inc_max_time_ = 0.05, seep_dp_ = 100, seep_time_ = 0.5;
   long increments_ = 4;
-  double ramp_tv_ = 0.0;
+  double ramp_tv_ = 0.0, size_spread_ = 0.0;
   bool platen_ = false;
   double seating_ = 1e4;
   std::unique_ptr<coupling::DragLaw> drag_;
