@@ -48,7 +48,7 @@ class Consolidation1dScene final : public Scene {
     per_row_ = col.integer("particles_per_row", 4, 1, 10000);
     radius_ = col.quantity("radius", Dim::Length, 1e-3, Range::positive());
     density_ = col.quantity("density", Dim::Density, 2650.0, Range::positive());
-    size_spread_ = col.number("size_spread", 0.0, Range{0.0, 0.5, true, false});
+    size_spread_ = col.number("size_spread", 0.0, Range::closed(0.0, 0.5));
     seed_ = static_cast<uint64_t>(col.integer("seed", 1, 0, 4294967295L));
     margin_ = col.number("fluid_margin", 1.0, Range::closed(0.0, 100.0));
     settle_friction_ = col.number("settle_friction", 0.0, Range::closed(0.0, 10.0));
