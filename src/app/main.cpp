@@ -83,6 +83,7 @@ int main(int argc, char** argv) {
   camp->add_option("-j,--jobs", co.jobs, "Cases run at a time (separate processes)")->capture_default_str()->check(CLI::PositiveNumber);
   camp->add_flag("--dry-run", co.dry_run, "List the cases and the estimated cost; run nothing");
   camp->add_flag("--no-fit", camp_no_fit, "Do not fit the envelopes at the end");
+  camp->add_option("--rerun", co.rerun, "Start this case afresh (its earlier folder is kept as <name>.replaced-<time>); repeatable");
   add_backend_options(camp, co.backend, co.slurm, co.status, co.task, co.finalize);
   camp->footer("Rerunning the same command resumes: finished cases are kept, half-finished ones continue\n"
                "from their checkpoint. State: <output>/manifest.json; logs: <output>/logs/.");
@@ -95,6 +96,7 @@ int main(int argc, char** argv) {
   study->add_option("-o,--output", so.output, "Study folder (default runs/<file name>)");
   study->add_option("-j,--jobs", so.jobs, "Variants run at a time (separate processes)")->capture_default_str()->check(CLI::PositiveNumber);
   study->add_flag("--dry-run", so.dry_run, "List the variants; run nothing");
+  study->add_option("--rerun", so.rerun, "Start this variant afresh (e.g. after changing a preset; the earlier folder is kept); repeatable");
   add_backend_options(study, so.backend, so.slurm, so.status, so.task, so.finalize);
   study->footer("Writes <output>/study.csv: each variant's headline results, their error against the reference run,\n"
                 "and the wall-time split. Rerunning resumes like a campaign.");

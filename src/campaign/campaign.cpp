@@ -209,6 +209,7 @@ int run_campaign(const std::string& file, const CampaignOptions& opt) {
   ro.jobs = opt.jobs;
   ro.dry_run = opt.dry_run;
   if (opt.task >= 0) return run_task(jobs, static_cast<size_t>(opt.task), ro);
+  if (!opt.dry_run) prepare_reruns(out, jobs, opt.rerun);
   if (!opt.dry_run) {
     fs::create_directories(out);
     io::Json extra = io::Json::object();

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstring>
@@ -13,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <thread>
 
 #include "mhbs/core/error.hpp"
@@ -144,6 +146,35 @@ std::string format_duration(double s) {
   else if (t >= 60) std::snprintf(buf, sizeof buf, "%ld min %02ld s", t / 60, t % 60);
   else std::snprintf(buf, sizeof buf, "%ld s", t);
   return buf;
+}
+
+void prepare_reruns(const std::string& dir, const std::vector<Job>& jobs, const std::vector<std::string>& names) {
+  if (names.empty()) return;
+  std::set<std::string> valid;
+  std::string list;
+  for (const auto& j : jobs) {
+    valid.insert(j.name);
+    list += (list.empty() ? "" : ", ") + j.name;
+  }
+  for (const auto& n : names)
+    if (!valid.count(n)) throw ConfigError("--rerun " + n + ": no such case; the cases are: " + list);
+  std::string stamp = now_iso();
+  stamp.erase(std::remove(stamp.begin(), stamp.end(), ':'), stamp.end());
+  for (const auto& n : names) {
+    for (const auto& [from, to] : {std::pair{fs::path(dir) / "cases" / n, fs::path(dir) / "cases" / (n + ".replaced-" + stamp)},
+                                   std::pair{fs::path(dir) / "logs" / (n + ".log"), fs::path(dir) / "logs" / (n + ".replaced-" + stamp + ".log")}})
+      if (fs::exists(from)) fs::rename(from, to);
+    log::info("rerun: " + n + " starts afresh (its earlier results: cases/" + n + ".replaced-" + stamp + ")");
+  }
+  if (!fs::exists(fs::path(dir) / "manifest.json")) return;
+  edit_manifest(dir, [&](io::Json& man) {
+    const io::Json* cs = man.find("cases");
+    if (!cs || !cs->is_array()) return;
+    io::Json kept = io::Json::array();
+    for (const auto& c : cs->items())
+      if (std::find(names.begin(), names.end(), c.string_or("name", "")) == names.end()) kept.push_back(c);
+    man["cases"] = kept;
+  });
 }
 
 std::string case_state_on_disk(const std::string& case_dir) {

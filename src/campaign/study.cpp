@@ -245,6 +245,7 @@ int run_study(const std::string& file, const StudyOptions& opt) {
     return 0;
   }
   if (opt.task >= 0) return run_task(to_run, static_cast<size_t>(opt.task), ro);
+  if (!opt.dry_run) prepare_reruns(out, to_run, opt.rerun);
   if (opt.backend == "slurm" && !opt.dry_run) {
     Submission sub;
     sub.kind = "study";

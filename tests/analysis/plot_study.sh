@@ -40,6 +40,15 @@ PY
 "$mhbs" study "$work/study.toml" --output "$work/s" > "$work/run2.log" 2>&1 || fail "rerun failed"
 grep -q "already finished; they are kept" "$work/run2.log" || fail "the rerun did not resume"
 grep -q "start" "$work/run2.log" && fail "the rerun started variants again"
+# --rerun starts one variant afresh and keeps its earlier folder; an unknown name is refused
+first=$(cat "$work/s/cases/rtol_0.0001/summary.json")
+"$mhbs" study "$work/study.toml" --output "$work/s" --rerun rtol_0.0001 > "$work/run3.log" 2>&1 || fail "--rerun failed: $(tail -5 "$work/run3.log")"
+grep -q "start  *rtol_0.0001\|start rtol_0.0001" "$work/run3.log" || fail "--rerun did not start the variant: $(cat "$work/run3.log")"
+ls -d "$work"/s/cases/rtol_0.0001.replaced-* > /dev/null || fail "--rerun did not keep the earlier folder"
+test "$(cat "$work"/s/cases/rtol_0.0001.replaced-*/summary.json)" = "$first" || fail "the kept folder changed"
+test -s "$work/s/cases/rtol_0.0001/summary.json" || fail "no new summary after --rerun"
+if "$mhbs" study "$work/study.toml" --output "$work/s" --rerun nosuch 2> "$work/err3.txt"; then fail "accepted --rerun nosuch"; fi
+grep -q "no such case; the cases are: .*rtol_0.0001" "$work/err3.txt" || fail "unclear --rerun error: $(cat "$work/err3.txt")"
 "$py" "$src/analysis/plot_study.py" "$work/s" -o "$work/study.png" --table > "$work/table.md"
 test -s "$work/study.png" || fail "no PNG"
 grep -q "| coupling | 100 |" "$work/table.md" || fail "no table row"

@@ -49,6 +49,7 @@ struct CampaignOptions {
   std::string output;
   int jobs = 1;
   bool dry_run = false;
+  std::vector<std::string> rerun;  ///< cases to start afresh (--rerun)
   bool fit = true;
   std::string backend = "local";  ///< "local" (process pool) | "slurm" (sbatch job array)
   SlurmOptions slurm;

@@ -53,6 +53,11 @@ void edit_manifest(const std::string& dir, const std::function<void(io::Json&)>&
 /// The path of the running mhbs binary (what the cases and Slurm tasks run).
 std::string self_executable();
 
+/// --rerun: for each named job, move its case folder and log aside (to
+/// <name>.replaced-<UTC time>, nothing is deleted) and drop its manifest entry, so the next
+/// run starts it afresh. Unknown names are refused with the valid ones.
+void prepare_reruns(const std::string& dir, const std::vector<Job>& jobs, const std::vector<std::string>& names);
+
 /// "1 h 05 min", "3 min 20 s", "12 s"
 std::string format_duration(double seconds);
 

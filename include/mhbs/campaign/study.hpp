@@ -17,6 +17,7 @@ struct StudyOptions {
   std::string output;
   int jobs = 1;
   bool dry_run = false;
+  std::vector<std::string> rerun;  ///< cases to start afresh (--rerun)
   std::string backend = "local";
   SlurmOptions slurm;
   bool status = false;
