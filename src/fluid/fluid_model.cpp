@@ -157,42 +157,42 @@ void FluidModel::momentum_rhs(double* dJ, Terms terms) const {
       }
       const double U = uf[f], mf = mf_[D][f], nf = nf_[D][f];
       double r = 0.0;
-      if (terms != Terms::Advection) {
-      // -n grad P (eq. 2): one-sided over half a cell at a pressure face.
-      double gradP;
-      if (lo) gradP = (P_[C(0, b)] - lo_a.pressure) / (0.5 * da);
-      else if (hi) gradP = (hi_a.pressure - P_[C(na - 1, b)]) / (0.5 * da);
-      else gradP = (P_[C(a, b)] - P_[C(a - 1, b)]) / da;
-      r = -nf * gradP + mf * g_a;
+      if (terms != Terms::Advection) {  // the stiff terms (all but advection)
+        // -n grad P (eq. 2): one-sided over half a cell at a pressure face.
+        double gradP;
+        if (lo) gradP = (P_[C(0, b)] - lo_a.pressure) / (0.5 * da);
+        else if (hi) gradP = (hi_a.pressure - P_[C(na - 1, b)]) / (0.5 * da);
+        else gradP = (P_[C(a, b)] - P_[C(a - 1, b)]) / da;
+        r = -nf * gradP + mf * g_a;
 
-      // Drag -beta (U - v_s) (eq. 14-16) with face values weighted by solid fraction.
-      {
-        double sL = 0, sR = 0;
-        size_t cL = 0, cR = 0;
-        if (!lo) { cL = C(a - 1, b); sL = s_[cL]; }
-        if (!hi) { cR = C(a, b); sR = s_[cR]; }
-        const double ssum = sL + sR;
-        if (ssum > 0.0 && (lo ? 0 : sL * solid_.diameter[cL]) + (hi ? 0 : sR * solid_.diameter[cR]) > 0.0) {
-          const double wL = sL / ssum, wR = sR / ssum;
-          const double va = wL * (lo ? 0 : vs_a[cL]) + wR * (hi ? 0 : vs_a[cR]);
-          const double vb = wL * (lo ? 0 : vs_b[cL]) + wR * (hi ? 0 : vs_b[cR]);
-          const double d = wL * (lo ? 0 : solid_.diameter[cL]) + wR * (hi ? 0 : solid_.diameter[cR]);
-          const double ub = lo ? uc_b[cR] : hi ? uc_b[cL] : 0.5 * (uc_b[cL] + uc_b[cR]);
-          const double slip = std::hypot(U - va, ub - vb);
-          const double ndrag = params_.xu_yu ? coupling::xu_yu_porosity(nf) : nf;
-          const double beta = drag_->beta(ndrag, d, mf / nf, mu, slip);
-          r -= beta * (U - va);
+        // Drag -beta (U - v_s) (eq. 14-16) with face values weighted by solid fraction.
+        {
+          double sL = 0, sR = 0;
+          size_t cL = 0, cR = 0;
+          if (!lo) { cL = C(a - 1, b); sL = s_[cL]; }
+          if (!hi) { cR = C(a, b); sR = s_[cR]; }
+          const double ssum = sL + sR;
+          if (ssum > 0.0 && (lo ? 0 : sL * solid_.diameter[cL]) + (hi ? 0 : sR * solid_.diameter[cR]) > 0.0) {
+            const double wL = sL / ssum, wR = sR / ssum;
+            const double va = wL * (lo ? 0 : vs_a[cL]) + wR * (hi ? 0 : vs_a[cR]);
+            const double vb = wL * (lo ? 0 : vs_b[cL]) + wR * (hi ? 0 : vs_b[cR]);
+            const double d = wL * (lo ? 0 : solid_.diameter[cL]) + wR * (hi ? 0 : solid_.diameter[cR]);
+            const double ub = lo ? uc_b[cR] : hi ? uc_b[cL] : 0.5 * (uc_b[cL] + uc_b[cR]);
+            const double slip = std::hypot(U - va, ub - vb);
+            const double ndrag = params_.xu_yu ? coupling::xu_yu_porosity(nf) : nf;
+            const double beta = drag_->beta(ndrag, d, mf / nf, mu, slip);
+            r -= beta * (U - va);
+          }
         }
-      }
 
-      // n mu lap U; no-slip ghost across walls, zero gradient across pressure faces.
-      {
-        const double uW = a >= 1 ? uf[F(a - 1, b)] : U;
-        const double uE = a + 1 <= na ? uf[F(a + 1, b)] : U;
-        const double uS = b >= 1 ? uf[F(a, b - 1)] : (slip_lo_b ? U : -U);
-        const double uN = b + 1 < nb ? uf[F(a, b + 1)] : (slip_hi_b ? U : -U);
-        r += nf * mu * ((uE - 2 * U + uW) / (da * da) + (uN - 2 * U + uS) / (db * db));
-      }
+        // n mu lap U; no-slip ghost across walls, zero gradient across pressure faces.
+        {
+          const double uW = a >= 1 ? uf[F(a - 1, b)] : U;
+          const double uE = a + 1 <= na ? uf[F(a + 1, b)] : U;
+          const double uS = b >= 1 ? uf[F(a, b - 1)] : (slip_lo_b ? U : -U);
+          const double uN = b + 1 < nb ? uf[F(a, b + 1)] : (slip_hi_b ? U : -U);
+          r += nf * mu * ((uE - 2 * U + uW) / (da * da) + (uN - 2 * U + uS) / (db * db));
+        }
       }
 
       // -div(J U), first-order upwind (the explicit part of the IMEX split: non-stiff at the

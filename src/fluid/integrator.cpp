@@ -214,9 +214,9 @@ class CvodeBdf final : public SundialsIntegrator {
 // ARKODE ARKStep: implicit DIRK on the whole right-hand side, or IMEX (an ARK pair) with the
 // momentum advection explicit and the stiff rest (pressure waves in near-incompressible Tait
 // water, drag, viscosity) implicit; the Jacobian then covers the implicit part only.
-class ArkodeDirk final : public SundialsIntegrator {
+class ArkodeStep final : public SundialsIntegrator {
  public:
-  ArkodeDirk(const IntegratorSettings& s, FluidModel& model, double t0, const std::vector<double>& y0, bool imex)
+  ArkodeStep(const IntegratorSettings& s, FluidModel& model, double t0, const std::vector<double>& y0, bool imex)
       : SundialsIntegrator(s, model, t0, y0), imex_(imex) {
     if (imex_) {
       rhs_fn_ = [this](double t, const double* y, double* f) { model_.rhs(t, y, f, FluidModel::Terms::Stiff); };
@@ -234,7 +234,7 @@ class ArkodeDirk final : public SundialsIntegrator {
     check(ARKStepSetLSetupFrequency(mem_, static_cast<int>(s.lsetup_frequency)), "ARKStepSetLSetupFrequency");
     check(ARKStepSetJacEvalFrequency(mem_, s.jacobian_frequency), "ARKStepSetJacEvalFrequency");
   }
-  ~ArkodeDirk() override { ARKStepFree(&mem_); }
+  ~ArkodeStep() override { ARKStepFree(&mem_); }
   void advance(double t_out) override {
     if (t_out <= t_) return;
     check(ARKStepSetStopTime(mem_, t_out), "ARKStepSetStopTime");
@@ -286,9 +286,9 @@ const IntegratorEntry kIntegrators[] = {
     {"cvode_bdf", [](const IntegratorSettings& s, FluidModel& m, double t0, const std::vector<double>& y0)
                       -> std::unique_ptr<FluidIntegrator> { return std::make_unique<CvodeBdf>(s, m, t0, y0); }},
     {"arkode_dirk", [](const IntegratorSettings& s, FluidModel& m, double t0, const std::vector<double>& y0)
-                        -> std::unique_ptr<FluidIntegrator> { return std::make_unique<ArkodeDirk>(s, m, t0, y0, false); }},
+                        -> std::unique_ptr<FluidIntegrator> { return std::make_unique<ArkodeStep>(s, m, t0, y0, false); }},
     {"arkode_imex", [](const IntegratorSettings& s, FluidModel& m, double t0, const std::vector<double>& y0)
-                        -> std::unique_ptr<FluidIntegrator> { return std::make_unique<ArkodeDirk>(s, m, t0, y0, true); }},
+                        -> std::unique_ptr<FluidIntegrator> { return std::make_unique<ArkodeStep>(s, m, t0, y0, true); }},
 };
 
 }  // namespace
