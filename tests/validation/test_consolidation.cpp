@@ -17,9 +17,9 @@ using namespace mhbs;
 
 namespace {
 
-io::Json run_column(const std::vector<std::string>& overrides) {
+io::Json run_column(const std::vector<std::string>& overrides, const std::string& config = "consolidation_1d.toml") {
   log::set_level(log::Level::Warn);
-  Config cfg = Config::from_file(std::string(MHBS_CONFIG_DIR) + "/consolidation_1d.toml");
+  Config cfg = Config::from_file(std::string(MHBS_CONFIG_DIR) + "/" + config);
   for (const auto& o : overrides) cfg.apply_override(o);
   auto scene = scenes::make_scene("consolidation_1d");
   scene->configure(cfg);
@@ -55,4 +55,17 @@ TEST_CASE("consolidation: reduced column: linear m_v, k consistent with the drag
   CHECK(num(s, "U_final") > 0.9);
   MESSAGE("max |U_sim - U_Terzaghi| = " << num(s, "max_abs_error_U") << " (pore pressure), "
           << num(s, "max_abs_error_U_settlement") << " (settlement); target 0.05, not met");
+}
+
+// The full column in the quasi-static regime (configs/consolidation_1d_quasistatic.toml:
+// 100x viscosity, disks 1 mm +- 10 %): the issue's target, max |U - U_Terzaghi| <= 0.05 over
+// T_v in [0.02, 2], on U from the settlement (the laboratory's degree of consolidation). The
+// pore-pressure U is reported, not asserted: it measures 0.057, above the target.
+TEST_CASE("slow: Terzaghi: the quasi-static column follows the series within 0.05") {
+  const auto s = run_column({"scene.vtk_tv=0"}, "consolidation_1d_quasistatic.toml");
+  CHECK(num(s, "max_abs_error_U_settlement") <= 0.05);
+  CHECK(num(s, "mv_fit_r2") > 0.99);
+  CHECK(std::abs(num(s, "fluid_mass_balance_rel")) < 1e-6);
+  MESSAGE("max |U - U_Terzaghi|: settlement " << num(s, "max_abs_error_U_settlement") << ", pore pressure "
+          << num(s, "max_abs_error_U"));
 }
