@@ -140,11 +140,11 @@ std::string write_study_csv(const std::string& dir) {
     return std::isfinite(v) ? std::string(buf) : std::string();
   };
   for (const auto& r : rows) {
-    const io::Json& s = r.status.rfind("same as", 0) == 0 ? ref->summary : r.summary;
-    const bool ok = s.string_or("status", "") == "completed";
     const bool same = r.status.rfind("same as", 0) == 0;
+    const io::Json& s = same ? ref->summary : r.summary;
+    const bool ok = s.string_or("status", "") == "completed";
     csv << r.variant << "," << r.knob << "," << r.key << ",\"" << r.value << "\","
-        << (same ? r.status : ok ? std::string("completed") : r.status);
+        << (ok && !same ? std::string("completed") : r.status);
     const auto h = headline_results(s);
     for (size_t i = 0; i < ref_h.size(); ++i) {
       const double v = ok && i < h.size() ? h[i].second : NAN, rv = ref_h[i].second;

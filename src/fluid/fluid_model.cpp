@@ -233,24 +233,20 @@ void FluidModel::rhs(double t, const double* y, double* ydot, Terms terms) const
   face_fields(t, y);
   const Grid& g = grid_;
   if (terms == Terms::Advection) {
-    std::fill(ydot, ydot + size(), 0.0);
-    momentum_rhs<0>(ydot + offset_fx(), terms);
-    momentum_rhs<1>(ydot + offset_fy(), terms);
-    for (size_t k = 0; k < size(); ++k)
-      if (!std::isfinite(ydot[k])) throw RecoverableRhsError{"non-finite rate", static_cast<long>(k)};
-    return;
+    std::fill(ydot, ydot + size(), 0.0);  // continuity and outflow are wholly implicit
+  } else {
+    // Continuity (eq. 1): d(m V)/dt = -sum_faces J_rel A, per reference volume V_ref.
+    const double ax = g.dy / (ref_.dx * ref_.dy), ay = g.dx / (ref_.dx * ref_.dy);
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const auto c = static_cast<size_t>(g.cell(i, j));
+        ydot[c] = -(jf_[0][static_cast<size_t>(g.fx(i + 1, j))] - jf_[0][static_cast<size_t>(g.fx(i, j))]) * ax -
+                  (jf_[1][static_cast<size_t>(g.fy(i, j + 1))] - jf_[1][static_cast<size_t>(g.fy(i, j))]) * ay;
+      }
+    if (params_.track_outflow) ydot[offset_outflow()] = boundary_outflow(y);
   }
-  // Continuity (eq. 1): d(m V)/dt = -sum_faces J_rel A, per reference volume V_ref.
-  const double ax = g.dy / (ref_.dx * ref_.dy), ay = g.dx / (ref_.dx * ref_.dy);
-  for (int j = 0; j < g.ny; ++j)
-    for (int i = 0; i < g.nx; ++i) {
-      const auto c = static_cast<size_t>(g.cell(i, j));
-      ydot[c] = -(jf_[0][static_cast<size_t>(g.fx(i + 1, j))] - jf_[0][static_cast<size_t>(g.fx(i, j))]) * ax -
-                (jf_[1][static_cast<size_t>(g.fy(i, j + 1))] - jf_[1][static_cast<size_t>(g.fy(i, j))]) * ay;
-    }
   momentum_rhs<0>(ydot + offset_fx(), terms);
   momentum_rhs<1>(ydot + offset_fy(), terms);
-  if (params_.track_outflow) ydot[offset_outflow()] = boundary_outflow(y);
   for (size_t k = 0; k < size(); ++k)
     if (!std::isfinite(ydot[k])) throw RecoverableRhsError{"non-finite rate", static_cast<long>(k)};
 }

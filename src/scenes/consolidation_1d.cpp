@@ -198,10 +198,7 @@ class Consolidation1dScene final : public Scene {
     c.model->evaluate(s.time, c.cpl->integrator().state());
     record();
     while (s.time < t_final) {
-      if (t_ramp > 0 && s.time - t0 < t_ramp + s.dt) {
-        apply_surcharge(s, p0_ * std::min(1.0, (s.time - t0) / t_ramp));
-        s.refresh_external_forces();
-      }
+      if (t_ramp > 0 && s.time - t0 < t_ramp + s.dt) apply_surcharge(s, p0_ * std::min(1.0, (s.time - t0) / t_ramp));
       c.cpl->step();
       const double tv = cv * (s.time - t0) / (H * H);
       if (tv >= next_out) {

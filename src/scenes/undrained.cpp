@@ -201,15 +201,12 @@ void UndrainedFluid::update_membrane() {
       continue;
     }
     membrane_left_[side] = 0;
-    double total = 0;
     for (size_t k : members) {
       const int j = std::clamp(static_cast<int>(std::floor((p.y[k] - yb) / dy)), 0, g.ny - 1);
       const double F = du[static_cast<size_t>(j)] * H * dem_.thickness * p.r[k] / rsum;
-      total += F;
       fx[k] -= F * w.nx;
       fy[k] -= F * w.ny;
     }
-    membrane_stress_[side] = total / (H * dem_.thickness);
   }
   // The applied forces follow these targets with a relaxation over membrane_relaxation
   // coupling steps: a force stepped every interval onto a grain pressed against a rigid wall

@@ -29,6 +29,19 @@ struct Box {
   }
 };
 
+// Particles in every cell at random porosity 0.4-0.95, moving at up to 5 mm/s, d = 2 mm: every
+// term of the RHS is active. Draws from `rng` (the caller draws the fluid state after).
+void random_solids(Box& box, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto& sf = box.model->solid();
+  for (int c = 0; c < box.grid.ncells(); ++c) {
+    sf.n_start[c] = sf.n_end[c] = 0.4 + 0.55 * u(rng);
+    sf.vx[c] = 0.01 * (u(rng) - 0.5);
+    sf.vy[c] = 0.01 * (u(rng) - 0.5);
+    sf.diameter[c] = 2e-3;
+  }
+}
+
 // Hydrostatic pressure by RK4 on dP/dy = -rho(P) g from the top face.
 double hydrostatic_exact(const TaitEos& eos, double P_top, double depth, double g) {
   const int n = 2000;
@@ -73,16 +86,10 @@ TEST_CASE("fluid: coloured FD Jacobian equals a dense FD Jacobian, and the patte
   for (bool open_top : {false, true}) {
     CAPTURE(open_top);
     Box box(4, 5, 0.04, 0.05, open_top);
-    // Particles in some cells, moving; fluid moving: every term of the RHS is active.
+    // Particles moving, fluid moving: every term of the RHS is active.
     std::mt19937 rng(7);
+    random_solids(box, rng);
     std::uniform_real_distribution<double> u(0.0, 1.0);
-    auto& sf = box.model->solid();
-    for (int c = 0; c < box.grid.ncells(); ++c) {
-      sf.n_start[c] = sf.n_end[c] = 0.4 + 0.55 * u(rng);
-      sf.vx[c] = 0.01 * (u(rng) - 0.5);
-      sf.vy[c] = 0.01 * (u(rng) - 0.5);
-      sf.diameter[c] = 2e-3;
-    }
     auto y = box.model->hydrostatic_state(2e5);
     for (size_t k = 0; k < y.size(); ++k)
       y[k] = k < static_cast<size_t>(box.grid.ncells()) ? 1e-3 * (u(rng) - 0.5) : 5.0 * (u(rng) - 0.5);
@@ -119,14 +126,8 @@ TEST_CASE("fluid: coloured FD Jacobian equals a dense FD Jacobian, and the patte
 TEST_CASE("fluid: the IMEX split adds up: stiff part + advection = the whole right-hand side") {
   Box box(4, 5, 0.04, 0.05, true);
   std::mt19937 rng(11);
+  random_solids(box, rng);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  auto& sf = box.model->solid();
-  for (int c = 0; c < box.grid.ncells(); ++c) {
-    sf.n_start[c] = sf.n_end[c] = 0.4 + 0.55 * u(rng);
-    sf.vx[c] = 0.01 * (u(rng) - 0.5);
-    sf.vy[c] = 0.01 * (u(rng) - 0.5);
-    sf.diameter[c] = 2e-3;
-  }
   auto y = box.model->hydrostatic_state(2e5);
   for (size_t k = static_cast<size_t>(box.grid.ncells()); k < y.size(); ++k) y[k] = 5.0 * (u(rng) - 0.5);
   const size_t n = y.size();

@@ -1,5 +1,6 @@
 // Shared helpers of the validation tests: read a file, parse a CSV of numbers, prepare the
-// 400-disk sample of configs/sample_small.toml in a test's own folder.
+// 400-disk sample of configs/sample_small.toml in a test's own folder, run a scene in-process
+// and read numbers from its summary.
 #pragma once
 #include <filesystem>
 #include <fstream>
@@ -7,6 +8,9 @@
 #include <string>
 #include <vector>
 
+#include <doctest/doctest.h>
+
+#include "mhbs/core/config.hpp"
 #include "mhbs/core/log.hpp"
 #include "mhbs/scenes/scene.hpp"
 
@@ -60,6 +64,29 @@ inline std::string cu_small(const std::filesystem::path& work, const std::string
                  "scene.vtk_strain_interval=0"};
   o.overrides.insert(o.overrides.end(), sets.begin(), sets.end());
   return scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/" + base, o);
+}
+
+/// Run a shipped config (configs/<config>) as scene `type` in <tmp>/<dir> with `overrides`
+/// applied after the file; returns summary.json's contents.
+inline io::Json run_scene(const std::string& config, const std::string& type, const std::vector<std::string>& overrides,
+                          const std::string& dir) {
+  log::set_level(log::Level::Warn);
+  Config cfg = Config::from_file(std::string(MHBS_CONFIG_DIR) + "/" + config);
+  for (const auto& o : overrides) cfg.apply_override(o);
+  auto scene = scenes::make_scene(type);
+  scene->configure(cfg);
+  cfg.check_unknown();
+  io::RunDirectory rd((std::filesystem::temp_directory_path() / dir).string(), true);
+  io::Json summary = io::Json::object();
+  scene->run(rd, summary);
+  return summary;
+}
+
+/// A number of a summary (REQUIREs the key).
+inline double num(const io::Json& j, const char* key) {
+  const io::Json* v = j.find(key);
+  REQUIRE(v != nullptr);
+  return v->number();
 }
 
 }  // namespace mhbs::testing

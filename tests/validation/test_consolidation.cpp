@@ -7,33 +7,16 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
-#include <filesystem>
 
-#include "mhbs/core/config.hpp"
-#include "mhbs/core/log.hpp"
-#include "mhbs/scenes/scene.hpp"
+#include "helpers.hpp"
 
 using namespace mhbs;
+using testing::num;
 
 namespace {
 
 io::Json run_column(const std::vector<std::string>& overrides, const std::string& config = "consolidation_1d.toml") {
-  log::set_level(log::Level::Warn);
-  Config cfg = Config::from_file(std::string(MHBS_CONFIG_DIR) + "/" + config);
-  for (const auto& o : overrides) cfg.apply_override(o);
-  auto scene = scenes::make_scene("consolidation_1d");
-  scene->configure(cfg);
-  cfg.check_unknown();
-  io::RunDirectory dir((std::filesystem::temp_directory_path() / "mhbs_val_consolidation").string(), true);
-  io::Json summary = io::Json::object();
-  scene->run(dir, summary);
-  return summary;
-}
-
-double num(const io::Json& j, const char* key) {
-  const io::Json* v = j.find(key);
-  REQUIRE(v != nullptr);
-  return v->number();
+  return testing::run_scene(config, "consolidation_1d", overrides, "mhbs_val_consolidation");
 }
 
 }  // namespace

@@ -2,34 +2,16 @@
 // of physics.md §5.1 (0.1256 m/s) within 1 %, with CVODE and with ARKODE.
 #include <doctest/doctest.h>
 
-#include <filesystem>
-
+#include "helpers.hpp"
 #include "mhbs/analysis/terminal_velocity.hpp"
-#include "mhbs/core/config.hpp"
-#include "mhbs/core/log.hpp"
-#include "mhbs/scenes/scene.hpp"
 
 using namespace mhbs;
+using testing::num;
 
 namespace {
 
 io::Json run_settling(const std::vector<std::string>& overrides, const std::string& name) {
-  log::set_level(log::Level::Warn);
-  Config cfg = Config::from_file(std::string(MHBS_CONFIG_DIR) + "/settling.toml");
-  for (const auto& o : overrides) cfg.apply_override(o);
-  auto scene = scenes::make_scene("settling");
-  scene->configure(cfg);
-  cfg.check_unknown();
-  io::RunDirectory dir((std::filesystem::temp_directory_path() / ("mhbs_val_" + name)).string(), true);
-  io::Json summary = io::Json::object();
-  scene->run(dir, summary);
-  return summary;
-}
-
-double num(const io::Json& j, const char* key) {
-  const io::Json* v = j.find(key);
-  REQUIRE(v != nullptr);
-  return v->number();
+  return testing::run_scene("settling.toml", "settling", overrides, "mhbs_val_" + name);
 }
 
 }  // namespace

@@ -46,7 +46,6 @@ class UndrainedFluid {
   /// [M] eq. 28: from now on the excess pore pressure next to each lateral wall acts on the
   /// grains touching it (updated with every fluid interval) instead of on the wall.
   void use_membrane();
-  bool membrane() const { return membrane_; }
   double mean_pressure() const;
   double max_excess() const;             ///< max over cells of P - back pressure
   double mass_drift() const;             ///< (M - M0) / M0
