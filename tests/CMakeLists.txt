@@ -48,3 +48,14 @@ set_tests_properties("slurm: smoke campaign through a single-node Slurm cluster"
 add_test(NAME "analysis: plot_study.py on a tiny settling study"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/plot_study.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_plot_study)
+
+# Golden regression tests (tests/regression/cases.toml against golden/): "regression: <case>".
+add_executable(mhbs_regression_tests regression/main.cpp regression/test_regression.cpp)
+target_link_libraries(mhbs_regression_tests PRIVATE doctest::doctest tomlplusplus::tomlplusplus
+                      nlohmann_json::nlohmann_json)
+target_compile_definitions(mhbs_regression_tests PRIVATE
+  MHBS_BINARY="$<TARGET_FILE:mhbs>" MHBS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  MHBS_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+add_dependencies(mhbs_regression_tests mhbs)
+doctest_discover_tests(mhbs_regression_tests TEST_PREFIX "regression: "
+                       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
