@@ -15,6 +15,7 @@ option(MHBS_TESTS "Build the doctest suite" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(MhbsDependencies)
+include(MhbsModules)
 
 add_compile_options(-Wall -Wextra)
 if(MHBS_SANITIZE)
@@ -22,32 +23,35 @@ if(MHBS_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-file(GLOB_RECURSE MHBS_LIB_SOURCES CONFIGURE_DEPENDS
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/dem/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/fluid/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/coupling/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/scenes/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/analysis/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/campaign/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
-
-add_library(mhbs_lib STATIC ${MHBS_LIB_SOURCES})
-set_target_properties(mhbs_lib PROPERTIES OUTPUT_NAME mhbs)
-target_include_directories(mhbs_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_definitions(mhbs_lib PUBLIC MHBS_VERSION="${PROJECT_VERSION}"
+# The modules, each linked only to those below it (DESIGN.md §1):
+#   core <- models <- dem, fluid (siblings) <- coupling <- io <- analysis <- sim <- scenes <- campaign <- app
+# mhbs_module() gives each module an include folder that holds only its own headers and those
+# of the modules it names, so an #include against this order fails to compile.
+mhbs_module(core)
+target_link_libraries(mhbs_core PUBLIC tomlplusplus::tomlplusplus fmt::fmt)
+target_compile_definitions(mhbs_core PUBLIC MHBS_VERSION="${PROJECT_VERSION}"
                            MHBS_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(mhbs_lib PUBLIC
-  SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixsparse
-  SUNDIALS::sunlinsolklu SUNDIALS::KLU
-  Eigen3::Eigen GSL::gsl tomlplusplus::tomlplusplus CLI11::CLI11)
 if(MHBS_OPENMP)
-  target_link_libraries(mhbs_lib PUBLIC OpenMP::OpenMP_CXX)
-  target_compile_definitions(mhbs_lib PUBLIC MHBS_HAVE_OPENMP=1)
+  target_link_libraries(mhbs_core PUBLIC OpenMP::OpenMP_CXX)
+  target_compile_definitions(mhbs_core PUBLIC MHBS_HAVE_OPENMP=1)
 endif()
+mhbs_module(models core)
+mhbs_module(dem core models)
+mhbs_module(fluid core models)
+target_link_libraries(mhbs_fluid PUBLIC SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial
+                      SUNDIALS::sunmatrixsparse SUNDIALS::sunlinsolklu SUNDIALS::KLU)
+mhbs_module(coupling core models dem fluid)
+mhbs_module(io core models dem fluid coupling)
+target_link_libraries(mhbs_io PUBLIC nlohmann_json::nlohmann_json)
+mhbs_module(analysis core models dem fluid coupling io)
+target_link_libraries(mhbs_analysis PUBLIC GSL::gsl)
+mhbs_module(sim core models dem fluid coupling io analysis)
+mhbs_module(scenes core models dem fluid coupling io analysis sim)
+mhbs_module(campaign core models dem fluid coupling io analysis sim scenes)
 
 add_executable(mhbs src/app/main.cpp)
-target_link_libraries(mhbs PRIVATE mhbs_lib)
+target_include_directories(mhbs PRIVATE ${MHBS_MODULE_INCLUDE_ROOT}/campaign)
+target_link_libraries(mhbs PRIVATE mhbs_campaign CLI11::CLI11)
 
 if(MHBS_TESTS)
   enable_testing()

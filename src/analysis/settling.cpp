@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "mhbs/analysis/terminal_velocity.hpp"
-#include "mhbs/coupling/drag.hpp"
+#include "mhbs/models/drag.hpp"
 
 namespace mhbs::analysis {
 
@@ -13,7 +13,7 @@ double settling_time_to_fraction(double d, double rho_p, double rho_f, double mu
   // dv/dt per unit mass (V cancels): (1 - rho_f/rho_p) g - 0.75 C_D Re mu n^-2.65 v / (rho_p d^2) * n
   auto a = [&](double v) {
     const double Re = n * rho_f * d * v / mu;
-    const double drag = 0.75 * coupling::drag_coefficient_times_re(Re) * mu * std::pow(n, -2.65) * v / (d * d);
+    const double drag = 0.75 * models::drag_coefficient_times_re(Re) * mu * std::pow(n, -2.65) * v / (d * d);
     return (1.0 - rho_f / rho_p) * g - drag / rho_p;
   };
   const double h = 1e-5;

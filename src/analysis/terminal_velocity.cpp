@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "mhbs/core/error.hpp"
-#include "mhbs/coupling/drag.hpp"
+#include "mhbs/models/drag.hpp"
 
 namespace mhbs::analysis {
 namespace {
@@ -20,7 +20,7 @@ struct Params {
 double balance(double v, void* vp) {
   const auto& p = *static_cast<Params*>(vp);
   const double Re = p.n * p.rho_f * p.d * v / p.mu;
-  const double cdre = coupling::drag_coefficient_times_re(Re);
+  const double cdre = models::drag_coefficient_times_re(Re);
   const double drag = 0.75 * cdre * p.mu / (p.d * p.n) * std::pow(p.n, -1.65) * v;
   return drag - (p.rho_p - p.rho_f) * p.g * p.d;
 }
@@ -50,7 +50,7 @@ TerminalVelocity terminal_velocity(double d, double rho_p, double rho_f, double 
   TerminalVelocity out;
   out.v = v;
   out.Re = rho_f * d * v / mu * n;
-  out.Cd = coupling::drag_coefficient(out.Re);
+  out.Cd = models::drag_coefficient(out.Re);
   return out;
 }
 

@@ -13,10 +13,10 @@
 #include "mhbs/core/config.hpp"
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
-#include "mhbs/dem/hydrate.hpp"
+#include "mhbs/models/hydrate.hpp"
 #include "mhbs/dem/serialize.hpp"
 #include "mhbs/dem/system.hpp"
-#include "mhbs/io/checkpoint.hpp"
+#include "mhbs/core/checkpoint.hpp"
 #include "mhbs/scenes/scene.hpp"
 
 namespace fs = std::filesystem;
@@ -143,7 +143,7 @@ namespace {
 
 size_t count_particles(const CampaignSpec& sp, const std::string& ckpt) {
   if (fs::exists(ckpt)) {
-    const io::Checkpoint ck = io::read_checkpoint(ckpt);
+    const mhbs::Checkpoint ck = mhbs::read_checkpoint(ckpt);
     if (const std::string* b = ck.blob("dem")) {
       dem::DemSystem s;
       dem::load_dem(*b, s, ckpt);
@@ -412,8 +412,8 @@ io::Json fit_campaign(const std::string& dir) {
   out["envelopes"] = envs;
 
   // Santamarina-Ruppel ([M] eq. 30) over the saturation series
-  const dem::HydrateProps hp =
-      dem::hydrate_properties(fs_.qc_back_pressure_Pa, fs_.qc_T_K, fs_.hydrate_density, fs_.T_ratio_kelvin);
+  const models::HydrateProps hp =
+      models::hydrate_properties(fs_.qc_back_pressure_Pa, fs_.qc_T_K, fs_.hydrate_density, fs_.T_ratio_kelvin);
   io::Json sr = io::Json::object();
   sr["form"] = "sigma_peak = a sigma3' + b q_maxc (S_Hb/n)^c, sigma_peak = peak 2D q";
   sr["series"] = fs_.sr_series;

@@ -8,7 +8,7 @@
 
 namespace mhbs::coupling {
 
-Coupler::Coupler(fluid::FluidModel& model, dem::DemSystem& dem, const DragLaw& drag,
+Coupler::Coupler(fluid::FluidModel& model, dem::DemSystem& dem, const models::DragLaw& drag,
                  const CouplingSettings& s)
     : model_(model), dem_(dem), drag_(drag), settings_(s) {
   if (s.dem_substeps < 0) throw ConfigError("coupling.dem_substeps must be >= 1 (or 0 = automatic)");
@@ -189,7 +189,7 @@ void Coupler::add_forces(dem::Particles& p, double) {
     const double sx = at.ux[k] - p.vx[k], sy = at.uy[k] - p.vy[k];
     const double slip = std::sqrt(sx * sx + sy * sy);
     const double n2 = std::min(at.n[k], 1.0 - 1e-9);
-    const double nd = settings_.xu_yu ? xu_yu_porosity(n2) : n2;
+    const double nd = settings_.xu_yu ? models::xu_yu_porosity(n2) : n2;
     // beta V_p / (1 - n): the 2D solid fraction, so the sum over a cell is beta V_cell (U - v).
     const double c = drag_.beta(nd, 2.0 * p.r[k], at.rho[k], mu, slip) * p.volume[k] / (1.0 - n2);
     drag_x[k] = c * sx;
@@ -240,7 +240,7 @@ void Coupler::report_rules_of_thumb() const {
     const double n2 = std::min(at.n.empty() ? 1.0 : at.n[k], 1.0 - 1e-9);
     const double rho = at.rho.empty() ? model_.eos().rho0() : at.rho[k];
     // Viscous-limit relaxation time m / (beta V_p/(1-n)) at zero slip.
-    const double c = drag_.beta(settings_.xu_yu ? xu_yu_porosity(n2) : n2, d, rho, mu, 0.0) / (1 - n2);
+    const double c = drag_.beta(settings_.xu_yu ? models::xu_yu_porosity(n2) : n2, d, rho, mu, 0.0) / (1 - n2);
     tau_min = std::min(tau_min, p.mass[k] / (c * p.volume[k]));
   }
   const double dtc = dem_.critical_timestep();

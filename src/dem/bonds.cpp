@@ -42,7 +42,7 @@ BondReport activate_bonds(DemSystem& s, const BondSettings& b) {
             const double dist = std::hypot(p.x[c] - p.x[a], p.y[c] - p.y[a]);
             const double gap = dist - p.r[a] - p.r[c];
             if (gap < gap_max)
-              cand.push_back({static_cast<uint32_t>(a), c, common_radius(p.r[a], p.r[c]), std::max(gap, 0.0), -gap});
+              cand.push_back({static_cast<uint32_t>(a), c, models::common_radius(p.r[a], p.r[c]), std::max(gap, 0.0), -gap});
           }
     }
     std::sort(cand.begin(), cand.end(), [](const Cand& u, const Cand& v) { return u.i != v.i ? u.i < v.i : u.j < v.j; });
@@ -52,7 +52,7 @@ BondReport activate_bonds(DemSystem& s, const BondSettings& b) {
   if (!(Av > 0)) throw SolverError("bond activation: no void area in the box");
   auto saturation = [&](double lambda) {
     double A = 0;
-    for (const auto& c : cand) A += bond_area(lambda * 2 * c.Rbar, c.h, c.Rbar);
+    for (const auto& c : cand) A += models::bond_area(lambda * 2 * c.Rbar, c.h, c.Rbar);
     return A * s.thickness / (Av * s.thickness);
   };
   const double smax = saturation(1.0);
@@ -82,7 +82,7 @@ BondReport activate_bonds(DemSystem& s, const BondSettings& b) {
     if (b.stiffness == BondStiffnessRule::TwoEt) {
       bd.kn = 2.0 * b.props.E * t;
     } else {
-      const double hbar = bond_area(bd.B, c.h, c.Rbar) / bd.B;  // mean thickness
+      const double hbar = models::bond_area(bd.B, c.h, c.Rbar) / bd.B;  // mean thickness
       bd.kn = b.props.E * bd.B * t / hbar;
     }
     bd.ks = 2.0 / 3.0 * bd.kn;

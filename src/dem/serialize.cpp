@@ -2,12 +2,12 @@
 
 #include <sstream>
 
-#include "mhbs/io/checkpoint.hpp"
+#include "mhbs/core/checkpoint.hpp"
 
 namespace mhbs::dem {
 
 std::string save_dem(DemSystem& s) {
-  io::BinaryWriter w;
+  mhbs::BinaryWriter w;
   const Particles& p = s.particles;
   for (const auto* v : {&p.x, &p.y, &p.vx, &p.vy, &p.theta, &p.omega, &p.fx, &p.fy, &p.tq, &p.ffx,
                         &p.ffy, &p.r, &p.volume, &p.mass, &p.inertia})
@@ -24,7 +24,7 @@ std::string save_dem(DemSystem& s) {
     w.put<int64_t>(wl.servo.update_every);
     w.put<int32_t>(wl.contacts);
   }
-  const ContactParams& c = s.contact;
+  const models::ContactParams& c = s.contact;
   for (double v : {c.kn, c.ks, c.friction, c.rolling_beta, c.damping_ratio, s.thickness, s.gx, s.gy, s.dt,
                    s.local_damping, s.skin, s.time})
     w.put(v);
@@ -52,7 +52,7 @@ std::string save_dem(DemSystem& s) {
 }
 
 void load_dem(const std::string& blob, DemSystem& s, const std::string& what) {
-  io::BinaryReader r(blob, what);
+  mhbs::BinaryReader r(blob, what);
   Particles& p = s.particles;
   for (auto* v : {&p.x, &p.y, &p.vx, &p.vy, &p.theta, &p.omega, &p.fx, &p.fy, &p.tq, &p.ffx, &p.ffy,
                   &p.r, &p.volume, &p.mass, &p.inertia})
@@ -75,11 +75,11 @@ void load_dem(const std::string& blob, DemSystem& s, const std::string& what) {
     wl.contacts = r.get<int32_t>();
     s.walls.push_back(wl);
   }
-  ContactParams& c = s.contact;
+  models::ContactParams& c = s.contact;
   for (double* v : {&c.kn, &c.ks, &c.friction, &c.rolling_beta, &c.damping_ratio, &s.thickness, &s.gx,
                     &s.gy, &s.dt, &s.local_damping, &s.skin, &s.time})
     *v = r.get<double>();
-  s.model = static_cast<ContactModel>(r.get<int32_t>());
+  s.model = static_cast<models::ContactModel>(r.get<int32_t>());
   for (int& b : s.box) b = r.get<int32_t>();
   s.steps = r.get<int64_t>();
   PairList& pl = s.pairs_mut();
@@ -94,7 +94,7 @@ void load_dem(const std::string& blob, DemSystem& s, const std::string& what) {
     throw Error(what + ": applied loads do not match the particles (corrupt checkpoint)");
   pl.bond = r.get_vec<int32_t>();
   s.bonds = r.get_vec<Bond>();
-  s.envelope = static_cast<EnvelopeReading>(r.get<int32_t>());
+  s.envelope = static_cast<models::EnvelopeReading>(r.get<int32_t>());
   s.rolling_length_factor = r.get<double>();
   if (pl.bond.size() != pl.i.size()) throw Error(what + ": pair bond table does not match (corrupt checkpoint)");
   for (const auto& b : s.bonds)

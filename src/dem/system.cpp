@@ -226,12 +226,12 @@ struct PairData {
   const uint32_t* J;
   const int32_t* BI;
   Bond* bonds;
-  EnvelopeReading reading;
+  models::EnvelopeReading reading;
   double rolling_length_factor;
   double *FS, *MR, *FX, *FY, *TI, *TJ, *FN;
   const double *X, *Y, *VX, *VY, *W, *R, *M;
   double *PFX, *PFY, *PTQ;
-  ContactParams c;
+  models::ContactParams c;
   double h;
 };
 
@@ -286,11 +286,11 @@ inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, doubl
   const double fsb = bd.fs - cbs * vt;
   const double mb = bd.m - cbn * bd.B * bd.B / 12.0 * wr;
   const double Fn = fnp + fnb;
-  const BondFailure mode = bond_failure(Fn, fsb, mb, bd.Rtb, bd.Rcb, bd.h_min,
+  const models::BondFailure mode = models::bond_failure(Fn, fsb, mb, bd.Rtb, bd.Rcb, bd.h_min,
                                         d.rolling_length_factor * bd.B, d.reading);
   bd.fn = fnb;
   double fn_tot = fnp, fs_tot = fst, m_tot = mt;
-  if (mode != BondFailure::None) {
+  if (mode != models::BondFailure::None) {
     bd.state = static_cast<uint8_t>(mode);  // removed from now on; the contact carries on
     bd.fs = fsb;
     bd.m = mb;
@@ -456,7 +456,7 @@ long DemSystem::intact_bonds() const {
   return n;
 }
 
-long DemSystem::broken_bonds(BondFailure mode) const {
+long DemSystem::broken_bonds(models::BondFailure mode) const {
   long n = 0;
   for (const auto& b : bonds) n += b.state == static_cast<uint8_t>(mode);
   return n;
@@ -506,10 +506,10 @@ void DemSystem::wall_forces() {
     }
     wpairs_.fs[k] = fs;
     double mt = 0.0;
-    if (model == ContactModel::JiangRolling && wl.rolling_beta > 0) {
+    if (model == models::ContactModel::JiangRolling && wl.rolling_beta > 0) {
       const double B = wl.rolling_beta * p.r[a];
-      const double kr = rolling_stiffness(wl.kn, B);
-      const double mmax = rolling_limit(fn, B);
+      const double kr = models::rolling_stiffness(wl.kn, B);
+      const double mmax = models::rolling_limit(fn, B);
       double mm = wpairs_.mr[k] - kr * p.omega[a] * h;
       double mtot = mm - cn * B * B / 12.0 * p.omega[a];
       if (std::abs(mtot) > mmax) {
@@ -599,10 +599,10 @@ void DemSystem::compute_forces() {
       p.fy[k] = p.mass[k] * gy;
       p.tq[k] = 0.0;
     }
-    if (model == ContactModel::JiangRolling) pair_forces<true, true>();
+    if (model == models::ContactModel::JiangRolling) pair_forces<true, true>();
     else pair_forces<false, true>();
   } else {
-    if (model == ContactModel::JiangRolling) pair_forces<true, false>();
+    if (model == models::ContactModel::JiangRolling) pair_forces<true, false>();
     else pair_forces<false, false>();
   }
   wall_forces();

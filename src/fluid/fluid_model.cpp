@@ -16,8 +16,8 @@ void SolidFields::resize(int nc) {
   diameter.assign(n, 0.0);
 }
 
-FluidModel::FluidModel(const Grid& grid, const std::array<Boundary, 4>& bc, const TaitEos& eos,
-                       const FluidParams& params, const coupling::DragLaw* drag)
+FluidModel::FluidModel(const Grid& grid, const std::array<Boundary, 4>& bc, const models::TaitEos& eos,
+                       const FluidParams& params, const models::DragLaw* drag)
     : grid_(grid), ref_(grid), bc_(bc), eos_(eos), params_(params), drag_(drag) {
   nc_ = grid_.ncells();
   nfx_ = grid_.nfx();
@@ -179,7 +179,7 @@ void FluidModel::momentum_rhs(double* dJ, Terms terms) const {
             const double d = wL * (lo ? 0 : solid_.diameter[cL]) + wR * (hi ? 0 : solid_.diameter[cR]);
             const double ub = lo ? uc_b[cR] : hi ? uc_b[cL] : 0.5 * (uc_b[cL] + uc_b[cR]);
             const double slip = std::hypot(U - va, ub - vb);
-            const double ndrag = params_.xu_yu ? coupling::xu_yu_porosity(nf) : nf;
+            const double ndrag = params_.xu_yu ? models::xu_yu_porosity(nf) : nf;
             const double beta = drag_->beta(ndrag, d, mf / nf, mu, slip);
             r -= beta * (U - va);
           }

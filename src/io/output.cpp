@@ -5,24 +5,11 @@
 #include <fstream>
 
 #include "mhbs/core/error.hpp"
+#include "mhbs/core/files.hpp"
 
 namespace fs = std::filesystem;
 
 namespace mhbs::io {
-
-void write_file_atomic(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error("cannot write " + tmp);
-    out << content;
-    out.flush();
-    if (!out) throw Error("write failed for " + tmp + " (disk full?)");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw Error("cannot rename " + tmp + " to " + path + ": " + ec.message());
-}
 
 RunDirectory::RunDirectory(std::string path, bool force) : path_(std::move(path)) {
   std::error_code ec;

@@ -9,9 +9,11 @@
 
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
+#include "mhbs/core/files.hpp"
 #include "mhbs/core/parallel.hpp"
 #include "mhbs/dem/psd.hpp"
 #include "mhbs/dem/sample.hpp"
+#include "mhbs/core/files.hpp"
 #include "mhbs/io/output.hpp"
 
 namespace mhbs::scenes {
@@ -41,7 +43,7 @@ void write_lammps(const dem::DemSystem& s, const std::string& dir, long steps, d
     const double rho3 = p.mass[k] / (4.0 / 3.0 * M_PI * p.r[k] * p.r[k] * p.r[k]);
     d += strfmt("%zu 1 %.12g %.12g %.12g %.12g 0\n", k + 1, 2 * p.r[k], rho3, p.x[k], p.y[k]);
   }
-  io::write_file_atomic(dir + "/bench.data", d);
+  write_file_atomic(dir + "/bench.data", d);
   const double ytop = ymax;
   std::string in;
   in += "# LAMMPS input for the mhbs DEM benchmark workload (same particles, stiffness, friction, dt)\n";
@@ -64,7 +66,7 @@ void write_lammps(const dem::DemSystem& s, const std::string& dir, long steps, d
   in += strfmt("region lid block INF INF %.10g %.10g INF INF units box move NULL v_ylid NULL\n", ytop, ytop + 0.1);
   in += strfmt("fix top all wall/gran/region hooke/history %.6g %.6g 0 0 0 1 region lid\n", s.contact.kn, s.contact.ks);
   in += strfmt("timestep %.10g\nthermo 5000\nrun %ld\n", s.dt, steps);
-  io::write_file_atomic(dir + "/in.bench", in);
+  write_file_atomic(dir + "/in.bench", in);
 }
 
 }  // namespace
@@ -74,7 +76,7 @@ io::Json bench_dem(const BenchDemOptions& o) {
   parallel::set_threads(o.threads);
   dem::DemSystem s;
   s.rng.seed(o.seed);
-  s.contact = dem::ContactParams{};  // Kn 6e7, Ks 4e7, mu 0.5, beta 0.5, zeta 0.05
+  s.contact = models::ContactParams{};  // Kn 6e7, Ks 4e7, mu 0.5, beta 0.5, zeta 0.05
   const dem::Psd psd = manuscript_psd();
   auto d = dem::sample_diameters(psd, static_cast<size_t>(o.particles), s.rng);
   // Dense start: a hexagonal lattice at the largest diameter, 400 mm wide, then settle.

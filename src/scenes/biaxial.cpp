@@ -50,7 +50,7 @@ class BiaxialScene final : public Scene {
     bonds_.gap_fraction = bd.number("activation_gap", 0.05, Range::closed(0.0, 1.0));
     hydrate_density_ = bd.number("hydrate_density", 0.8, Range{0.0, 1.2, true, false});
     kelvin_ratio_ = bd.boolean("T_ratio_kelvin", false);
-    bonds_.reading = bd.choice("envelope_reading", {"A", "B"}, "A") == "A" ? dem::EnvelopeReading::A : dem::EnvelopeReading::B;
+    bonds_.reading = bd.choice("envelope_reading", {"A", "B"}, "A") == "A" ? models::EnvelopeReading::A : models::EnvelopeReading::B;
     bd.choice("rolling_length", {"B"}, "B");
     bonds_.rolling_length_factor = bd.number("rolling_length_factor", 1.0, Range::positive());
     bonds_.stiffness = bd.choice("bond_stiffness_rule", {"2Et", "EBt/h"}, "2Et") == "2Et" ? dem::BondStiffnessRule::TwoEt
@@ -93,7 +93,7 @@ class BiaxialScene final : public Scene {
     io::VtkSeries series(vtk, dir.file("particles.pvd"), "particles", "vtp");
     try {  // a solver failure (NaN, escaped grain, cavitation) keeps the state for inspection
     if (restart) {
-      const io::Checkpoint ck = io::read_checkpoint(ckpt_path_);
+      const mhbs::Checkpoint ck = mhbs::read_checkpoint(ckpt_path_);
       if (ck.scene != "biaxial" || !ck.blob("dem") || !ck.blob("biaxial"))
         throw Error(ckpt_path_ + " is not a checkpoint of a biaxial run");
       dem::load_dem(*ck.blob("dem"), s, ckpt_path_);
@@ -109,20 +109,20 @@ class BiaxialScene final : public Scene {
                                  "shear_force_N", "moment_N_m", "bond"});
     io::VtkSeries bond_vtk(vtk, dir.file("bonds.pvd"), "bonds", "vtp");
     if (restart) {
-      const io::Checkpoint ck = io::read_checkpoint(ckpt_path_);
+      const mhbs::Checkpoint ck = mhbs::read_checkpoint(ckpt_path_);
       if (const auto* b = ck.blob("bonds_broken")) bond_csv_->load(*b);
       if (const auto* b = ck.blob("bond_vtk")) {
-        io::BinaryReader r(*b, ckpt_path_);
+        mhbs::BinaryReader r(*b, ckpt_path_);
         bond_vtk.restore(r.get_vec<double>());
       }
       if (const auto* b = ck.blob("fluid_vtk")) {
-        io::BinaryReader r(*b, ckpt_path_);
+        mhbs::BinaryReader r(*b, ckpt_path_);
         fluid_vtk_times_ = r.get_vec<double>();
       }
     }
     bond_vtk_ = &bond_vtk;
     if (stage_ == kBond) {
-      const auto hp = dem::hydrate_properties(back_pressure_, temperature_, hydrate_density_, kelvin_ratio_);
+      const auto hp = models::hydrate_properties(back_pressure_, temperature_, hydrate_density_, kelvin_ratio_);
       for (const auto& w : hp.warnings) log::warn("hydrate: " + w);
       bonds_.props = hp;
       if (saturation_ > 0) {
@@ -239,10 +239,10 @@ class BiaxialScene final : public Scene {
         us.temperature = temperature_;
         us.reset_interval = reset_interval_;
         us.membrane_relaxation = membrane_relaxation_;
-        std::unique_ptr<io::Checkpoint> ck;
+        std::unique_ptr<mhbs::Checkpoint> ck;
         const std::string* blob = nullptr;
         if (resumed_in_shear) {
-          ck = std::make_unique<io::Checkpoint>(io::read_checkpoint(ckpt_path_));
+          ck = std::make_unique<mhbs::Checkpoint>(mhbs::read_checkpoint(ckpt_path_));
           blob = ck->blob("fluid");
           if (!blob) throw Error(ckpt_path_ + ": no fluid state in the checkpoint of an undrained run");
         }
@@ -435,9 +435,9 @@ class BiaxialScene final : public Scene {
     const double slide = s.stats.contacts ? static_cast<double>(s.stats.sliding) / static_cast<double>(s.stats.contacts) : 0.0;
     return {s.time, axial_strain(s), ev, s1, s3, p, q, lw.xx, lw.yy, lw.xy, dem::planar_void_ratio(s),
             s.coordination_number(), slide, inertial, s.kinetic_energy(), W, H,
-            static_cast<double>(s.intact_bonds()), static_cast<double>(s.broken_bonds(dem::BondFailure::Tension)),
-            static_cast<double>(s.broken_bonds(dem::BondFailure::Compression)),
-            static_cast<double>(s.broken_bonds(dem::BondFailure::Shear)),
+            static_cast<double>(s.intact_bonds()), static_cast<double>(s.broken_bonds(models::BondFailure::Tension)),
+            static_cast<double>(s.broken_bonds(models::BondFailure::Compression)),
+            static_cast<double>(s.broken_bonds(models::BondFailure::Shear)),
             fluid_ ? um - back_pressure_ : 0.0, fluid_ ? umax : 0.0, s1e, s3e, pe, drift};
   }
   static double density(const dem::DemSystem& s) { return s.particles.mass[0] / s.particles.volume[0]; }
@@ -446,7 +446,7 @@ class BiaxialScene final : public Scene {
     bool usable = std::filesystem::exists(sample_ckpt_);
     if (usable && !prepare_cfg_.empty()) {
       try {
-        io::read_checkpoint(sample_ckpt_);
+        mhbs::read_checkpoint(sample_ckpt_);
       } catch (const Error& e) {
         log::warn(std::string("biaxial: ") + e.what() + "; preparing the sample again");
         usable = false;
@@ -468,7 +468,7 @@ class BiaxialScene final : public Scene {
       if (!std::filesystem::exists(sample_ckpt_))
         throw Error(prepare_cfg_ + " did not write " + sample_ckpt_ + " (is it a sample_prep config writing there?)");
     }
-    const io::Checkpoint ck = io::read_checkpoint(sample_ckpt_);
+    const mhbs::Checkpoint ck = mhbs::read_checkpoint(sample_ckpt_);
     if (!ck.blob("dem")) throw Error(sample_ckpt_ + " holds no DEM state");
     dem::load_dem(*ck.blob("dem"), s, sample_ckpt_);
     if (s.box[0] < 0) throw Error(sample_ckpt_ + ": the sample has no box walls");
@@ -478,11 +478,11 @@ class BiaxialScene final : public Scene {
   }
 
   void write_ckpt(dem::DemSystem& s, const io::VtkSeries& series) {
-    io::Checkpoint ck;
+    mhbs::Checkpoint ck;
     ck.scene = "biaxial";
     ck.stage = stage_name();
     ck.set("dem", dem::save_dem(s));
-    io::BinaryWriter w;
+    mhbs::BinaryWriter w;
     w.put<int32_t>(stage_);
     for (double v : {H0_, W0_, e0_, y_bottom0_, next_out_, next_vtk_}) w.put(v);
     w.put<int64_t>(cons_steps_);
@@ -493,16 +493,16 @@ class BiaxialScene final : public Scene {
     ck.set("biaxial", w.data());
     ck.set("bonds_broken", bond_csv_->save());
     if (fluid_) ck.set("fluid", fluid_->save());
-    io::BinaryWriter fv;
+    mhbs::BinaryWriter fv;
     fv.put_vec(fluid_vtk_ ? fluid_vtk_->times() : std::vector<double>{});
     ck.set("fluid_vtk", fv.data());
-    io::BinaryWriter bv;
+    mhbs::BinaryWriter bv;
     bv.put_vec(bond_vtk_ ? bond_vtk_->times() : std::vector<double>{});
     ck.set("bond_vtk", bv.data());
-    io::write_checkpoint(ckpt_path_, ck);
+    mhbs::write_checkpoint(ckpt_path_, ck);
   }
   void load_state(const std::string& blob, io::VtkSeries& series) {
-    io::BinaryReader r(blob, ckpt_path_);
+    mhbs::BinaryReader r(blob, ckpt_path_);
     stage_ = static_cast<Stage>(r.get<int32_t>());
     for (double* v : {&H0_, &W0_, &e0_, &y_bottom0_, &next_out_, &next_vtk_}) *v = r.get<double>();
     cons_steps_ = r.get<int64_t>();
@@ -549,12 +549,12 @@ class BiaxialScene final : public Scene {
     bj["B_max_m"] = bond_report_.B_max;
     bj["h_min_mean_m"] = bond_report_.h_mean;
     bj["h_min_max_m"] = bond_report_.h_max;
-    bj["envelope_reading"] = s.envelope == dem::EnvelopeReading::A ? "A" : "B";
+    bj["envelope_reading"] = s.envelope == models::EnvelopeReading::A ? "A" : "B";
     summary["bonding"] = bj;
     summary["bonds_initial"] = static_cast<long>(s.bonds.size());
-    summary["bonds_broken_tension"] = s.broken_bonds(dem::BondFailure::Tension);
-    summary["bonds_broken_compression"] = s.broken_bonds(dem::BondFailure::Compression);
-    summary["bonds_broken_shear"] = s.broken_bonds(dem::BondFailure::Shear);
+    summary["bonds_broken_tension"] = s.broken_bonds(models::BondFailure::Tension);
+    summary["bonds_broken_compression"] = s.broken_bonds(models::BondFailure::Compression);
+    summary["bonds_broken_shear"] = s.broken_bonds(models::BondFailure::Shear);
     summary["confining_pressure_eff_Pa"] = sigma3_;
     summary["strain_rate_1_s"] = strain_rate_;
     summary["peak_q_Pa"] = qmax;
@@ -602,8 +602,8 @@ class BiaxialScene final : public Scene {
       log::info(strfmt("biaxial: max excess pore pressure %.4g Pa at eps_a = %.4f; fluid mass drift %.2e; "
                        "bonds broken %ld of %zu", u ? u->number() : NAN, eu ? eu->number() : NAN,
                        md ? md->number() : NAN,
-                       s.broken_bonds(dem::BondFailure::Tension) + s.broken_bonds(dem::BondFailure::Compression) +
-                           s.broken_bonds(dem::BondFailure::Shear),
+                       s.broken_bonds(models::BondFailure::Tension) + s.broken_bonds(models::BondFailure::Compression) +
+                           s.broken_bonds(models::BondFailure::Shear),
                        s.bonds.size()));
     }
   }
@@ -621,7 +621,7 @@ class BiaxialScene final : public Scene {
   bool kelvin_ratio_ = false;
   dem::BondSettings bonds_;
   dem::BondReport bond_report_;
-  dem::HydrateProps hydrate_;
+  models::HydrateProps hydrate_;
   std::unique_ptr<SeriesRecorder> bond_csv_;
   io::VtkSeries* bond_vtk_ = nullptr;
   bool membrane_ = false, undrained_ = false;

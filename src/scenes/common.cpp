@@ -61,7 +61,7 @@ CouplingConfig read_coupling(const Section& s) {
   c.settings.predict_porosity = s.boolean("predict_porosity", true);
   c.settings.smoothing_radius = s.quantity("smoothing_radius", units::Dim::Length, 0.0, Range::non_negative());
   c.settings.cic = s.choice("void_fraction", {"exact", "cic"}, "exact") == "cic";
-  c.drag = s.sub("drag").choice("type", coupling::drag_law_names(), "gidaspow");
+  c.drag = s.sub("drag").choice("type", models::drag_law_names(), "gidaspow");
   return c;
 }
 

@@ -79,7 +79,7 @@ class Consolidation1dScene final : public Scene {
   void run(io::RunDirectory& dir, io::Json& summary) override {
     Stopwatch wall;
     wall.start();
-    drag_ = coupling::make_drag_law(coupling_.drag);
+    drag_ = models::make_drag_law(coupling_.drag);
     // 1. Column: random grains settled under their buoyant weight (DEM only).
     dem::DemSystem base = make_column();
     const double H = column_top(base);
@@ -416,7 +416,7 @@ class Consolidation1dScene final : public Scene {
     const double W = s.box_width();
     const double top = H + margin_ * 2 * radius_;
     fluid::Grid grid(static_cast<int>(fluid_.cells[0]), static_cast<int>(fluid_.cells[1]), 0.0, 0.0, W, top, s.thickness);
-    fluid::TaitEos eos(fluid_.reference_density, fluid_.reference_pressure, fluid_.temperature, fluid_.salinity);
+    models::TaitEos eos(fluid_.reference_density, fluid_.reference_pressure, fluid_.temperature, fluid_.salinity);
     fluid::FluidParams fp = fluid_params(fluid_, coupling_, {0.0, -gravity_});
     fp.track_outflow = track_outflow;
     c.model = std::make_unique<fluid::FluidModel>(grid, fluid_.bc, eos, fp, drag_.get());
@@ -455,7 +455,7 @@ class Consolidation1dScene final : public Scene {
       for (int i = 0; i < g.nx; ++i) {
         const int c = g.cell(i, j);
         const double n = m.porosity(c, sf.t_end);
-        const double nd = coupling_.settings.xu_yu ? coupling::xu_yu_porosity(n) : n;
+        const double nd = coupling_.settings.xu_yu ? models::xu_yu_porosity(n) : n;
         const double d = sf.diameter[static_cast<size_t>(c)] > 0 ? sf.diameter[static_cast<size_t>(c)] : 2 * radius_;
         const double beta = drag_->beta(nd, d, fluid_.reference_density, fluid_.viscosity, 0.0);
         kj += fluid_.reference_density * gravity_ * n * n / beta / g.nx;
@@ -471,7 +471,7 @@ class Consolidation1dScene final : public Scene {
     const double W = s.box_width();
     const double top = H + margin_ * 2 * radius_;
     fluid::Grid grid(static_cast<int>(fluid_.cells[0]), static_cast<int>(fluid_.cells[1]), 0.0, 0.0, W, top, s.thickness);
-    fluid::TaitEos eos(fluid_.reference_density, fluid_.reference_pressure, fluid_.temperature, fluid_.salinity);
+    models::TaitEos eos(fluid_.reference_density, fluid_.reference_pressure, fluid_.temperature, fluid_.salinity);
     fluid::FluidParams fp = fluid_params(fluid_, coupling_, {0.0, -gravity_});
     auto bc = fluid_.bc;
     fluid::FluidModel probe(grid, bc, eos, fp, drag_.get());
@@ -519,7 +519,7 @@ class Consolidation1dScene final : public Scene {
   double ramp_tv_ = 0.0, size_spread_ = 0.0;
   bool platen_ = false;
   double seating_ = 1e4;
-  std::unique_ptr<coupling::DragLaw> drag_;
+  std::unique_ptr<models::DragLaw> drag_;
   std::unique_ptr<SeriesRecorder> series_;
 };
 

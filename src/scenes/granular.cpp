@@ -18,7 +18,7 @@ DemConfig read_dem(const Section& d) {
   c.threads = static_cast<int>(d.integer("threads", 1, 1, 256));
   c.local_damping = d.number("local_damping", 0.0, Range::closed(0.0, 0.99));
   const Section ct = d.sub("contact");
-  c.model = dem::parse_contact_model(ct.choice("type", dem::contact_model_names(), "rolling_resistance"));
+  c.model = models::parse_contact_model(ct.choice("type", models::contact_model_names(), "rolling_resistance"));
   c.contact.kn = ct.quantity("normal_stiffness", Dim::Stiffness, 6e7, Range::positive());
   c.contact.ks = ct.quantity("shear_stiffness", Dim::Stiffness, 4e7, Range::positive());
   c.contact.friction = ct.number("friction", 0.5, Range::closed(0.0, 10.0));
@@ -244,44 +244,6 @@ io::Json prepare_sample(dem::DemSystem& s, const SamplePrepConfig& c, const DemC
                    c.consolidation_stress, dem::planar_void_ratio(s), 1e3 * s.box_width(),
                    1e3 * s.box_height(), s.coordination_number()));
   return rep;
-}
-
-// ---------------------------------------------------------------------------------------
-SeriesRecorder::SeriesRecorder(std::string path, std::vector<std::string> columns)
-    : path_(std::move(path)), columns_(std::move(columns)) {
-  csv_ = std::make_unique<io::CsvWriter>(path_, columns_);
-}
-
-void SeriesRecorder::add(const std::vector<double>& row) {
-  rows_.push_back(row);
-  csv_->row(row);
-}
-
-void SeriesRecorder::close() {
-  if (csv_) csv_->close();
-}
-
-std::string SeriesRecorder::save() const {
-  io::BinaryWriter w;
-  w.put<uint64_t>(columns_.size());
-  w.put<uint64_t>(rows_.size());
-  for (const auto& r : rows_) w.put_vec(r);
-  return w.data();
-}
-
-void SeriesRecorder::load(const std::string& blob) {
-  io::BinaryReader r(blob, path_);
-  if (r.get<uint64_t>() != columns_.size()) throw Error(path_ + ": the checkpoint's time series has other columns");
-  const auto n = r.get<uint64_t>();
-  rows_.clear();
-  csv_ = std::make_unique<io::CsvWriter>(path_, columns_);
-  for (uint64_t k = 0; k < n; ++k) add(r.get_vec<double>());
-}
-
-size_t SeriesRecorder::column(const std::string& name) const {
-  for (size_t k = 0; k < columns_.size(); ++k)
-    if (columns_[k] == name) return k;
-  throw Error("internal: no column " + name);
 }
 
 std::string vtp_dem(const dem::DemSystem& s) {

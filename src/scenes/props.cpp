@@ -3,8 +3,8 @@
 #include <cmath>
 
 #include "mhbs/core/error.hpp"
-#include "mhbs/dem/hydrate.hpp"
-#include "mhbs/fluid/tait.hpp"
+#include "mhbs/models/hydrate.hpp"
+#include "mhbs/models/tait.hpp"
 
 namespace mhbs::scenes {
 
@@ -22,7 +22,7 @@ io::Json properties_json(const PropsInput& in) {
   input["reference_density_kg_m3"] = in.reference_density;
   input["reference_pressure_Pa"] = in.reference_pressure;
   j["input"] = input;
-  const fluid::TaitEos eos(in.reference_density, in.reference_pressure, in.temperature_K, in.salinity_g_kg);
+  const models::TaitEos eos(in.reference_density, in.reference_pressure, in.temperature_K, in.salinity_g_kg);
   io::Json f = io::Json::object();
   f["eos"] = "Tait (Li 1967), physics.md 4.2, manuscript density form";
   f["density_kg_m3"] = eos.density(in.pressure_Pa);
@@ -31,7 +31,7 @@ io::Json properties_json(const PropsInput& in) {
   f["tait_bstar_Pa"] = eos.bstar_Pa();
   j["fluid"] = f;
   if (!(in.hydrate_density_ratio > 0)) throw ConfigError("--hydrate-density must be > 0 (rho_MH / rho_w)");
-  const auto hp = dem::hydrate_properties(in.pressure_Pa, in.temperature_K, in.hydrate_density_ratio, in.kelvin_ratio);
+  const auto hp = models::hydrate_properties(in.pressure_Pa, in.temperature_K, in.hydrate_density_ratio, in.kelvin_ratio);
   io::Json h = io::Json::object();
   h["fits"] = "physics.md 2 (Hyodo et al. fits, p_a = 0.1 MPa, T0 = 1 degC)";
   h["confining_pressure_Pa"] = in.pressure_Pa;

@@ -32,11 +32,11 @@ class SamplePrepScene final : public Scene {
       progress.update(f);
     });
     progress.finish(1.0);
-    io::Checkpoint ck;
+    mhbs::Checkpoint ck;
     ck.scene = "sample_prep";
     ck.stage = "consolidated_1d";
     ck.set("dem", dem::save_dem(s));
-    io::write_checkpoint(dir.file("sample.ckpt"), ck);
+    mhbs::write_checkpoint(dir.file("sample.ckpt"), ck);
     const std::string vtk = dir.subdir("vtk");
     io::VtkSeries series(vtk, dir.file("particles.pvd"), "particles", "vtp");
     series.add(s.time, vtp_dem(s));

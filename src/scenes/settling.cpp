@@ -85,9 +85,9 @@ class SettlingScene final : public Scene {
     // Fluid.
     fluid::Grid grid(static_cast<int>(fluid_.cells[0]), static_cast<int>(fluid_.cells[1]), 0.0, 0.0,
                      width_, height_, thickness_);
-    fluid::TaitEos eos(fluid_.reference_density, fluid_.reference_pressure, fluid_.temperature, fluid_.salinity);
+    models::TaitEos eos(fluid_.reference_density, fluid_.reference_pressure, fluid_.temperature, fluid_.salinity);
     fluid::FluidParams fp = fluid_params(fluid_, coupling_, {0.0, -gravity_});
-    auto drag = coupling::make_drag_law(coupling_.drag);
+    auto drag = models::make_drag_law(coupling_.drag);
     fluid::FluidModel model(grid, fluid_.bc, eos, fp, drag.get());
     coupling::Coupler cpl(model, dem, *drag, coupling_.settings);
     cpl.initialize_solid();

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "mhbs/core/error.hpp"
-#include "mhbs/io/checkpoint.hpp"
+#include "mhbs/core/checkpoint.hpp"
 
 namespace mhbs::scenes {
 
@@ -14,14 +14,14 @@ UndrainedFluid::UndrainedFluid(const UndrainedSettings& u, dem::DemSystem& s, co
                                const std::string& what)
     : settings_(u), dem_(s) {
   if (s.box[0] < 0) throw Error("undrained stage: the sample has no box walls");
-  drag_ = coupling::make_drag_law(u.coupling.drag);
+  drag_ = models::make_drag_law(u.coupling.drag);
   const auto& w = s.walls;
   ref_box_.x0 = w[static_cast<size_t>(s.box[0])].x0;
   ref_box_.y0 = w[static_cast<size_t>(s.box[2])].y0;
   ref_box_.lx = s.box_width();
   ref_box_.ly = s.box_height();
   if (restore) {  // the reference geometry of the original run sits after the solid fields
-    io::BinaryReader r(*restore, what);
+    mhbs::BinaryReader r(*restore, what);
     r.get_vec<double>();
     r.get_vec<double>();
     for (int k = 0; k < 5; ++k) r.get_vec<double>();
@@ -30,7 +30,7 @@ UndrainedFluid::UndrainedFluid(const UndrainedSettings& u, dem::DemSystem& s, co
   }
   fluid::Grid grid(static_cast<int>(u.fluid.cells[0]), static_cast<int>(u.fluid.cells[1]), ref_box_.x0, ref_box_.y0,
                    ref_box_.lx, ref_box_.ly, s.thickness);
-  fluid::TaitEos eos(u.fluid.reference_density, u.fluid.reference_pressure, u.temperature, u.fluid.salinity);
+  models::TaitEos eos(u.fluid.reference_density, u.fluid.reference_pressure, u.temperature, u.fluid.salinity);
   fluid::FluidParams fp = fluid_params(u.fluid, u.coupling, {s.gx, s.gy});
   std::array<fluid::Boundary, 4> bc;  // four walls: no flow through any of them
   model_ = std::make_unique<fluid::FluidModel>(grid, bc, eos, fp, drag_.get());
@@ -262,7 +262,7 @@ double UndrainedFluid::equalisation_time() const {
   double d = 0, cnt = 0;
   for (double x : model_->solid().diameter) if (x > 0) { d += x; cnt += 1; }
   d = cnt > 0 ? d / cnt : 7.6e-3;
-  const double nd = settings_.coupling.settings.xu_yu ? coupling::xu_yu_porosity(n) : n;
+  const double nd = settings_.coupling.settings.xu_yu ? models::xu_yu_porosity(n) : n;
   const double beta = drag_->beta(nd, d, settings_.fluid.reference_density, settings_.fluid.viscosity, 0.0);
   const double K = model_->eos().bulk_modulus(settings_.back_pressure);
   const double D = n * K / beta;
@@ -282,7 +282,7 @@ double UndrainedFluid::stiffness_against_wall(int side) const {
 }
 
 std::string UndrainedFluid::save() const {
-  io::BinaryWriter w;
+  mhbs::BinaryWriter w;
   const double* y = cpl_->integrator().state();
   w.put_vec(std::vector<double>(y, y + model_->size()));
   w.put_vec(model_->m_ref());
@@ -302,7 +302,7 @@ std::string UndrainedFluid::save() const {
 }
 
 void UndrainedFluid::load(const std::string& blob, const std::string& what) {
-  io::BinaryReader r(blob, what);
+  mhbs::BinaryReader r(blob, what);
   const auto y = r.get_vec<double>();
   auto mref = r.get_vec<double>();
   if (y.size() != model_->size() || mref.size() != static_cast<size_t>(model_->ncells()))

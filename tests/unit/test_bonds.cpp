@@ -7,13 +7,14 @@
 #include <filesystem>
 
 #include "mhbs/dem/bonds.hpp"
-#include "mhbs/dem/hydrate.hpp"
+#include "mhbs/models/hydrate.hpp"
 #include "mhbs/dem/psd.hpp"
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/dem/serialize.hpp"
-#include "mhbs/io/checkpoint.hpp"
+#include "mhbs/core/checkpoint.hpp"
 
 using namespace mhbs::dem;
+using namespace mhbs::models;
 
 namespace {
 
@@ -122,11 +123,11 @@ TEST_CASE("bond: a broken bond never heals, and bonds survive a restart bitwise"
   for (auto w : {2, 3}) a.walls[static_cast<size_t>(a.box[static_cast<size_t>(w)])].servo.target_stress = 3e6;
   for (int k = 0; k < 3000; ++k) a.step();
   const auto path = (std::filesystem::temp_directory_path() / "mhbs_bonds.ckpt").string();
-  mhbs::io::Checkpoint ck;
+  mhbs::Checkpoint ck;
   ck.set("dem", save_dem(a));
-  mhbs::io::write_checkpoint(path, ck);
+  mhbs::write_checkpoint(path, ck);
   DemSystem b;
-  load_dem(*mhbs::io::read_checkpoint(path).blob("dem"), b, path);
+  load_dem(*mhbs::read_checkpoint(path).blob("dem"), b, path);
   for (int k = 0; k < 3000; ++k) { a.step(); b.step(); }
   CHECK(a.particles.x == b.particles.x);
   CHECK(a.particles.omega == b.particles.omega);

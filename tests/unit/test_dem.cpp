@@ -11,10 +11,11 @@
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/dem/serialize.hpp"
 #include "mhbs/dem/stress.hpp"
-#include "mhbs/io/checkpoint.hpp"
+#include "mhbs/core/checkpoint.hpp"
 
 using namespace mhbs;
 using namespace mhbs::dem;
+using namespace mhbs::models;
 
 namespace {
 
@@ -155,14 +156,14 @@ TEST_CASE("dem: restart from a checkpoint continues bitwise; corrupt checkpoints
   for (int k = 0; k < 3000; ++k) a.step();
   DemSystem b = a;
   const auto path = (std::filesystem::temp_directory_path() / "mhbs_test.ckpt").string();
-  io::Checkpoint ck;
+  mhbs::Checkpoint ck;
   ck.scene = "test";
   ck.stage = "mid";
   ck.set("dem", save_dem(a));
-  io::write_checkpoint(path, ck);
+  mhbs::write_checkpoint(path, ck);
   for (int k = 0; k < 3000; ++k) a.step();
   DemSystem c;
-  load_dem(*io::read_checkpoint(path).blob("dem"), c, path);
+  load_dem(*mhbs::read_checkpoint(path).blob("dem"), c, path);
   for (int k = 0; k < 3000; ++k) c.step();
   CHECK(a.particles.x == c.particles.x);
   CHECK(a.particles.y == c.particles.y);
@@ -179,21 +180,21 @@ TEST_CASE("dem: restart from a checkpoint continues bitwise; corrupt checkpoints
   {
     std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() / 2);
   }
-  CHECK_THROWS_WITH_AS(io::read_checkpoint(path), doctest::Contains("truncated"), mhbs::Error);
+  CHECK_THROWS_WITH_AS(mhbs::read_checkpoint(path), doctest::Contains("truncated"), mhbs::Error);
   // One flipped byte.
   std::string bad = bytes;
   bad[bad.size() / 2] ^= 0x5a;
   {
     std::ofstream(path, std::ios::binary | std::ios::trunc) << bad;
   }
-  CHECK_THROWS_WITH_AS(io::read_checkpoint(path), doctest::Contains("checksum"), mhbs::Error);
+  CHECK_THROWS_WITH_AS(mhbs::read_checkpoint(path), doctest::Contains("checksum"), mhbs::Error);
   // Another format version.
   std::string other = bytes;
   other[8] = 99;
   {
     std::ofstream(path, std::ios::binary | std::ios::trunc) << other;
   }
-  CHECK_THROWS_WITH_AS(io::read_checkpoint(path), doctest::Contains("format 99"), mhbs::Error);
+  CHECK_THROWS_WITH_AS(mhbs::read_checkpoint(path), doctest::Contains("format 99"), mhbs::Error);
 }
 
 TEST_CASE("dem: the same seed gives the same sample; 1 and 2 threads give the same result") {

@@ -1,9 +1,9 @@
 // Drag closures against the table of physics.md §4.4 and the Xu-Yu check of §4.3.
 #include <doctest/doctest.h>
 
-#include "mhbs/coupling/drag.hpp"
+#include "mhbs/models/drag.hpp"
 
-using namespace mhbs::coupling;
+using namespace mhbs::models;
 
 TEST_CASE("drag: Gidaspow beta against physics.md §4.4 table") {
   struct Row { double n, d, du, beta; };

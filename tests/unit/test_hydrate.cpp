@@ -3,9 +3,9 @@
 
 #include <cmath>
 
-#include "mhbs/dem/hydrate.hpp"
+#include "mhbs/models/hydrate.hpp"
 
-using namespace mhbs::dem;
+using namespace mhbs::models;
 
 TEST_CASE("hydrate: strength and modulus fits against physics.md §2 table") {
   struct Row { double pc_MPa, tC, rho, qt, qc, E; };

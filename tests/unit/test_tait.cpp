@@ -4,15 +4,15 @@
 #include <cmath>
 #include <initializer_list>
 
-#include "mhbs/fluid/tait.hpp"
+#include "mhbs/models/tait.hpp"
 
-using mhbs::fluid::TaitEos;
+using mhbs::models::TaitEos;
 
 TEST_CASE("tait: B* at S = 35 against physics.md table") {
   // B* (bar) at S = 35: -5 C 2821.2, 1 C 2928.1, 10 C 3058.4.
-  CHECK(mhbs::fluid::tait_bstar_Pa(35, -5) / 1e5 == doctest::Approx(2821.2).epsilon(1e-4));
-  CHECK(mhbs::fluid::tait_bstar_Pa(35, 1) / 1e5 == doctest::Approx(2928.1).epsilon(1e-4));
-  CHECK(mhbs::fluid::tait_bstar_Pa(35, 10) / 1e5 == doctest::Approx(3058.4).epsilon(1e-4));
+  CHECK(mhbs::models::tait_bstar_Pa(35, -5) / 1e5 == doctest::Approx(2821.2).epsilon(1e-4));
+  CHECK(mhbs::models::tait_bstar_Pa(35, 1) / 1e5 == doctest::Approx(2928.1).epsilon(1e-4));
+  CHECK(mhbs::models::tait_bstar_Pa(35, 10) / 1e5 == doctest::Approx(3058.4).epsilon(1e-4));
 }
 
 TEST_CASE("tait: tangent bulk modulus at 10 MPa, S = 35 (manuscript density form)") {

@@ -11,7 +11,7 @@
 #include "mhbs/coupling/void_fraction.hpp"
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/dem/system.hpp"
-#include "mhbs/io/checkpoint.hpp"
+#include "mhbs/core/checkpoint.hpp"
 #include "mhbs/io/json.hpp"
 
 using namespace mhbs;
@@ -94,7 +94,7 @@ TEST_CASE("extremes: cavitation under a tiny back pressure is detected with time
   // the state at the failure is kept for inspection, fluid included
   const std::string failed = s.string_or("failed_state_checkpoint", "");
   REQUIRE(!failed.empty());
-  const io::Checkpoint ck = io::read_checkpoint(failed);
+  const mhbs::Checkpoint ck = mhbs::read_checkpoint(failed);
   CHECK(ck.blob("dem") != nullptr);
   CHECK(ck.blob("fluid") != nullptr);
   // the time series written up to the failure is kept

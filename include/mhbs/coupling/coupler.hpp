@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "mhbs/coupling/drag.hpp"
+#include "mhbs/models/drag.hpp"
 #include "mhbs/coupling/void_fraction.hpp"
 #include "mhbs/core/log.hpp"
 #include "mhbs/dem/system.hpp"
@@ -36,7 +36,7 @@ struct CouplingTimers {
 
 class Coupler final : public dem::ForceField {
  public:
-  Coupler(fluid::FluidModel& model, dem::DemSystem& dem, const DragLaw& drag,
+  Coupler(fluid::FluidModel& model, dem::DemSystem& dem, const models::DragLaw& drag,
           const CouplingSettings& s);
 
   /// Map the particles at the current time (no prediction): porosity at t0.
@@ -83,7 +83,7 @@ class Coupler final : public dem::ForceField {
   bool follow_walls_ = false;
   fluid::FluidModel& model_;
   dem::DemSystem& dem_;
-  const DragLaw& drag_;
+  const models::DragLaw& drag_;
   CouplingSettings settings_;
   std::unique_ptr<fluid::FluidIntegrator> integ_;
   CellMap cells_;

@@ -5,7 +5,7 @@
 #pragma once
 #include <string>
 
-#include "mhbs/dem/hydrate.hpp"
+#include "mhbs/models/hydrate.hpp"
 #include "mhbs/dem/system.hpp"
 
 namespace mhbs::dem {
@@ -15,10 +15,10 @@ enum class BondStiffnessRule { TwoEt, EBtOverH };  // "2Et" (PFC2D, default) | "
 struct BondSettings {
   double saturation = 0.25;       ///< target S_Hb (fraction of the void area)
   double gap_fraction = 0.05;     ///< activation gap / mean diameter
-  EnvelopeReading reading = EnvelopeReading::A;
+  models::EnvelopeReading reading = models::EnvelopeReading::A;
   BondStiffnessRule stiffness = BondStiffnessRule::TwoEt;
   double rolling_length_factor = 1.0;
-  HydrateProps props;             ///< q_t, q_c, E at the test conditions
+  models::HydrateProps props;             ///< q_t, q_c, E at the test conditions
 };
 
 struct BondReport {

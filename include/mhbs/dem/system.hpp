@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "mhbs/dem/contact.hpp"
-#include "mhbs/dem/hydrate.hpp"
+#include "mhbs/models/contact.hpp"
+#include "mhbs/models/hydrate.hpp"
 #include "mhbs/dem/particles.hpp"
 #include "mhbs/dem/walls.hpp"
 
@@ -35,14 +35,14 @@ struct Bond {
   double Rtb = 0, Rcb = 0;       ///< tensile and compressive strength [N]
   double kn = 0, ks = 0, kr = 0; ///< [N/m], [N/m], [N m/rad]
   double fn = 0, fs = 0, m = 0;  ///< bond forces at the last evaluation [N], [N], [N m]
-  uint8_t state = 0;   ///< 0 intact, else the BondFailure mode
+  uint8_t state = 0;   ///< 0 intact, else the models::BondFailure mode
 };
 
 struct BondEvent {
   double t;            ///< [s]
   uint32_t bond, i, j;
   double x, y;         ///< mid-point [m]
-  uint8_t mode;        ///< BondFailure
+  uint8_t mode;        ///< models::BondFailure
   double fn, fs, m;    ///< forces at failure
 };
 
@@ -82,8 +82,8 @@ class DemSystem {
  public:
   Particles particles;
   std::vector<Wall> walls;
-  ContactParams contact;
-  ContactModel model = ContactModel::JiangRolling;
+  models::ContactParams contact;
+  models::ContactModel model = models::ContactModel::JiangRolling;
   double thickness = 1.0;      ///< out-of-plane thickness [m]
   double gx = 0, gy = 0;       ///< gravity [m/s^2]
   double dt = 1e-6;            ///< time step [s]
@@ -97,11 +97,11 @@ class DemSystem {
   std::mt19937_64 rng{12345};  ///< the scene's random stream (saved in checkpoints)
   /// MH bonds (none unless activated) and how they fail.
   std::vector<Bond> bonds;
-  EnvelopeReading envelope = EnvelopeReading::A;
+  models::EnvelopeReading envelope = models::EnvelopeReading::A;
   double rolling_length_factor = 1.0;  ///< moment arm of R_r = factor x B ("rolling_length")
   std::vector<BondEvent> bond_events;  ///< breakages since the last take_bond_events()
   long intact_bonds() const;
-  long broken_bonds(BondFailure mode) const;
+  long broken_bonds(models::BondFailure mode) const;
   /// Walls forming a rectangular box: indices of left, right, bottom, top (-1 = none). When
   /// set, each wall's loaded length is the current distance between the two walls across it.
   std::array<int, 4> box{-1, -1, -1, -1};

@@ -12,10 +12,10 @@
 #include <array>
 #include <vector>
 
-#include "mhbs/coupling/drag.hpp"
+#include "mhbs/models/drag.hpp"
 #include "mhbs/fluid/grid.hpp"
 #include "mhbs/fluid/sparse.hpp"
-#include "mhbs/fluid/tait.hpp"
+#include "mhbs/models/tait.hpp"
 
 namespace mhbs::fluid {
 
@@ -56,8 +56,8 @@ struct GridBox {
 
 class FluidModel {
  public:
-  FluidModel(const Grid& grid, const std::array<Boundary, 4>& bc, const TaitEos& eos,
-             const FluidParams& params, const coupling::DragLaw* drag);
+  FluidModel(const Grid& grid, const std::array<Boundary, 4>& bc, const models::TaitEos& eos,
+             const FluidParams& params, const models::DragLaw* drag);
 
   /// Geometry at the time of the last evaluation (moving grids) or the fixed grid.
   const Grid& grid() const { return grid_; }
@@ -70,7 +70,7 @@ class FluidModel {
   bool moving() const { return motion_; }
   struct Motion { GridBox b0, b1; double t0, t1; };
   Motion motion() const { return {box0_, box1_, mt0_, mt1_}; }
-  const TaitEos& eos() const { return eos_; }
+  const models::TaitEos& eos() const { return eos_; }
   const FluidParams& params() const { return params_; }
   const std::array<Boundary, 4>& boundaries() const { return bc_; }
   SolidFields& solid() { return solid_; }
@@ -133,9 +133,9 @@ class FluidModel {
   double mt0_ = 0, mt1_ = 0;
   mutable double gvx0_ = 0, gvlx_ = 0, gvy0_ = 0, gvly_ = 0;  // grid velocity: U_g = v0 + xi * vL
   std::array<Boundary, 4> bc_;
-  TaitEos eos_;
+  models::TaitEos eos_;
   FluidParams params_;
-  const coupling::DragLaw* drag_;
+  const models::DragLaw* drag_;
   SolidFields solid_;
   int nc_, nfx_, nfy_;
   std::vector<double> m_ref_;

@@ -23,9 +23,6 @@ class RunDirectory {
   std::string path_;
 };
 
-/// Atomic write of a whole file.
-void write_file_atomic(const std::string& path, const std::string& content);
-
 /// CSV with a header of column names carrying their units (e.g. "t_s", "v_y_m_s").
 class CsvWriter {
  public:

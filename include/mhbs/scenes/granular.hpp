@@ -12,17 +12,18 @@
 #include "mhbs/core/log.hpp"
 #include "mhbs/dem/psd.hpp"
 #include "mhbs/dem/system.hpp"
-#include "mhbs/io/checkpoint.hpp"
+#include "mhbs/core/checkpoint.hpp"
 #include "mhbs/io/json.hpp"
 #include "mhbs/io/output.hpp"
 #include "mhbs/scenes/common.hpp"
+#include "mhbs/sim/recorder.hpp"
 
 namespace mhbs::scenes {
 
 /// [dem], [dem.contact], [dem.wall]
 struct DemConfig {
-  dem::ContactParams contact;
-  dem::ContactModel model = dem::ContactModel::JiangRolling;
+  models::ContactParams contact;
+  models::ContactModel model = models::ContactModel::JiangRolling;
   dem::Wall wall;            ///< prototype: stiffness, friction, damping of the box walls
   TimestepConfig timestep;
   int threads = 1;
@@ -64,24 +65,7 @@ io::Json prepare_sample(dem::DemSystem& s, const SamplePrepConfig& c, const DemC
 long relax(dem::DemSystem& s, double ratio, long max_steps, double stress_tol = 0.01,
            const std::function<void()>& each = {});
 
-/// Rows of a time series kept in memory (for checkpoints) and streamed to CSV.
-class SeriesRecorder {
- public:
-  SeriesRecorder(std::string path, std::vector<std::string> columns);
-  void add(const std::vector<double>& row);
-  void close();
-  std::string save() const;
-  /// Restore rows from a checkpoint and rewrite the CSV so far.
-  void load(const std::string& blob);
-  const std::vector<std::vector<double>>& rows() const { return rows_; }
-  size_t column(const std::string& name) const;
-
- private:
-  std::string path_;
-  std::vector<std::string> columns_;
-  std::vector<std::vector<double>> rows_;
-  std::unique_ptr<io::CsvWriter> csv_;
-};
+using sim::SeriesRecorder;
 
 /// Particles (radius, velocity, rotation, contact count) and force chains (contact lines
 /// with the normal force) as VTK PolyData.

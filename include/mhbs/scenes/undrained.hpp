@@ -63,7 +63,7 @@ class UndrainedFluid {
  private:
   UndrainedSettings settings_;
   dem::DemSystem& dem_;
-  std::unique_ptr<coupling::DragLaw> drag_;
+  std::unique_ptr<models::DragLaw> drag_;
   std::unique_ptr<fluid::FluidModel> model_;
   std::unique_ptr<coupling::Coupler> cpl_;
   double mass0_ = 0;

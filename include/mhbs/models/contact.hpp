@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace mhbs::dem {
+namespace mhbs::models {
 
 struct ContactParams {
   double kn = 6e7;             ///< normal stiffness K_n [N/m]
@@ -36,4 +36,4 @@ inline double rolling_limit(double fn, double B) { return fn * B / 6.0; }
 /// (it ends when the force, not the overlap, returns to zero), damping ratio zeta < 1/sqrt 2.
 double restitution_no_tension(double zeta);
 
-}  // namespace mhbs::dem
+}  // namespace mhbs::models

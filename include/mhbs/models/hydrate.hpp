@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace mhbs::dem {
+namespace mhbs::models {
 
 /// Pure-MH strength and stiffness fits (physics.md §2, [M] eq. 8, 10), p_a = 0.1 MPa:
 ///   q_t/p_a = 0.45 p_c/p_a - 1.15 T/T0 + 101.75 rho/rho_w - 74.39
@@ -45,4 +45,4 @@ BondFailure bond_failure(double Fn, double Fs, double M, double Rtb, double Rcb,
                          double length, EnvelopeReading reading);
 const char* bond_failure_name(BondFailure f);
 
-}  // namespace mhbs::dem
+}  // namespace mhbs::models

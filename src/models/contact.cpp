@@ -1,10 +1,10 @@
-#include "mhbs/dem/contact.hpp"
+#include "mhbs/models/contact.hpp"
 
 #include <cmath>
 
 #include "mhbs/core/error.hpp"
 
-namespace mhbs::dem {
+namespace mhbs::models {
 
 namespace {
 struct ModelEntry {
@@ -37,4 +37,4 @@ double restitution_no_tension(double zeta) {
   return -std::exp(-a * t) * (w * std::cos(wt) - a * std::sin(wt)) / w;
 }
 
-}  // namespace mhbs::dem
+}  // namespace mhbs::models

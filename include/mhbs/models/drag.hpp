@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace mhbs::coupling {
+namespace mhbs::models {
 
 /// Drag coefficient of a sphere, Schiller-Naumann form of [M] eq. 16:
 /// C_D = 24/Re (1 + 0.15 Re^0.687) for Re < 1000, 0.44 otherwise.
@@ -37,4 +37,4 @@ class DragLaw {
 std::unique_ptr<DragLaw> make_drag_law(const std::string& type);
 std::vector<std::string> drag_law_names();
 
-}  // namespace mhbs::coupling
+}  // namespace mhbs::models

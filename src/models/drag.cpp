@@ -1,10 +1,10 @@
-#include "mhbs/coupling/drag.hpp"
+#include "mhbs/models/drag.hpp"
 
 #include <cmath>
 
 #include "mhbs/core/error.hpp"
 
-namespace mhbs::coupling {
+namespace mhbs::models {
 
 double drag_coefficient_times_re(double Re) {
   if (Re < 1000.0) return 24.0 * (1.0 + 0.15 * std::pow(Re, 0.687));
@@ -72,4 +72,4 @@ std::unique_ptr<DragLaw> make_drag_law(const std::string& type) {
   throw ConfigError("unknown drag law '" + type + "'");
 }
 
-}  // namespace mhbs::coupling
+}  // namespace mhbs::models

@@ -6,7 +6,7 @@
 // P is the absolute fluid pressure; P0 is the pressure at which rho = rho0.
 #pragma once
 
-namespace mhbs::fluid {
+namespace mhbs::models {
 
 /// B*(S, t) of physics.md §4.2 in Pa. S in g/kg, t in degC.
 double tait_bstar_Pa(double salinity_g_kg, double t_C);
@@ -35,4 +35,4 @@ class TaitEos {
   double bstar_, C_;
 };
 
-}  // namespace mhbs::fluid
+}  // namespace mhbs::models

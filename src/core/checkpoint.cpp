@@ -1,11 +1,10 @@
-#include "mhbs/io/checkpoint.hpp"
+#include "mhbs/core/checkpoint.hpp"
 
-#include <fstream>
-#include <sstream>
+#include <filesystem>
 
-#include "mhbs/io/output.hpp"
+#include "mhbs/core/files.hpp"
 
-namespace mhbs::io {
+namespace mhbs {
 namespace {
 
 constexpr char kMagic[8] = {'M', 'H', 'B', 'S', 'C', 'K', 'P', 'T'};
@@ -56,11 +55,8 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
 }
 
 Checkpoint read_checkpoint(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot open checkpoint " + path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string d = ss.str();
+  if (!std::filesystem::exists(path)) throw Error("cannot open checkpoint " + path);
+  const std::string d = read_file(path);
   if (d.size() < sizeof kMagic + 12 || d.compare(0, sizeof kMagic, kMagic, sizeof kMagic) != 0)
     throw Error(path + " is not an mhbs checkpoint");
   BinaryReader head(d, path);
@@ -93,4 +89,4 @@ Checkpoint read_checkpoint(const std::string& path) {
   return c;
 }
 
-}  // namespace mhbs::io
+}  // namespace mhbs

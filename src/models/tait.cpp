@@ -1,11 +1,11 @@
-#include "mhbs/fluid/tait.hpp"
+#include "mhbs/models/tait.hpp"
 
 #include <cmath>
 
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/units.hpp"
 
-namespace mhbs::fluid {
+namespace mhbs::models {
 
 namespace {
 constexpr double kBar = 1e5;  // Pa
@@ -47,4 +47,4 @@ double TaitEos::bulk_modulus(double P) const {
   return rho * (bstar_ + P) * kLn10 / (C_ * rho0_);
 }
 
-}  // namespace mhbs::fluid
+}  // namespace mhbs::models

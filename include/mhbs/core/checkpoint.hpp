@@ -11,7 +11,7 @@
 
 #include "mhbs/core/error.hpp"
 
-namespace mhbs::io {
+namespace mhbs {
 
 constexpr uint32_t kCheckpointFormat = 4;  // bump whenever a blob layout changes
 
@@ -88,4 +88,4 @@ struct Checkpoint {
 void write_checkpoint(const std::string& path, const Checkpoint& c);
 Checkpoint read_checkpoint(const std::string& path);
 
-}  // namespace mhbs::io
+}  // namespace mhbs

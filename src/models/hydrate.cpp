@@ -1,11 +1,11 @@
-#include "mhbs/dem/hydrate.hpp"
+#include "mhbs/models/hydrate.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include "mhbs/core/error.hpp"
 
-namespace mhbs::dem {
+namespace mhbs::models {
 
 HydrateProps hydrate_properties(double p_c, double T_K, double rho_ratio, bool kelvin_ratio) {
   constexpr double pa = 0.1e6;  // [J2013c] p. 1017
@@ -88,4 +88,4 @@ const char* bond_failure_name(BondFailure f) {
   }
 }
 
-}  // namespace mhbs::dem
+}  // namespace mhbs::models
