@@ -15,6 +15,7 @@
 #include "mhbs/core/log.hpp"
 #include "mhbs/core/units.hpp"
 #include "mhbs/core/parallel.hpp"
+#include "mhbs/io/json.hpp"
 #include "mhbs/scenes/bench.hpp"
 #include "mhbs/scenes/props.hpp"
 #include "mhbs/scenes/scene.hpp"
@@ -154,7 +155,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*bench_dem) {
-      std::cout << mhbs::scenes::bench_dem(bo).dump() << "\n";
+      std::cout << mhbs::io::dump(mhbs::scenes::bench_dem(bo)) << "\n";
       return 0;
     }
     if (*props) {
@@ -167,7 +168,7 @@ int main(int argc, char** argv) {
       in.reference_pressure = parse_cli("--reference-pressure", p_P0, Dim::Pressure);
       in.hydrate_density_ratio = p_hyd;
       in.kelvin_ratio = p_kelvin;
-      std::cout << mhbs::scenes::properties_json(in).dump() << "\n";
+      std::cout << mhbs::io::dump(mhbs::scenes::properties_json(in)) << "\n";
       return 0;
     }
   } catch (const mhbs::ConfigError& e) {

@@ -133,7 +133,7 @@ std::vector<Job> campaign_jobs(const CampaignSpec& sp, const std::string& sample
   const double rate = sh.quantity("strain_rate", units::Dim::Rate, 0.1, Range::positive());
   const double eps = sh.number("max_strain", 0.15, Range::positive());
   for (auto& j : jobs) {
-    const double k = j.meta.number_or("S_Hb", 0) > 0 ? sp.cost_per_particle_second_bonded : sp.cost_per_particle_second_clean;
+    const double k = io::number_or(j.meta, "S_Hb", 0) > 0 ? sp.cost_per_particle_second_bonded : sp.cost_per_particle_second_clean;
     j.estimate_s = static_cast<double>(particles) * (eps / rate) * k;
   }
   return jobs;
@@ -184,7 +184,7 @@ int run_campaign(const std::string& file, const CampaignOptions& opt) {
   std::string ckpt = sp.sample_checkpoint;
   bool prepare = false;
   if (opt.task >= 0) {  // an array task: the submission fixed the sample
-    ckpt = io::Json::read_file((fs::path(out) / "campaign.json").string()).string_or("sample_checkpoint", ckpt);
+    ckpt = io::string_or(io::read_json((fs::path(out) / "campaign.json").string()), "sample_checkpoint", ckpt);
   } else if (!fs::exists(ckpt)) {
     if (sp.sample_prepare.empty())
       throw ConfigError(sp.base + ": sample checkpoint " + ckpt + " does not exist and sample.prepare is empty");
@@ -217,7 +217,7 @@ int run_campaign(const std::string& file, const CampaignOptions& opt) {
     extra["base"] = sp.base;
     extra["sample_checkpoint"] = ckpt;
     extra["fit_settings"] = fit_settings_json(sp.fit);
-    std::ofstream(fs::path(out) / "campaign.json") << extra.dump() << "\n";
+    std::ofstream(fs::path(out) / "campaign.json") << io::dump(extra) << "\n";
   }
   if (opt.backend == "slurm" && !opt.dry_run) {
     Submission sub;
@@ -289,48 +289,48 @@ io::Json fit_campaign(const std::string& dir) {
   const fs::path d(dir);
   if (!fs::exists(d / "manifest.json"))
     throw Error(dir + " has no manifest.json (is it a campaign folder written by `mhbs campaign`?)");
-  const io::Json man = io::Json::read_file((d / "manifest.json").string());
+  const io::Json man = io::read_json((d / "manifest.json").string());
   FitSettings fs_;
   if (fs::exists(d / "campaign.json")) {
-    const io::Json c = io::Json::read_file((d / "campaign.json").string());
-    if (const io::Json* f = c.find("fit_settings")) {
-      fs_.qc_T_K = f->number_or("q_maxc_T_K", fs_.qc_T_K);
-      fs_.qc_back_pressure_Pa = f->number_or("q_maxc_back_pressure_Pa", fs_.qc_back_pressure_Pa);
-      fs_.hydrate_density = f->number_or("hydrate_density_ratio", fs_.hydrate_density);
-      fs_.T_ratio_kelvin = f->bool_or("T_ratio_kelvin", fs_.T_ratio_kelvin);
-      fs_.sr_series = f->string_or("sr_series", fs_.sr_series);
-      fs_.sr_normaliser = f->string_or("sr_normaliser", fs_.sr_normaliser);
+    const io::Json c = io::read_json((d / "campaign.json").string());
+    if (const io::Json* f = io::find(c, "fit_settings")) {
+      fs_.qc_T_K = io::number_or(*f, "q_maxc_T_K", fs_.qc_T_K);
+      fs_.qc_back_pressure_Pa = io::number_or(*f, "q_maxc_back_pressure_Pa", fs_.qc_back_pressure_Pa);
+      fs_.hydrate_density = io::number_or(*f, "hydrate_density_ratio", fs_.hydrate_density);
+      fs_.T_ratio_kelvin = io::bool_or(*f, "T_ratio_kelvin", fs_.T_ratio_kelvin);
+      fs_.sr_series = io::string_or(*f, "sr_series", fs_.sr_series);
+      fs_.sr_normaliser = io::string_or(*f, "sr_normaliser", fs_.sr_normaliser);
     }
   }
   std::vector<Peak> peaks;
   int skipped = 0;
-  const io::Json* cases = man.find("cases");
+  const io::Json* cases = io::find(man, "cases");
   if (!cases || !cases->is_array()) throw Error((d / "manifest.json").string() + " has no cases");
-  for (const auto& c : cases->items()) {
-    const fs::path sfile = fs::path(c.string_or("dir", "")) / "summary.json";
+  for (const auto& c : *cases) {
+    const fs::path sfile = fs::path(io::string_or(c, "dir", "")) / "summary.json";
     if (!fs::exists(sfile)) { ++skipped; continue; }
-    const io::Json s = io::Json::read_file(sfile.string());
-    if (s.string_or("status", "") != "completed") { ++skipped; continue; }
+    const io::Json s = io::read_json(sfile.string());
+    if (io::string_or(s, "status", "") != "completed") { ++skipped; continue; }
     Peak p;
-    p.name = c.string_or("name", "");
-    const io::Json* meta = c.find("meta");
-    p.condition = meta ? meta->string_or("condition", p.name) : p.name;
+    p.name = io::string_or(c, "name", "");
+    const io::Json* meta = io::find(c, "meta");
+    p.condition = meta ? io::string_or(*meta, "condition", p.name) : p.name;
     if (meta)
-      if (const io::Json* se = meta->find("series"); se && se->is_array())
-        for (const auto& x : se->items()) p.series.push_back(x.str());
-    const io::Json* cond = s.find("conditions");
+      if (const io::Json* se = io::find(*meta, "series"); se && se->is_array())
+        for (const auto& x : *se) p.series.push_back(x.get<std::string>());
+    const io::Json* cond = io::find(s, "conditions");
     if (!cond) throw Error(sfile.string() + " has no conditions (not a CU run?)");
-    p.T = cond->number_or("T_K", NAN);
-    p.P = cond->number_or("back_pressure_Pa", NAN);
-    p.S = cond->number_or("S_Hb", NAN);
-    p.s3 = cond->number_or("confining_pressure_eff_Pa", NAN);
-    p.q = s.number_or("peak_q_Pa", NAN);
-    p.p_eff = s.number_or("p_eff_at_peak_Pa", NAN);
-    p.p_tot = s.number_or("p_at_peak_Pa", NAN) - p.P;  // total stress relative to the back pressure
-    p.e = s.number_or("void_ratio_consolidated", NAN);
-    p.u_max = s.number_or("max_excess_pore_pressure_Pa", NAN);
-    p.q_res = s.number_or("residual_q_Pa", NAN);
-    p.eps_peak = s.number_or("axial_strain_at_peak", NAN);
+    p.T = io::number_or(*cond, "T_K", NAN);
+    p.P = io::number_or(*cond, "back_pressure_Pa", NAN);
+    p.S = io::number_or(*cond, "S_Hb", NAN);
+    p.s3 = io::number_or(*cond, "confining_pressure_eff_Pa", NAN);
+    p.q = io::number_or(s, "peak_q_Pa", NAN);
+    p.p_eff = io::number_or(s, "p_eff_at_peak_Pa", NAN);
+    p.p_tot = io::number_or(s, "p_at_peak_Pa", NAN) - p.P;  // total stress relative to the back pressure
+    p.e = io::number_or(s, "void_ratio_consolidated", NAN);
+    p.u_max = io::number_or(s, "max_excess_pore_pressure_Pa", NAN);
+    p.q_res = io::number_or(s, "residual_q_Pa", NAN);
+    p.eps_peak = io::number_or(s, "axial_strain_at_peak", NAN);
     peaks.push_back(p);
   }
   if (peaks.empty()) throw Error(dir + ": no finished cases to fit");
@@ -457,37 +457,37 @@ io::Json fit_campaign(const std::string& dir) {
     sr["error"] = e.what();
   }
   out["santamarina_ruppel"] = sr;
-  std::ofstream(d / "fits.json") << out.dump() << "\n";
+  std::ofstream(d / "fits.json") << io::dump(out) << "\n";
   return out;
 }
 
 std::string fits_text(const io::Json& j) {
-  std::string out = strfmt("fits of %s: %g finished cases (%g unfinished left out)\n", j.string_or("campaign", "").c_str(),
-                           j.number_or("finished_cases", 0), j.number_or("unfinished_cases", 0));
+  std::string out = strfmt("fits of %s: %g finished cases (%g unfinished left out)\n", io::string_or(j, "campaign", "").c_str(),
+                           io::number_or(j, "finished_cases", 0), io::number_or(j, "unfinished_cases", 0));
   out += "Mohr-Coulomb, q = p sin(phi) + c cos(phi) at the peaks (2D invariants):\n";
   out += strfmt("  %-16s %6s  %-18s %-20s %-18s %-20s\n", "condition", "points", "phi' [deg]", "c' [MPa]", "phi [deg]", "c [MPa]");
   auto pm = [](const io::Json* e, const char* v, const char* se, double k) {
-    if (!e || !e->find(v)) return std::string(e && e->find("error") ? "-" : "");
-    const double x = e->number_or(v, NAN) * k, s = e->number_or(se, NAN) * k;
+    if (!e || !io::find(*e, v)) return std::string(e && io::find(*e, "error") ? "-" : "");
+    const double x = io::number_or(*e, v, NAN) * k, s = io::number_or(*e, se, NAN) * k;
     return std::isnan(s) ? strfmt("%.3g", x) : strfmt("%.3g +- %.2g", x, s);
   };
-  if (const io::Json* envs = j.find("envelopes"))
-    for (const auto& e : envs->items()) {
-      const io::Json* ef = e.find("effective");
-      const io::Json* tt = e.find("total");
-      out += strfmt("  %-16s %6g  %-18s %-20s %-18s %-20s\n", e.string_or("condition", "").c_str(), e.number_or("points", 0),
+  if (const io::Json* envs = io::find(j, "envelopes"))
+    for (const auto& e : *envs) {
+      const io::Json* ef = io::find(e, "effective");
+      const io::Json* tt = io::find(e, "total");
+      out += strfmt("  %-16s %6g  %-18s %-20s %-18s %-20s\n", io::string_or(e, "condition", "").c_str(), io::number_or(e, "points", 0),
                     pm(ef, "phi_deg", "se_phi_deg", 1).c_str(), pm(ef, "c_Pa", "se_c_Pa", 1e-6).c_str(),
                     pm(tt, "phi_deg", "se_phi_deg", 1).c_str(), pm(tt, "c_Pa", "se_c_Pa", 1e-6).c_str());
     }
-  if (const io::Json* sr = j.find("santamarina_ruppel")) {
+  if (const io::Json* sr = io::find(j, "santamarina_ruppel")) {
     out += strfmt("Santamarina-Ruppel ([M] eq. 30) over series '%s' (%g points, n = %s, q_max,c = %.4g MPa):\n",
-                  sr->string_or("series", "").c_str(), sr->number_or("points", 0), sr->string_or("normaliser_n", "").c_str(),
-                  sr->number_or("q_maxc_Pa", NAN) * 1e-6);
-    if (sr->find("error")) out += "  not fitted: " + sr->string_or("error", "") + "\n";
+                  io::string_or(*sr, "series", "").c_str(), io::number_or(*sr, "points", 0), io::string_or(*sr, "normaliser_n", "").c_str(),
+                  io::number_or(*sr, "q_maxc_Pa", NAN) * 1e-6);
+    if (io::find(*sr, "error")) out += "  not fitted: " + io::string_or(*sr, "error", "") + "\n";
     else
       out += strfmt("  a = %.3g +- %.2g, b = %.3g +- %.2g, c = %.3g +- %.2g, R^2 = %.3f   ([M]: a = 0.18, b = 0.08, c = 1.15)\n",
-                    sr->number_or("a", NAN), sr->number_or("se_a", NAN), sr->number_or("b", NAN), sr->number_or("se_b", NAN),
-                    sr->number_or("c", NAN), sr->number_or("se_c", NAN), sr->number_or("r2", NAN));
+                    io::number_or(*sr, "a", NAN), io::number_or(*sr, "se_a", NAN), io::number_or(*sr, "b", NAN), io::number_or(*sr, "se_b", NAN),
+                    io::number_or(*sr, "c", NAN), io::number_or(*sr, "se_c", NAN), io::number_or(*sr, "r2", NAN));
   }
   return out;
 }

@@ -57,9 +57,9 @@ struct Case {
 
 void recount(io::Json& m) {
   int done = 0, failed = 0, running = 0, left = 0;
-  if (const io::Json* cs = m.find("cases"); cs && cs->is_array())
-    for (const auto& c : cs->items()) {
-      const std::string st = c.string_or("state", "");
+  if (const io::Json* cs = io::find(m, "cases"); cs && cs->is_array())
+    for (const auto& c : *cs) {
+      const std::string st = io::string_or(c, "state", "");
       done += st == "done";
       failed += st == "failed";
       running += st == "running";
@@ -96,8 +96,8 @@ std::string failure_message(const Case& c) {
   try {
     const fs::path s = fs::path(c.dir) / "summary.json";
     if (fs::exists(s)) {
-      const io::Json j = io::Json::read_file(s.string());
-      if (j.string_or("status", "") == "failed" && !j.string_or("error", "").empty()) return j.string_or("error", "");
+      const io::Json j = io::read_json(s.string());
+      if (io::string_or(j, "status", "") == "failed" && !io::string_or(j, "error", "").empty()) return io::string_or(j, "error", "");
     }
   } catch (const Error&) {
   }
@@ -119,9 +119,9 @@ void edit_manifest(const std::string& dir, const std::function<void(io::Json&)>&
     throw Error("cannot lock " + lock + ": " + std::strerror(errno));
   }
   try {
-    io::Json m = fs::exists(path) ? io::Json::read_file(path.string()) : io::Json::object();
+    io::Json m = fs::exists(path) ? io::read_json(path.string()) : io::Json::object();
     edit(m);
-    write_atomic(path, m.dump() + "\n");
+    write_atomic(path, io::dump(m) + "\n");
   } catch (...) {
     flock(fd, LOCK_UN);
     ::close(fd);
@@ -168,11 +168,11 @@ void prepare_reruns(const std::string& dir, const std::vector<Job>& jobs, const 
   }
   if (!fs::exists(fs::path(dir) / "manifest.json")) return;
   edit_manifest(dir, [&](io::Json& man) {
-    const io::Json* cs = man.find("cases");
+    const io::Json* cs = io::find(man, "cases");
     if (!cs || !cs->is_array()) return;
     io::Json kept = io::Json::array();
-    for (const auto& c : cs->items())
-      if (std::find(names.begin(), names.end(), c.string_or("name", "")) == names.end()) kept.push_back(c);
+    for (const auto& c : *cs)
+      if (std::find(names.begin(), names.end(), io::string_or(c, "name", "")) == names.end()) kept.push_back(c);
     man["cases"] = kept;
   });
 }
@@ -181,7 +181,7 @@ std::string case_state_on_disk(const std::string& case_dir) {
   const fs::path d(case_dir);
   if (fs::exists(d / "summary.json")) {
     try {
-      if (io::Json::read_file((d / "summary.json").string()).string_or("status", "") == "completed") return "done";
+      if (io::string_or(io::read_json((d / "summary.json").string()), "status", "") == "completed") return "done";
     } catch (const Error&) {
     }
   }
@@ -199,9 +199,9 @@ class Runner {
     std::map<std::string, const io::Json*> prev;
     io::Json old;
     if (fs::exists(manifest_)) {
-      old = io::Json::read_file(manifest_.string());
-      if (const io::Json* cs = old.find("cases"); cs && cs->is_array())
-        for (const auto& c : cs->items()) prev[c.string_or("name", "")] = &c;
+      old = io::read_json(manifest_.string());
+      if (const io::Json* cs = io::find(old, "cases"); cs && cs->is_array())
+        for (const auto& c : *cs) prev[io::string_or(c, "name", "")] = &c;
     }
     for (const auto& j : jobs) {
       Case c;
@@ -209,10 +209,10 @@ class Runner {
       c.dir = (fs::path(opt_.output) / "cases" / j.name).string();
       c.log = (fs::path(opt_.output) / "logs" / (j.name + ".log")).string();
       if (auto it = prev.find(j.name); it != prev.end()) {
-        c.attempts = static_cast<int>(it->second->number_or("attempts", 0));
-        c.wall_s = it->second->number_or("wall_time_s", 0);
-        c.started = it->second->string_or("started", "");
-        c.finished = it->second->string_or("finished", "");
+        c.attempts = static_cast<int>(io::number_or(*it->second, "attempts", 0));
+        c.wall_s = io::number_or(*it->second, "wall_time_s", 0);
+        c.started = io::string_or(*it->second, "started", "");
+        c.finished = io::string_or(*it->second, "finished", "");
       }
       const std::string disk = case_state_on_disk(c.dir);
       if (disk == "done") c.state = "done";
@@ -420,8 +420,8 @@ class Runner {
       std::printf("  %-28s %-8s est. %-12s", c.job.name.c_str(),
                   c.state == "done" ? "done" : c.mode.c_str(), c.state == "done" ? "-" : format_duration(e).c_str());
       if (c.job.meta.is_object())
-        for (const auto& [k, v] : c.job.meta.members())
-          if (v.is_number() || v.is_string()) std::printf(" %s=%s", k.c_str(), v.dump(0).c_str());
+        for (const auto& [k, v] : c.job.meta.items())
+          if (v.is_number() || v.is_string()) std::printf(" %s=%s", k.c_str(), v.dump().c_str());
       std::printf("\n");
     }
     std::printf("%s: estimated cost %s of CPU, about %s wall with %d jobs (from %s)\n", opt_.kind.c_str(),
@@ -441,27 +441,27 @@ class Runner {
         io::Json mine = manifest_json(t_start, final);
         io::Json merged = io::Json::array();
         std::vector<bool> placed(cases_.size(), false);
-        if (const io::Json* old = m.find("cases"); old && old->is_array())
-          for (const auto& c : old->items()) {
+        if (const io::Json* old = io::find(m, "cases"); old && old->is_array())
+          for (const auto& c : *old) {
             bool replaced = false;
             for (size_t k = 0; k < cases_.size(); ++k)
-              if (c.string_or("name", "") == cases_[k].job.name) {
-                merged.push_back(mine.find("cases")->items()[k]);
+              if (io::string_or(c, "name", "") == cases_[k].job.name) {
+                merged.push_back((*io::find(mine, "cases"))[k]);
                 placed[k] = replaced = true;
               }
             if (!replaced) merged.push_back(c);
           }
         for (size_t k = 0; k < cases_.size(); ++k)
-          if (!placed[k]) merged.push_back(mine.find("cases")->items()[k]);
-        if (!m.find("kind")) m["kind"] = opt_.kind;
-        if (!m.find("source")) m["source"] = opt_.source;
-        m["updated"] = mine.string_or("updated", "");
+          if (!placed[k]) merged.push_back((*io::find(mine, "cases"))[k]);
+        if (!io::find(m, "kind")) m["kind"] = opt_.kind;
+        if (!io::find(m, "source")) m["source"] = opt_.source;
+        m["updated"] = io::string_or(mine, "updated", "");
         m["cases"] = merged;
         recount(m);
       });
       return;
     }
-    write_atomic(manifest_, manifest_json(t_start, final).dump() + "\n");
+    write_atomic(manifest_, io::dump(manifest_json(t_start, final)) + "\n");
   }
 
   io::Json manifest_json(double t_start, bool final) {

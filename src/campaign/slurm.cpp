@@ -84,12 +84,12 @@ int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
   std::set<std::string> arrays;
   std::map<std::string, std::string> prev_job;
   if (fs::exists(out / "manifest.json")) {
-    const io::Json m = io::Json::read_file((out / "manifest.json").string());
-    if (const io::Json* cs = m.find("cases"); cs && cs->is_array())
-      for (const auto& c : cs->items())
-        if (const io::Json* s = c.find("slurm")) {
-          const std::string a = s->string_or("array_job_id", ""), i = s->string_or("array_index", "");
-          if (!a.empty()) { arrays.insert(a); prev_job[c.string_or("name", "")] = a + "_" + i; }
+    const io::Json m = io::read_json((out / "manifest.json").string());
+    if (const io::Json* cs = io::find(m, "cases"); cs && cs->is_array())
+      for (const auto& c : *cs)
+        if (const io::Json* s = io::find(c, "slurm")) {
+          const std::string a = io::string_or(*s, "array_job_id", ""), i = io::string_or(*s, "array_index", "");
+          if (!a.empty()) { arrays.insert(a); prev_job[io::string_or(c, "name", "")] = a + "_" + i; }
         }
   }
   const auto q = queued(arrays);
@@ -141,13 +141,13 @@ int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
                    array_id.c_str(), list.c_str(), limit.c_str()));
   // the manifest records each submitted case before any task starts
   edit_manifest(out.string(), [&](io::Json& m) {
-    if (!m.find("kind")) m["kind"] = sub.kind;
+    if (!io::find(m, "kind")) m["kind"] = sub.kind;
     m["source"] = sub.file;
     m["output"] = out.string();
     io::Json cases = io::Json::array();
     std::map<std::string, io::Json> old;
-    if (const io::Json* cs = m.find("cases"); cs && cs->is_array())
-      for (const auto& c : cs->items()) old[c.string_or("name", "")] = c;
+    if (const io::Json* cs = io::find(m, "cases"); cs && cs->is_array())
+      for (const auto& c : *cs) old[io::string_or(c, "name", "")] = c;
     for (size_t k = 0; k < sub.jobs.size(); ++k) {
       const auto& j = sub.jobs[k];
       io::Json c = old.count(j.name) ? old[j.name] : io::Json::object();
@@ -163,8 +163,8 @@ int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
         s["array_job_id"] = array_id;
         s["array_index"] = std::to_string(k);
         c["slurm"] = s;
-      } else if (!c.find("state")) {
-        c["state"] = case_state_on_disk(c.string_or("dir", "")) == "done" ? "done" : "pending";
+      } else if (!io::find(c, "state")) {
+        c["state"] = case_state_on_disk(io::string_or(c, "dir", "")) == "done" ? "done" : "pending";
       }
       cases.push_back(c);
     }
@@ -190,39 +190,39 @@ int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
 int print_status(const std::string& dir) {
   const fs::path p = fs::path(dir) / "manifest.json";
   if (!fs::exists(p)) throw Error(p.string() + " not found: nothing was run or submitted into " + dir);
-  const io::Json m = io::Json::read_file(p.string());
+  const io::Json m = io::read_json(p.string());
   std::set<std::string> arrays;
-  const io::Json* cs = m.find("cases");
+  const io::Json* cs = io::find(m, "cases");
   if (cs && cs->is_array())
-    for (const auto& c : cs->items())
-      if (const io::Json* s = c.find("slurm")) arrays.insert(s->string_or("array_job_id", ""));
+    for (const auto& c : *cs)
+      if (const io::Json* s = io::find(c, "slurm")) arrays.insert(io::string_or(*s, "array_job_id", ""));
   arrays.erase("");
   const auto q = queued(arrays);
   std::map<std::string, int> count;
   std::printf("%-28s %-12s %-14s %10s  %s\n", "case", "state", "slurm", "wall [s]", "error");
   if (cs && cs->is_array())
-    for (const auto& c : cs->items()) {
-      std::string st = c.string_or("state", "?"), sl;
-      if (const io::Json* s = c.find("slurm")) {
-        sl = s->string_or("array_job_id", "") + "_" + s->string_or("array_index", "");
+    for (const auto& c : *cs) {
+      std::string st = io::string_or(c, "state", "?"), sl;
+      if (const io::Json* s = io::find(c, "slurm")) {
+        sl = io::string_or(*s, "array_job_id", "") + "_" + io::string_or(*s, "array_index", "");
         if (st == "submitted" || st == "running") {
           auto it = q.find(sl);
           if (it != q.end()) st = it->second == "RUNNING" ? "running" : "pending";
           else if (!q.empty() || have("squeue"))
-            st = st == "running" ? "killed" : (case_state_on_disk(c.string_or("dir", "")) == "done" ? "done" : "cancelled");
+            st = st == "running" ? "killed" : (case_state_on_disk(io::string_or(c, "dir", "")) == "done" ? "done" : "cancelled");
         }
       } else if (st == "pending" || st == "interrupted") {
         st = "pending";
       }
       if (st == "submitted") st = "pending";
       ++count[st];
-      std::printf("%-28s %-12s %-14s %10.0f  %s\n", c.string_or("name", "").c_str(), st.c_str(), sl.c_str(),
-                  c.number_or("wall_time_s", 0), c.string_or("error", "").c_str());
+      std::printf("%-28s %-12s %-14s %10.0f  %s\n", io::string_or(c, "name", "").c_str(), st.c_str(), sl.c_str(),
+                  io::number_or(c, "wall_time_s", 0), io::string_or(c, "error", "").c_str());
     }
   std::printf("%d done, %d running, %d pending, %d failed", count["done"], count["running"], count["pending"], count["failed"]);
   const int stopped = count["killed"] + count["cancelled"] + count["interrupted"];
   if (stopped) std::printf(", %d cancelled, killed or interrupted (rerun to resubmit)", stopped);
-  std::printf(" of %zu\n", cs && cs->is_array() ? cs->items().size() : 0);
+  std::printf(" of %zu\n", cs && cs->is_array() ? cs->size() : 0);
   return 0;
 }
 

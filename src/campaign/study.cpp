@@ -60,13 +60,13 @@ std::string value_of(const std::string& assignment) {
 }  // namespace
 
 std::vector<std::pair<std::string, double>> headline_results(const io::Json& s) {
-  const std::string scene = s.string_or("scene", "");
+  const std::string scene = io::string_or(s, "scene", "");
   std::vector<std::string> keys;
   if (scene == "biaxial") keys = {"peak_q_Pa", "axial_strain_at_peak", "max_excess_pore_pressure_Pa", "residual_q_Pa"};
   else if (scene == "settling") keys = {"terminal_velocity_m_s", "terminal_slip_velocity_m_s", "time_to_99pct_s"};
   else if (scene == "consolidation_1d") keys = {"max_abs_error_U", "cv_m2_s", "U_final"};
   std::vector<std::pair<std::string, double>> out;
-  for (const auto& k : keys) out.emplace_back(k, s.number_or(k, NAN));
+  for (const auto& k : keys) out.emplace_back(k, io::number_or(s, k, NAN));
   return out;
 }
 
@@ -74,8 +74,8 @@ namespace {
 
 double split_value(const io::Json& s, const std::string& k) {
   for (const char* name : {"wall_time_split", "wall_time_split_test_stage"})
-    if (const io::Json* w = s.find(name)) {
-      const double v = w->number_or(k, NAN);
+    if (const io::Json* w = io::find(s, name)) {
+      const double v = io::number_or(*w, k, NAN);
       if (!std::isnan(v)) return v;
     }
   return NAN;
@@ -85,8 +85,8 @@ double split_value(const io::Json& s, const std::string& k) {
 
 std::string write_study_csv(const std::string& dir) {
   const fs::path d(dir);
-  const io::Json man = io::Json::read_file((d / "manifest.json").string());
-  const io::Json* cases = man.find("cases");
+  const io::Json man = io::read_json((d / "manifest.json").string());
+  const io::Json* cases = io::find(man, "cases");
   if (!cases) throw Error((d / "manifest.json").string() + " has no cases");
   struct Row {
     std::string variant, knob, key, value, status;
@@ -96,20 +96,20 @@ std::string write_study_csv(const std::string& dir) {
   };
   std::vector<Row> rows;
   std::map<std::string, const Row*> by_variant;
-  for (const auto& c : cases->items()) {
+  for (const auto& c : *cases) {
     Row r;
-    r.variant = c.string_or("name", "");
-    const io::Json* m = c.find("meta");
-    r.knob = m ? m->string_or("knob", "") : "";
-    r.key = m ? m->string_or("key", "") : "";
-    r.value = m ? m->string_or("value", "") : "";
-    const std::string runs_as = m ? m->string_or("same_as", "") : "";
-    const fs::path sfile = fs::path(c.string_or("dir", "")) / "summary.json";
-    r.status = c.string_or("state", "?");
-    r.manifest_wall = c.number_or("wall_time_s", 0);
+    r.variant = io::string_or(c, "name", "");
+    const io::Json* m = io::find(c, "meta");
+    r.knob = m ? io::string_or(*m, "knob", "") : "";
+    r.key = m ? io::string_or(*m, "key", "") : "";
+    r.value = m ? io::string_or(*m, "value", "") : "";
+    const std::string runs_as = m ? io::string_or(*m, "same_as", "") : "";
+    const fs::path sfile = fs::path(io::string_or(c, "dir", "")) / "summary.json";
+    r.status = io::string_or(c, "state", "?");
+    r.manifest_wall = io::number_or(c, "wall_time_s", 0);
     // resumed runs: the summary has the last segment only; the manifest sums every attempt,
     // which is the run's time when it started fresh once and then only continued
-    std::ifstream lg(c.string_or("log", ""));
+    std::ifstream lg(io::string_or(c, "log", ""));
     std::string line;
     int fresh = 0, resumed = 0;
     while (std::getline(lg, line))
@@ -118,7 +118,7 @@ std::string write_study_csv(const std::string& dir) {
         if (line.find("(restart)") != std::string::npos) ++resumed;
       }
     r.attempts = fresh == 1 && resumed > 0 ? 2 : 1;
-    if (fs::exists(sfile)) r.summary = io::Json::read_file(sfile.string());
+    if (fs::exists(sfile)) r.summary = io::read_json(sfile.string());
     if (!runs_as.empty()) r.status = "same as " + runs_as;
     rows.push_back(std::move(r));
   }
@@ -126,14 +126,14 @@ std::string write_study_csv(const std::string& dir) {
   const Row* ref = nullptr;
   for (const auto& r : rows)
     if (r.variant == "reference") ref = &r;
-  if (!ref || ref->summary.string_or("status", "") != "completed")
+  if (!ref || io::string_or(ref->summary, "status", "") != "completed")
     throw Error(dir + ": the reference run has not finished; errors need it");
   const auto ref_h = headline_results(ref->summary);
   std::ofstream csv(d / "study.csv");
   csv << "variant,knob,key,value,status";
   for (const auto& [k, v] : ref_h) csv << "," << k << "," << k << "_rel_error";
   csv << ",wall_time_s,dem_s,fluid_s,coupling_s,output_s,speedup_vs_reference\n";
-  const double ref_wall = ref->summary.number_or("wall_time_s", NAN);
+  const double ref_wall = io::number_or(ref->summary, "wall_time_s", NAN);
   auto num = [](double v) {
     char buf[40];
     std::snprintf(buf, sizeof buf, "%.9g", v);
@@ -142,7 +142,7 @@ std::string write_study_csv(const std::string& dir) {
   for (const auto& r : rows) {
     const bool same = r.status.rfind("same as", 0) == 0;
     const io::Json& s = same ? ref->summary : r.summary;
-    const bool ok = s.string_or("status", "") == "completed";
+    const bool ok = io::string_or(s, "status", "") == "completed";
     csv << r.variant << "," << r.knob << "," << r.key << ",\"" << r.value << "\","
         << (ok && !same ? std::string("completed") : r.status);
     const auto h = headline_results(s);
@@ -150,7 +150,7 @@ std::string write_study_csv(const std::string& dir) {
       const double v = ok && i < h.size() ? h[i].second : NAN, rv = ref_h[i].second;
       csv << "," << num(v) << "," << num(rv != 0 ? (v - rv) / std::abs(rv) : NAN);
     }
-    double w = ok ? s.number_or("wall_time_s", NAN) : NAN;
+    double w = ok ? io::number_or(s, "wall_time_s", NAN) : NAN;
     if (ok && !same && r.attempts > 1) w = r.manifest_wall;  // resumed: the time of every attempt
     csv << "," << num(w);
     for (const char* k : {"dem_s", "fluid_s", "coupling_s", "output_s"}) csv << "," << num(ok ? split_value(s, k) : NAN);
@@ -211,7 +211,7 @@ int run_study(const std::string& file, const StudyOptions& opt) {
   // variants equal to the reference are listed but not run
   std::vector<Job> to_run;
   for (const auto& j : jobs)
-    if (j.meta.string_or("same_as", "").empty()) to_run.push_back(j);
+    if (io::string_or(j.meta, "same_as", "").empty()) to_run.push_back(j);
   const std::string out = opt.output.empty() ? "runs/" + fs::path(file).stem().string() : opt.output;
   if (opt.status) return print_status(out);
   RunnerOptions ro;
@@ -225,10 +225,10 @@ int run_study(const std::string& file, const StudyOptions& opt) {
     edit_manifest(out, [&](io::Json& man) {
       io::Json cases = io::Json::array();
       std::set<std::string> have;
-      if (const io::Json* cs = man.find("cases"); cs && cs->is_array())
-        for (const auto& c : cs->items()) { cases.push_back(c); have.insert(c.string_or("name", "")); }
+      if (const io::Json* cs = io::find(man, "cases"); cs && cs->is_array())
+        for (const auto& c : *cs) { cases.push_back(c); have.insert(io::string_or(c, "name", "")); }
       for (const auto& j : jobs) {
-        if (j.meta.string_or("same_as", "").empty() || have.count(j.name)) continue;
+        if (io::string_or(j.meta, "same_as", "").empty() || have.count(j.name)) continue;
         io::Json c = io::Json::object();
         c["name"] = j.name;
         c["state"] = "same as reference";

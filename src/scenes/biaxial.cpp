@@ -583,7 +583,7 @@ class BiaxialScene final : public Scene {
     summary["volumetric_strain_final"] = rows.empty() ? NAN : rows.back()[iv];
     summary["inertial_number_max"] = imax;
     summary["void_ratio_consolidated"] = e0_;
-    summary["size_consolidated_m"] = io::Json(io::Json::Array{W0_, H0_});
+    summary["size_consolidated_m"] = io::Json::array({W0_, H0_});
     summary["consolidation_steps"] = cons_steps_;
     summary["particles"] = static_cast<long>(s.particles.size());
     summary["dem_steps"] = s.steps;
@@ -596,12 +596,12 @@ class BiaxialScene final : public Scene {
     log::info(strfmt("biaxial: peak q = %.4g Pa at eps_a = %.4f, residual q = %.4g Pa, eps_v(end) = %.4f, I_max = %.2g",
                      qmax, e_at, nres ? qres / nres : NAN, rows.empty() ? NAN : rows.back()[iv], imax));
     if (undrained_) {
-      const auto* u = summary.find("max_excess_pore_pressure_Pa");
-      const auto* eu = summary.find("axial_strain_at_max_excess_pore_pressure");
-      const auto* md = summary.find("fluid_mass_drift_rel");
+      const auto* u = io::find(summary, "max_excess_pore_pressure_Pa");
+      const auto* eu = io::find(summary, "axial_strain_at_max_excess_pore_pressure");
+      const auto* md = io::find(summary, "fluid_mass_drift_rel");
       log::info(strfmt("biaxial: max excess pore pressure %.4g Pa at eps_a = %.4f; fluid mass drift %.2e; "
-                       "bonds broken %ld of %zu", u ? u->number() : NAN, eu ? eu->number() : NAN,
-                       md ? md->number() : NAN,
+                       "bonds broken %ld of %zu", u ? u->get<double>() : NAN, eu ? eu->get<double>() : NAN,
+                       md ? md->get<double>() : NAN,
                        s.broken_bonds(models::BondFailure::Tension) + s.broken_bonds(models::BondFailure::Compression) +
                            s.broken_bonds(models::BondFailure::Shear),
                        s.bonds.size()));

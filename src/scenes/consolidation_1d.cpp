@@ -256,8 +256,8 @@ class Consolidation1dScene final : public Scene {
     summary["mv_1_Pa"] = mv;
     summary["alpha_1_Pa"] = alpha;
     summary["mv_fit_r2"] = fit.r2;
-    summary["load_increments_Pa"] = io::Json(io::Json::Array(loads.begin(), loads.end()));
-    summary["settlements_m"] = io::Json(io::Json::Array(settlements.begin(), settlements.end()));
+    summary["load_increments_Pa"] = io::Json(loads);
+    summary["settlements_m"] = io::Json(settlements);
     summary["k_m_s"] = k_seepage;
     summary["k_darcy_limit_ergun_m_s"] = k_formula;
     summary["cv_m2_s"] = cv;

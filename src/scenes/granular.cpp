@@ -212,7 +212,7 @@ io::Json prepare_sample(dem::DemSystem& s, const SamplePrepConfig& c, const DemC
   relax(s, c.relax_force_ratio, c.relax_max_steps);
   const double e_compact = dem::planar_void_ratio(s);
   rep["void_ratio_compacted"] = e_compact;
-  rep["size_compacted_m"] = io::Json(io::Json::Array{s.box_width(), s.box_height()});
+  rep["size_compacted_m"] = io::Json::array({s.box_width(), s.box_height()});
   rep["top_stress_compacted_Pa"] = s.walls[static_cast<size_t>(s.box[3])].normal_stress(s.thickness);
   log::info(strfmt("sample: compacted to e_p = %.4f (target %.3f +- %.3f), %.1f x %.1f mm", e_compact,
                    c.target_void_ratio, c.void_ratio_tolerance, 1e3 * s.box_width(), 1e3 * s.box_height()));
@@ -233,9 +233,9 @@ io::Json prepare_sample(dem::DemSystem& s, const SamplePrepConfig& c, const DemC
   rep["consolidation_stress_Pa"] = c.consolidation_stress;
   rep["consolidation_steps"] = csteps;
   rep["void_ratio"] = dem::planar_void_ratio(s);
-  rep["size_m"] = io::Json(io::Json::Array{s.box_width(), s.box_height()});
+  rep["size_m"] = io::Json::array({s.box_width(), s.box_height()});
   rep["coordination_number"] = s.coordination_number();
-  rep["stresses_Pa"] = io::Json(io::Json::Array{
+  rep["stresses_Pa"] = io::Json::array({
       s.walls[static_cast<size_t>(s.box[0])].normal_stress(1.0), s.walls[static_cast<size_t>(s.box[1])].normal_stress(1.0),
       s.walls[static_cast<size_t>(s.box[2])].normal_stress(1.0), s.walls[static_cast<size_t>(s.box[3])].normal_stress(1.0)});
   rep["psd"] = psd_report(s.particles);

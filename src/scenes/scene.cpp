@@ -75,7 +75,7 @@ std::string run_config(const std::string& config_path, const RunOptions& opt) {
   summary["config"] = config_path;
   summary["versions"] = versions_json();
   summary["fidelity"] = fidelity.is_null() ? io::Json("custom") : fidelity;
-  dir.write("summary.json", summary.dump() + "\n");
+  dir.write("summary.json", io::dump(summary) + "\n");
   try {
     scene->run(dir, summary);
   } catch (const StoppedEarly& e) {
@@ -83,7 +83,7 @@ std::string run_config(const std::string& config_path, const RunOptions& opt) {
     summary["message"] = e.what();
     scene->on_failure(summary);
     summary["finished"] = now_iso();
-    dir.write("summary.json", summary.dump() + "\n");
+    dir.write("summary.json", io::dump(summary) + "\n");
     log::info(std::string(e.what()) + "; continue with --restart");
     log::set_file("");
     return out;
@@ -97,7 +97,7 @@ std::string run_config(const std::string& config_path, const RunOptions& opt) {
     }
     summary["finished"] = now_iso();
     summary["warnings"] = log::warning_count();
-    dir.write("summary.json", summary.dump() + "\n");
+    dir.write("summary.json", io::dump(summary) + "\n");
     log::file_only(e.what());
     log::set_file("");
     log::info("the run stopped; outputs written so far are kept in " + out);
@@ -106,7 +106,7 @@ std::string run_config(const std::string& config_path, const RunOptions& opt) {
   summary["status"] = "completed";
   summary["finished"] = now_iso();
   summary["warnings"] = log::warning_count();
-  dir.write("summary.json", summary.dump() + "\n");
+  dir.write("summary.json", io::dump(summary) + "\n");
   log::info("results in " + out + " (summary.json, timeseries.csv, *.pvd)");
   log::set_file("");
   return out;

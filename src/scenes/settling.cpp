@@ -178,7 +178,7 @@ class SettlingScene final : public Scene {
     summary["terminal_slip_velocity_m_s"] = slip_term;
     summary["terminal_slip_rel_error"] = (slip_term - tv.v) / tv.v;
     summary["terminal_velocity_analytic_at_cell_porosity_m_s"] = tv_n.v;
-    summary["terminal_velocity_window_s"] = io::Json(io::Json::Array{t_from, dem.time});
+    summary["terminal_velocity_window_s"] = io::Json::array({t_from, dem.time});
     summary["terminal_velocity_variation_in_window"] = cnt ? (vmax - vmin) / v_term : NAN;
     summary["reynolds_number_analytic"] = tv.Re;
     summary["drag_coefficient_analytic"] = tv.Cd;

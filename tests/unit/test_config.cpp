@@ -224,7 +224,7 @@ TEST_CASE("config: numerics.fidelity presets set their keys, --set still wins, u
   cfg.apply_override("fluid.integrator.rtol=1e-7");
   const io::Json j = scenes::apply_fidelity(cfg, "biaxial");
   REQUIRE(j.is_object());
-  CHECK(j.string_or("preset", "") == "fast");
+  CHECK(io::string_or(j, "preset", "") == "fast");
   const auto presets = scenes::fidelity_presets("biaxial");
   std::string fast_dt;
   for (const auto& p : presets)
@@ -234,7 +234,7 @@ TEST_CASE("config: numerics.fidelity presets set their keys, --set still wins, u
   REQUIRE(!fast_dt.empty());
   CHECK(cfg.section("dem").number("timestep_factor", std::nullopt) == doctest::Approx(std::stod(fast_dt)));
   CHECK(cfg.section("fluid").sub("integrator").number("rtol", std::nullopt) == doctest::Approx(1e-7));  // --set won
-  CHECK(j.find("overridden_by_set")->dump(0).find("fluid.integrator.rtol") != std::string::npos);
+  CHECK(io::find(j, "overridden_by_set")->dump().find("fluid.integrator.rtol") != std::string::npos);
   auto bad = Config::from_string("[numerics]\nfidelity = \"ludicrous\"\n", "b.toml");
   CHECK_THROWS_WITH_AS(scenes::apply_fidelity(bad, "biaxial"), doctest::Contains("numerics.fidelity"), ConfigError);
   auto other = Config::from_string("[numerics]\nfidelity = \"fast\"\n", "s.toml");

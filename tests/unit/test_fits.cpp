@@ -97,13 +97,13 @@ TEST_CASE("json: parse round-trips what dump writes, and bad text names the line
   j["list"].push_back(1);
   j["list"].push_back(io::Json());
   j["nested"]["ok"] = true;
-  const io::Json r = io::Json::parse(j.dump(), "test");
-  CHECK(r.dump() == j.dump());
-  CHECK(r.number_or("x", 0) == 1.5e-9);
-  CHECK(r.string_or("name", "") == "case \"a\"\n");
-  CHECK(r.number_or("missing", -1) == -1);
+  const io::Json r = io::parse_json(io::dump(j), "test");
+  CHECK(io::dump(r) == io::dump(j));
+  CHECK(io::number_or(r, "x", 0) == 1.5e-9);
+  CHECK(io::string_or(r, "name", "") == "case \"a\"\n");
+  CHECK(io::number_or(r, "missing", -1) == -1);
   try {
-    io::Json::parse("{\n \"a\": 1,\n \"b\" 2}", "bad.json");
+    io::parse_json("{\n \"a\": 1,\n \"b\" 2}", "bad.json");
     FAIL("no error");
   } catch (const Error& e) {
     CHECK(std::string(e.what()).find("bad.json:3") != std::string::npos);

@@ -12,6 +12,7 @@
 
 #include "mhbs/core/config.hpp"
 #include "mhbs/core/log.hpp"
+#include "mhbs/io/json.hpp"
 #include "mhbs/scenes/scene.hpp"
 
 namespace mhbs::testing {
@@ -82,11 +83,14 @@ inline io::Json run_scene(const std::string& config, const std::string& type, co
   return summary;
 }
 
+/// A run folder's summary.json, parsed.
+inline io::Json summary(const std::filesystem::path& dir) { return io::read_json((dir / "summary.json").string()); }
+
 /// A number of a summary (REQUIREs the key).
 inline double num(const io::Json& j, const char* key) {
-  const io::Json* v = j.find(key);
+  const io::Json* v = io::find(j, key);
   REQUIRE(v != nullptr);
-  return v->number();
+  return v->get<double>();
 }
 
 }  // namespace mhbs::testing

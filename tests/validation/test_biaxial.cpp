@@ -54,9 +54,9 @@ TEST_CASE("biaxial: small sample is prepared, consolidated and sheared; walls ho
   double qmax = 0;
   for (const auto& r : rows) qmax = std::max(qmax, r[6]);
   CHECK(qmax > 2e5);  // a frictional sample carries shear
-  const std::string summary = read(fs::path(out) / "summary.json");
-  CHECK(summary.find("\"status\": \"completed\"") != std::string::npos);
-  CHECK(summary.find("\"peak_q_Pa\"") != std::string::npos);
+  const io::Json summary = testing::summary(out);
+  CHECK(summary["status"] == "completed");
+  CHECK(testing::num(summary, "peak_q_Pa") > 0);
   CHECK(fs::exists(fs::path(out) / "particles.pvd"));
 }
 
@@ -68,14 +68,12 @@ TEST_CASE("biaxial: a run stopped midway and restarted gives the same results bi
     CAPTURE(stop);
     const std::string name = "part" + std::to_string(stop);
     const std::string part = biaxial(name, {"scene.stop_after_steps=" + std::to_string(stop)}, false, sample);
-    CHECK(read(fs::path(part) / "summary.json").find("\"status\": \"stopped\"") != std::string::npos);
+    CHECK(testing::summary(part)["status"] == "stopped");
     biaxial(name, {}, true, sample);
     const auto b = csv_rows(fs::path(part) / "timeseries.csv");
     REQUIRE(a.size() == b.size());
     for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == b[k]);
-    const std::string sa = read(fs::path(full) / "summary.json"), sb = read(fs::path(part) / "summary.json");
-    auto peak = [](const std::string& s) { return s.substr(s.find("\"peak_q_Pa\""), 40); };
-    CHECK(peak(sa) == peak(sb));
+    CHECK(testing::num(testing::summary(full), "peak_q_Pa") == testing::num(testing::summary(part), "peak_q_Pa"));
   }
 }
 
@@ -114,38 +112,23 @@ TEST_CASE("slow: the manuscript's sample reaches e_p = 0.22 +- 0.005 at 400 x 80
   o.output = (kWork / "sample_full").string();
   o.force = true;
   scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/sample_prep.toml", o);
-  const std::string s = read(kWork / "sample_full" / "summary.json");
-  auto value = [&](const std::string& key) {
-    const auto at = s.rfind("\"" + key + "\": ");  // the top-level key comes last
-    REQUIRE(at != std::string::npos);
-    return std::stod(s.substr(at + key.size() + 4));
-  };
-  CHECK(std::abs(value("void_ratio_compacted") - 0.22) <= 0.005);
-  CHECK(std::abs(value("void_ratio") - 0.22) <= 0.005);  // after the 1D consolidation at 200 kPa
-  const auto at = s.find("\"size_m\": [");
-  REQUIRE(at != std::string::npos);
-  std::stringstream ss(s.substr(at + 11));
-  double w = 0, h = 0;
-  char comma;
-  ss >> w >> comma >> h;
+  const io::Json s = testing::summary(kWork / "sample_full");
+  CHECK(std::abs(testing::num(s, "void_ratio_compacted") - 0.22) <= 0.005);
+  CHECK(std::abs(testing::num(s, "void_ratio") - 0.22) <= 0.005);  // after the 1D consolidation at 200 kPa
+  const double w = s["sample"]["size_m"][0].get<double>(), h = s["sample"]["size_m"][1].get<double>();
   CHECK(w == doctest::Approx(0.4).epsilon(1e-9));
   CHECK(h == doctest::Approx(0.8).epsilon(0.02));
 }
 
 TEST_CASE("biaxial: MH bonds raise the peak strength; S_Hb = 0 bonds nothing") {
   const std::string sample = small_sample("bonds");
-  auto peak = [](const std::string& dir) {
-    const std::string s = read(fs::path(dir) / "summary.json");
-    const auto at = s.find("\"peak_q_Pa\": ");
-    REQUIRE(at != std::string::npos);
-    return std::stod(s.substr(at + 13));
-  };
+  auto peak = [](const std::string& dir) { return testing::num(testing::summary(dir), "peak_q_Pa"); };
   const std::string clean = biaxial("clean", {"conditions.hydrate_saturation=0"}, false, sample);
   const std::string bonded = biaxial("bonded", {"conditions.hydrate_saturation=\"25 %\""}, false, sample);
-  CHECK(read(fs::path(clean) / "summary.json").find("\"bonds_initial\": 0") != std::string::npos);
+  CHECK(testing::num(testing::summary(clean), "bonds_initial") == 0);
   CHECK(peak(bonded) > 1.2 * peak(clean));
-  const std::string s = read(fs::path(bonded) / "summary.json");
-  CHECK(s.find("\"saturation_achieved\": 0.2") != std::string::npos);
+  // the bisection on the bond width reaches the target S_Hb
+  CHECK(std::abs(testing::summary(bonded)["bonding"]["saturation_achieved"].get<double>() - 0.25) < 0.005);
   CHECK(fs::exists(fs::path(bonded) / "bonds_broken.csv"));
   CHECK(fs::exists(fs::path(bonded) / "bonds.pvd"));
 }

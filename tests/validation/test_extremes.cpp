@@ -26,17 +26,17 @@ std::string cu(const std::string& name, const std::vector<std::string>& sets, co
   return testing::cu_small(kWork, name, sets, sample, false, base);
 }
 
-io::Json summary(const std::string& dir) { return io::Json::read_file((fs::path(dir) / "summary.json").string()); }
+io::Json summary(const std::string& dir) { return io::read_json((fs::path(dir) / "summary.json").string()); }
 
 void check_sane(const io::Json& s) {
-  CHECK(s.string_or("status", "") == "completed");
+  CHECK(io::string_or(s, "status", "") == "completed");
   for (const char* k : {"peak_q_Pa", "max_excess_pore_pressure_Pa", "residual_q_Pa", "p_eff_at_peak_Pa"}) {
     CAPTURE(k);
-    const double v = s.number_or(k, NAN);
+    const double v = io::number_or(s, k, NAN);
     CHECK(std::isfinite(v));
     CHECK(std::abs(v) < 1e8);
   }
-  CHECK(std::abs(s.number_or("fluid_mass_drift_rel", 1.0)) < 1e-9);
+  CHECK(std::abs(io::number_or(s, "fluid_mass_drift_rel", 1.0)) < 1e-9);
 }
 
 // Runs `sets`; returns the error message ("" when it completed).
@@ -71,7 +71,7 @@ TEST_CASE("extremes: fluid tolerances 1e-3 and 1e-10 run and agree") {
   const io::Json hi = summary(cu("rtol10", {"fluid.integrator.rtol=1e-10", "fluid.integrator.atol_pressure=\"1e-3 Pa\""}, sample));
   check_sane(lo);
   check_sane(hi);
-  CHECK(lo.number_or("peak_q_Pa", 0) == doctest::Approx(hi.number_or("peak_q_Pa", 1)).epsilon(0.05));
+  CHECK(io::number_or(lo, "peak_q_Pa", 0) == doctest::Approx(io::number_or(hi, "peak_q_Pa", 1)).epsilon(0.05));
 }
 
 TEST_CASE("extremes: a fluid step 100x the automatic one is refused with the limit") {
@@ -80,7 +80,7 @@ TEST_CASE("extremes: a fluid step 100x the automatic one is refused with the lim
   CHECK(err.find("coupling.dem_substeps = 200") != std::string::npos);
   CHECK(err.find("use at most") != std::string::npos);
   const io::Json s = summary((kWork / "sub200").string());
-  CHECK(s.string_or("status", "") == "failed");
+  CHECK(io::string_or(s, "status", "") == "failed");
 }
 
 TEST_CASE("extremes: cavitation under a tiny back pressure is detected with time and place") {
@@ -90,9 +90,9 @@ TEST_CASE("extremes: cavitation under a tiny back pressure is detected with time
   CHECK(err.find("in cell (") != std::string::npos);
   CHECK(err.find("at t = ") != std::string::npos);
   const io::Json s = summary((kWork / "cav").string());
-  CHECK(s.string_or("status", "") == "failed");
+  CHECK(io::string_or(s, "status", "") == "failed");
   // the state at the failure is kept for inspection, fluid included
-  const std::string failed = s.string_or("failed_state_checkpoint", "");
+  const std::string failed = io::string_or(s, "failed_state_checkpoint", "");
   REQUIRE(!failed.empty());
   const mhbs::Checkpoint ck = mhbs::read_checkpoint(failed);
   CHECK(ck.blob("dem") != nullptr);
@@ -117,16 +117,16 @@ TEST_CASE("extremes: S_Hb = 0 and 50 %, and bonds stiffer than the grains (the s
   const std::string sample = testing::small_sample(kWork, "bonds");
   const io::Json s0 = summary(cu("sh0", {"conditions.hydrate_saturation=0"}, sample, "cu_reference.toml"));
   check_sane(s0);
-  CHECK(s0.number_or("bonds_initial", -1) == 0);
+  CHECK(io::number_or(s0, "bonds_initial", -1) == 0);
   const io::Json s50 = summary(cu("sh50", {"conditions.hydrate_saturation=0.5"}, sample, "cu_reference.toml"));
   check_sane(s50);
-  CHECK(s50.number_or("bonds_initial", 0) > 100);
+  CHECK(io::number_or(s50, "bonds_initial", 0) > 100);
   // E B t / h: ~700 K_n for these bonds; the DEM step must shrink with sqrt(k)
   const io::Json st = summary(cu("stiff", {"conditions.hydrate_saturation=0.25", "dem.bonds.bond_stiffness_rule=\"EBt/h\"",
                                            "stages.shear.max_strain=0.002", "stages.shear.residual_from=0.001"},
                                  sample, "cu_reference.toml"));
   check_sane(st);
-  const double dt_clean = s0.number_or("timestep_s", NAN), dt_stiff = st.number_or("timestep_s", NAN);
+  const double dt_clean = io::number_or(s0, "timestep_s", NAN), dt_stiff = io::number_or(st, "timestep_s", NAN);
   CHECK(dt_stiff < dt_clean / 5.0);
 }
 
@@ -134,7 +134,7 @@ TEST_CASE("extremes: void fraction -> 0 in a crowded cell (floor, warned) and ->
   const std::string sample = testing::small_sample(kWork, "floor");
   const io::Json s = summary(cu("floor", {"fluid.porosity_floor=0.5"}, sample));
   check_sane(s);
-  CHECK(s.number_or("warnings", 0) >= 1);  // "void fraction ... below fluid.porosity_floor"
+  CHECK(io::number_or(s, "warnings", 0) >= 1);  // "void fraction ... below fluid.porosity_floor"
   const std::string log = testing::read(kWork / "floor" / "log.txt");
   CHECK(log.find("below fluid.porosity_floor") != std::string::npos);
   // mapping: an empty cell is exactly 1, the crowded one below any floor

@@ -83,24 +83,20 @@ TEST_CASE("undrained: a CU run stopped mid-shear and restarted continues identic
   const std::string full = cu("full", {}, sample);
   const auto a = csv_rows(fs::path(full) / "timeseries.csv");
   REQUIRE(a.size() > 5);
-  const std::string s = read(fs::path(full) / "summary.json");
-  CHECK(s.find("\"drainage\": \"undrained\"") != std::string::npos);
-  const auto at = s.find("\"fluid_mass_drift_rel\": ");
-  REQUIRE(at != std::string::npos);
-  CHECK(std::abs(std::stod(s.substr(at + 24))) < 1e-9);
+  const io::Json s = testing::summary(full);
+  CHECK(s["drainage"] == "undrained");
+  CHECK(std::abs(testing::num(s, "fluid_mass_drift_rel")) < 1e-9);
   const std::string part = cu("part", {"scene.stop_after_steps=2500"}, sample);
-  CHECK(read(fs::path(part) / "summary.json").find("\"status\": \"stopped\"") != std::string::npos);
+  CHECK(testing::summary(part)["status"] == "stopped");
   cu("part", {}, sample, true);
   const auto b = csv_rows(fs::path(part) / "timeseries.csv");
   REQUIRE(a.size() == b.size());
   for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == b[k]);
 
   // stopped exactly at the end of consolidation (a checkpoint with no fluid state yet)
-  const auto c_at = s.find("\"consolidation_steps\": ");
-  REQUIRE(c_at != std::string::npos);
-  const long cons = std::stol(s.substr(c_at + 23));
+  const long cons = static_cast<long>(testing::num(s, "consolidation_steps"));
   const std::string edge = cu("edge", {"scene.stop_after_steps=" + std::to_string(cons)}, sample);
-  CHECK(read(fs::path(edge) / "summary.json").find("stage shear") != std::string::npos);
+  CHECK(io::string_or(testing::summary(edge), "message", "").find("stage shear") != std::string::npos);
   cu("edge", {}, sample, true);
   const auto e = csv_rows(fs::path(edge) / "timeseries.csv");
   REQUIRE(a.size() == e.size());
@@ -121,15 +117,10 @@ TEST_CASE("undrained: membrane pressure transfer (eq. 28) agrees with the wall t
   auto with = [&](std::vector<std::string> v, const std::string& extra) { v.push_back(extra); return v; };
   const std::string wall = cu("transfer_wall", sets, sample);
   const std::string mem = cu("transfer_membrane", with(sets, "stages.shear.pressure_transfer=\"membrane\""), sample);
-  const std::string sm = read(fs::path(mem) / "summary.json");
-  CHECK(sm.find("\"pressure_transfer\": \"membrane\"") != std::string::npos);
-  CHECK(read(fs::path(wall) / "summary.json").find("\"pressure_transfer\": \"wall\"") != std::string::npos);
-  auto number = [](const std::string& js, const std::string& key) {
-    const auto at = js.find("\"" + key + "\": ");
-    REQUIRE(at != std::string::npos);
-    return std::stod(js.substr(at + key.size() + 4));
-  };
-  const std::string sw = read(fs::path(wall) / "summary.json");
+  const io::Json sm = testing::summary(mem), sw = testing::summary(wall);
+  CHECK(sm["pressure_transfer"] == "membrane");
+  CHECK(sw["pressure_transfer"] == "wall");
+  auto number = [](const io::Json& js, const char* key) { return testing::num(js, key); };
   const double q_w = number(sw, "peak_q_Pa"), q_m = number(sm, "peak_q_Pa");
   const double u_w = number(sw, "max_excess_pore_pressure_Pa"), u_m = number(sm, "max_excess_pore_pressure_Pa");
   MESSAGE("peak q wall " << q_w << " membrane " << q_m << "; max u wall " << u_w << " membrane " << u_m);
@@ -137,7 +128,7 @@ TEST_CASE("undrained: membrane pressure transfer (eq. 28) agrees with the wall t
   CHECK(u_m == doctest::Approx(u_w).epsilon(0.10));
   CHECK(u_w > 1e5);  // the test did build pore pressure
   CHECK(std::abs(number(sm, "fluid_mass_drift_rel")) < 1e-9);
-  const double sigma3 = 1e6, pb = number(sw, "back_pressure_Pa");
+  const double sigma3 = 1e6, pb = sw["conditions"]["back_pressure_Pa"].get<double>();
   for (const auto& dir : {wall, mem}) {
     const auto rows = csv_rows(fs::path(dir) / "timeseries.csv");
     REQUIRE(rows.size() > 5);
@@ -149,7 +140,7 @@ TEST_CASE("undrained: membrane pressure transfer (eq. 28) agrees with the wall t
   const auto a = csv_rows(fs::path(mem) / "timeseries.csv");
   const std::string part = cu("transfer_membrane_part", with(with(sets, "stages.shear.pressure_transfer=\"membrane\""),
                                                             "scene.stop_after_steps=3000"), sample);
-  CHECK(read(fs::path(part) / "summary.json").find("\"status\": \"stopped\"") != std::string::npos);
+  CHECK(testing::summary(part)["status"] == "stopped");
   cu("transfer_membrane_part", with(sets, "stages.shear.pressure_transfer=\"membrane\""), sample, true);
   const auto b = csv_rows(fs::path(part) / "timeseries.csv");
   REQUIRE(a.size() == b.size());
