@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/campaign/campaign.hpp"
 
 #include <sys/wait.h>
@@ -30,11 +32,7 @@ namespace {
 // shorter (bond stiffness). Only for the a-priori estimate; finished cases replace it.
 constexpr double kCostClean = 0.025, kCostBonded = 0.065;
 
-std::string fmt_g(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
+std::string fmt_g(double v) { return fmt::format("{:.10g}", v); }
 
 }  // namespace
 
@@ -232,7 +230,7 @@ int run_campaign(const std::string& file, const CampaignOptions& opt) {
   }
   const RunnerResult r = run_jobs(jobs, ro);
   if (opt.dry_run) return 0;
-  log::info(strfmt("campaign: %d finished now, %d kept from before, %d failed, %d not run; wall %s", r.done, r.skipped,
+  log::info(fmt::format("campaign: {} finished now, {} kept from before, {} failed, {} not run; wall {}", r.done, r.skipped,
                    r.failed, r.interrupted, format_duration(r.wall_time_s).c_str()));
   for (const auto& n : r.failed_names)
     log::warn("campaign: failed case " + n + ": see " + (fs::path(out) / "logs" / (n + ".log")).string() +
@@ -343,10 +341,7 @@ io::Json fit_campaign(const std::string& dir) {
   csv << "fit,condition,parameter,value,std_error,unit,r2,points\n";
   auto row = [&](const std::string& fit, const std::string& cond, const std::string& par, double v, double se,
                  const std::string& unit, double r2, size_t n) {
-    char buf[512];
-    std::snprintf(buf, sizeof buf, "%s,%s,%s,%.10g,%.6g,%s,%.6g,%zu\n", fit.c_str(), cond.c_str(), par.c_str(), v, se,
-                  unit.c_str(), r2, n);
-    csv << buf;
+    csv << fmt::format("{},{},{},{:.10g},{:.6g},{},{:.6g},{}\n", fit, cond, par, v, se, unit, r2, n);
   };
 
   io::Json table = io::Json::array();
@@ -419,7 +414,7 @@ io::Json fit_campaign(const std::string& dir) {
   sr["series"] = fs_.sr_series;
   sr["normaliser_n"] = fs_.sr_normaliser;
   sr["q_maxc_Pa"] = hp.q_c;
-  sr["q_maxc_source"] = strfmt("hydrate property model (physics.md §2) at T = %g K, p_c = %g MPa, rho/rho_w = %g, %s",
+  sr["q_maxc_source"] = fmt::format("hydrate property model (physics.md §2) at T = {:g} K, p_c = {:g} MPa, rho/rho_w = {:g}, {}",
                                fs_.qc_T_K, fs_.qc_back_pressure_Pa * 1e-6, fs_.hydrate_density,
                                fs_.T_ratio_kelvin ? "T/T0 in kelvin" : "T/T0 in degC");
   sr["manuscript"] = io::Json::object();
@@ -462,30 +457,30 @@ io::Json fit_campaign(const std::string& dir) {
 }
 
 std::string fits_text(const io::Json& j) {
-  std::string out = strfmt("fits of %s: %g finished cases (%g unfinished left out)\n", io::string_or(j, "campaign", "").c_str(),
+  std::string out = fmt::format("fits of {}: {:g} finished cases ({:g} unfinished left out)\n", io::string_or(j, "campaign", "").c_str(),
                            io::number_or(j, "finished_cases", 0), io::number_or(j, "unfinished_cases", 0));
   out += "Mohr-Coulomb, q = p sin(phi) + c cos(phi) at the peaks (2D invariants):\n";
-  out += strfmt("  %-16s %6s  %-18s %-20s %-18s %-20s\n", "condition", "points", "phi' [deg]", "c' [MPa]", "phi [deg]", "c [MPa]");
+  out += fmt::format("  {:<16} {:>6}  {:<18} {:<20} {:<18} {:<20}\n", "condition", "points", "phi' [deg]", "c' [MPa]", "phi [deg]", "c [MPa]");
   auto pm = [](const io::Json* e, const char* v, const char* se, double k) {
     if (!e || !io::find(*e, v)) return std::string(e && io::find(*e, "error") ? "-" : "");
     const double x = io::number_or(*e, v, NAN) * k, s = io::number_or(*e, se, NAN) * k;
-    return std::isnan(s) ? strfmt("%.3g", x) : strfmt("%.3g +- %.2g", x, s);
+    return std::isnan(s) ? fmt::format("{:.3g}", x) : fmt::format("{:.3g} +- {:.2g}", x, s);
   };
   if (const io::Json* envs = io::find(j, "envelopes"))
     for (const auto& e : *envs) {
       const io::Json* ef = io::find(e, "effective");
       const io::Json* tt = io::find(e, "total");
-      out += strfmt("  %-16s %6g  %-18s %-20s %-18s %-20s\n", io::string_or(e, "condition", "").c_str(), io::number_or(e, "points", 0),
+      out += fmt::format("  {:<16} {:6g}  {:<18} {:<20} {:<18} {:<20}\n", io::string_or(e, "condition", "").c_str(), io::number_or(e, "points", 0),
                     pm(ef, "phi_deg", "se_phi_deg", 1).c_str(), pm(ef, "c_Pa", "se_c_Pa", 1e-6).c_str(),
                     pm(tt, "phi_deg", "se_phi_deg", 1).c_str(), pm(tt, "c_Pa", "se_c_Pa", 1e-6).c_str());
     }
   if (const io::Json* sr = io::find(j, "santamarina_ruppel")) {
-    out += strfmt("Santamarina-Ruppel ([M] eq. 30) over series '%s' (%g points, n = %s, q_max,c = %.4g MPa):\n",
+    out += fmt::format("Santamarina-Ruppel ([M] eq. 30) over series '{}' ({:g} points, n = {}, q_max,c = {:.4g} MPa):\n",
                   io::string_or(*sr, "series", "").c_str(), io::number_or(*sr, "points", 0), io::string_or(*sr, "normaliser_n", "").c_str(),
                   io::number_or(*sr, "q_maxc_Pa", NAN) * 1e-6);
     if (io::find(*sr, "error")) out += "  not fitted: " + io::string_or(*sr, "error", "") + "\n";
     else
-      out += strfmt("  a = %.3g +- %.2g, b = %.3g +- %.2g, c = %.3g +- %.2g, R^2 = %.3f   ([M]: a = 0.18, b = 0.08, c = 1.15)\n",
+      out += fmt::format("  a = {:.3g} +- {:.2g}, b = {:.3g} +- {:.2g}, c = {:.3g} +- {:.2g}, R^2 = {:.3f}   ([M]: a = 0.18, b = 0.08, c = 1.15)\n",
                     io::number_or(*sr, "a", NAN), io::number_or(*sr, "se_a", NAN), io::number_or(*sr, "b", NAN), io::number_or(*sr, "se_b", NAN),
                     io::number_or(*sr, "c", NAN), io::number_or(*sr, "se_c", NAN), io::number_or(*sr, "r2", NAN));
   }

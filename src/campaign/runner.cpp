@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/campaign/runner.hpp"
 
 #include <fcntl.h>
@@ -141,11 +143,9 @@ std::string self_executable() {
 std::string format_duration(double s) {
   if (!(s >= 0)) return "?";
   const long t = static_cast<long>(s + 0.5);
-  char buf[64];
-  if (t >= 3600) std::snprintf(buf, sizeof buf, "%ld h %02ld min", t / 3600, (t % 3600) / 60);
-  else if (t >= 60) std::snprintf(buf, sizeof buf, "%ld min %02ld s", t / 60, t % 60);
-  else std::snprintf(buf, sizeof buf, "%ld s", t);
-  return buf;
+  if (t >= 3600) return fmt::format("{} h {:02d} min", t / 3600, (t % 3600) / 60);
+  if (t >= 60) return fmt::format("{} min {:02d} s", t / 60, t % 60);
+  return fmt::format("{} s", t);
 }
 
 void prepare_reruns(const std::string& dir, const std::vector<Job>& jobs, const std::vector<std::string>& names) {
@@ -326,7 +326,7 @@ class Runner {
       signal(SIGINT, SIG_DFL);
       signal(SIGTERM, SIG_DFL);
       execv(exe_.c_str(), argv.data());
-      std::fprintf(stderr, "error: cannot start %s: %s\n", exe_.c_str(), std::strerror(errno));
+      fmt::print(stderr, "error: cannot start {}: {}\n", exe_, std::strerror(errno));
       _exit(127);
     }
     c.pid = pid;
@@ -406,27 +406,27 @@ class Runner {
       else { ++left; work += estimate_of(c); }
     }
     const double eta = work / std::min(opt_.jobs, std::max(run + left, 1));
-    log::info(strfmt("%s: %d done, %d running, %d left, %d failed of %zu; elapsed %s, ETA %s", opt_.kind.c_str(), done,
+    log::info(fmt::format("{}: {} done, {} running, {} left, {} failed of {}; elapsed {}, ETA {}", opt_.kind.c_str(), done,
                      run, left, failed, cases_.size(), format_duration(now_s() - t_start).c_str(),
                      (run + left ? format_duration(eta) : std::string("0 s")).c_str()));
   }
 
   void dry_run() const {
-    std::printf("%s: %zu cases -> %s (jobs %d)\n", opt_.kind.c_str(), cases_.size(), opt_.output.c_str(), opt_.jobs);
+    fmt::print("{}: {} cases -> {} (jobs {})\n", opt_.kind, cases_.size(), opt_.output, opt_.jobs);
     double total = 0;
     for (const auto& c : cases_) {
       const double e = c.state == "done" ? 0.0 : estimate_of(c);
       total += e;
-      std::printf("  %-28s %-8s est. %-12s", c.job.name.c_str(),
-                  c.state == "done" ? "done" : c.mode.c_str(), c.state == "done" ? "-" : format_duration(e).c_str());
+      fmt::print("  {:<28} {:<8} est. {:<12}", c.job.name, c.state == "done" ? "done" : c.mode,
+                 c.state == "done" ? "-" : format_duration(e));
       if (c.job.meta.is_object())
         for (const auto& [k, v] : c.job.meta.items())
-          if (v.is_number() || v.is_string()) std::printf(" %s=%s", k.c_str(), v.dump().c_str());
-      std::printf("\n");
+          if (v.is_number() || v.is_string()) fmt::print(" {}={}", k, v.dump());
+      fmt::print("\n");
     }
-    std::printf("%s: estimated cost %s of CPU, about %s wall with %d jobs (from %s)\n", opt_.kind.c_str(),
-                format_duration(total).c_str(), format_duration(total / opt_.jobs).c_str(), opt_.jobs,
-                mean_from_runs() ? "the finished cases" : "the per-case cost model");
+    fmt::print("{}: estimated cost {} of CPU, about {} wall with {} jobs (from {})\n", opt_.kind,
+               format_duration(total), format_duration(total / opt_.jobs), opt_.jobs,
+               mean_from_runs() ? "the finished cases" : "the per-case cost model");
   }
 
   bool mean_from_runs() const {

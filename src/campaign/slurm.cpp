@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/campaign/slurm.hpp"
 
 #include <sys/wait.h>
@@ -103,7 +105,7 @@ int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
     todo.push_back(k);
     est = std::max(est, j.estimate_s);
   }
-  log::info(strfmt("%s (slurm): %zu cases: %d finished, %d still queued, %zu to submit", sub.kind.c_str(), sub.jobs.size(),
+  log::info(fmt::format("{} (slurm): {} cases: {} finished, {} still queued, {} to submit", sub.kind.c_str(), sub.jobs.size(),
                    done, in_queue, todo.size()));
   if (todo.empty()) return 0;
 
@@ -137,7 +139,7 @@ int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
   }
   const std::string dep = prep_id.empty() ? "" : " --dependency=afterok:" + prep_id;
   const std::string array_id = sbatch(common + dep + " " + quote(script.string()), "case array");
-  log::info(strfmt("%s (slurm): case array job %s (tasks %s, time limit %s per case)", sub.kind.c_str(),
+  log::info(fmt::format("{} (slurm): case array job {} (tasks {}, time limit {} per case)", sub.kind.c_str(),
                    array_id.c_str(), list.c_str(), limit.c_str()));
   // the manifest records each submitted case before any task starts
   edit_manifest(out.string(), [&](io::Json& m) {
@@ -199,7 +201,7 @@ int print_status(const std::string& dir) {
   arrays.erase("");
   const auto q = queued(arrays);
   std::map<std::string, int> count;
-  std::printf("%-28s %-12s %-14s %10s  %s\n", "case", "state", "slurm", "wall [s]", "error");
+  fmt::print("{:<28} {:<12} {:<14} {:>10}  {}\n", "case", "state", "slurm", "wall [s]", "error");
   if (cs && cs->is_array())
     for (const auto& c : *cs) {
       std::string st = io::string_or(c, "state", "?"), sl;
@@ -216,13 +218,13 @@ int print_status(const std::string& dir) {
       }
       if (st == "submitted") st = "pending";
       ++count[st];
-      std::printf("%-28s %-12s %-14s %10.0f  %s\n", io::string_or(c, "name", "").c_str(), st.c_str(), sl.c_str(),
-                  io::number_or(c, "wall_time_s", 0), io::string_or(c, "error", "").c_str());
+      fmt::print("{:<28} {:<12} {:<14} {:>10.0f}  {}\n", io::string_or(c, "name", ""), st, sl,
+                 io::number_or(c, "wall_time_s", 0), io::string_or(c, "error", ""));
     }
-  std::printf("%d done, %d running, %d pending, %d failed", count["done"], count["running"], count["pending"], count["failed"]);
+  fmt::print("{} done, {} running, {} pending, {} failed", count["done"], count["running"], count["pending"], count["failed"]);
   const int stopped = count["killed"] + count["cancelled"] + count["interrupted"];
-  if (stopped) std::printf(", %d cancelled, killed or interrupted (rerun to resubmit)", stopped);
-  std::printf(" of %zu\n", cs && cs->is_array() ? cs->size() : 0);
+  if (stopped) fmt::print(", {} cancelled, killed or interrupted (rerun to resubmit)", stopped);
+  fmt::print(" of {}\n", cs && cs->is_array() ? cs->size() : 0);
   return 0;
 }
 

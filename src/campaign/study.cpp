@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/campaign/study.hpp"
 
 #include <cmath>
@@ -134,11 +136,7 @@ std::string write_study_csv(const std::string& dir) {
   for (const auto& [k, v] : ref_h) csv << "," << k << "," << k << "_rel_error";
   csv << ",wall_time_s,dem_s,fluid_s,coupling_s,output_s,speedup_vs_reference\n";
   const double ref_wall = io::number_or(ref->summary, "wall_time_s", NAN);
-  auto num = [](double v) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%.9g", v);
-    return std::isfinite(v) ? std::string(buf) : std::string();
-  };
+  auto num = [](double v) { return std::isfinite(v) ? fmt::format("{:.9g}", v) : std::string(); };
   for (const auto& r : rows) {
     const bool same = r.status.rfind("same as", 0) == 0;
     const io::Json& s = same ? ref->summary : r.summary;
@@ -261,7 +259,7 @@ int run_study(const std::string& file, const StudyOptions& opt) {
   } catch (const Error& e) {
     log::warn(std::string("study: no study.csv: ") + e.what());
   }
-  log::info(strfmt("study: %d finished now, %d kept, %d failed; wall %s", r.done, r.skipped, r.failed,
+  log::info(fmt::format("study: {} finished now, {} kept, {} failed; wall {}", r.done, r.skipped, r.failed,
                    format_duration(r.wall_time_s).c_str()));
   if (r.interrupted) return 130;
   return r.failed ? 1 : 0;

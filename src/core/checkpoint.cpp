@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/core/checkpoint.hpp"
 
 #include <filesystem>
@@ -63,12 +65,12 @@ Checkpoint read_checkpoint(const std::string& path) {
   for (size_t k = 0; k < sizeof kMagic; ++k) head.get<char>();
   const auto format = head.get<uint32_t>();
   if (format != kCheckpointFormat)
-    throw Error(strfmt("%s has checkpoint format %u; this mhbs (" MHBS_VERSION ") reads format %u. "
+    throw Error(fmt::format("{} has checkpoint format {}; this mhbs (" MHBS_VERSION ") reads format {}. "
                        "Rerun the stage that wrote it with this version.", path.c_str(), format, kCheckpointFormat));
   const auto size = head.get<uint64_t>();
   const size_t start = sizeof kMagic + 12;
   if (d.size() != start + size + 8)
-    throw Error(strfmt("%s is truncated or has trailing data (%zu bytes, expected %zu)", path.c_str(),
+    throw Error(fmt::format("{} is truncated or has trailing data ({} bytes, expected {})", path.c_str(),
                        d.size(), static_cast<size_t>(start + size + 8)));
   const std::string payload = d.substr(start, size);
   uint64_t stored;

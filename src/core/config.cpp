@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/core/config.hpp"
 
 #include <algorithm>
@@ -45,12 +47,7 @@ std::string join(const std::vector<std::string>& v) {
   return s;
 }
 
-std::string fmt_num(double v) {
-  std::ostringstream os;
-  os.precision(10);
-  os << v;
-  return os.str();
-}
+std::string fmt_num(double v) { return fmt::format("{:.10g}", v); }
 
 }  // namespace
 
@@ -391,9 +388,7 @@ std::vector<std::pair<std::string, std::string>> Section::raw_list(const std::st
     e.visit([&](auto&& x) { lit << x; });
     std::string label = lit.str();
     if (auto d = e.value_exact<double>()) {
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "%g", *d);
-      label = buf;
+      label = fmt::format("{:g}", *d);
     } else if (auto str = e.value_exact<std::string>()) {
       label = *str;
     } else if (const auto* arr = e.as_array()) {

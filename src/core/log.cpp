@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/core/log.hpp"
 
 #include <unistd.h>
@@ -77,9 +79,9 @@ void Progress::print(double t_s, bool final) {
   const double frac = t_end_ > 0 ? std::min(1.0, std::max(0.0, t_s / t_end_)) : 1.0;
   const double eta = frac > 1e-9 ? wall * (1.0 - frac) / frac : 0.0;
   const std::string line =
-      unit_ == "s" ? strfmt("%s: %5.1f%%  t = %.6g s of %.6g s  wall %.1f s  ETA %.1f s", label_.c_str(),
+      unit_ == "s" ? fmt::format("{}: {:5.1f}%  t = {:.6g} s of {:.6g} s  wall {:.1f} s  ETA {:.1f} s", label_.c_str(),
                             100.0 * frac, t_s, t_end_, wall, final ? 0.0 : eta)
-                   : strfmt("%s: %5.1f%%  %s = %.6g of %.6g  wall %.1f s  ETA %.1f s", label_.c_str(),
+                   : fmt::format("{}: {:5.1f}%  {} = {:.6g} of {:.6g}  wall {:.1f} s  ETA {:.1f} s", label_.c_str(),
                             100.0 * frac, unit_.c_str(), t_s, t_end_, wall, final ? 0.0 : eta);
   if (tty_) {
     std::fprintf(stderr, "\r%s\033[K%s", line.c_str(), final ? "\n" : "");

@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/coupling/coupler.hpp"
 
 #include <algorithm>
@@ -48,8 +50,8 @@ void Coupler::warn_porosity_floor() {
   if (!below) return;
   floor_warned_ = true;
   const auto& g = model_.grid();
-  log::warn(strfmt("coupling: void fraction %.4g in cell (%d, %d) at t = %.6g s is below fluid.porosity_floor = %.3g "
-                   "(%zu cells): clamped to the floor (warned once)",
+  log::warn(fmt::format("coupling: void fraction {:.4g} in cell ({}, {}) at t = {:.6g} s is below fluid.porosity_floor = {:.3g} "
+                   "({} cells): clamped to the floor (warned once)",
                    cells_.porosity[worst], static_cast<int>(worst) % g.nx, static_cast<int>(worst) / g.nx, dem_.time,
                    floor, below));
 }
@@ -77,7 +79,7 @@ void Coupler::start_fluid(const fluid::IntegratorSettings& is, double t0,
     const double w = grain_fluid_frequency();
     settings_.dem_substeps =
         static_cast<int>(std::clamp(std::floor(settings_.auto_stability / (w * dem_.dt)), 1.0, 100.0));
-    log::info(strfmt("coupling: dem_substeps = auto -> %d (omega_f = %.3g rad/s, DEM dt = %.3g s)",
+    log::info(fmt::format("coupling: dem_substeps = auto -> {} (omega_f = {:.3g} rad/s, DEM dt = {:.3g} s)",
                      settings_.dem_substeps, w, dem_.dt));
   }
 }
@@ -244,21 +246,21 @@ void Coupler::report_rules_of_thumb() const {
     tau_min = std::min(tau_min, p.mass[k] / (c * p.volume[k]));
   }
   const double dtc = dem_.critical_timestep();
-  log::info(strfmt("coupling: DEM dt = %.3g s (%.3g of the critical %.3g s), fluid dt = %d x DEM dt = %.3g s",
+  log::info(fmt::format("coupling: DEM dt = {:.3g} s ({:.3g} of the critical {:.3g} s), fluid dt = {} x DEM dt = {:.3g} s",
                    dem_.dt, dem_.dt / dtc, dtc, settings_.dem_substeps, fluid_dt()));
   const double cell_over_d = std::min(g.dx, g.dy) / dmax;
   const double ppc = static_cast<double>(p.size()) / g.ncells();
-  log::info(strfmt("coupling: cell size / particle diameter = %.3g, particles per cell = %.3g, "
-                   "fluid dt / particle relaxation time = %.3g (tau_p = %.3g s)",
+  log::info(fmt::format("coupling: cell size / particle diameter = {:.3g}, particles per cell = {:.3g}, "
+                   "fluid dt / particle relaxation time = {:.3g} (tau_p = {:.3g} s)",
                    cell_over_d, ppc, fluid_dt() / tau_min, tau_min));
   if (cell_over_d < 3.0) log::warn("coupling: cells are smaller than 3 particle diameters (averaging unreliable)");
   if (fluid_dt() / tau_min > 0.005)
-    log::warn(strfmt("coupling: fluid dt / particle relaxation time = %.3g exceeds 0.005 "
+    log::warn(fmt::format("coupling: fluid dt / particle relaxation time = {:.3g} exceeds 0.005 "
                      "(reduce coupling.dem_substeps)", fluid_dt() / tau_min));
   if (dem_.dt * 2.0 / tau_min > 1.0)
     log::warn("coupling: explicit drag is unstable with this DEM time step (dt > tau_p / 2)");
   const double w = grain_fluid_frequency();
-  log::info(strfmt("coupling: grain-pore-water stiffness: omega_f * fluid dt = %.3g (omega_f = %.3g rad/s; "
+  log::info(fmt::format("coupling: grain-pore-water stiffness: omega_f * fluid dt = {:.3g} (omega_f = {:.3g} rad/s; "
                    "the explicit coupling goes unstable near 2)", w * fluid_dt(), w));
   if (w * fluid_dt() > 2.0)
     log::warn("coupling: omega_f * fluid dt > 2: the pore-pressure response to grain motion will likely "

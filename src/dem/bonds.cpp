@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/dem/bonds.hpp"
 
 #include <algorithm>
@@ -57,8 +59,8 @@ BondReport activate_bonds(DemSystem& s, const BondSettings& b) {
   };
   const double smax = saturation(1.0);
   if (smax < b.saturation)
-    throw ConfigError(strfmt("conditions.hydrate_saturation = %.4g: the %zu bondable contacts (gap < %.3g m) "
-                             "can hold at most S_Hb = %.4g", b.saturation, cand.size(), gap_max, smax));
+    throw ConfigError(fmt::format("conditions.hydrate_saturation = {:.4g}: the {} bondable contacts (gap < {:.3g} m) "
+                             "can hold at most S_Hb = {:.4g}", b.saturation, cand.size(), gap_max, smax));
   double lo = 0.0, hi = 1.0;
   for (int it = 0; it < 100; ++it) {
     const double mid = 0.5 * (lo + hi);

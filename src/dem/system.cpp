@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/dem/system.hpp"
 
 #include <algorithm>
@@ -707,8 +709,8 @@ void DemSystem::check_contained() const {
   for (size_t k = 0; k < p.size(); ++k) {
     const double tol = p.r[k];
     if (!(p.x[k] > xl - tol && p.x[k] < xr + tol && p.y[k] > yb - tol && p.y[k] < yt + tol))
-      throw SolverError(strfmt("DEM: particle %zu escaped the box at t = %.9g s (step %ld): centre "
-                               "(%.6g, %.6g) m, box [%.6g, %.6g] x [%.6g, %.6g] m",
+      throw SolverError(fmt::format("DEM: particle {} escaped the box at t = {:.9g} s (step {}): centre "
+                               "({:.6g}, {:.6g}) m, box [{:.6g}, {:.6g}] x [{:.6g}, {:.6g}] m",
                                k, time, steps, p.x[k], p.y[k], xl, xr, yb, yt));
   }
 }
@@ -718,8 +720,8 @@ void DemSystem::check_finite() const {
   for (size_t i = 0; i < p.size(); ++i)
     if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.vx[i]) ||
         !std::isfinite(p.vy[i]) || !std::isfinite(p.omega[i]))
-      throw SolverError(strfmt("DEM: particle %zu has a non-finite state at t = %.9g s (step %ld) "
-                               "at x = %.6g m, y = %.6g m", i, time, steps, p.x[i], p.y[i]));
+      throw SolverError(fmt::format("DEM: particle {} has a non-finite state at t = {:.9g} s (step {}) "
+                               "at x = {:.6g} m, y = {:.6g} m", i, time, steps, p.x[i], p.y[i]));
 }
 
 std::vector<uint32_t> DemSystem::spatial_sort() {

@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/fluid/integrator.hpp"
 
 #include <arkode/arkode_arkstep.h>
@@ -18,7 +20,7 @@ namespace mhbs::fluid {
 namespace {
 
 void check(int flag, const char* call) {
-  if (flag < 0) throw SolverError(strfmt("SUNDIALS call %s failed with flag %d", call, flag));
+  if (flag < 0) throw SolverError(fmt::format("SUNDIALS call {} failed with flag {}", call, flag));
 }
 template <class T>
 T* check_ptr(T* p, const char* call) {
@@ -85,7 +87,7 @@ class SundialsIntegrator : public FluidIntegrator {
       return 0;
     } catch (const RecoverableRhsError& e) {
       ++self->model_.counters.recoverable_failures;
-      self->last_rhs_error_ = strfmt("%s at index %ld, t = %.9g s", e.what, e.index, t);
+      self->last_rhs_error_ = fmt::format("{} at index {}, t = {:.9g} s", e.what, e.index, t);
       log::debug("fluid RHS: " + self->last_rhs_error_);
       return 1;
     } catch (...) {
@@ -120,7 +122,7 @@ class SundialsIntegrator : public FluidIntegrator {
   }
   static void err_cb(int code, const char* module, const char* function, char* msg, void* ud) {
     auto* self = static_cast<SundialsIntegrator*>(ud);
-    self->last_message_ = strfmt("%s/%s: %s", module, function, msg);
+    self->last_message_ = fmt::format("{}/{}: {}", module, function, msg);
     if (code > 0) log::debug(self->last_message_);
   }
   void fail(int flag, const char* call, const char* flag_name) {
@@ -129,7 +131,7 @@ class SundialsIntegrator : public FluidIntegrator {
       error_ = nullptr;
       std::rethrow_exception(e);
     }
-    throw SolverError(strfmt("fluid integrator %s failed at t = %.9g s (flag %d, %s): %s%s%s",
+    throw SolverError(fmt::format("fluid integrator {} failed at t = {:.9g} s (flag {}, {}): {}{}{}",
                              call, t_, flag, flag_name, last_message_.c_str(),
                              last_rhs_error_.empty() ? "" : "; last RHS failure: ",
                              last_rhs_error_.c_str()));

@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/io/output.hpp"
 
 #include <charconv>
@@ -86,26 +88,20 @@ void VtkSeries::restore(const std::vector<double>& times) {
   times_.clear();
   files_.clear();
   for (double t : times) {
-    char name[256];
-    std::snprintf(name, sizeof name, "%s_%06d.%s", base_.c_str(), frames(), ext_.c_str());
+    const std::string name = fmt::format("{}_{:06d}.{}", base_, frames(), ext_);
     times_.push_back(t);
     files_.push_back(rel_ + "/" + name);
   }
 }
 
 void VtkSeries::add(double t, const std::string& content) {
-  char name[256];
-  std::snprintf(name, sizeof name, "%s_%06d.%s", base_.c_str(), frames(), ext_.c_str());
+  const std::string name = fmt::format("{}_{:06d}.{}", base_, frames(), ext_);
   write_file_atomic(dir_ + "/" + name, content);
   times_.push_back(t);
   files_.push_back(rel_ + "/" + name);
   std::string pvd = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
-  char line[512];
-  for (size_t k = 0; k < times_.size(); ++k) {
-    std::snprintf(line, sizeof line, "  <DataSet timestep=\"%.12g\" part=\"0\" file=\"%s\"/>\n",
-                  times_[k], files_[k].c_str());
-    pvd += line;
-  }
+  for (size_t k = 0; k < times_.size(); ++k)
+    pvd += fmt::format("  <DataSet timestep=\"{:.12g}\" part=\"0\" file=\"{}\"/>\n", times_[k], files_[k]);
   pvd += "</Collection>\n</VTKFile>\n";
   write_file_atomic(pvd_, pvd);
 }

@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/models/hydrate.hpp"
 
 #include <algorithm>
@@ -17,14 +19,14 @@ HydrateProps hydrate_properties(double p_c, double T_K, double rho_ratio, bool k
   h.q_c = pa * (0.81 * x - 2.08 * tr + 184.16 * rho_ratio - 134.65);
   h.E = pa * (3.00 * x - 1.98 * tr + 4950.50 * rho_ratio - 1821.78);
   if (tC < -30.0 || tC > 5.0)
-    h.warnings.push_back(strfmt("temperature %.2f degC is outside the fit's range (-30 to +5 degC): extrapolated", tC));
+    h.warnings.push_back(fmt::format("temperature {:.2f} degC is outside the fit's range (-30 to +5 degC): extrapolated", tC));
   if (p_c < 1.5e6 || p_c > 20e6)
-    h.warnings.push_back(strfmt("pore pressure %.4g MPa is outside the fit's range (1.5 to 20 MPa): extrapolated", p_c / 1e6));
+    h.warnings.push_back(fmt::format("pore pressure {:.4g} MPa is outside the fit's range (1.5 to 20 MPa): extrapolated", p_c / 1e6));
   if (rho_ratio < 0.72 || rho_ratio > 0.84)
-    h.warnings.push_back(strfmt("hydrate density ratio %.3f is outside the fit's range (0.72 to 0.84): extrapolated", rho_ratio));
+    h.warnings.push_back(fmt::format("hydrate density ratio {:.3f} is outside the fit's range (0.72 to 0.84): extrapolated", rho_ratio));
   for (auto [v, name] : {std::pair{&h.q_t, "q_t,max"}, {&h.q_c, "q_c,max"}, {&h.E, "E"}})
     if (*v < 0) {
-      h.warnings.push_back(strfmt("%s = %.4g Pa is negative at these conditions; clamped to 0", name, *v));
+      h.warnings.push_back(fmt::format("{} = {:.4g} Pa is negative at these conditions; clamped to 0", name, *v));
       *v = 0.0;
     }
   return h;

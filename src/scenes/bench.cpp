@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/scenes/bench.hpp"
 
 #include <sys/resource.h>
@@ -37,11 +39,11 @@ void write_lammps(const dem::DemSystem& s, const std::string& dir, long steps, d
   double ymax = 0;
   for (size_t k = 0; k < p.size(); ++k) ymax = std::max(ymax, p.y[k] + p.r[k]);
   std::string d = "mhbs bench dem: settled state\n\n" + std::to_string(p.size()) + " atoms\n1 atom types\n\n";
-  d += strfmt("0 %.10g xlo xhi\n0 %.10g ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n", W, ymax + 0.05);
+  d += fmt::format("0 {:.10g} xlo xhi\n0 {:.10g} ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n", W, ymax + 0.05);
   for (size_t k = 0; k < p.size(); ++k) {
     // LAMMPS 2d discs: density entered as mass / (4/3 pi r^3) so the mass equals ours.
     const double rho3 = p.mass[k] / (4.0 / 3.0 * M_PI * p.r[k] * p.r[k] * p.r[k]);
-    d += strfmt("%zu 1 %.12g %.12g %.12g %.12g 0\n", k + 1, 2 * p.r[k], rho3, p.x[k], p.y[k]);
+    d += fmt::format("{} 1 {:.12g} {:.12g} {:.12g} {:.12g} 0\n", k + 1, 2 * p.r[k], rho3, p.x[k], p.y[k]);
   }
   write_file_atomic(dir + "/bench.data", d);
   const double ytop = ymax;
@@ -49,23 +51,23 @@ void write_lammps(const dem::DemSystem& s, const std::string& dir, long steps, d
   in += "# LAMMPS input for the mhbs DEM benchmark workload (same particles, stiffness, friction, dt)\n";
   in += "units si\ndimension 2\natom_style sphere\nboundary f f p\ncomm_modify vel yes\nnewton off\n";
   in += "read_data bench.data\n";
-  in += "neighbor " + strfmt("%.6g", 0.3 * 2.8e-3) + " bin\nneigh_modify delay 0 every 1 check yes\n";
+  in += "neighbor " + fmt::format("{:.6g}", 0.3 * 2.8e-3) + " bin\nneigh_modify delay 0 every 1 check yes\n";
   // Hooke with history: kn, kt, gamma_n, gamma_t, mu, dampflag. gamma_n = 2 zeta sqrt(kn/m_eff)
   // gives the same normal dashpot as ours (zeta = 5 %) for a pair of mean grains.
   double mmean = 0;
   for (double m : p.mass) mmean += m;
   mmean /= static_cast<double>(p.size());
   const double gn = 2.0 * s.contact.damping_ratio * std::sqrt(s.contact.kn / (0.5 * mmean));
-  in += strfmt("pair_style gran/hooke/history %.6g %.6g %.6g %.6g %.3g 1\npair_coeff * *\n", s.contact.kn,
+  in += fmt::format("pair_style gran/hooke/history {:.6g} {:.6g} {:.6g} {:.6g} {:.3g} 1\npair_coeff * *\n", s.contact.kn,
                s.contact.ks, gn, 0.5 * gn, s.contact.friction);
   in += "fix integ all nve/sphere disc\nfix grav all gravity 9.81 vector 0 -1 0\nfix 2d all enforce2d\n";
-  in += strfmt("fix walls all wall/gran hooke/history %.6g %.6g 0 0 0 1 xplane 0 %.10g\n", s.contact.kn,
+  in += fmt::format("fix walls all wall/gran hooke/history {:.6g} {:.6g} 0 0 0 1 xplane 0 {:.10g}\n", s.contact.kn,
                s.contact.ks, W);
-  in += "fix bottom all wall/gran hooke/history " + strfmt("%.6g %.6g 0 0 0 1 yplane 0 NULL\n", s.contact.kn, s.contact.ks);
-  in += strfmt("variable ylid equal -%.6g*time\n", wall_speed);
-  in += strfmt("region lid block INF INF %.10g %.10g INF INF units box move NULL v_ylid NULL\n", ytop, ytop + 0.1);
-  in += strfmt("fix top all wall/gran/region hooke/history %.6g %.6g 0 0 0 1 region lid\n", s.contact.kn, s.contact.ks);
-  in += strfmt("timestep %.10g\nthermo 5000\nrun %ld\n", s.dt, steps);
+  in += "fix bottom all wall/gran hooke/history " + fmt::format("{:.6g} {:.6g} 0 0 0 1 yplane 0 NULL\n", s.contact.kn, s.contact.ks);
+  in += fmt::format("variable ylid equal -{:.6g}*time\n", wall_speed);
+  in += fmt::format("region lid block INF INF {:.10g} {:.10g} INF INF units box move NULL v_ylid NULL\n", ytop, ytop + 0.1);
+  in += fmt::format("fix top all wall/gran/region hooke/history {:.6g} {:.6g} 0 0 0 1 region lid\n", s.contact.kn, s.contact.ks);
+  in += fmt::format("timestep {:.10g}\nthermo 5000\nrun {}\n", s.dt, steps);
   write_file_atomic(dir + "/in.bench", in);
 }
 

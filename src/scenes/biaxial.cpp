@@ -8,6 +8,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include <fmt/format.h>
+
 #include "mhbs/core/error.hpp"
 #include "mhbs/dem/bonds.hpp"
 #include "mhbs/dem/sample.hpp"
@@ -98,7 +100,7 @@ class BiaxialScene final : public Scene {
         throw Error(ckpt_path_ + " is not a checkpoint of a biaxial run");
       dem::load_dem(*ck.blob("dem"), s, ckpt_path_);
       load_state(*ck.blob("biaxial"), series);
-      log::info(strfmt("biaxial: restarting at t = %.6g s, stage %s", s.time, stage_name()));
+      log::info(fmt::format("biaxial: restarting at t = {:.6g} s, stage {}", s.time, stage_name()));
     } else {
       load_sample(s);
       stage_ = kBond;
@@ -127,8 +129,8 @@ class BiaxialScene final : public Scene {
       bonds_.props = hp;
       if (saturation_ > 0) {
         bond_report_ = dem::activate_bonds(s, bonds_);
-        log::info(strfmt("biaxial: %ld bonds, S_Hb = %.4f (target %.4f), B = %.3g..%.3g mm (mean %.3g), "
-                         "h_min mean %.3g mm; q_t = %.4g MPa, q_c = %.4g MPa, E = %.4g MPa",
+        log::info(fmt::format("biaxial: {} bonds, S_Hb = {:.4f} (target {:.4f}), B = {:.3g}..{:.3g} mm (mean {:.3g}), "
+                         "h_min mean {:.3g} mm; q_t = {:.4g} MPa, q_c = {:.4g} MPa, E = {:.4g} MPa",
                          bond_report_.bonds, bond_report_.saturation, saturation_, 1e3 * bond_report_.B_min,
                          1e3 * bond_report_.B_max, 1e3 * bond_report_.B_mean, 1e3 * bond_report_.h_mean,
                          hp.q_t / 1e6, hp.q_c / 1e6, hp.E / 1e6));
@@ -165,7 +167,7 @@ class BiaxialScene final : public Scene {
       }
       if (stop_after_steps_ > 0 && run_steps >= stop_after_steps_) {
         write_ckpt(s, series);
-        throw StoppedEarly(strfmt("stopped after %ld steps at t = %.6g s (stage %s), checkpoint %s",
+        throw StoppedEarly(fmt::format("stopped after {} steps at t = {:.6g} s (stage {}), checkpoint {}",
                                   run_steps, s.time, stage_name(), ckpt_path_.c_str()));
       }
     };
@@ -203,7 +205,7 @@ class BiaxialScene final : public Scene {
       prog.finish(static_cast<double>(k));
       dem_time.stop();
       if (!done)
-        log::warn(strfmt("biaxial: consolidation did not settle within %ld steps (walls %.4g %.4g %.4g %.4g Pa)",
+        log::warn(fmt::format("biaxial: consolidation did not settle within {} steps (walls {:.4g} {:.4g} {:.4g} {:.4g} Pa)",
                          cons_max_steps_, wall_stress(s, 0), wall_stress(s, 1), wall_stress(s, 2), wall_stress(s, 3)));
       // Shear set-up: the platens move at +-eps_dot H0 / 2; the lateral walls hold sigma_3.
       stage_ = kShear;
@@ -215,7 +217,7 @@ class BiaxialScene final : public Scene {
       next_vtk_ = 0.0;
       s.local_damping = dem_.local_damping;
       for (int w : {2, 3}) s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])].servo.active = false;
-      log::info(strfmt("biaxial: consolidated to %.4g Pa in %ld steps: e_p = %.4f, %.1f x %.1f mm", sigma3_, k, e0_,
+      log::info(fmt::format("biaxial: consolidated to {:.4g} Pa in {} steps: e_p = {:.4f}, {:.1f} x {:.1f} mm", sigma3_, k, e0_,
                        1e3 * W0_, 1e3 * H0_));
       maybe_checkpoint(true);
     }
@@ -265,8 +267,8 @@ class BiaxialScene final : public Scene {
           sv.extra_stress = fl->servo_load(w);
         }
         if (!resumed_in_shear) {
-          log::info(strfmt("biaxial: undrained shear: %ld x %ld cells, %d DEM steps per fluid step, "
-                           "back pressure %.4g Pa, pore-pressure equalisation time %.3g s (loading %.3g s)",
+          log::info(fmt::format("biaxial: undrained shear: {} x {} cells, {} DEM steps per fluid step, "
+                           "back pressure {:.4g} Pa, pore-pressure equalisation time {:.3g} s (loading {:.3g} s)",
                            fluid_cfg_.cells[0], fluid_cfg_.cells[1], fl->substeps(), back_pressure_,
                            fl->equalisation_time(), max_strain_ / strain_rate_));
           fl->coupler().report_rules_of_thumb();
@@ -286,7 +288,7 @@ class BiaxialScene final : public Scene {
           if (log::level() == log::Level::Debug) {
             double vmax = 0;
             for (size_t k = 0; k < s.particles.size(); ++k) vmax = std::max(vmax, std::hypot(s.particles.vx[k], s.particles.vy[k]));
-            log::debug(strfmt("undrained t %.7f vmax %.3g umax %.4g umean %.4g vL %.3g vR %.3g sL %.4g W %.6f", s.time, vmax,
+            log::debug(fmt::format("undrained t {:.7f} vmax {:.3g} umax {:.4g} umean {:.4g} vL {:.3g} vR {:.3g} sL {:.4g} W {:.6f}", s.time, vmax,
                               fl->max_excess(), fl->mean_pressure() - back_pressure_,
                               s.walls[static_cast<size_t>(s.box[0])].vx, s.walls[static_cast<size_t>(s.box[1])].vx,
                               wall_stress(s, 0), s.box_width()));
@@ -473,7 +475,7 @@ class BiaxialScene final : public Scene {
     dem::load_dem(*ck.blob("dem"), s, sample_ckpt_);
     if (s.box[0] < 0) throw Error(sample_ckpt_ + ": the sample has no box walls");
     for (auto& w : s.walls) { w.vx = w.vy = 0; w.servo.active = false; }
-    log::info(strfmt("biaxial: sample %s: %zu particles, e_p = %.4f, %.1f x %.1f mm", sample_ckpt_.c_str(),
+    log::info(fmt::format("biaxial: sample {}: {} particles, e_p = {:.4f}, {:.1f} x {:.1f} mm", sample_ckpt_.c_str(),
                      s.particles.size(), dem::planar_void_ratio(s), 1e3 * s.box_width(), 1e3 * s.box_height()));
   }
 
@@ -591,16 +593,16 @@ class BiaxialScene final : public Scene {
     summary["simulated_time_s"] = s.time;
     summary["d50_m"] = d50_;
     if (imax > 1e-3)
-      log::warn(strfmt("biaxial: inertial number reached %.3g > 1e-3: the test is not quasi-static "
+      log::warn(fmt::format("biaxial: inertial number reached {:.3g} > 1e-3: the test is not quasi-static "
                        "(lower stages.shear.strain_rate)", imax));
-    log::info(strfmt("biaxial: peak q = %.4g Pa at eps_a = %.4f, residual q = %.4g Pa, eps_v(end) = %.4f, I_max = %.2g",
+    log::info(fmt::format("biaxial: peak q = {:.4g} Pa at eps_a = {:.4f}, residual q = {:.4g} Pa, eps_v(end) = {:.4f}, I_max = {:.2g}",
                      qmax, e_at, nres ? qres / nres : NAN, rows.empty() ? NAN : rows.back()[iv], imax));
     if (undrained_) {
       const auto* u = io::find(summary, "max_excess_pore_pressure_Pa");
       const auto* eu = io::find(summary, "axial_strain_at_max_excess_pore_pressure");
       const auto* md = io::find(summary, "fluid_mass_drift_rel");
-      log::info(strfmt("biaxial: max excess pore pressure %.4g Pa at eps_a = %.4f; fluid mass drift %.2e; "
-                       "bonds broken %ld of %zu", u ? u->get<double>() : NAN, eu ? eu->get<double>() : NAN,
+      log::info(fmt::format("biaxial: max excess pore pressure {:.4g} Pa at eps_a = {:.4f}; fluid mass drift {:.2e}; "
+                       "bonds broken {} of {}", u ? u->get<double>() : NAN, eu ? eu->get<double>() : NAN,
                        md ? md->get<double>() : NAN,
                        s.broken_bonds(models::BondFailure::Tension) + s.broken_bonds(models::BondFailure::Compression) +
                            s.broken_bonds(models::BondFailure::Shear),

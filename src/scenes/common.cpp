@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/scenes/common.hpp"
 
 #include <sundials/sundials_config.h>
@@ -75,11 +77,11 @@ TimestepConfig read_timestep(const Section& dem) {
 double choose_timestep(const TimestepConfig& tc, double critical) {
   if (tc.explicit_dt > 0) {
     if (tc.explicit_dt >= critical)
-      throw ConfigError(strfmt("dem.timestep = %.4g s is at or above the critical step %.4g s "
+      throw ConfigError(fmt::format("dem.timestep = {:.4g} s is at or above the critical step {:.4g} s "
                                "(2 sqrt(m_min/k_max)); the DEM would be unstable",
                                tc.explicit_dt, critical));
     if (tc.explicit_dt > 0.5 * critical)
-      log::warn(strfmt("dem.timestep = %.4g s is %.2f of the critical step: expect poor accuracy",
+      log::warn(fmt::format("dem.timestep = {:.4g} s is {:.2f} of the critical step: expect poor accuracy",
                        tc.explicit_dt, tc.explicit_dt / critical));
     return tc.explicit_dt;
   }

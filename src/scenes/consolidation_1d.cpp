@@ -12,6 +12,8 @@
 #include <cmath>
 #include <random>
 
+#include <fmt/format.h>
+
 #include "mhbs/analysis/terzaghi.hpp"
 #include "mhbs/core/error.hpp"
 #include "mhbs/coupling/coupler.hpp"
@@ -85,7 +87,7 @@ class Consolidation1dScene final : public Scene {
     const double H = column_top(base);
     const double W = base.box_width();
     const double e0 = (W * H - dem::solid_area(base.particles)) / dem::solid_area(base.particles);
-    log::info(strfmt("consolidation: column of %zu grains, %.2f x %.2f mm, e_p = %.4f", base.particles.size(),
+    log::info(fmt::format("consolidation: column of {} grains, {:.2f} x {:.2f} mm, e_p = {:.4f}", base.particles.size(),
                      1e3 * W, 1e3 * H, e0));
 
     // 2. m_v from drained load increments.
@@ -108,7 +110,7 @@ class Consolidation1dScene final : public Scene {
               double dn = 0; size_t cmax = 0;
               const auto& sf = c.model->solid();
               for (size_t cc = 0; cc < sf.n_end.size(); ++cc) if (std::abs(sf.n_end[cc] - sf.n_start[cc]) > dn) { dn = std::abs(sf.n_end[cc] - sf.n_start[cc]); cmax = cc; }
-              log::debug(strfmt("t %.8f vmax %.3g (p%zu y %.5f ffy %.3g ext %.3g) umax %.3g dn %.3g (cell %zu) steps %ld", s.time, vmax, kmax, s.particles.y[kmax], s.particles.ffy[kmax], s.load_y[kmax], max_excess(c), dn, cmax, c.cpl->integrator().stats().steps));
+              log::debug(fmt::format("t {:.8f} vmax {:.3g} (p{} y {:.5f} ffy {:.3g} ext {:.3g}) umax {:.3g} dn {:.3g} (cell {}) steps {}", s.time, vmax, kmax, s.particles.y[kmax], s.particles.ffy[kmax], s.load_y[kmax], max_excess(c), dn, cmax, c.cpl->integrator().stats().steps));
             }
           }
           umax = max_excess(c);
@@ -120,7 +122,7 @@ class Consolidation1dScene final : public Scene {
         }
         loads.push_back(p);
         settlements.push_back(y0 - surface(s));
-        log::info(strfmt("consolidation: surcharge %.4g Pa -> settlement %.4g m (max excess pore pressure %.3g Pa)",
+        log::info(fmt::format("consolidation: surcharge {:.4g} Pa -> settlement {:.4g} m (max excess pore pressure {:.3g} Pa)",
                          p, settlements.back(), umax));
       }
     }
@@ -138,8 +140,8 @@ class Consolidation1dScene final : public Scene {
       k_seepage = seepage_k(s, H);
     }
     const double cv = k_seepage / (mv * gamma_w);
-    log::info(strfmt("consolidation: m_v = %.4g 1/Pa (R^2 %.4f), alpha = %.4g 1/Pa, k = %.4g m/s (Ergun %.4g m/s), "
-                     "C_v = %.4g m^2/s", mv, fit.r2, alpha, k_seepage, k_formula, cv));
+    log::info(fmt::format("consolidation: m_v = {:.4g} 1/Pa (R^2 {:.4f}), alpha = {:.4g} 1/Pa, k = {:.4g} m/s (Ergun {:.4g} m/s), "
+                     "C_v = {:.4g} m^2/s", mv, fit.r2, alpha, k_seepage, k_formula, cv));
     if (!(mv > 0) || !(cv > 0)) throw SolverError("consolidation: non-positive m_v or C_v; the column is not settling under load");
 
     // 4. The test: instant surcharge p0, record until T_v = final_tv.
@@ -148,7 +150,7 @@ class Consolidation1dScene final : public Scene {
     const auto& g = c.model->grid();
     std::vector<std::string> cols{"t_s", "T_v", "U_sim", "U_theory", "U_settlement", "settlement_m",
                                   "fluid_mass_out_kg", "pore_volume_change_m3"};
-    for (int j = 0; j < g.ny; ++j) cols.push_back(strfmt("u_excess_cell%02d_Pa", j));
+    for (int j = 0; j < g.ny; ++j) cols.push_back(fmt::format("u_excess_cell{:02}_Pa", j));
     series_ = std::make_unique<SeriesRecorder>(dir.file("timeseries.csv"), cols);
     const std::string vtk = dir.subdir("vtk");
     io::VtkSeries vtp(vtk, dir.file("particles.pvd"), "particles", "vtp");
@@ -240,7 +242,7 @@ class Consolidation1dScene final : public Scene {
         sum += d * d;
         ++n;
       }
-      rms[strfmt("Tv_%.1f", tv)] = n ? std::sqrt(sum / n) : NAN;
+      rms[fmt::format("Tv_{:.1f}", tv)] = n ? std::sqrt(sum / n) : NAN;
     }
     const double* y = c.cpl->integrator().state();
     const double mass1 = c.model->fluid_mass(y), out = y[c.model->offset_outflow()];
@@ -278,7 +280,7 @@ class Consolidation1dScene final : public Scene {
     split["coupling_s"] = c.cpl->timers.coupling.seconds();
     summary["wall_time_split_test_stage"] = split;
     summary["fluid_solver"] = integrator_stats_json(c.cpl->integrator().stats(), c.cpl->integrator().name());
-    log::info(strfmt("consolidation: max |U_sim - U_Terzaghi| = %.4f over T_v in [0.02, 2]; mass balance %.2e; wall %.1f s",
+    log::info(fmt::format("consolidation: max |U_sim - U_Terzaghi| = {:.4f} over T_v in [0.02, 2]; mass balance {:.2e}; wall {:.1f} s",
                      max_err, out != 0 ? (mass0 - mass1 - out) / out : NAN, wall.seconds()));
   }
 
@@ -339,7 +341,7 @@ class Consolidation1dScene final : public Scene {
     if (platen_) seat_platen(s);
     auto dbg = [&](const char* what, long steps) {
       const dem::Wall& tw = s.walls[static_cast<size_t>(s.box[3])];
-      log::debug(strfmt("column %s: %ld steps, top %.6f platen %.6f stress %.4g Pa, ubf %.3g", what, steps, column_top(s), tw.y0,
+      log::debug(fmt::format("column {}: {} steps, top {:.6f} platen {:.6f} stress {:.4g} Pa, ubf {:.3g}", what, steps, column_top(s), tw.y0,
                         tw.normal_stress(s.thickness), s.unbalanced_force_ratio()));
     };
     dbg("settled", 0);

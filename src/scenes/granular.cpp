@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/scenes/granular.hpp"
 
 #include <algorithm>
@@ -187,7 +189,7 @@ io::Json prepare_sample(dem::DemSystem& s, const SamplePrepConfig& c, const DemC
     solid += a_layer;
     s.invalidate_forces();
     const double target = solid * (1.0 + c.layer_void_ratios[k]) / W;
-    progress(strfmt("layer %zu of %zu: compacting to e_p = %.3f", k + 1, L, c.layer_void_ratios[k]),
+    progress(fmt::format("layer {} of {}: compacting to e_p = {:.3f}", k + 1, L, c.layer_void_ratios[k]),
              static_cast<double>(k) / static_cast<double>(L + 2));
     const long moved = lower_top_wall(s, target, c.wall_speed);
     const long relaxed = relax(s, c.relax_force_ratio, c.relax_max_steps);
@@ -199,7 +201,7 @@ io::Json prepare_sample(dem::DemSystem& s, const SamplePrepConfig& c, const DemC
     lj["steps"] = moved + relaxed;
     lj["top_stress_Pa"] = s.walls[static_cast<size_t>(s.box[3])].normal_stress(s.thickness);
     layers.push_back(lj);
-    log::info(strfmt("sample: layer %zu: %zu particles, e_p = %.4f (target %.3f), H = %.4f m, top stress %.4g Pa",
+    log::info(fmt::format("sample: layer {}: {} particles, e_p = {:.4f} (target {:.3f}), H = {:.4f} m, top stress {:.4g} Pa",
                      k + 1, s.particles.size(), dem::planar_void_ratio(s), c.layer_void_ratios[k],
                      s.box_height(), s.walls[static_cast<size_t>(s.box[3])].normal_stress(s.thickness)));
   }
@@ -214,10 +216,10 @@ io::Json prepare_sample(dem::DemSystem& s, const SamplePrepConfig& c, const DemC
   rep["void_ratio_compacted"] = e_compact;
   rep["size_compacted_m"] = io::Json::array({s.box_width(), s.box_height()});
   rep["top_stress_compacted_Pa"] = s.walls[static_cast<size_t>(s.box[3])].normal_stress(s.thickness);
-  log::info(strfmt("sample: compacted to e_p = %.4f (target %.3f +- %.3f), %.1f x %.1f mm", e_compact,
+  log::info(fmt::format("sample: compacted to e_p = {:.4f} (target {:.3f} +- {:.3f}), {:.1f} x {:.1f} mm", e_compact,
                    c.target_void_ratio, c.void_ratio_tolerance, 1e3 * s.box_width(), 1e3 * s.box_height()));
   if (std::abs(e_compact - c.target_void_ratio) > c.void_ratio_tolerance)
-    log::warn(strfmt("sample: e_p = %.4f misses the target %.3f by more than %.3f", e_compact,
+    log::warn(fmt::format("sample: e_p = {:.4f} misses the target {:.3f} by more than {:.3f}", e_compact,
                      c.target_void_ratio, c.void_ratio_tolerance));
   // 3. One-dimensional consolidation ([M] §5.2): top wall servo, friction 0.5.
   progress("one-dimensional consolidation", static_cast<double>(L + 1) / static_cast<double>(L + 2));
@@ -240,7 +242,7 @@ io::Json prepare_sample(dem::DemSystem& s, const SamplePrepConfig& c, const DemC
       s.walls[static_cast<size_t>(s.box[2])].normal_stress(1.0), s.walls[static_cast<size_t>(s.box[3])].normal_stress(1.0)});
   rep["psd"] = psd_report(s.particles);
   s.spatial_sort();  // locality for the test stages that start from this sample
-  log::info(strfmt("sample: after 1D consolidation at %.4g Pa: e_p = %.4f, %.1f x %.1f mm, coordination %.2f",
+  log::info(fmt::format("sample: after 1D consolidation at {:.4g} Pa: e_p = {:.4f}, {:.1f} x {:.1f} mm, coordination {:.2f}",
                    c.consolidation_stress, dem::planar_void_ratio(s), 1e3 * s.box_width(),
                    1e3 * s.box_height(), s.coordination_number()));
   return rep;

@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/scenes/props.hpp"
 
 #include <cmath>
@@ -10,7 +12,7 @@ namespace mhbs::scenes {
 
 io::Json properties_json(const PropsInput& in) {
   if (!(in.salinity_g_kg >= 0 && in.salinity_g_kg <= 50))
-    throw ConfigError(strfmt("--salinity %.6g g/kg is out of range; it must be in [0, 50] g/kg", in.salinity_g_kg));
+    throw ConfigError(fmt::format("--salinity {:.6g} g/kg is out of range; it must be in [0, 50] g/kg", in.salinity_g_kg));
   if (!(in.temperature_K > 0)) throw ConfigError("--temperature must be above 0 K");
   if (!(in.pressure_Pa >= 0)) throw ConfigError("--pressure must be >= 0 Pa (absolute)");
   io::Json j = io::Json::object();
@@ -45,7 +47,7 @@ io::Json properties_json(const PropsInput& in) {
   for (const auto& msg : hp.warnings) w.push_back("hydrate: " + msg);
   const double tC = in.temperature_K - 273.15;
   if (tC < -1.9)
-    w.push_back(strfmt("seawater at %.2f degC is below its freezing point (about -1.9 degC at S = 35): "
+    w.push_back(fmt::format("seawater at {:.2f} degC is below its freezing point (about -1.9 degC at S = 35): "
                        "the Tait fit is extrapolated (physics.md 4.2)", tC));
   if (tC > 40) w.push_back("temperature above 40 degC: outside the Tait fit's oceanographic range");
   j["warnings"] = w;

@@ -3,6 +3,8 @@
 // 0.27 ... 0.25, friction 1.0, frictionless walls), compacted to e_p = 0.22, then friction 0.5
 // and one-dimensional consolidation at 200 kPa. Writes sample.ckpt for the test scenes.
 //   mhbs run configs/sample_prep.toml --output runs/sample
+#include <fmt/format.h>
+
 #include "mhbs/core/error.hpp"
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/dem/serialize.hpp"
@@ -51,7 +53,7 @@ class SamplePrepScene final : public Scene {
     summary["dem_steps"] = s.steps;
     summary["wall_time_s"] = wall.seconds();
     summary["dem_memory_bytes"] = static_cast<double>(s.memory_bytes());
-    log::info(strfmt("sample: %ld steps, %.3f s simulated, wall %.1f s -> %s", s.steps, s.time, wall.seconds(),
+    log::info(fmt::format("sample: {} steps, {:.3f} s simulated, wall {:.1f} s -> {}", s.steps, s.time, wall.seconds(),
                      dir.file("sample.ckpt").c_str()));
   }
 

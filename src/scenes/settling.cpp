@@ -6,6 +6,8 @@
 //     mhbs run configs/settling.toml --set particle.diameter="2 mm" --set fluid.viscosity=1e-3
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "mhbs/analysis/settling.hpp"
 #include "mhbs/analysis/terminal_velocity.hpp"
 #include "mhbs/core/error.hpp"
@@ -102,8 +104,8 @@ class SettlingScene final : public Scene {
     const double n_cell = cpl.at.n[0];
     const auto tv_n = analysis::terminal_velocity(diameter_, density_, rho_f, fluid_.viscosity, gravity_, n_cell);
     const double t99_analytic = analysis::settling_time_to_fraction(diameter_, density_, rho_f, fluid_.viscosity, gravity_, 0.99);
-    log::info(strfmt("settling: analytical terminal velocity %.6g m/s (Re = %.4g, C_D = %.4g); "
-                     "at the cell porosity n = %.6f: %.6g m/s", tv.v, tv.Re, tv.Cd, n_cell, tv_n.v));
+    log::info(fmt::format("settling: analytical terminal velocity {:.6g} m/s (Re = {:.4g}, C_D = {:.4g}); "
+                     "at the cell porosity n = {:.6f}: {:.6g} m/s", tv.v, tv.Re, tv.Cd, n_cell, tv_n.v));
 
     // Outputs.
     ts_csv_ = std::make_unique<io::CsvWriter>(dir.file("timeseries.csv"),
@@ -149,7 +151,7 @@ class SettlingScene final : public Scene {
       progress.update(dem.time);
       const auto& p = dem.particles;
       if (p.y[0] - p.r[0] < 0.0 || p.y[0] > height_ || p.x[0] < 0.0 || p.x[0] > width_)
-        throw SolverError(strfmt("particle 0 left the container at t = %.6g s (x = %.6g m, y = %.6g m)",
+        throw SolverError(fmt::format("particle 0 left the container at t = {:.6g} s (x = {:.6g} m, y = {:.6g} m)",
                                  dem.time, p.x[0], p.y[0]));
     }
     progress.finish(dem.time);
@@ -207,8 +209,8 @@ class SettlingScene final : public Scene {
     summary["coupling"] = cj;
     summary["fluid_solver"] = integrator_stats_json(cpl.integrator().stats(), cpl.integrator().name());
     summary["fluid_solver"]["rhs_evals_total"] = model.counters.evals;
-    log::info(strfmt("settling: terminal velocity %.6g m/s (analytical %.6g m/s, error %+.3f%%), "
-                     "slip %.6g m/s (%+.3f%%), 99%% at %.4g s (analytical %.4g s), wall %.2f s",
+    log::info(fmt::format("settling: terminal velocity {:.6g} m/s (analytical {:.6g} m/s, error {:+.3f}%), "
+                     "slip {:.6g} m/s ({:+.3f}%), 99% at {:.4g} s (analytical {:.4g} s), wall {:.2f} s",
                      v_term, tv.v, 100 * (v_term - tv.v) / tv.v, slip_term,
                      100 * (slip_term - tv.v) / tv.v, t99, t99_analytic, wall.seconds()));
   }

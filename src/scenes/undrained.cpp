@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include "mhbs/scenes/undrained.hpp"
 
 #include <algorithm>
@@ -65,8 +67,8 @@ void UndrainedFluid::check_coupling_stable() const {
   // An explicit grain-pore-water exchange with omega_f dt_f > 2 grows without bound (the
   // undrained water is ~2.2 GPa stiff): refuse it rather than run into NaN or cavitation.
   if (const double wdt = cpl_->grain_fluid_frequency() * cpl_->fluid_dt(); wdt > 2.0)
-    throw ConfigError(strfmt("coupling.dem_substeps = %d makes the fluid step %.3g s with omega_f * dt_f = %.3g > 2: "
-                             "the explicit grain-pore-water coupling is unstable; use at most %d, or 0 (automatic)",
+    throw ConfigError(fmt::format("coupling.dem_substeps = {} makes the fluid step {:.3g} s with omega_f * dt_f = {:.3g} > 2: "
+                             "the explicit grain-pore-water coupling is unstable; use at most {}, or 0 (automatic)",
                              settings_.coupling.settings.dem_substeps, cpl_->fluid_dt(), wdt,
                              std::max(1, static_cast<int>(2.0 / (cpl_->grain_fluid_frequency() * dem_.dt)))));
 }
@@ -82,8 +84,8 @@ void UndrainedFluid::check_cavitation() const {
   if (P.empty() || P[worst] >= pv) return;
   const fluid::Grid g = model_->grid_at(dem_.time);
   const int i = static_cast<int>(worst) % g.nx, j = static_cast<int>(worst) / g.nx;
-  throw SolverError(strfmt("cavitation: the absolute pore pressure in cell (%d, %d) at (%.4g, %.4g) m fell to %.6g Pa "
-                           "at t = %.9g s, below the vapour pressure of water %.4g Pa at %.2f K (back pressure %.4g Pa); "
+  throw SolverError(fmt::format("cavitation: the absolute pore pressure in cell ({}, {}) at ({:.4g}, {:.4g}) m fell to {:.6g} Pa "
+                           "at t = {:.9g} s, below the vapour pressure of water {:.4g} Pa at {:.2f} K (back pressure {:.4g} Pa); "
                            "the single-phase pore-water model stops here (raise the back pressure or lower the strain rate; "
                            "if the cells are smaller than ~3 grain diameters or coupling warnings were printed, "
                            "a numerical instability is the likelier cause)",

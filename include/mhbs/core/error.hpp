@@ -24,7 +24,4 @@ class SolverError : public Error {
   using Error::Error;
 };
 
-/// printf-style formatting into a std::string (g++ 12 has no <format>).
-std::string strfmt(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
-
 }  // namespace mhbs
