@@ -278,35 +278,28 @@ class ArkodeStep final : public SundialsIntegrator {
   bool imex_ = false;
 };
 
-struct IntegratorEntry {
-  const char* name;
-  std::unique_ptr<FluidIntegrator> (*make)(const IntegratorSettings&, FluidModel&, double,
-                                           const std::vector<double>&);
-};
-
-const IntegratorEntry kIntegrators[] = {
-    {"cvode_bdf", [](const IntegratorSettings& s, FluidModel& m, double t0, const std::vector<double>& y0)
-                      -> std::unique_ptr<FluidIntegrator> { return std::make_unique<CvodeBdf>(s, m, t0, y0); }},
-    {"arkode_dirk", [](const IntegratorSettings& s, FluidModel& m, double t0, const std::vector<double>& y0)
-                        -> std::unique_ptr<FluidIntegrator> { return std::make_unique<ArkodeStep>(s, m, t0, y0, false); }},
-    {"arkode_imex", [](const IntegratorSettings& s, FluidModel& m, double t0, const std::vector<double>& y0)
-                        -> std::unique_ptr<FluidIntegrator> { return std::make_unique<ArkodeStep>(s, m, t0, y0, true); }},
-};
-
 }  // namespace
 
-std::vector<std::string> fluid_integrator_names() {
-  std::vector<std::string> v;
-  for (const auto& e : kIntegrators) v.emplace_back(e.name);
-  return v;
+const IntegratorRegistry& fluid_integrators() {
+  using S = const IntegratorSettings&;
+  using Y = const std::vector<double>&;
+  static const IntegratorRegistry r{
+      "fluid integrator",
+      {{"cvode_bdf", [](S s, FluidModel& m, double t0, Y y0) -> std::unique_ptr<FluidIntegrator> {
+          return std::make_unique<CvodeBdf>(s, m, t0, y0);
+        }},
+       {"arkode_dirk", [](S s, FluidModel& m, double t0, Y y0) -> std::unique_ptr<FluidIntegrator> {
+          return std::make_unique<ArkodeStep>(s, m, t0, y0, false);
+        }},
+       {"arkode_imex", [](S s, FluidModel& m, double t0, Y y0) -> std::unique_ptr<FluidIntegrator> {
+          return std::make_unique<ArkodeStep>(s, m, t0, y0, true);
+        }}}};
+  return r;
 }
 
-std::unique_ptr<FluidIntegrator> make_fluid_integrator(const IntegratorSettings& s,
-                                                       FluidModel& model, double t0,
+std::unique_ptr<FluidIntegrator> make_fluid_integrator(const IntegratorSettings& s, FluidModel& model, double t0,
                                                        const std::vector<double>& y0) {
-  for (const auto& e : kIntegrators)
-    if (s.type == e.name) return e.make(s, model, t0, y0);
-  throw ConfigError("unknown fluid integrator '" + s.type + "'");
+  return fluid_integrators().make(s.type, s, model, t0, y0);
 }
 
 }  // namespace mhbs::fluid

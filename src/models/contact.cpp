@@ -6,25 +6,10 @@
 
 namespace mhbs::models {
 
-namespace {
-struct ModelEntry {
-  const char* name;
-  ContactModel model;
-};
-const ModelEntry kModels[] = {{"rolling_resistance", ContactModel::JiangRolling},
-                              {"linear", ContactModel::Linear}};
-}  // namespace
-
-ContactModel parse_contact_model(const std::string& name) {
-  for (const auto& e : kModels)
-    if (name == e.name) return e.model;
-  throw ConfigError("unknown contact model '" + name + "'");
-}
-
-std::vector<std::string> contact_model_names() {
-  std::vector<std::string> v;
-  for (const auto& e : kModels) v.emplace_back(e.name);
-  return v;
+const Registry<ContactModel>& contact_models() {
+  static const Registry<ContactModel> r{"contact model", {{"rolling_resistance", [] { return ContactModel::JiangRolling; }},
+                                                          {"linear", [] { return ContactModel::Linear; }}}};
+  return r;
 }
 
 // Overlap u(t) = (v0/w) e^{-a t} sin(w t), a = zeta w0, w = w0 sqrt(1 - zeta^2). The force

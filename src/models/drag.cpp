@@ -47,29 +47,19 @@ class FunctionDrag final : public DragLaw {
   std::string name_;
 };
 
-struct DragEntry {
-  const char* name;
-  std::unique_ptr<DragLaw> (*make)();
-};
-
-const DragEntry kDragLaws[] = {
-    {"gidaspow", [] { return std::unique_ptr<DragLaw>(new FunctionDrag<beta_gidaspow>("gidaspow")); }},
-    {"ergun", [] { return std::unique_ptr<DragLaw>(new FunctionDrag<beta_ergun>("ergun")); }},
-    {"wen_yu", [] { return std::unique_ptr<DragLaw>(new FunctionDrag<beta_wen_yu>("wen_yu")); }},
-};
+template <double (*F)(double, double, double, double, double)>
+std::unique_ptr<DragLaw> make(const char* name) {
+  return std::make_unique<FunctionDrag<F>>(name);
+}
 
 }  // namespace
 
-std::vector<std::string> drag_law_names() {
-  std::vector<std::string> v;
-  for (const auto& e : kDragLaws) v.emplace_back(e.name);
-  return v;
-}
-
-std::unique_ptr<DragLaw> make_drag_law(const std::string& type) {
-  for (const auto& e : kDragLaws)
-    if (type == e.name) return e.make();
-  throw ConfigError("unknown drag law '" + type + "'");
+const Registry<std::unique_ptr<DragLaw>>& drag_laws() {
+  static const Registry<std::unique_ptr<DragLaw>> r{"drag law",
+                                                    {{"gidaspow", [] { return make<beta_gidaspow>("gidaspow"); }},
+                                                     {"ergun", [] { return make<beta_ergun>("ergun"); }},
+                                                     {"wen_yu", [] { return make<beta_wen_yu>("wen_yu"); }}}};
+  return r;
 }
 
 }  // namespace mhbs::models

@@ -32,7 +32,7 @@ FluidConfig read_fluid(const Section& f, bool default_open_top) {
   }
   const Section in = f.sub("integrator");
   auto& is = c.integrator;
-  is.type = in.choice("type", fluid::fluid_integrator_names(), "cvode_bdf");
+  is.type = in.choice("type", fluid::fluid_integrators().names(), "cvode_bdf");
   is.rtol = in.number("rtol", 1e-6, Range{1e-14, 1e-1, false, false});
   is.atol_pressure = in.quantity("atol_pressure", Dim::Pressure, 1.0, Range::positive());
   is.atol_velocity = in.quantity("atol_velocity", Dim::Velocity, 1e-6, Range::positive());
@@ -63,7 +63,7 @@ CouplingConfig read_coupling(const Section& s) {
   c.settings.predict_porosity = s.boolean("predict_porosity", true);
   c.settings.smoothing_radius = s.quantity("smoothing_radius", units::Dim::Length, 0.0, Range::non_negative());
   c.settings.cic = s.choice("void_fraction", {"exact", "cic"}, "exact") == "cic";
-  c.drag = s.sub("drag").choice("type", models::drag_law_names(), "gidaspow");
+  c.drag = s.sub("drag").choice("type", models::drag_laws().names(), "gidaspow");
   return c;
 }
 

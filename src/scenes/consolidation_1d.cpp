@@ -81,7 +81,7 @@ class Consolidation1dScene final : public Scene {
   void run(io::RunDirectory& dir, io::Json& summary) override {
     Stopwatch wall;
     wall.start();
-    drag_ = models::make_drag_law(coupling_.drag);
+    drag_ = models::drag_laws().make(coupling_.drag);
     // 1. Column: random grains settled under their buoyant weight (DEM only).
     dem::DemSystem base = make_column();
     const double H = column_top(base);

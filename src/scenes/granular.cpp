@@ -20,7 +20,7 @@ DemConfig read_dem(const Section& d) {
   c.threads = static_cast<int>(d.integer("threads", 1, 1, 256));
   c.local_damping = d.number("local_damping", 0.0, Range::closed(0.0, 0.99));
   const Section ct = d.sub("contact");
-  c.model = models::parse_contact_model(ct.choice("type", models::contact_model_names(), "rolling_resistance"));
+  c.model = models::contact_models().make(ct.choice("type", models::contact_models().names(), "rolling_resistance"));
   c.contact.kn = ct.quantity("normal_stiffness", Dim::Stiffness, 6e7, Range::positive());
   c.contact.ks = ct.quantity("shear_stiffness", Dim::Stiffness, 4e7, Range::positive());
   c.contact.friction = ct.number("friction", 0.5, Range::closed(0.0, 10.0));

@@ -89,7 +89,7 @@ class SettlingScene final : public Scene {
                      width_, height_, thickness_);
     models::TaitEos eos(fluid_.reference_density, fluid_.reference_pressure, fluid_.temperature, fluid_.salinity);
     fluid::FluidParams fp = fluid_params(fluid_, coupling_, {0.0, -gravity_});
-    auto drag = models::make_drag_law(coupling_.drag);
+    auto drag = models::drag_laws().make(coupling_.drag);
     fluid::FluidModel model(grid, fluid_.bc, eos, fp, drag.get());
     coupling::Coupler cpl(model, dem, *drag, coupling_.settings);
     cpl.initialize_solid();

@@ -16,7 +16,7 @@ UndrainedFluid::UndrainedFluid(const UndrainedSettings& u, dem::DemSystem& s, co
                                const std::string& what)
     : settings_(u), dem_(s) {
   if (s.box[0] < 0) throw Error("undrained stage: the sample has no box walls");
-  drag_ = models::make_drag_law(u.coupling.drag);
+  drag_ = models::drag_laws().make(u.coupling.drag);
   const auto& w = s.walls;
   ref_box_.x0 = w[static_cast<size_t>(s.box[0])].x0;
   ref_box_.y0 = w[static_cast<size_t>(s.box[2])].y0;

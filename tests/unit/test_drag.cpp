@@ -30,7 +30,7 @@ TEST_CASE("drag: Xu-Yu maps hexagonal disk packing to FCC porosity") {
 }
 
 TEST_CASE("drag: registry") {
-  CHECK(make_drag_law("gidaspow")->beta(0.5, 7.6e-3, 1000, 2e-3, 1e-2) ==
+  CHECK(drag_laws().make("gidaspow")->beta(0.5, 7.6e-3, 1000, 2e-3, 1e-2) ==
         doctest::Approx(3748.27).epsilon(1e-4));
-  CHECK_THROWS(make_drag_law("nope"));
+  CHECK_THROWS(drag_laws().make("nope"));
 }

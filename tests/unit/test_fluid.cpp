@@ -19,7 +19,7 @@ struct Box {
   std::array<Boundary, 4> bc;
   TaitEos eos{1000.0, 101325.0, 293.15, 35.0};
   FluidParams params;
-  std::unique_ptr<mhbs::models::DragLaw> drag = mhbs::models::make_drag_law("gidaspow");
+  std::unique_ptr<mhbs::models::DragLaw> drag = mhbs::models::drag_laws().make("gidaspow");
   std::unique_ptr<FluidModel> model;
   Box(int nx, int ny, double lx, double ly, bool open_top) {
     grid = Grid(nx, ny, 0.0, 0.0, lx, ly, 1.0);
@@ -182,7 +182,7 @@ TEST_CASE("fluid: water squeezed out of a compacting column leaves through the d
   fp.viscosity = 2e-3;
   fp.gravity = {0.0, -9.81};
   fp.track_outflow = true;
-  auto drag = mhbs::models::make_drag_law("gidaspow");
+  auto drag = mhbs::models::drag_laws().make("gidaspow");
   FluidModel m(grid, bc, eos, fp, drag.get());
   auto& sf = m.solid();
   for (int c = 0; c < grid.ncells(); ++c) {

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "mhbs/core/registry.hpp"
 #include "mhbs/fluid/fluid_model.hpp"
 
 namespace mhbs::fluid {
@@ -46,9 +47,12 @@ class FluidIntegrator {
   virtual std::string name() const = 0;
 };
 
-std::vector<std::string> fluid_integrator_names();
-std::unique_ptr<FluidIntegrator> make_fluid_integrator(const IntegratorSettings& s,
-                                                       FluidModel& model, double t0,
+/// `fluid.integrator.type`: "cvode_bdf" (default) | "arkode_dirk" | "arkode_imex".
+using IntegratorRegistry = Registry<std::unique_ptr<FluidIntegrator>, const IntegratorSettings&, FluidModel&,
+                                    double, const std::vector<double>&>;
+const IntegratorRegistry& fluid_integrators();
+/// The integrator of s.type from state y0 at time t0.
+std::unique_ptr<FluidIntegrator> make_fluid_integrator(const IntegratorSettings& s, FluidModel& model, double t0,
                                                        const std::vector<double>& y0);
 
 }  // namespace mhbs::fluid

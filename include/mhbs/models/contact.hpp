@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "mhbs/core/registry.hpp"
+
 namespace mhbs::models {
 
 struct ContactParams {
@@ -22,8 +24,8 @@ struct ContactParams {
 
 /// The contact models of the registration table.
 enum class ContactModel { JiangRolling, Linear };
-ContactModel parse_contact_model(const std::string& name);  // "rolling_resistance" | "linear"
-std::vector<std::string> contact_model_names();
+/// `dem.contact.type`: "rolling_resistance" (default) | "linear".
+const Registry<ContactModel>& contact_models();
 
 /// Common radius rbar = 2 r1 r2 / (r1 + r2) (physics.md §1).
 inline double common_radius(double r1, double r2) { return 2.0 * r1 * r2 / (r1 + r2); }

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "mhbs/core/registry.hpp"
+
 namespace mhbs::models {
 
 /// Drag coefficient of a sphere, Schiller-Naumann form of [M] eq. 16:
@@ -33,8 +35,7 @@ class DragLaw {
   virtual std::string name() const = 0;
 };
 
-/// The registration table: "gidaspow" (default), "ergun", "wen_yu".
-std::unique_ptr<DragLaw> make_drag_law(const std::string& type);
-std::vector<std::string> drag_law_names();
+/// `coupling.drag.type`: "gidaspow" (default), "ergun", "wen_yu".
+const Registry<std::unique_ptr<DragLaw>>& drag_laws();
 
 }  // namespace mhbs::models
