@@ -256,25 +256,18 @@ inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, doubl
   const double wr = d.W[a] - d.W[b];
   const double meff = d.M[a] * d.M[b] / (d.M[a] + d.M[b]);
   long flags = 0;
-  // Grain contact part, exactly as unbonded.
+  // Grain contact part: the laws of the unbonded contact.
   double fnp = 0, fst = 0, mt = 0;
   if (overlap > 0) {
     flags += 1;
     const double cn = zeta2 * std::sqrt(meff * kn);
     const double cs = cn * std::sqrt(ks / kn);
-    fnp = std::max(0.0, kn * overlap - cn * vn);
-    double fs = d.FS[k] - ks * vt * h;
-    fst = fs - cs * vt;
-    if (std::abs(fst) > mu * fnp) { fst = std::copysign(mu * fnp, fst); fs = fst; }
-    d.FS[k] = fs;
+    fnp = models::normal_force(kn, cn, overlap, vn);
+    bool slid = false;
+    fst = models::tangential_force(ks, cs, mu * fnp, vt, h, d.FS[k], slid);
     if constexpr (Rolling) {
       const double B = beta * (2.0 * d.R[a] * d.R[b] / rs);
-      double m = d.MR[k] - kn * B * B / 12.0 * wr * h;
-      double mtot = m - cn * B * B / 12.0 * wr;
-      const double mmax = fnp * B / 6.0;
-      if (std::abs(mtot) > mmax) { mtot = std::copysign(mmax, mtot); m = mtot; }
-      d.MR[k] = m;
-      mt = mtot;
+      mt = models::rolling_moment(kn * B * B / 12.0, cn * B * B / 12.0, fnp * B / 6.0, wr, h, d.MR[k]);
     }
   } else {
     d.FS[k] = d.MR[k] = 0.0;
@@ -368,33 +361,16 @@ long pair_range(const PairData& d, long begin, long end) {
     const double meff = M[a] * M[b] / (M[a] + M[b]);
     const double cn = zeta2 * std::sqrt(meff * kn);
     const double cs = cn * sqrt_ks_kn;
-    double fn = kn * overlap - cn * vn;
-    if (fn < 0) fn = 0;
+    const double fn = models::normal_force(kn, cn, overlap, vn);
     // Tangential spring (on b, along t), Coulomb cap on spring + dashpot.
-    const double fsmax = mu * fn;
-    double fs = FS[k] - ks * vt * h;
-    double fst = fs - cs * vt;
-    if (std::abs(fst) > fsmax) {
-      fst = std::copysign(fsmax, fst);
-      fs = fst;  // slipping: the spring holds the limit
-      flags += 1L << 32;
-    }
-    FS[k] = fs;
+    bool slid = false;
+    const double fst = models::tangential_force(ks, cs, mu * fn, vt, h, FS[k], slid);
+    if (slid) flags += 1L << 32;
     double mt = 0.0;
     if constexpr (Rolling) {
       const double B = beta * (2.0 * R[a] * R[b] / rs);
-      const double B2 = B * B * (1.0 / 12.0);
-      const double kr = kn * B2;              // K_r = K_n B^2 / 12
-      const double mmax = fn * B * (1.0 / 6.0);  // M* = F_n B / 6
-      const double wr = W[a] - W[b];
-      double m = MR[k] - kr * wr * h;
-      double mtot = m - cn * B2 * wr;
-      if (std::abs(mtot) > mmax) {
-        mtot = std::copysign(mmax, mtot);
-        m = mtot;
-      }
-      MR[k] = m;
-      mt = mtot;
+      const double B2 = B * B * (1.0 / 12.0);  // K_r = K_n B^2 / 12, C_r = C_n B^2 / 12
+      mt = models::rolling_moment(kn * B2, cn * B2, fn * B * (1.0 / 6.0), W[a] - W[b], h, MR[k]);
     }
     const double fx = fn * nx - fst * ny, fy = fn * ny + fst * nx;
     const double ti = -fst * R[a] + mt, tj = -fst * R[b] - mt;
@@ -497,29 +473,14 @@ void DemSystem::wall_forces() {
     const double m = p.mass[a];
     const double cn = 2.0 * wl.damping_ratio * std::sqrt(m * wl.kn);
     const double cs = 2.0 * wl.damping_ratio * std::sqrt(m * wl.ks);
-    double fn = wl.kn * overlap - cn * vn;
-    if (fn < 0) fn = 0;
-    const double fsmax = wl.friction * fn;
-    double fs = wpairs_.fs[k] - wl.ks * vt * h;
-    double fst = fs - cs * vt;
-    if (std::abs(fst) > fsmax) {
-      fst = std::copysign(fsmax, fst);
-      fs = fst;
-    }
-    wpairs_.fs[k] = fs;
+    const double fn = models::normal_force(wl.kn, cn, overlap, vn);
+    bool slid = false;
+    const double fst = models::tangential_force(wl.ks, cs, wl.friction * fn, vt, h, wpairs_.fs[k], slid);
     double mt = 0.0;
     if (model == models::ContactModel::JiangRolling && wl.rolling_beta > 0) {
       const double B = wl.rolling_beta * p.r[a];
-      const double kr = models::rolling_stiffness(wl.kn, B);
-      const double mmax = models::rolling_limit(fn, B);
-      double mm = wpairs_.mr[k] - kr * p.omega[a] * h;
-      double mtot = mm - cn * B * B / 12.0 * p.omega[a];
-      if (std::abs(mtot) > mmax) {
-        mtot = std::copysign(mmax, mtot);
-        mm = mtot;
-      }
-      wpairs_.mr[k] = mm;
-      mt = mtot;
+      mt = models::rolling_moment(models::rolling_stiffness(wl.kn, B), cn * B * B / 12.0, models::rolling_limit(fn, B),
+                                  p.omega[a], h, wpairs_.mr[k]);
     }
     wpairs_.fn[k] = fn;
     wpairs_.nx[k] = nx;

@@ -7,6 +7,7 @@
 // C_r = C_n B^2 / 12. Signs: compression positive; tangential and rotational quantities
 // counter-clockwise positive.
 #pragma once
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,45 @@ inline double common_radius(double r1, double r2) { return 2.0 * r1 * r2 / (r1 +
 inline double rolling_stiffness(double kn, double B) { return kn * B * B / 12.0; }
 /// Rolling moment limit M* = F_n B / 6 [N m].
 inline double rolling_limit(double fn, double B) { return fn * B / 6.0; }
+
+// The three laws of one contact over one step h, shared by grain pairs (bonded or not) and
+// grain-wall contacts; the callers supply the geometry and the coefficients.
+
+/// Normal force, linear spring-dashpot without tension: F_n = max(0, K_n u_n - C_n du_n/dt) [N],
+/// u_n the overlap [m], vn = du/dt of the separation [m/s] (> 0 separating).
+inline double normal_force(double kn, double cn, double overlap, double vn) {
+  double fn = kn * overlap - cn * vn;
+  if (fn < 0) fn = 0;
+  return fn;
+}
+
+/// Tangential force: incremental spring dF = -K_s v_t h plus dashpot -C_s v_t, capped at
+/// `fmax` = mu F_n on spring + dashpot (a slipping spring holds the cap). Updates `spring`;
+/// returns the total [N] and sets `slid`.
+inline double tangential_force(double ks, double cs, double fmax, double vt, double h, double& spring, bool& slid) {
+  double fs = spring - ks * vt * h;
+  double fst = fs - cs * vt;
+  slid = std::abs(fst) > fmax;
+  if (slid) {
+    fst = std::copysign(fmax, fst);
+    fs = fst;
+  }
+  spring = fs;
+  return fst;
+}
+
+/// Rolling moment: incremental spring dM = -K_r w_r h plus dashpot -C_r w_r, capped at
+/// `mmax` = M* = F_n B / 6 on spring + dashpot. Updates `spring`; returns the total [N m].
+inline double rolling_moment(double kr, double cr, double mmax, double wr, double h, double& spring) {
+  double m = spring - kr * wr * h;
+  double mtot = m - cr * wr;
+  if (std::abs(mtot) > mmax) {
+    mtot = std::copysign(mmax, mtot);
+    m = mtot;
+  }
+  spring = m;
+  return mtot;
+}
 
 /// Coefficient of restitution of a linear spring-dashpot contact with no tension
 /// (it ends when the force, not the overlap, returns to zero), damping ratio zeta < 1/sqrt 2.
