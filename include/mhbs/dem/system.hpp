@@ -164,6 +164,7 @@ class DemSystem {
   void wall_forces();
   void gather(bool pairs_done);
   void rebuild_lists();
+  void build_gather_tables();
   bool needs_rebuild() const;
   void servo_walls();
   void record_bond_events();
