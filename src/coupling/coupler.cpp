@@ -1,5 +1,6 @@
 #include <fmt/format.h>
 
+#include "mhbs/models/porosity.hpp"
 #include "mhbs/coupling/coupler.hpp"
 
 #include <algorithm>

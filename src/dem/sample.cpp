@@ -87,4 +87,21 @@ double planar_void_ratio(const DemSystem& s) {
   return As > 0 ? (A - As) / As : 0.0;
 }
 
+long relax(DemSystem& s, double ratio, long max_steps, double stress_tol,
+           const std::function<void()>& each) {
+  long k = 0;
+  for (; k < max_steps; ++k) {
+    s.step();
+    if (each) each();
+    if (k % 100 != 99) continue;
+    bool ok = s.unbalanced_force_ratio() < ratio;
+    for (const auto& w : s.walls)
+      if (w.servo.active && std::abs(w.normal_stress(s.thickness) + w.servo.extra_stress - w.servo.target_stress) >
+                                stress_tol * w.servo.target_stress)
+        ok = false;
+    if (ok) break;
+  }
+  return k + 1;
+}
+
 }  // namespace mhbs::dem

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "mhbs/core/error.hpp"
+#include "mhbs/models/porosity.hpp"
 
 namespace mhbs::fluid {
 

@@ -99,4 +99,33 @@ std::string vtr_fluid(const fluid::FluidModel& m) {
   return out;
 }
 
+std::string vtp_dem(const dem::DemSystem& s) {
+  const auto& pl = s.pairs();
+  VtkLines lines;
+  lines.value_name = "normal_force_N";
+  std::vector<double> count(s.particles.size(), 0.0);
+  for (size_t k = 0; k < pl.size(); ++k)
+    if (pl.fn[k] > 0) {
+      lines.pairs.emplace_back(pl.i[k], pl.j[k]);
+      lines.value.push_back(pl.fn[k]);
+      count[pl.i[k]] += 1;
+      count[pl.j[k]] += 1;
+    }
+  const auto& wp = s.wall_pairs();
+  for (size_t k = 0; k < wp.size(); ++k)
+    if (wp.fn[k] > 0) count[wp.p[k]] += 1;
+  VtkScalars extra{{"contacts", count}};
+  return vtp_particles(s.particles, &lines, &extra);
+}
+
+std::string vtp_bonds(const dem::DemSystem& s) {
+  VtkLines lines;
+  lines.value_name = "bond_state";  // 0 intact, 1 tension, 2 compression, 3 shear
+  for (const auto& b : s.bonds) {
+    lines.pairs.emplace_back(b.i, b.j);
+    lines.value.push_back(b.state);
+  }
+  return vtp_particles(s.particles, &lines);
+}
+
 }  // namespace mhbs::io

@@ -27,11 +27,6 @@ double beta_gidaspow(double n, double d, double rho_f, double mu, double slip) {
   return n < 0.8 ? beta_ergun(n, d, rho_f, mu, slip) : beta_wen_yu(n, d, rho_f, mu, slip);
 }
 
-double xu_yu_porosity(double n2d) {
-  const double s = 1.0 - n2d;
-  return 1.0 - 2.0 / std::sqrt(M_PI * std::sqrt(3.0)) * s * std::sqrt(s);
-}
-
 namespace {
 
 template <double (*F)(double, double, double, double, double)>

@@ -47,4 +47,10 @@ double TaitEos::bulk_modulus(double P) const {
   return rho * (bstar_ + P) * kLn10 / (C_ * rho0_);
 }
 
+double water_vapour_pressure(double T_K) {
+  // Buck (1981) over liquid water, T in degC: p_v = 611.21 exp((18.678 - T/234.5) T / (257.14 + T)) [Pa]
+  const double T = T_K - 273.15;
+  return 611.21 * std::exp((18.678 - T / 234.5) * T / (257.14 + T));
+}
+
 }  // namespace mhbs::models

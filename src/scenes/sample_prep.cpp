@@ -3,14 +3,9 @@
 // 0.27 ... 0.25, friction 1.0, frictionless walls), compacted to e_p = 0.22, then friction 0.5
 // and one-dimensional consolidation at 200 kPa. Writes sample.ckpt for the test scenes.
 //   mhbs run configs/sample_prep.toml --output runs/sample
-#include <fmt/format.h>
-
-#include "mhbs/core/error.hpp"
-#include "mhbs/dem/sample.hpp"
-#include "mhbs/dem/serialize.hpp"
-#include "mhbs/io/output.hpp"
-#include "mhbs/scenes/granular.hpp"
+#include "mhbs/scenes/prepare_stages.hpp"
 #include "mhbs/scenes/registry.hpp"
+#include "mhbs/scenes/scene.hpp"
 
 namespace mhbs::scenes {
 namespace {
@@ -19,47 +14,17 @@ class SamplePrepScene final : public Scene {
  public:
   std::string type() const override { return "sample_prep"; }
   void configure(Config& cfg) override {
-    Section root = cfg.root();
-    root.sub("scene").choice("type", scene_names(), "sample_prep");
-    prep_ = read_sample_prep(root.sub("sample"), root.sub("stages"));
-    dem_ = read_dem(root.sub("dem"));
+    cfg.section("scene").choice("type", scenes().names(), "sample_prep");
+    auto p = std::make_shared<Preparation>();
+    p->config = SamplePrepConfig::read(cfg);
+    p->dem = dem::read_dem(cfg.section("dem"));
+    stages_.push_back(std::make_unique<GenerateStage>(p));
+    stages_.push_back(std::make_unique<CompactStage>(p));
+    stages_.push_back(std::make_unique<Consolidate1dStage>(p));
+    stages_.push_back(std::make_unique<SaveSampleStage>(p));
   }
-  void run(io::RunDirectory& dir, io::Json& summary) override {
-    Stopwatch wall;
-    wall.start();
-    dem::DemSystem s;
-    Progress progress("sample preparation", 1.0);
-    io::Json rep = prepare_sample(s, prep_, dem_, [&](const std::string& label, double f) {
-      log::info("sample: " + label);
-      progress.update(f);
-    });
-    progress.finish(1.0);
-    mhbs::Checkpoint ck;
-    ck.scene = "sample_prep";
-    ck.stage = "consolidated_1d";
-    ck.set("dem", dem::save_dem(s));
-    mhbs::write_checkpoint(dir.file("sample.ckpt"), ck);
-    const std::string vtk = dir.subdir("vtk");
-    io::VtkSeries series(vtk, dir.file("particles.pvd"), "particles", "vtp");
-    series.add(s.time, vtp_dem(s));
-    wall.stop();
-    summary["scene"] = "sample_prep";
-    summary["sample"] = rep;
-    summary["checkpoint"] = dir.file("sample.ckpt");
-    summary["particles"] = static_cast<long>(s.particles.size());
-    summary["void_ratio_compacted"] = *rep.find("void_ratio_compacted");
-    summary["void_ratio"] = *rep.find("void_ratio");
-    summary["simulated_time_s"] = s.time;
-    summary["dem_steps"] = s.steps;
-    summary["wall_time_s"] = wall.seconds();
-    summary["dem_memory_bytes"] = static_cast<double>(s.memory_bytes());
-    log::info(fmt::format("sample: {} steps, {:.3f} s simulated, wall {:.1f} s -> {}", s.steps, s.time, wall.seconds(),
-                     dir.file("sample.ckpt").c_str()));
-  }
-
- private:
-  SamplePrepConfig prep_;
-  DemConfig dem_;
+  void declare_outputs(sim::Simulation& sim) const override { sim.add_vtk("particles", "vtp"); }
+  std::vector<std::string> headline_keys() const override { return {"void_ratio_compacted", "void_ratio"}; }
 };
 
 }  // namespace

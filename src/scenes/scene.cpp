@@ -1,30 +1,16 @@
 #include "mhbs/scenes/scene.hpp"
 
-#include "mhbs/scenes/fidelity.hpp"
-
 #include <chrono>
 #include <ctime>
 #include <filesystem>
 
-#include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
-#include "mhbs/scenes/common.hpp"
+#include "mhbs/io/summary.hpp"
+#include "mhbs/scenes/fidelity.hpp"
 #include "mhbs/scenes/registry.hpp"
 
 namespace mhbs::scenes {
 namespace {
-
-struct SceneEntry {
-  const char* name;
-  std::unique_ptr<Scene> (*make)();
-};
-
-const SceneEntry kScenes[] = {
-    {"settling", &make_settling_scene},
-    {"sample_prep", &make_sample_prep_scene},
-    {"biaxial", &make_biaxial_scene},
-    {"consolidation_1d", &make_consolidation_scene},
-};
 
 std::string now_iso() {
   const auto t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
@@ -33,37 +19,68 @@ std::string now_iso() {
   return buf;
 }
 
-}  // namespace
-
-std::vector<std::string> scene_names() {
-  std::vector<std::string> v;
-  for (const auto& e : kScenes) v.emplace_back(e.name);
-  return v;
+void finish(io::RunDirectory& dir, io::Json& summary, const char* status) {
+  summary["status"] = status;
+  summary["finished"] = now_iso();
+  summary["warnings"] = log::warning_count();
+  dir.write("summary.json", io::dump(summary) + "\n");
 }
 
-std::unique_ptr<Scene> make_scene(const std::string& type) {
-  for (const auto& e : kScenes)
-    if (type == e.name) return e.make();
-  throw ConfigError("unknown scene '" + type + "'");
+}  // namespace
+
+void Scene::read_checkpoint_settings(const Section& sc) {
+  checkpoint_.enabled = true;
+  checkpoint_.interval_s = sc.quantity("checkpoint_interval", units::Dim::Time, 600.0, Range::positive());
+  checkpoint_.stop_after_steps = sc.integer("stop_after_steps", 0, 0, 1000000000000L);
+}
+
+const Registry<std::unique_ptr<Scene>>& scenes() {
+  static const Registry<std::unique_ptr<Scene>> r{"scene", {{"settling", &make_settling_scene},
+                                                            {"sample_prep", &make_sample_prep_scene},
+                                                            {"biaxial", &make_biaxial_scene},
+                                                            {"consolidation_1d", &make_consolidation_scene}}};
+  return r;
+}
+
+void run_scene(Scene& scene, io::RunDirectory& dir, io::Json& summary, bool restart) {
+  const auto t0 = std::chrono::steady_clock::now();
+  sim::Simulation sim(dir, summary, scene.checkpoint_settings());
+  auto wall_time = [&] {
+    const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    summary["wall_time_s"] = w;
+    summary["wall_time_split"] = sim.timers.split_json(w);
+  };
+  try {
+    scene.declare_outputs(sim);
+    sim::run_stages(sim, scene.stages(), scene.type(), restart);
+  } catch (...) {
+    try {
+      sim.close_outputs();  // what was written so far stays readable
+    } catch (const std::exception& e) {
+      log::error(std::string("while closing outputs: ") + e.what());
+    }
+    wall_time();
+    throw;
+  }
+  wall_time();
 }
 
 std::string run_config(const std::string& config_path, const RunOptions& opt) {
   Config cfg = Config::from_file(config_path);
   for (const auto& o : opt.overrides) cfg.apply_override(o);
-  const std::string type = cfg.root().sub("scene").choice("type", scene_names(), std::nullopt);
-  auto scene = make_scene(type);
+  const std::string type = cfg.root().sub("scene").choice("type", scenes().names(), std::nullopt);
+  auto scene = scenes().make(type);
   const io::Json fidelity = apply_fidelity(cfg, type);
   scene->configure(cfg);
   cfg.check_unknown();
 
   std::string out = opt.output;
   if (out.empty()) out = "runs/" + std::filesystem::path(config_path).stem().string();
+  if (opt.restart && !scene->checkpoint_settings().enabled)
+    throw ConfigError("--restart: the " + type + " scene writes no checkpoints; run it again without --restart");
   io::RunDirectory dir(out, opt.force || opt.restart);
-  if (opt.restart) {
-    if (!std::filesystem::exists(dir.file("checkpoint.ckpt")))
-      throw Error("--restart: " + dir.file("checkpoint.ckpt") + " does not exist (nothing to continue)");
-    scene->restart = true;
-  }
+  if (opt.restart && !std::filesystem::exists(dir.file("checkpoint.ckpt")))
+    throw Error("--restart: " + dir.file("checkpoint.ckpt") + " does not exist (nothing to continue)");
   dir.write("config.resolved.toml", cfg.resolved_toml());
   log::set_file(dir.file("log.txt"));
   log::info("mhbs " MHBS_VERSION ": scene '" + type + "' from " + config_path + " -> " + out);
@@ -73,40 +90,27 @@ std::string run_config(const std::string& config_path, const RunOptions& opt) {
   summary["status"] = "running";
   summary["started"] = now_iso();
   summary["config"] = config_path;
-  summary["versions"] = versions_json();
+  summary["versions"] = io::versions_json();
   summary["fidelity"] = fidelity.is_null() ? io::Json("custom") : fidelity;
+  summary["headline_keys"] = scene->headline_keys();
   dir.write("summary.json", io::dump(summary) + "\n");
   try {
-    scene->run(dir, summary);
+    run_scene(*scene, dir, summary, opt.restart);
   } catch (const StoppedEarly& e) {
-    summary["status"] = "stopped";
     summary["message"] = e.what();
-    scene->on_failure(summary);
-    summary["finished"] = now_iso();
-    dir.write("summary.json", io::dump(summary) + "\n");
+    finish(dir, summary, "stopped");
     log::info(std::string(e.what()) + "; continue with --restart");
     log::set_file("");
     return out;
   } catch (const std::exception& e) {
-    summary["status"] = "failed";
     summary["error"] = e.what();
-    try {
-      scene->on_failure(summary);
-    } catch (const std::exception& e2) {
-      log::error(std::string("while closing outputs: ") + e2.what());
-    }
-    summary["finished"] = now_iso();
-    summary["warnings"] = log::warning_count();
-    dir.write("summary.json", io::dump(summary) + "\n");
+    finish(dir, summary, "failed");
     log::file_only(e.what());
     log::set_file("");
     log::info("the run stopped; outputs written so far are kept in " + out);
     throw;
   }
-  summary["status"] = "completed";
-  summary["finished"] = now_iso();
-  summary["warnings"] = log::warning_count();
-  dir.write("summary.json", io::dump(summary) + "\n");
+  finish(dir, summary, "completed");
   log::info("results in " + out + " (summary.json, timeseries.csv, *.pvd)");
   log::set_file("");
   return out;

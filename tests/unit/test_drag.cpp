@@ -2,6 +2,7 @@
 #include <doctest/doctest.h>
 
 #include "mhbs/models/drag.hpp"
+#include "mhbs/models/porosity.hpp"
 
 using namespace mhbs::models;
 

@@ -74,12 +74,12 @@ inline io::Json run_scene(const std::string& config, const std::string& type, co
   log::set_level(log::Level::Warn);
   Config cfg = Config::from_file(std::string(MHBS_CONFIG_DIR) + "/" + config);
   for (const auto& o : overrides) cfg.apply_override(o);
-  auto scene = scenes::make_scene(type);
+  auto scene = scenes::scenes().make(type);
   scene->configure(cfg);
   cfg.check_unknown();
   io::RunDirectory rd((std::filesystem::temp_directory_path() / dir).string(), true);
   io::Json summary = io::Json::object();
-  scene->run(rd, summary);
+  scenes::run_scene(*scene, rd, summary);
   return summary;
 }
 

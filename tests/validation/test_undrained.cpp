@@ -14,7 +14,7 @@
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/scenes/scene.hpp"
 #include "helpers.hpp"
-#include "mhbs/scenes/undrained.hpp"
+#include "mhbs/coupling/undrained.hpp"
 
 using namespace mhbs;
 namespace fs = std::filesystem;
@@ -52,7 +52,7 @@ TEST_CASE("undrained: squeezing the sample builds du = K_f d(eps_v)/n, mass cons
   for (int k = 0; k < 40000; ++k) s.step();
   s.local_damping = 0.0;
   for (auto& w : s.walls) { w.servo.active = false; w.vx = w.vy = 0; }
-  scenes::UndrainedSettings us;
+  coupling::UndrainedSettings us;
   us.fluid.cells = {3, 3};
   us.fluid.salinity = 35;
   us.fluid.viscosity = 2e-3;
@@ -60,7 +60,7 @@ TEST_CASE("undrained: squeezing the sample builds du = K_f d(eps_v)/n, mass cons
   us.coupling.settings.cic = true;
   us.back_pressure = 10e6;
   us.temperature = 278.15;
-  scenes::UndrainedFluid fl(us, s);
+  coupling::UndrainedFluid fl(us, s);
   const double V0 = s.box_width() * s.box_height();
   const double n0 = 1.0 - dem::solid_area(s.particles) / V0;
   // All four walls move in at 1 mm/s: a volumetric strain rate of 2 (1e-3 / 0.12) per second.

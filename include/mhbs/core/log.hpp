@@ -49,6 +49,7 @@ class Stopwatch {
   void start() { t0_ = std::chrono::steady_clock::now(); }
   void stop() { total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
   double seconds() const { return total_; }
+  void add(double s) { total_ += s; }
 
  private:
   std::chrono::steady_clock::time_point t0_{};

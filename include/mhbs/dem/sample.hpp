@@ -1,6 +1,7 @@
 // Building blocks of sample preparation: a rectangular box of walls, random placement of
 // disks without overlap, and the planar void ratio (void area / solid area, [M] §2.2).
 #pragma once
+#include <functional>
 #include <random>
 #include <vector>
 
@@ -22,5 +23,10 @@ size_t place_random(DemSystem& s, const std::vector<double>& diameters, double d
 double solid_area(const Particles& p);
 /// Planar void ratio of the box: (box area - solid area) / solid area.
 double planar_void_ratio(const DemSystem& s);
+
+/// Step until the unbalanced force ratio is below `ratio` (checked every 100 steps) and the
+/// servo walls are within `stress_tol` of their targets, or `max_steps`. Returns the steps.
+long relax(DemSystem& s, double ratio, long max_steps, double stress_tol = 0.01,
+           const std::function<void()>& each = {});
 
 }  // namespace mhbs::dem

@@ -4,6 +4,7 @@
 // Jacobian of the implicit part.
 #pragma once
 #include <memory>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,21 @@ struct IntegratorStats {
   long jacobian_nnz = 0;
   long lu_nnz = 0;  ///< nonzeros of the KLU factors (fill)
   double last_step_s = 0.0;
+  /// Add the counts of a later integrator (after a restart); the pattern sizes, the last step
+  /// and the recoverable-failure count (kept by the model over its life) are taken from it.
+  IntegratorStats& operator+=(const IntegratorStats& o) {
+    for (auto [dst, src] : {std::pair{&steps, o.steps}, {&rhs_evals, o.rhs_evals}, {&rhs_evals_jacobian, o.rhs_evals_jacobian},
+                            {&jacobian_evals, o.jacobian_evals}, {&nonlinear_iterations, o.nonlinear_iterations},
+                            {&nonlinear_failures, o.nonlinear_failures}, {&error_test_failures, o.error_test_failures},
+                            {&linear_setups, o.linear_setups}})
+      *dst += src;
+    jacobian_colors = o.jacobian_colors;
+    jacobian_nnz = o.jacobian_nnz;
+    lu_nnz = o.lu_nnz;
+    last_step_s = o.last_step_s;
+    recoverable_rhs_failures = o.recoverable_rhs_failures;
+    return *this;
+  }
 };
 
 class FluidIntegrator {

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "mhbs/dem/particles.hpp"
+#include "mhbs/dem/system.hpp"
 #include "mhbs/fluid/fluid_model.hpp"
 
 namespace mhbs::io {
@@ -22,5 +23,10 @@ using VtkScalars = std::vector<std::pair<std::string, std::vector<double>>>;
 std::string vtp_particles(const dem::Particles& p, const VtkLines* lines = nullptr,
                           const VtkScalars* extra = nullptr);
 std::string vtr_fluid(const fluid::FluidModel& m);
+/// Particles (radius, velocity, rotation, contact count) and force chains (contact lines
+/// with the normal force) of a DEM system.
+std::string vtp_dem(const dem::DemSystem& s);
+/// Particles and their MH bonds, each line with its state (0 intact, else the failure mode).
+std::string vtp_bonds(const dem::DemSystem& s);
 
 }  // namespace mhbs::io

@@ -1,4 +1,4 @@
-// Fluid-particle drag closures (physics.md §4.4) and the 2D->3D porosity conversion (§4.3).
+// Fluid-particle drag closures (physics.md §4.4).
 // beta [kg/(m^3 s)] is the interphase momentum coefficient per unit mixture volume:
 // force density on the fluid -beta (U - v); force on particle i beta V_p (U - v_i)/(1 - n).
 #pragma once
@@ -22,9 +22,6 @@ double beta_ergun(double n, double d, double rho_f, double mu, double slip);
 double beta_wen_yu(double n, double d, double rho_f, double mu, double slip);
 /// Gidaspow: Ergun below n = 0.8, Wen-Yu above ([M] eq. 14-16).
 double beta_gidaspow(double n, double d, double rho_f, double mu, double slip);
-
-/// Xu & Yu (1997): n3 = 1 - 2/sqrt(pi sqrt 3) (1 - n2)^(3/2), physics.md §4.3.
-double xu_yu_porosity(double n2d);
 
 /// A drag law selectable by name (`coupling.drag.type`).
 class DragLaw {

@@ -35,4 +35,8 @@ class TaitEos {
   double bstar_, C_;
 };
 
+/// Saturation vapour pressure of liquid water [Pa] at T [K] (Buck 1981): below it the pore
+/// water of an undrained test would cavitate.
+double water_vapour_pressure(double T_K);
+
 }  // namespace mhbs::models

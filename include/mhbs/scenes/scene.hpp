@@ -1,6 +1,6 @@
-// Scenes: a config's [scene] type selects one. A scene declares every key it reads in
-// configure() (so unknown keys are caught before anything runs), then run() writes its
-// outputs into the run folder and fills the summary.
+// Scenes (DESIGN.md §2): a config's [scene] type selects one. A scene is a short list of stages
+// (sim/stage.hpp) plus the outputs it declares; configure() builds the stages, each reading
+// its own sections, so every key is declared (and unknown keys caught) before anything runs.
 #pragma once
 #include <memory>
 #include <string>
@@ -8,8 +8,10 @@
 
 #include "mhbs/core/config.hpp"
 #include "mhbs/core/error.hpp"
+#include "mhbs/core/registry.hpp"
 #include "mhbs/io/json.hpp"
-#include "mhbs/io/output.hpp"
+#include "mhbs/sim/simulation.hpp"
+#include "mhbs/sim/stage.hpp"
 
 namespace mhbs::scenes {
 
@@ -17,24 +19,27 @@ class Scene {
  public:
   virtual ~Scene() = default;
   virtual std::string type() const = 0;
-  /// Read and validate all settings (declares every key of the scene).
+  /// Read [scene] and build the stages.
   virtual void configure(Config& cfg) = 0;
-  /// Run to completion, writing into `dir` and `summary`.
-  virtual void run(io::RunDirectory& dir, io::Json& summary) = 0;
-  /// After an exception in run(): close partial outputs and note where the run stopped.
-  virtual void on_failure(io::Json& summary) { (void)summary; }
-  /// Continue from the run folder's checkpoint.ckpt (set by run_config for --restart).
-  bool restart = false;
+  /// Declare the time series and VTK series (before the first stage; a restart restores them).
+  virtual void declare_outputs(sim::Simulation& sim) const { (void)sim; }
+  /// The summary keys that studies and campaigns compare (known without a config).
+  virtual std::vector<std::string> headline_keys() const = 0;
+  sim::StageList& stages() { return stages_; }
+  /// [scene] checkpoint settings; scenes that write none refuse --restart.
+  const sim::CheckpointSettings& checkpoint_settings() const { return checkpoint_; }
+
+ protected:
+  /// Reads [scene] checkpoint_interval and stop_after_steps (checkpointing scenes).
+  void read_checkpoint_settings(const Section& scene);
+  sim::StageList stages_;
+  sim::CheckpointSettings checkpoint_;
 };
 
-/// Thrown by a scene that stopped on purpose (scene.stop_after_steps) after writing its
-/// checkpoint; run_config records "status": "stopped".
-struct StoppedEarly : Error {
-  using Error::Error;
-};
+using sim::StoppedEarly;
 
-std::vector<std::string> scene_names();
-std::unique_ptr<Scene> make_scene(const std::string& type);
+/// `scene.type`: "settling", "sample_prep", "biaxial", "consolidation_1d".
+const Registry<std::unique_ptr<Scene>>& scenes();
 
 struct RunOptions {
   std::string output;                  ///< run folder ("" = runs/<config name>)
@@ -43,8 +48,12 @@ struct RunOptions {
   std::vector<std::string> overrides;  ///< --set key=value
 };
 
-/// Load, override, validate, run, summarise. Returns the run folder. Throws on failure
-/// (after writing summary.json with "status": "failed" when the run had started).
+/// Load (composing its `base`), override, validate, run, summarise. Returns the run folder.
+/// Throws on failure (after writing summary.json with "status": "failed" when the run had started).
 std::string run_config(const std::string& config_path, const RunOptions& opt);
+
+/// Run a configured scene in `dir`: its stages on one Simulation, then the wall time and its
+/// split into `summary` (also when a stage throws).
+void run_scene(Scene& scene, io::RunDirectory& dir, io::Json& summary, bool restart = false);
 
 }  // namespace mhbs::scenes

@@ -2,14 +2,22 @@
 // sample and stretches with its four walls, no flow through any of them, initial pressure
 // equal to the back pressure; the coupler of DESIGN.md §3 between it and the DEM.
 #pragma once
+#include <cmath>
 #include <memory>
 #include <string>
 
-#include "mhbs/coupling/coupler.hpp"
+#include "mhbs/core/registry.hpp"
+#include "mhbs/coupling/coupled_fluid.hpp"
 #include "mhbs/dem/system.hpp"
-#include "mhbs/scenes/common.hpp"
 
-namespace mhbs::scenes {
+namespace mhbs::coupling {
+
+/// `stages.shear.pressure_transfer`: how the pore pressure reaches the lateral walls.
+enum class PressureTransfer {
+  Wall,      ///< the pore pressure next to each wall acts on the wall (default)
+  Membrane,  ///< [M] eq. 28: the excess acts on the grains touching the wall
+};
+const Registry<PressureTransfer>& pressure_transfers();
 
 struct UndrainedSettings {
   FluidConfig fluid;
@@ -19,9 +27,6 @@ struct UndrainedSettings {
   long reset_interval = 500;    ///< coupling steps between integrator restarts (restart points)
   long membrane_relaxation = 50;  ///< coupling steps over which membrane forces follow the pressure
 };
-
-/// Saturation vapour pressure of liquid water [Pa] at T [K] (Buck 1981).
-double water_vapour_pressure(double T_K);
 
 class UndrainedFluid {
  public:
@@ -35,7 +40,7 @@ class UndrainedFluid {
   void reset_integrator();
   long coupling_steps() const { return steps_; }
   bool at_reset_point() const { return steps_ % settings_.reset_interval == 0; }
-  int substeps() const { return static_cast<int>(std::lround(cpl_->fluid_dt() / dem_.dt)); }
+  int substeps() const { return static_cast<int>(std::lround(fluid_.coupler->fluid_dt() / dem_.dt)); }
 
   double wall_pressure(int side) const;  ///< mean absolute pore pressure next to a box side
   /// Pore pressure the wall itself carries [Pa]: wall_pressure() with the "wall" transfer;
@@ -56,16 +61,15 @@ class UndrainedFluid {
 
   /// Solver statistics summed over the integrator restarts (this process only).
   fluid::IntegratorStats stats();
-  fluid::FluidModel& model() { return *model_; }
-  coupling::Coupler& coupler() { return *cpl_; }
+  fluid::FluidModel& model() { return *fluid_.model; }
+  const fluid::FluidModel& model() const { return *fluid_.model; }
+  Coupler& coupler() { return *fluid_.coupler; }
   double back_pressure() const { return settings_.back_pressure; }
 
  private:
   UndrainedSettings settings_;
   dem::DemSystem& dem_;
-  std::unique_ptr<models::DragLaw> drag_;
-  std::unique_ptr<fluid::FluidModel> model_;
-  std::unique_ptr<coupling::Coupler> cpl_;
+  CoupledFluid fluid_;
   double mass0_ = 0;
   long steps_ = 0;
   fluid::GridBox ref_box_;
@@ -75,10 +79,9 @@ class UndrainedFluid {
   double membrane_stress_[2] = {0.0, 0.0};  ///< membrane forces per wall area [Pa]
   void update_membrane();
   void membrane_stress_from_forces();
-  void accumulate_stats();
   void check_cavitation() const;
   void check_coupling_stable() const;
   void load(const std::string& blob, const std::string& what);
 };
 
-}  // namespace mhbs::scenes
+}  // namespace mhbs::coupling

@@ -1,0 +1,126 @@
+// The stages of the biaxial scene ([M] §5.2-5.4): load_sample -> bond -> consolidate -> shear.
+// The shear is drained (DEM only) or undrained (coupled with the pore water, the pressure on
+// the walls or on the membrane grains). A dissociation test adds a hold stage to the list.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mhbs/core/config.hpp"
+#include "mhbs/coupling/settings.hpp"
+#include "mhbs/coupling/undrained.hpp"
+#include "mhbs/dem/bonds.hpp"
+#include "mhbs/dem/settings.hpp"
+#include "mhbs/sim/stage.hpp"
+
+namespace mhbs::scenes {
+
+/// [conditions]: the test conditions every stage of a CU test shares.
+struct TestConditions {
+  double temperature = 268.15;    ///< [K]
+  double back_pressure = 10e6;    ///< [Pa] absolute pore pressure of the test (p_c of physics.md §2)
+  double hydrate_saturation = 0;  ///< S_Hb
+  static TestConditions read(const Section& conditions);
+};
+
+/// Columns of bonds_broken.csv; flush_bond_events() appends the DEM's new breakages to it.
+std::vector<std::string> bond_event_columns();
+void flush_bond_events(sim::Simulation& sim, double axial_strain);
+
+/// The prepared sample ([sample] checkpoint, prepared from [sample] prepare when missing) and
+/// the [dem] settings applied to it.
+class LoadSampleStage final : public sim::Stage {
+ public:
+  explicit LoadSampleStage(Config& cfg);
+  std::string name() const override { return "load_sample"; }
+  void run(sim::Simulation& sim) override;
+  void resume(sim::Simulation& sim) override;
+  const dem::DemConfig& dem_config() const { return dem_; }
+
+ private:
+  std::string checkpoint_, prepare_;
+  dem::DemConfig dem_;
+};
+
+/// MH bonds of [dem.bonds] at the test conditions (physics.md §2-3); the DEM step follows
+/// the bond stiffness from here on.
+class BondStage final : public sim::Stage {
+ public:
+  BondStage(Config& cfg, const TestConditions& c, const dem::TimestepConfig& ts);
+  std::string name() const override { return "bond"; }
+  void run(sim::Simulation& sim) override;
+  void save(BinaryWriter& w) const override;
+  void restore(BinaryReader& r) override;
+  void summarise(const sim::Simulation& sim, io::Json& summary) const override;
+
+ private:
+  TestConditions cond_;
+  dem::TimestepConfig timestep_;
+  dem::BondSettings bonds_;
+  double hydrate_density_ = 0.8, s_h0_ = 0.26;
+  bool kelvin_ratio_ = false;
+  dem::BondReport report_;
+  models::HydrateProps hydrate_;
+};
+
+/// Isotropic consolidation by four servo walls to sigma_3' ([stages.consolidate], DEM only).
+class ConsolidateStage final : public sim::Stage {
+ public:
+  ConsolidateStage(Config& cfg, double local_damping_after);
+  std::string name() const override { return "consolidate"; }
+  void run(sim::Simulation& sim) override;
+  void save(BinaryWriter& w) const override { w.put<int64_t>(steps_); }
+  void restore(BinaryReader& r) override { steps_ = r.get<int64_t>(); }
+  void summarise(const sim::Simulation& sim, io::Json& summary) const override;
+  double confining_pressure() const { return sigma3_; }
+
+ private:
+  double sigma3_ = 1e6, servo_speed_ = 0.2, damping_ = 0.7, tolerance_ = 0.005, ratio_ = 1e-3;
+  double damping_after_ = 0;
+  long max_steps_ = 200000;
+  long steps_ = 0;  // checkpointed: a restart keeps the check schedule
+};
+
+/// Biaxial compression ([stages.shear]): the platens at +-eps_dot H0 / 2, the lateral walls at
+/// sigma_3 (the total sigma_3' + back pressure when undrained). Records timeseries.csv.
+class ShearStage final : public sim::Stage {
+ public:
+  ShearStage(Config& cfg, const TestConditions& c, double sigma3);
+  ~ShearStage() override;
+  std::string name() const override { return "shear"; }
+  void run(sim::Simulation& sim) override;
+  void save(BinaryWriter& w) const override;
+  void restore(BinaryReader& r) override;
+  void summarise(const sim::Simulation& sim, io::Json& summary) const override;
+  std::vector<std::string> headline_keys() const override { return headline(); }
+  static std::vector<std::string> headline();
+  static std::vector<std::string> columns();
+
+ private:
+  void start_fluid(sim::Simulation& sim, bool resumed);
+  void loop(sim::Simulation& sim);
+  void record(sim::Simulation& sim, bool force);
+  std::vector<double> row(const dem::DemSystem& s) const;
+  double axial_strain(const dem::DemSystem& s) const { return H0_ > 0 ? 1.0 - s.box_height() / H0_ : 0.0; }
+  void summarise_fluid(io::Json& summary, const std::vector<std::vector<double>>& rows, size_t ie) const;
+
+  TestConditions cond_;
+  double sigma3_;
+  double out_strain_ = 1e-3, vtk_strain_ = 0.01;
+  double strain_rate_ = 0.05, max_strain_ = 0.15, residual_from_ = 0.12;
+  bool undrained_ = false;
+  coupling::PressureTransfer transfer_ = coupling::PressureTransfer::Wall;
+  coupling::UndrainedSettings fluid_settings_;
+  std::unique_ptr<coupling::UndrainedFluid> fluid_;
+  // state (checkpointed)
+  bool started_ = false;
+  double H0_ = 0, W0_ = 0, e0_ = 0, y_bottom0_ = 0, next_out_ = 0, next_vtk_ = 0;
+  std::string fluid_blob_;  // a restart's fluid state, until the fluid is rebuilt from it
+  std::string fluid_stats_;  // JSON of the solver statistics at the stage end
+  double equalisation_time_ = 0;
+  int substeps_ = 0;
+  double d50_ = 0;
+  std::unique_ptr<Progress> progress_;
+};
+
+}  // namespace mhbs::scenes

@@ -1,0 +1,213 @@
+// The stages before the shear: load_sample, bond, consolidate (scenes/biaxial_stages.hpp).
+#include "mhbs/scenes/biaxial_stages.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "mhbs/dem/sample.hpp"
+#include "mhbs/dem/serialize.hpp"
+#include "mhbs/scenes/scene.hpp"
+
+namespace mhbs::scenes {
+
+using units::Dim;
+
+TestConditions TestConditions::read(const Section& c) {
+  TestConditions t;
+  t.temperature = c.quantity("temperature", Dim::Temperature, 268.15, Range::closed(200.0, 330.0));
+  t.back_pressure = c.quantity("back_pressure", Dim::Pressure, 10e6, Range::non_negative());
+  t.hydrate_saturation = c.number("hydrate_saturation", 0.0, Range::closed(0.0, 1.0));
+  return t;
+}
+
+std::vector<std::string> bond_event_columns() {
+  return {"t_s", "axial_strain", "x_m", "y_m", "mode", "normal_force_N", "shear_force_N", "moment_N_m", "bond"};
+}
+
+void flush_bond_events(sim::Simulation& sim, double ea) {
+  auto& csv = sim.series("bonds_broken");
+  for (const auto& e : sim.dem.bond_events)
+    csv.add({e.t, ea, e.x, e.y, static_cast<double>(e.mode), e.fn, e.fs, e.m, static_cast<double>(e.bond)});
+  sim.dem.bond_events.clear();
+}
+
+// ---------------------------------------------------------------------------------------- load_sample
+LoadSampleStage::LoadSampleStage(Config& cfg) {
+  const Section sm = cfg.section("sample");
+  checkpoint_ = sm.string("checkpoint", std::nullopt);
+  prepare_ = sm.string("prepare", "");
+  dem_ = dem::read_dem(cfg.section("dem"));
+}
+
+void LoadSampleStage::run(sim::Simulation& sim) {
+  bool usable = std::filesystem::exists(checkpoint_);
+  if (usable && !prepare_.empty()) {
+    try {
+      read_checkpoint(checkpoint_);
+    } catch (const Error& e) {
+      log::warn(std::string("biaxial: ") + e.what() + "; preparing the sample again");
+      usable = false;
+    }
+  }
+  if (!usable) {
+    const std::string out = std::filesystem::path(checkpoint_).parent_path().string();
+    if (prepare_.empty())
+      throw Error("sample checkpoint " + checkpoint_ + " does not exist; prepare it with `mhbs run configs/sample_prep.toml "
+                  "--output " + out + "` or set sample.prepare to that config");
+    log::info("biaxial: " + checkpoint_ + " is missing; preparing it from " + prepare_);
+    RunOptions o;
+    o.output = out;
+    o.force = true;
+    run_config(prepare_, o);
+    if (!std::filesystem::exists(checkpoint_))
+      throw Error(prepare_ + " did not write " + checkpoint_ + " (is it a sample_prep config writing there?)");
+  }
+  const Checkpoint ck = read_checkpoint(checkpoint_);
+  if (!ck.blob("dem")) throw Error(checkpoint_ + " holds no DEM state");
+  dem::DemSystem& s = sim.dem;
+  dem::load_dem(*ck.blob("dem"), s, checkpoint_);
+  if (s.box[0] < 0) throw Error(checkpoint_ + ": the sample has no box walls");
+  for (auto& w : s.walls) {
+    w.vx = w.vy = 0;
+    w.servo.active = false;
+  }
+  log::info(fmt::format("biaxial: sample {}: {} particles, e_p = {:.4f}, {:.1f} x {:.1f} mm", checkpoint_,
+                        s.particles.size(), dem::planar_void_ratio(s), 1e3 * s.box_width(), 1e3 * s.box_height()));
+  dem::apply_dem(dem_, s);
+}
+
+void LoadSampleStage::resume(sim::Simulation& sim) { dem::apply_dem(dem_, sim.dem); }
+
+// ---------------------------------------------------------------------------------------- bond
+BondStage::BondStage(Config& cfg, const TestConditions& c, const dem::TimestepConfig& ts) : cond_(c), timestep_(ts) {
+  const Section bd = cfg.section("dem").sub("bonds");
+  bonds_.gap_fraction = bd.number("activation_gap", 0.05, Range::closed(0.0, 1.0));
+  hydrate_density_ = bd.number("hydrate_density", 0.8, Range{0.0, 1.2, true, false});
+  kelvin_ratio_ = bd.boolean("T_ratio_kelvin", false);
+  bonds_.reading = bd.choice("envelope_reading", {"A", "B"}, "A") == "A" ? models::EnvelopeReading::A
+                                                                          : models::EnvelopeReading::B;
+  bd.choice("rolling_length", {"B"}, "B");
+  bonds_.rolling_length_factor = bd.number("rolling_length_factor", 1.0, Range::positive());
+  bonds_.stiffness = bd.choice("bond_stiffness_rule", {"2Et", "EBt/h"}, "2Et") == "2Et" ? dem::BondStiffnessRule::TwoEt
+                                                                                         : dem::BondStiffnessRule::EBtOverH;
+  s_h0_ = bd.number("S_H0", 0.26, Range::closed(0.0, 1.0));
+  bonds_.saturation = cond_.hydrate_saturation;
+}
+
+void BondStage::run(sim::Simulation& sim) {
+  dem::DemSystem& s = sim.dem;
+  const auto hp = models::hydrate_properties(cond_.back_pressure, cond_.temperature, hydrate_density_, kelvin_ratio_);
+  for (const auto& w : hp.warnings) log::warn("hydrate: " + w);
+  bonds_.props = hp;
+  if (cond_.hydrate_saturation > 0) {
+    report_ = dem::activate_bonds(s, bonds_);
+    log::info(fmt::format("biaxial: {} bonds, S_Hb = {:.4f} (target {:.4f}), B = {:.3g}..{:.3g} mm (mean {:.3g}), "
+                          "h_min mean {:.3g} mm; q_t = {:.4g} MPa, q_c = {:.4g} MPa, E = {:.4g} MPa",
+                          report_.bonds, report_.saturation, cond_.hydrate_saturation, 1e3 * report_.B_min,
+                          1e3 * report_.B_max, 1e3 * report_.B_mean, 1e3 * report_.h_mean, hp.q_t / 1e6, hp.q_c / 1e6,
+                          hp.E / 1e6));
+  }
+  hydrate_ = hp;
+  // Bonds stiffen the contacts: the step follows (fixed from here on, also across restarts).
+  s.dt = dem::choose_timestep(timestep_, s.critical_timestep());
+}
+
+void BondStage::save(BinaryWriter& w) const {
+  w.put(report_);
+  for (double v : {hydrate_.q_t, hydrate_.q_c, hydrate_.E}) w.put(v);
+}
+
+void BondStage::restore(BinaryReader& r) {
+  report_ = r.get<dem::BondReport>();
+  for (double* v : {&hydrate_.q_t, &hydrate_.q_c, &hydrate_.E}) *v = r.get<double>();
+}
+
+void BondStage::summarise(const sim::Simulation& sim, io::Json& summary) const {
+  const dem::DemSystem& s = sim.dem;
+  io::Json cond = io::Json::object();
+  cond["T_K"] = cond_.temperature;
+  cond["back_pressure_Pa"] = cond_.back_pressure;
+  cond["S_Hb"] = cond_.hydrate_saturation;
+  cond["S_H_total"] = cond_.hydrate_saturation > 0 ? cond_.hydrate_saturation + s_h0_ : 0.0;
+  summary["conditions"] = cond;
+  io::Json hj = io::Json::object();
+  hj["q_t_max_Pa"] = hydrate_.q_t;
+  hj["q_c_max_Pa"] = hydrate_.q_c;
+  hj["E_Pa"] = hydrate_.E;
+  hj["density_ratio"] = hydrate_density_;
+  hj["T_ratio_kelvin"] = kelvin_ratio_;
+  summary["hydrate"] = hj;
+  io::Json bj = io::Json::object();
+  bj["bonds_initial"] = static_cast<long>(s.bonds.size());
+  bj["saturation_achieved"] = report_.saturation;
+  bj["lambda"] = report_.lambda;
+  bj["B_mean_m"] = report_.B_mean;
+  bj["B_min_m"] = report_.B_min;
+  bj["B_max_m"] = report_.B_max;
+  bj["h_min_mean_m"] = report_.h_mean;
+  bj["h_min_max_m"] = report_.h_max;
+  bj["envelope_reading"] = s.envelope == models::EnvelopeReading::A ? "A" : "B";
+  summary["bonding"] = bj;
+  summary["bonds_initial"] = static_cast<long>(s.bonds.size());
+  summary["bonds_broken_tension"] = s.broken_bonds(models::BondFailure::Tension);
+  summary["bonds_broken_compression"] = s.broken_bonds(models::BondFailure::Compression);
+  summary["bonds_broken_shear"] = s.broken_bonds(models::BondFailure::Shear);
+}
+
+// ---------------------------------------------------------------------------------------- consolidate
+ConsolidateStage::ConsolidateStage(Config& cfg, double local_damping_after) : damping_after_(local_damping_after) {
+  const Section co = cfg.section("stages").sub("consolidate");
+  sigma3_ = co.quantity("confining_pressure", Dim::Pressure, std::nullopt, Range::positive());
+  servo_speed_ = co.quantity("servo_max_speed", Dim::Velocity, 0.2, Range::positive());
+  damping_ = co.number("local_damping", 0.7, Range::closed(0.0, 0.99));
+  tolerance_ = co.number("tolerance", 0.005, Range::positive());
+  ratio_ = co.number("unbalanced_force_ratio", 1e-3, Range::positive());
+  max_steps_ = co.integer("max_steps", 200000, 100, 1000000000L);
+}
+
+void ConsolidateStage::run(sim::Simulation& sim) {
+  dem::DemSystem& s = sim.dem;
+  auto wall = [&](int w) -> dem::Wall& { return s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])]; };
+  for (int w = 0; w < 4; ++w) {
+    wall(w).servo.active = true;
+    wall(w).servo.target_stress = sigma3_;
+    wall(w).servo.max_speed = servo_speed_;
+  }
+  s.local_damping = damping_;
+  sim.timers.dem.start();
+  Progress prog("consolidation", static_cast<double>(max_steps_), 10.0, "steps");
+  bool done = false;
+  while (!done && steps_ < max_steps_) {
+    s.step();
+    ++steps_;
+    sim.count_steps(1);
+    if (steps_ % 100 != 0) continue;
+    flush_bond_events(sim, 0.0);
+    done = s.unbalanced_force_ratio() < ratio_;
+    for (int w = 0; w < 4; ++w)
+      if (std::abs(wall(w).normal_stress(s.thickness) / sigma3_ - 1.0) > tolerance_) done = false;
+    prog.update(static_cast<double>(steps_));
+    if (!done) sim.maybe_checkpoint(false);
+  }
+  prog.finish(static_cast<double>(steps_));
+  sim.timers.dem.stop();
+  if (!done)
+    log::warn(fmt::format("biaxial: consolidation did not settle within {} steps (walls {:.4g} {:.4g} {:.4g} {:.4g} Pa)",
+                          max_steps_, wall(0).normal_stress(s.thickness), wall(1).normal_stress(s.thickness),
+                          wall(2).normal_stress(s.thickness), wall(3).normal_stress(s.thickness)));
+  // The shear moves the platens; the lateral walls keep their servo.
+  s.local_damping = damping_after_;
+  for (int w : {2, 3}) wall(w).servo.active = false;
+  log::info(fmt::format("biaxial: consolidated to {:.4g} Pa in {} steps: e_p = {:.4f}, {:.1f} x {:.1f} mm", sigma3_,
+                        steps_, dem::planar_void_ratio(s), 1e3 * s.box_width(), 1e3 * s.box_height()));
+}
+
+void ConsolidateStage::summarise(const sim::Simulation&, io::Json& summary) const {
+  summary["conditions"]["confining_pressure_eff_Pa"] = sigma3_;
+  summary["confining_pressure_eff_Pa"] = sigma3_;
+  summary["consolidation_steps"] = steps_;
+}
+
+}  // namespace mhbs::scenes

@@ -1,0 +1,309 @@
+// The shear stage of the biaxial scene ([M] §5.3-5.4), drained or undrained.
+// 2D invariants as in [M] §6: p = (sigma1 + sigma3)/2, q = (sigma1 - sigma3)/2.
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "mhbs/dem/psd.hpp"
+#include "mhbs/dem/sample.hpp"
+#include "mhbs/dem/stress.hpp"
+#include "mhbs/io/summary.hpp"
+#include "mhbs/io/vtk.hpp"
+#include "mhbs/scenes/biaxial_stages.hpp"
+
+namespace mhbs::scenes {
+namespace {
+
+using units::Dim;
+
+double wall_stress(const dem::DemSystem& s, int w) {
+  return s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])].normal_stress(s.thickness);
+}
+
+dem::Wall& wall(dem::DemSystem& s, int w) { return s.walls[static_cast<size_t>(s.box[static_cast<size_t>(w)])]; }
+
+double mass_d50(const dem::Particles& p) {
+  std::vector<double> d(p.r.size());
+  for (size_t k = 0; k < d.size(); ++k) d[k] = 2 * p.r[k];
+  return dem::mass_d_at(d, 0.5);
+}
+
+}  // namespace
+
+std::vector<std::string> ShearStage::headline() {
+  return {"peak_q_Pa", "axial_strain_at_peak", "max_excess_pore_pressure_Pa", "residual_q_Pa"};
+}
+
+std::vector<std::string> ShearStage::columns() {
+  return {"t_s", "axial_strain", "volumetric_strain", "sigma1_Pa", "sigma3_Pa", "p_Pa", "q_Pa",
+          "sigma_xx_love_weber_Pa", "sigma_yy_love_weber_Pa", "sigma_xy_love_weber_Pa", "void_ratio",
+          "coordination_number", "sliding_fraction", "inertial_number", "kinetic_energy_J", "width_m",
+          "height_m", "bonds_intact", "bonds_broken_tension", "bonds_broken_compression", "bonds_broken_shear",
+          "u_excess_mean_Pa", "u_excess_max_Pa", "sigma1_eff_Pa", "sigma3_eff_Pa", "p_eff_Pa",
+          "fluid_mass_drift"};
+}
+
+ShearStage::ShearStage(Config& cfg, const TestConditions& c, double sigma3) : cond_(c), sigma3_(sigma3) {
+  const Section sc = cfg.section("scene");
+  out_strain_ = sc.number("output_strain_interval", 1e-3, Range::positive());
+  vtk_strain_ = sc.number("vtk_strain_interval", 0.01, Range::non_negative());
+  const Section sh = cfg.section("stages").sub("shear");
+  undrained_ = sh.choice("drainage", {"drained", "undrained"}, "drained") == "undrained";
+  transfer_ = coupling::pressure_transfers().make(sh.choice("pressure_transfer", coupling::pressure_transfers().names(), "wall"));
+  fluid_settings_.membrane_relaxation = sh.integer("membrane_relaxation", 50, 1, 1000000);
+  fluid_settings_.reset_interval = sh.integer("fluid_reset_interval", 500, 1, 100000000);
+  if (undrained_) {
+    const Section f = cfg.section("fluid");
+    fluid_settings_.fluid = coupling::read_fluid(f, false, false);
+    for (const auto& b : fluid_settings_.fluid.bc)
+      if (b.type != fluid::BoundaryType::Wall)
+        f.sub("boundary").fail("top", "the undrained test allows no flow: every side must be \"wall\"");
+    fluid_settings_.coupling = coupling::read_coupling(cfg.section("coupling"));
+    fluid_settings_.back_pressure = cond_.back_pressure;
+    fluid_settings_.temperature = cond_.temperature;
+  }
+  strain_rate_ = sh.quantity("strain_rate", Dim::Rate, 0.05, Range::positive());
+  max_strain_ = sh.number("max_strain", 0.15, Range{0.0, 0.9, true, false});
+  residual_from_ = sh.number("residual_from", 0.12, Range::closed(0.0, 0.9));
+  if (residual_from_ >= max_strain_) sh.fail("residual_from", "must be below max_strain");
+}
+
+ShearStage::~ShearStage() = default;
+
+void ShearStage::run(sim::Simulation& sim) {
+  dem::DemSystem& s = sim.dem;
+  const bool resumed = started_;
+  if (!resumed) {
+    H0_ = s.box_height();
+    W0_ = s.box_width();
+    e0_ = dem::planar_void_ratio(s);
+    y_bottom0_ = wall(s, 2).y0;
+    next_out_ = next_vtk_ = 0.0;
+  }
+  d50_ = mass_d50(s.particles);
+  const double v = 0.5 * strain_rate_ * H0_;
+  wall(s, 2).vy = v;
+  wall(s, 3).vy = -v;
+  wall(s, 2).vx = wall(s, 3).vx = 0;
+  progress_ = std::make_unique<Progress>("shear", max_strain_, 10.0, "axial strain");
+  if (undrained_) start_fluid(sim, resumed);
+  if (!resumed) {
+    started_ = true;
+    record(sim, true);
+  }
+  loop(sim);
+  if (fluid_) {
+    fluid_stats_ = io::integrator_stats_json(fluid_->stats(), fluid_->coupler().integrator().name()).dump();
+    sim.timers.add(fluid_->coupler().timers);
+    equalisation_time_ = fluid_->equalisation_time();
+    substeps_ = fluid_->substeps();
+  }
+  record(sim, true);
+  progress_->finish(axial_strain(s));
+  fluid_.reset();
+}
+
+void ShearStage::start_fluid(sim::Simulation& sim, bool resumed) {
+  dem::DemSystem& s = sim.dem;
+  if (resumed && fluid_blob_.empty())
+    throw Error(sim.checkpoint_path() + ": no fluid state in the checkpoint of an undrained run");
+  fluid_ = std::make_unique<coupling::UndrainedFluid>(fluid_settings_, s, resumed ? &fluid_blob_ : nullptr,
+                                                      sim.checkpoint_path());
+  fluid_blob_.clear();
+  if (transfer_ == coupling::PressureTransfer::Membrane) {
+    fluid_->use_membrane();
+    if (!resumed) s.refresh_external_forces();  // a restart keeps the checkpoint's forces
+  }
+  // Lateral walls hold the total stress sigma_3' + back pressure: contact stress plus the
+  // pore pressure next to the wall; the water's stiffness and its once-per-step update
+  // enter the servo gain (set once at the start; a restart keeps the checkpoint's).
+  for (int w : {0, 1}) {
+    auto& sv = wall(s, w).servo;
+    if (!resumed) {
+      sv.target_stress = sigma3_ + cond_.back_pressure;
+      sv.extra_stiffness = fluid_->stiffness_against_wall(w);
+      sv.update_every = fluid_->substeps();
+    }
+    sv.extra_stress = fluid_->servo_load(w);
+  }
+  if (!resumed) {
+    const auto& cells = fluid_settings_.fluid.cells;
+    log::info(fmt::format("biaxial: undrained shear: {} x {} cells, {} DEM steps per fluid step, "
+                          "back pressure {:.4g} Pa, pore-pressure equalisation time {:.3g} s (loading {:.3g} s)",
+                          cells[0], cells[1], fluid_->substeps(), cond_.back_pressure, fluid_->equalisation_time(),
+                          max_strain_ / strain_rate_));
+    fluid_->coupler().report_rules_of_thumb();
+  }
+}
+
+void ShearStage::loop(sim::Simulation& sim) {
+  dem::DemSystem& s = sim.dem;
+  while (axial_strain(s) < max_strain_) {
+    if (fluid_) {
+      for (int w : {0, 1}) wall(s, w).servo.extra_stress = fluid_->servo_load(w);
+      fluid_->step();
+      sim.count_steps(fluid_->substeps());
+      if (log::level() == log::Level::Debug) {
+        double vmax = 0;
+        for (size_t k = 0; k < s.particles.size(); ++k) vmax = std::max(vmax, std::hypot(s.particles.vx[k], s.particles.vy[k]));
+        log::debug(fmt::format("undrained t {:.7f} vmax {:.3g} umax {:.4g} umean {:.4g} vL {:.3g} vR {:.3g} sL {:.4g} W {:.6f}",
+                               s.time, vmax, fluid_->max_excess(), fluid_->mean_pressure() - cond_.back_pressure,
+                               wall(s, 0).vx, wall(s, 1).vx, wall_stress(s, 0), s.box_width()));
+      }
+      record(sim, false);
+      if (fluid_->at_reset_point()) {
+        progress_->update(axial_strain(s));
+        sim.maybe_checkpoint(false);
+      }
+      continue;
+    }
+    sim.timers.dem.start();
+    s.step();
+    sim.timers.dem.stop();
+    sim.count_steps(1);
+    if (s.steps % 20 == 0) {
+      s.check_finite();  // a NaN or an escaped grain stops the run within 20 steps
+      s.check_contained();
+      record(sim, false);
+      if (s.steps % 1000 == 0) {
+        progress_->update(axial_strain(s));
+        sim.maybe_checkpoint(false);
+      }
+    }
+  }
+}
+
+void ShearStage::record(sim::Simulation& sim, bool force) {
+  dem::DemSystem& s = sim.dem;
+  sim.timers.output.start();
+  const double ea = axial_strain(s);
+  flush_bond_events(sim, ea);
+  if (force || ea >= next_out_) {
+    sim.series("timeseries").add(row(s));
+    while (next_out_ <= ea) next_out_ += out_strain_;
+  }
+  if (vtk_strain_ > 0 && (force || ea >= next_vtk_)) {
+    sim.vtk("particles").add(s.time, io::vtp_dem(s));
+    if (!s.bonds.empty()) sim.vtk("bonds").add(s.time, io::vtp_bonds(s));
+    if (fluid_) sim.vtk("fluid").add(s.time, io::vtr_fluid(fluid_->model()));
+    while (next_vtk_ <= ea) next_vtk_ += vtk_strain_;
+  }
+  sim.timers.output.stop();
+}
+
+std::vector<double> ShearStage::row(const dem::DemSystem& s) const {
+  const double W = s.box_width(), H = s.box_height();
+  // Contact stresses on the walls are effective (grain) stresses; the totals add the pore
+  // pressure the wall carries itself ([M] eq. 29: sigma' = sigma - u). With the "membrane"
+  // transfer the excess reaches the lateral walls through the grains' contacts instead.
+  double up = 0, ul = 0, um = cond_.back_pressure, umax = 0, drift = 0;
+  const coupling::UndrainedFluid* fl = fluid_.get();
+  if (fl) {
+    up = 0.5 * (fl->wall_pressure(2) + fl->wall_pressure(3));
+    ul = 0.5 * (fl->wall_load(0) + fl->wall_load(1));
+    um = fl->mean_pressure();
+    umax = fl->max_excess();
+    drift = fl->mass_drift();
+  }
+  const double s1 = 0.5 * (wall_stress(s, 2) + wall_stress(s, 3)) + up;
+  const double s3 = 0.5 * (wall_stress(s, 0) + wall_stress(s, 1)) + ul;
+  const double u = fl ? um : 0.0;
+  const double p = 0.5 * (s1 + s3), q = 0.5 * (s1 - s3);
+  const double s1e = s1 - u, s3e = s3 - u, pe = 0.5 * (s1e + s3e);
+  const dem::Stress2 lw = dem::love_weber(s, W * H);
+  const double ev = W0_ > 0 ? 1.0 - (W * H) / (W0_ * H0_) : 0.0;
+  const double rho_p = s.particles.mass.empty() ? 0.0 : s.particles.mass[0] / s.particles.volume[0];
+  const double inertial = strain_rate_ * d50_ * std::sqrt(rho_p / std::max(pe, 1.0));
+  const double slide =
+      s.stats.contacts ? static_cast<double>(s.stats.sliding) / static_cast<double>(s.stats.contacts) : 0.0;
+  return {s.time, axial_strain(s), ev, s1, s3, p, q, lw.xx, lw.yy, lw.xy, dem::planar_void_ratio(s),
+          s.coordination_number(), slide, inertial, s.kinetic_energy(), W, H,
+          static_cast<double>(s.intact_bonds()), static_cast<double>(s.broken_bonds(models::BondFailure::Tension)),
+          static_cast<double>(s.broken_bonds(models::BondFailure::Compression)),
+          static_cast<double>(s.broken_bonds(models::BondFailure::Shear)),
+          fl ? um - cond_.back_pressure : 0.0, fl ? umax : 0.0, s1e, s3e, pe, drift};
+}
+
+void ShearStage::save(BinaryWriter& w) const {
+  w.put<int32_t>(started_ ? 1 : 0);
+  for (double v : {H0_, W0_, e0_, y_bottom0_, next_out_, next_vtk_, equalisation_time_}) w.put(v);
+  w.put<int32_t>(substeps_);
+  w.put_str(fluid_ ? fluid_->save() : std::string());
+  w.put_str(fluid_stats_);
+}
+
+void ShearStage::restore(BinaryReader& r) {
+  started_ = r.get<int32_t>() != 0;
+  for (double* v : {&H0_, &W0_, &e0_, &y_bottom0_, &next_out_, &next_vtk_, &equalisation_time_}) *v = r.get<double>();
+  substeps_ = r.get<int32_t>();
+  fluid_blob_ = r.get_str();
+  fluid_stats_ = r.get_str();
+}
+
+void ShearStage::summarise(const sim::Simulation& sim, io::Json& summary) const {
+  const dem::DemSystem& s = sim.dem;
+  const auto& rec = sim.series("timeseries");
+  const auto& rows = rec.rows();
+  const size_t ie = rec.column("axial_strain"), iq = rec.column("q_Pa"), ip = rec.column("p_Pa"),
+               iv = rec.column("volumetric_strain"), ii = rec.column("inertial_number"), ipe = rec.column("p_eff_Pa");
+  double qmax = -1e300, e_at = 0, p_at = 0, qres = 0, imax = 0, pe_peak = 0;
+  int nres = 0;
+  for (const auto& r : rows) {
+    if (r[iq] > qmax) { qmax = r[iq]; e_at = r[ie]; p_at = r[ip]; }
+    if (r[ie] >= residual_from_) { qres += r[iq]; ++nres; }
+    imax = std::max(imax, r[ii]);
+  }
+  for (const auto& r : rows)
+    if (r[iq] == qmax) pe_peak = r[ipe];
+  summary["drainage"] = undrained_ ? "undrained" : "drained";
+  summary["pressure_transfer"] = transfer_ == coupling::PressureTransfer::Membrane ? "membrane" : "wall";
+  summary["strain_rate_1_s"] = strain_rate_;
+  summary["peak_q_Pa"] = qmax;
+  summarise_fluid(summary, rows, ie);
+  summary["p_eff_at_peak_Pa"] = pe_peak;
+  summary["axial_strain_at_peak"] = e_at;
+  summary["p_at_peak_Pa"] = p_at;
+  summary["residual_q_Pa"] = nres ? qres / nres : NAN;
+  summary["volumetric_strain_final"] = rows.empty() ? NAN : rows.back()[iv];
+  summary["inertial_number_max"] = imax;
+  summary["void_ratio_consolidated"] = e0_;
+  summary["size_consolidated_m"] = io::Json::array({W0_, H0_});
+  summary["particles"] = static_cast<long>(s.particles.size());
+  summary["dem_steps"] = s.steps;
+  summary["timestep_s"] = s.dt;
+  summary["simulated_time_s"] = s.time;
+  summary["d50_m"] = d50_;
+  if (imax > 1e-3)
+    log::warn(fmt::format("biaxial: inertial number reached {:.3g} > 1e-3: the test is not quasi-static "
+                          "(lower stages.shear.strain_rate)", imax));
+  log::info(fmt::format("biaxial: peak q = {:.4g} Pa at eps_a = {:.4f}, residual q = {:.4g} Pa, eps_v(end) = {:.4f}, "
+                        "I_max = {:.2g}", qmax, e_at, nres ? qres / nres : NAN, rows.empty() ? NAN : rows.back()[iv], imax));
+  if (undrained_)
+    log::info(fmt::format("biaxial: max excess pore pressure {:.4g} Pa at eps_a = {:.4f}; fluid mass drift {:.2e}; "
+                          "bonds broken {} of {}", io::number_or(summary, "max_excess_pore_pressure_Pa", NAN),
+                          io::number_or(summary, "axial_strain_at_max_excess_pore_pressure", NAN),
+                          io::number_or(summary, "fluid_mass_drift_rel", NAN), s.bonds.size() - s.intact_bonds(),
+                          s.bonds.size()));
+}
+
+void ShearStage::summarise_fluid(io::Json& summary, const std::vector<std::vector<double>>& rows, size_t ie) const {
+  double umax = -1e300, e_umax = 0, drift = 0;
+  const auto cols = columns();
+  const auto col = [&](const char* n) { return static_cast<size_t>(std::find(cols.begin(), cols.end(), n) - cols.begin()); };
+  const size_t iu = col("u_excess_mean_Pa"), idr = col("fluid_mass_drift");
+  for (const auto& r : rows) {
+    if (r[iu] > umax) { umax = r[iu]; e_umax = r[ie]; }
+    drift = std::max(drift, std::abs(r[idr]));
+  }
+  summary["max_excess_pore_pressure_Pa"] = undrained_ ? umax : 0.0;
+  summary["axial_strain_at_max_excess_pore_pressure"] = undrained_ ? e_umax : NAN;
+  summary["fluid_mass_drift_rel"] = undrained_ ? drift : 0.0;
+  if (!undrained_) return;
+  summary["fluid_solver"] = fluid_stats_.empty() ? io::Json::object() : io::parse_json(fluid_stats_, "fluid solver statistics");
+  summary["pore_pressure_equalisation_time_s"] = equalisation_time_;
+  summary["loading_time_over_equalisation_time"] = (max_strain_ / strain_rate_) / equalisation_time_;
+  summary["dem_substeps"] = substeps_;
+}
+
+}  // namespace mhbs::scenes
