@@ -141,7 +141,7 @@ namespace {
 
 size_t count_particles(const CampaignSpec& sp, const std::string& ckpt) {
   if (fs::exists(ckpt)) {
-    const mhbs::Checkpoint ck = mhbs::read_checkpoint(ckpt);
+    const Checkpoint ck = read_checkpoint(ckpt);
     if (const std::string* b = ck.blob("dem")) {
       dem::DemSystem s;
       dem::load_dem(*b, s, ckpt);

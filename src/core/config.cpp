@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <sstream>
@@ -71,12 +72,52 @@ std::string Range::describe(units::Dim d) const {
 }
 
 // ---------------------------------------------------------------------------------------
-Config Config::from_file(const std::string& path) {
+namespace {
+
+// Overlay `over` (a config naming a base) on `base`: every key of `over` must exist in the
+// base with the same kind (table or value); tables merge, values replace.
+void overlay(toml::table& base, toml::table& over, const std::string& prefix, const std::string& base_path) {
+  for (auto&& [k, v] : over) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    toml::node* b = base.get(k.str());
+    const std::string at = (v.source().path ? *v.source().path : std::string("?")) + ":" +
+                           std::to_string(v.source().begin.line) + ": " + key;
+    if (!b)
+      throw ConfigError(at + ": not a key of the base config " + base_path +
+                        "; a config that names a base may only change the base's keys (add it to the base, "
+                        "or write a whole config without `base`)");
+    if (v.is_table() != b->is_table())
+      throw ConfigError(at + ": is " + (v.is_table() ? "a table" : "a value") + " here but " +
+                        (b->is_table() ? "a table" : "a value") + " in the base config " + base_path);
+    if (v.is_table()) overlay(*b->as_table(), *v.as_table(), key, base_path);
+    else base.insert_or_assign(std::string(k.str()), std::move(v));  // a move keeps the child's line numbers
+  }
+}
+
+}  // namespace
+
+Config Config::from_file(const std::string& path) { return from_file_chain(path, 0); }
+
+Config Config::from_file_chain(const std::string& path, int depth) {
   std::ifstream in(path);
   if (!in) throw ConfigError(path + ": cannot open the config file");
   std::stringstream ss;
   ss << in.rdbuf();
-  return from_string(ss.str(), path);
+  Config c = from_string(ss.str(), path);
+  const toml::node* b = c.table_.get("base");
+  if (!b) return c;
+  const auto name = b->value_exact<std::string>();
+  if (!name) throw ConfigError(path + ":" + std::to_string(b->source().begin.line) + ": base: expected a file name (string)");
+  if (depth >= 8) throw ConfigError(path + ": base: more than 8 levels of base configs (a cycle?)");
+  const std::string base_path = (std::filesystem::path(path).parent_path() / *name).string();
+  if (!std::filesystem::exists(base_path))
+    throw ConfigError(path + ":" + std::to_string(b->source().begin.line) + ": base: " + base_path + " does not exist");
+  Config composed = from_file_chain(base_path, depth + 1);
+  c.table_.erase("base");
+  overlay(composed.table_, c.table_, "", base_path);
+  composed.origin_ = path;
+  composed.bases_.insert(composed.bases_.begin(), base_path);
+  return composed;
 }
 
 Config Config::from_string(const std::string& text, const std::string& origin) {
@@ -156,7 +197,7 @@ std::string Config::location(const std::string& dotted) const {
   std::string probe = dotted;
   while (true) {
     if (const auto* n = find(probe); n && n->source().begin.line > 0)
-      return origin_ + ":" + std::to_string(n->source().begin.line);
+      return (n->source().path ? *n->source().path : origin_) + ":" + std::to_string(n->source().begin.line);
     const auto dot = probe.rfind('.');
     if (dot == std::string::npos) break;
     probe = probe.substr(0, dot);
@@ -218,8 +259,13 @@ void Config::check_unknown() const {
 
 std::string Config::resolved_toml() const {
   std::ostringstream os;
-  os << "# Resolved mhbs configuration: every key with its value in SI units.\n"
-     << "# Run it again with: mhbs run config.resolved.toml\n";
+  os << "# Resolved mhbs configuration: every key with its value in SI units.\n";
+  if (!bases_.empty()) {
+    os << "# Composed from " << origin_;
+    for (const auto& b : bases_) os << " on " << b;
+    os << ".\n";
+  }
+  os << "# Run it again with: mhbs run config.resolved.toml\n";
   os << toml::toml_formatter{resolved_};
   os << "\n";
   return os.str();

@@ -262,7 +262,8 @@ double UndrainedFluid::stiffness_against_wall(int side) const {
 }
 
 std::string UndrainedFluid::save() const {
-  mhbs::BinaryWriter w;
+  BinaryWriter w;
+  w.put(ref_box_);  // first: the constructor builds the grid over it (saved_reference_box)
   const double* y = fluid_.coupler->integrator().state();
   w.put_vec(std::vector<double>(y, y + fluid_.model->size()));
   w.put_vec(fluid_.model->m_ref());
@@ -281,7 +282,8 @@ std::string UndrainedFluid::save() const {
 }
 
 void UndrainedFluid::load(const std::string& blob, const std::string& what) {
-  mhbs::BinaryReader r(blob, what);
+  BinaryReader r(blob, what);
+  r.get<fluid::GridBox>();  // read by the constructor
   const auto y = r.get_vec<double>();
   auto mref = r.get_vec<double>();
   if (y.size() != fluid_.model->size() || mref.size() != static_cast<size_t>(fluid_.model->ncells()))

@@ -7,7 +7,7 @@
 namespace mhbs::dem {
 
 std::string save_dem(DemSystem& s) {
-  mhbs::BinaryWriter w;
+  BinaryWriter w;
   const Particles& p = s.particles;
   for (const auto* v : {&p.x, &p.y, &p.vx, &p.vy, &p.theta, &p.omega, &p.fx, &p.fy, &p.tq, &p.ffx,
                         &p.ffy, &p.r, &p.volume, &p.mass, &p.inertia})
@@ -52,7 +52,7 @@ std::string save_dem(DemSystem& s) {
 }
 
 void load_dem(const std::string& blob, DemSystem& s, const std::string& what) {
-  mhbs::BinaryReader r(blob, what);
+  BinaryReader r(blob, what);
   Particles& p = s.particles;
   for (auto* v : {&p.x, &p.y, &p.vx, &p.vy, &p.theta, &p.omega, &p.fx, &p.fy, &p.tq, &p.ffx, &p.ffy,
                   &p.r, &p.volume, &p.mass, &p.inertia})

@@ -240,3 +240,34 @@ TEST_CASE("config: numerics.fidelity presets set their keys, --set still wins, u
   auto other = Config::from_string("[numerics]\nfidelity = \"fast\"\n", "s.toml");
   CHECK_THROWS_AS(scenes::apply_fidelity(other, "settling"), ConfigError);  // no presets for that scene
 }
+
+TEST_CASE("config: a config naming a base changes only the base's keys") {
+  const auto dir = std::filesystem::temp_directory_path() / "mhbs_config_base";
+  std::filesystem::create_directories(dir / "sub");
+  std::ofstream(dir / "base.toml") << "[scene]\ntype = \"settling\"\n[fluid]\nviscosity = \"2 mPa*s\"\ncells = [4, 8]\n";
+  std::ofstream(dir / "sub" / "child.toml") << "# a variant\nbase = \"../base.toml\"\n[fluid]\nviscosity = \"1 mPa*s\"\n";
+  Config c = Config::from_file((dir / "sub" / "child.toml").string());
+  CHECK(c.section("fluid").quantity("viscosity", Dim::Viscosity, std::nullopt) == doctest::Approx(1e-3));
+  CHECK(c.section("fluid").int2("cells", std::nullopt, 1, 100)[1] == 8);  // from the base
+  CHECK(c.section("scene").string("type", std::nullopt) == "settling");
+  c.check_unknown();  // `base` itself is not a key of the composed config
+  CHECK(c.resolved_toml().find("Composed from") != std::string::npos);
+  // errors in the child name the child's line, errors in the base the base's
+  const std::string range = error_of([&] { c.section("fluid").quantity("viscosity", Dim::Viscosity, std::nullopt, Range::closed(0, 1e-4)); });
+  INFO(range);
+  CHECK(range.find("child.toml:4") != std::string::npos);
+  // a key the base does not have
+  std::ofstream(dir / "sub" / "new_key.toml") << "base = \"../base.toml\"\n[fluid]\nsalinity = 35\n";
+  const std::string e1 = error_of([&] { Config::from_file((dir / "sub" / "new_key.toml").string()); });
+  CHECK(e1.find("new_key.toml:3: fluid.salinity") != std::string::npos);
+  CHECK(e1.find("not a key of the base config") != std::string::npos);
+  // a table where the base has a value
+  std::ofstream(dir / "sub" / "kind.toml") << "base = \"../base.toml\"\n[fluid.cells]\nx = 1\n";
+  CHECK(error_of([&] { Config::from_file((dir / "sub" / "kind.toml").string()); }).find("is a table here but a value") !=
+        std::string::npos);
+  // a missing base and a cycle
+  std::ofstream(dir / "missing.toml") << "base = \"nope.toml\"\n";
+  CHECK(error_of([&] { Config::from_file((dir / "missing.toml").string()); }).find("does not exist") != std::string::npos);
+  std::ofstream(dir / "loop.toml") << "base = \"loop.toml\"\n";
+  CHECK(error_of([&] { Config::from_file((dir / "loop.toml").string()); }).find("levels of base") != std::string::npos);
+}

@@ -89,7 +89,9 @@ class Section {
 /// A parsed config file plus --set overrides.
 class Config {
  public:
-  /// Parse a file. Throws ConfigError naming the file and line on a TOML syntax error.
+  /// Parse a file. Throws ConfigError naming the file and line on a TOML syntax error. A file
+  /// with a top-level `base = "other.toml"` (relative to its folder) is that config with this
+  /// file's keys changed; a key the base does not have is an error.
   static Config from_file(const std::string& path);
   /// Parse TOML text (tests); `origin` names it in messages.
   static Config from_string(const std::string& text, const std::string& origin = "<string>");
@@ -115,6 +117,8 @@ class Config {
   toml::table table_;
   toml::table resolved_;
   std::string origin_;
+  std::vector<std::string> bases_;  // the base configs composed, nearest first
+  static Config from_file_chain(const std::string& path, int depth);
   std::map<std::string, std::string> override_origin_;  // dotted key -> "--set ..."
   std::set<std::string> declared_;                         // dotted keys and tables
   const toml::node* find(const std::string& dotted) const;
