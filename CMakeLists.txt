@@ -51,7 +51,7 @@ mhbs_module(campaign core models dem fluid coupling io analysis sim scenes)
 
 add_executable(mhbs src/app/main.cpp)
 target_include_directories(mhbs PRIVATE ${MHBS_MODULE_INCLUDE_ROOT}/campaign)
-target_link_libraries(mhbs PRIVATE mhbs_campaign CLI11::CLI11)
+target_link_libraries(mhbs PRIVATE mhbs_campaign CLI11::CLI11 fmt::fmt)
 
 if(MHBS_TESTS)
   enable_testing()

@@ -16,6 +16,7 @@
 #include "mhbs/core/config.hpp"
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
+#include "mhbs/scenes/scene.hpp"
 
 namespace fs = std::filesystem;
 
@@ -63,10 +64,8 @@ std::string value_of(const std::string& assignment) {
 
 std::vector<std::pair<std::string, double>> headline_results(const io::Json& s) {
   const std::string scene = io::string_or(s, "scene", "");
-  std::vector<std::string> keys;
-  if (scene == "biaxial") keys = {"peak_q_Pa", "axial_strain_at_peak", "max_excess_pore_pressure_Pa", "residual_q_Pa"};
-  else if (scene == "settling") keys = {"terminal_velocity_m_s", "terminal_slip_velocity_m_s", "time_to_99pct_s"};
-  else if (scene == "consolidation_1d") keys = {"max_abs_error_U", "cv_m2_s", "U_final"};
+  const std::vector<std::string> keys =
+      scenes::scenes().has(scene) ? scenes::scenes().make(scene)->headline_keys() : std::vector<std::string>{};
   std::vector<std::pair<std::string, double>> out;
   for (const auto& k : keys) out.emplace_back(k, io::number_or(s, k, NAN));
   return out;
@@ -75,12 +74,8 @@ std::vector<std::pair<std::string, double>> headline_results(const io::Json& s) 
 namespace {
 
 double split_value(const io::Json& s, const std::string& k) {
-  for (const char* name : {"wall_time_split", "wall_time_split_test_stage"})
-    if (const io::Json* w = io::find(s, name)) {
-      const double v = io::number_or(*w, k, NAN);
-      if (!std::isnan(v)) return v;
-    }
-  return NAN;
+  const io::Json* w = io::find(s, "wall_time_split");  // the same keys in every scene
+  return w ? io::number_or(*w, k, NAN) : NAN;
 }
 
 }  // namespace
@@ -157,7 +152,7 @@ std::string write_study_csv(const std::string& dir) {
   return (d / "study.csv").string();
 }
 
-int run_study(const std::string& file, const StudyOptions& opt) {
+int run_study(const std::string& file, const RunSetOptions& opt) {
   Config cfg = Config::from_file(file);
   Section st = cfg.section("study");
   const std::string base = st.string("base", std::nullopt);

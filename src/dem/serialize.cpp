@@ -114,4 +114,9 @@ void load_dem(const std::string& blob, DemSystem& s, const std::string& what) {
   if (!r.done()) throw Error(what + ": unexpected data after the DEM state (corrupt checkpoint)");
 }
 
+size_t saved_particle_count(const std::string& blob, const std::string& what) {
+  BinaryReader r(blob, what);
+  return r.get<uint64_t>();  // the length of the first array, x
+}
+
 }  // namespace mhbs::dem

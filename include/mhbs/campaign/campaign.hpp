@@ -45,22 +45,9 @@ CampaignSpec read_campaign(const std::string& path);
 /// The cases: every condition at every confining pressure, named "<condition>_<p>MPa".
 std::vector<Job> campaign_jobs(const CampaignSpec& spec, const std::string& sample_checkpoint, size_t particles);
 
-struct CampaignOptions {
-  std::string output;
-  int jobs = 1;
-  bool dry_run = false;
-  std::vector<std::string> rerun;  ///< cases to start afresh (--rerun)
-  bool fit = true;
-  std::string backend = "local";  ///< "local" (process pool) | "slurm" (sbatch job array)
-  SlurmOptions slurm;
-  bool status = false;            ///< print the manifest's state (and squeue's) and exit
-  long task = -1;                 ///< run only this case (a Slurm array task)
-  bool finalize = false;          ///< fits and report only (the job after the array)
-};
-
 /// Prepare the sample once, run the cases, fit. Returns the process exit code: 0 when every
 /// case finished, 1 when some failed, 130 when interrupted.
-int run_campaign(const std::string& campaign_file, const CampaignOptions& opt);
+int run_campaign(const std::string& campaign_file, const RunSetOptions& opt);
 
 /// Fits over the finished cases of a campaign folder; writes fits.json and fits.csv there and
 /// returns the fits.json content.

@@ -33,4 +33,18 @@ int slurm_submit(const Submission& sub, const SlurmOptions& opt);
 /// Print done / running / pending / failed of a campaign or study folder (either backend).
 int print_status(const std::string& dir);
 
+/// The options of `mhbs campaign` and `mhbs study`: a set of runs through the runner.
+struct RunSetOptions {
+  std::string output;
+  int jobs = 1;
+  bool dry_run = false;
+  std::vector<std::string> rerun;  ///< cases to start afresh (--rerun)
+  bool fit = true;                 ///< campaign: fit the envelopes at the end (--no-fit)
+  std::string backend = "local";   ///< "local" (process pool) | "slurm" (sbatch job array)
+  SlurmOptions slurm;
+  bool status = false;             ///< print the manifest's state (and squeue's) and exit
+  long task = -1;                  ///< run only this case (a Slurm array task)
+  bool finalize = false;           ///< fits / tables and report only (the job after the array)
+};
+
 }  // namespace mhbs::campaign

@@ -13,22 +13,10 @@
 
 namespace mhbs::campaign {
 
-struct StudyOptions {
-  std::string output;
-  int jobs = 1;
-  bool dry_run = false;
-  std::vector<std::string> rerun;  ///< cases to start afresh (--rerun)
-  std::string backend = "local";
-  SlurmOptions slurm;
-  bool status = false;
-  long task = -1;
-  bool finalize = false;
-};
-
 /// Run (or list) the study; writes <output>/study.csv. Exit code as run_campaign.
-int run_study(const std::string& study_file, const StudyOptions& opt);
+int run_study(const std::string& study_file, const RunSetOptions& opt);
 
-/// Headline results of a finished run's summary: name -> value, by scene type.
+/// Headline results of a finished run's summary: name -> value, the keys its scene names.
 std::vector<std::pair<std::string, double>> headline_results(const io::Json& summary);
 
 /// Rebuild study.csv from the finished variants of a study folder (also done by run_study).

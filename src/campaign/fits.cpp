@@ -1,0 +1,272 @@
+// `mhbs fit`: the strength fits over a campaign folder's finished cases (physics.md §0, §6;
+// [M] §6, eq. 30): Mohr-Coulomb envelopes per condition and the Santamarina-Ruppel relation
+// over the saturation series, to fits.json and fits.csv.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "mhbs/analysis/fits.hpp"
+#include "mhbs/campaign/campaign.hpp"
+#include "mhbs/core/error.hpp"
+#include "mhbs/models/hydrate.hpp"
+
+namespace fs = std::filesystem;
+
+namespace mhbs::campaign {
+namespace {
+
+constexpr double kDeg = 180.0 / M_PI;
+
+/// One finished case's peak state and its test conditions.
+struct Peak {
+  std::string name, condition;
+  std::vector<std::string> series;
+  double T = 0, P = 0, S = 0, s3 = 0;
+  double q = 0, p_eff = 0, p_tot = 0, e = 0, u_max = 0, q_res = 0, eps_peak = 0;
+};
+
+/// fits.csv in long format: fit, condition, parameter, value, std_error, unit, r2, points.
+class FitsCsv {
+ public:
+  explicit FitsCsv(const fs::path& path) : out_(path) { out_ << "fit,condition,parameter,value,std_error,unit,r2,points\n"; }
+  void row(const std::string& fit, const std::string& cond, const std::string& par, double v, double se,
+           const std::string& unit, double r2, size_t n) {
+    out_ << fmt::format("{},{},{},{:.10g},{:.6g},{},{:.6g},{}\n", fit, cond, par, v, se, unit, r2, n);
+  }
+
+ private:
+  std::ofstream out_;
+};
+
+FitSettings read_fit_settings(const fs::path& d) {
+  FitSettings f;
+  if (!fs::exists(d / "campaign.json")) return f;
+  const io::Json c = io::read_json((d / "campaign.json").string());
+  if (const io::Json* j = io::find(c, "fit_settings")) {
+    f.qc_T_K = io::number_or(*j, "q_maxc_T_K", f.qc_T_K);
+    f.qc_back_pressure_Pa = io::number_or(*j, "q_maxc_back_pressure_Pa", f.qc_back_pressure_Pa);
+    f.hydrate_density = io::number_or(*j, "hydrate_density_ratio", f.hydrate_density);
+    f.T_ratio_kelvin = io::bool_or(*j, "T_ratio_kelvin", f.T_ratio_kelvin);
+    f.sr_series = io::string_or(*j, "sr_series", f.sr_series);
+    f.sr_normaliser = io::string_or(*j, "sr_normaliser", f.sr_normaliser);
+  }
+  return f;
+}
+
+Peak peak_of(const io::Json& c, const io::Json& s, const std::string& sfile) {
+  Peak p;
+  p.name = io::string_or(c, "name", "");
+  const io::Json* meta = io::find(c, "meta");
+  p.condition = meta ? io::string_or(*meta, "condition", p.name) : p.name;
+  if (meta)
+    if (const io::Json* se = io::find(*meta, "series"); se && se->is_array())
+      for (const auto& x : *se) p.series.push_back(x.get<std::string>());
+  const io::Json* cond = io::find(s, "conditions");
+  if (!cond) throw Error(sfile + " has no conditions (not a CU run?)");
+  p.T = io::number_or(*cond, "T_K", NAN);
+  p.P = io::number_or(*cond, "back_pressure_Pa", NAN);
+  p.S = io::number_or(*cond, "S_Hb", NAN);
+  p.s3 = io::number_or(*cond, "confining_pressure_eff_Pa", NAN);
+  p.q = io::number_or(s, "peak_q_Pa", NAN);
+  p.p_eff = io::number_or(s, "p_eff_at_peak_Pa", NAN);
+  p.p_tot = io::number_or(s, "p_at_peak_Pa", NAN) - p.P;  // total stress relative to the back pressure
+  p.e = io::number_or(s, "void_ratio_consolidated", NAN);
+  p.u_max = io::number_or(s, "max_excess_pore_pressure_Pa", NAN);
+  p.q_res = io::number_or(s, "residual_q_Pa", NAN);
+  p.eps_peak = io::number_or(s, "axial_strain_at_peak", NAN);
+  return p;
+}
+
+// The finished cases of the manifest; `skipped` counts the others.
+std::vector<Peak> read_peaks(const fs::path& d, int& skipped) {
+  const io::Json man = io::read_json((d / "manifest.json").string());
+  const io::Json* cases = io::find(man, "cases");
+  if (!cases || !cases->is_array()) throw Error((d / "manifest.json").string() + " has no cases");
+  std::vector<Peak> peaks;
+  skipped = 0;
+  for (const auto& c : *cases) {
+    const fs::path sfile = fs::path(io::string_or(c, "dir", "")) / "summary.json";
+    if (!fs::exists(sfile)) { ++skipped; continue; }
+    const io::Json s = io::read_json(sfile.string());
+    if (io::string_or(s, "status", "") != "completed") { ++skipped; continue; }
+    peaks.push_back(peak_of(c, s, sfile.string()));
+  }
+  return peaks;
+}
+
+io::Json peaks_json(const std::vector<Peak>& peaks) {
+  io::Json table = io::Json::array();
+  for (const auto& p : peaks) {
+    io::Json j = io::Json::object();
+    j["case"] = p.name;
+    j["condition"] = p.condition;
+    j["T_K"] = p.T;
+    j["back_pressure_Pa"] = p.P;
+    j["S_Hb"] = p.S;
+    j["confining_pressure_eff_Pa"] = p.s3;
+    j["peak_q_Pa"] = p.q;
+    j["axial_strain_at_peak"] = p.eps_peak;
+    j["p_eff_at_peak_Pa"] = p.p_eff;
+    j["p_total_at_peak_minus_back_pressure_Pa"] = p.p_tot;
+    j["max_excess_pore_pressure_Pa"] = p.u_max;
+    j["residual_q_Pa"] = p.q_res;
+    j["void_ratio_consolidated"] = p.e;
+    table.push_back(j);
+  }
+  return table;
+}
+
+io::Json envelope_json(const analysis::MohrCoulomb& m) {
+  io::Json j = io::Json::object();
+  j["phi_deg"] = m.phi * kDeg;
+  j["se_phi_deg"] = m.se_phi * kDeg;
+  j["c_Pa"] = m.c;
+  j["se_c_Pa"] = m.se_c;
+  j["r2"] = m.r2;
+  j["points"] = static_cast<long>(m.n);
+  return j;
+}
+
+// Mohr-Coulomb per condition: q_f = p_f sin(phi) + c cos(phi), effective and total (physics.md §0).
+io::Json envelopes_json(const std::vector<Peak>& peaks, FitsCsv& csv) {
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<const Peak*>> by;
+  for (const auto& p : peaks) {
+    if (!by.count(p.condition)) order.push_back(p.condition);
+    by[p.condition].push_back(&p);
+  }
+  io::Json envs = io::Json::array();
+  for (const auto& name : order) {
+    const auto& v = by[name];
+    io::Json e = io::Json::object();
+    e["condition"] = name;
+    e["T_K"] = v[0]->T;
+    e["back_pressure_Pa"] = v[0]->P;
+    e["S_Hb"] = v[0]->S;
+    e["series"] = v[0]->series;
+    e["points"] = static_cast<long>(v.size());
+    if (v.size() < 2) {
+      e["error"] = "one confining pressure only; an envelope needs at least 2";
+      envs.push_back(e);
+      continue;
+    }
+    std::vector<double> pe, pt, q;
+    for (const auto* p : v) { pe.push_back(p->p_eff); pt.push_back(p->p_tot); q.push_back(p->q); }
+    for (int k = 0; k < 2; ++k) {
+      const char* which = k == 0 ? "effective" : "total";
+      try {
+        const auto m = analysis::fit_mohr_coulomb(k == 0 ? pe : pt, q);
+        e[which] = envelope_json(m);
+        const std::string fit = std::string("mohr_coulomb_") + which;
+        csv.row(fit, name, "phi", m.phi * kDeg, m.se_phi * kDeg, "deg", m.r2, m.n);
+        csv.row(fit, name, "c", m.c, m.se_c, "Pa", m.r2, m.n);
+      } catch (const Error& err) {
+        e[which]["error"] = err.what();
+      }
+    }
+    envs.push_back(e);
+  }
+  return envs;
+}
+
+// Santamarina-Ruppel ([M] eq. 30) over the saturation series.
+io::Json santamarina_ruppel_json(const std::vector<Peak>& peaks, const FitSettings& f, FitsCsv& csv) {
+  const models::HydrateProps hp = models::hydrate_properties(f.qc_back_pressure_Pa, f.qc_T_K, f.hydrate_density, f.T_ratio_kelvin);
+  io::Json sr = io::Json::object();
+  sr["form"] = "sigma_peak = a sigma3' + b q_maxc (S_Hb/n)^c, sigma_peak = peak 2D q";
+  sr["series"] = f.sr_series;
+  sr["normaliser_n"] = f.sr_normaliser;
+  sr["q_maxc_Pa"] = hp.q_c;
+  sr["q_maxc_source"] = fmt::format("hydrate property model (physics.md §2) at T = {:g} K, p_c = {:g} MPa, rho/rho_w = {:g}, {}",
+                                    f.qc_T_K, f.qc_back_pressure_Pa * 1e-6, f.hydrate_density,
+                                    f.T_ratio_kelvin ? "T/T0 in kelvin" : "T/T0 in degC");
+  sr["manuscript"] = io::Json::object();
+  sr["manuscript"]["a"] = 0.18;
+  sr["manuscript"]["b"] = 0.08;
+  sr["manuscript"]["c"] = 1.15;
+  sr["manuscript"]["q_maxc_Pa"] = 11.45e6;
+  std::vector<double> s3, s, y;
+  for (const auto& p : peaks) {
+    bool in = false;
+    for (const auto& t : p.series) in |= t == f.sr_series;
+    if (!in) continue;
+    const double n = f.sr_normaliser == "porosity" ? p.e / (1.0 + p.e) : p.e;
+    s3.push_back(p.s3);
+    s.push_back(p.S / n);
+    y.push_back(p.q);
+  }
+  sr["points"] = static_cast<long>(y.size());
+  try {
+    const auto r = analysis::fit_santamarina_ruppel(s3, s, y, hp.q_c);
+    for (auto [k, v] : {std::pair{"a", r.a}, {"se_a", r.se_a}, {"b", r.b}, {"se_b", r.se_b}, {"c", r.c}, {"se_c", r.se_c},
+                        {"r2", r.r2}})
+      sr[k] = v;
+    sr["converged"] = r.converged;
+    sr["iterations"] = r.iterations;
+    csv.row("santamarina_ruppel", f.sr_series, "a", r.a, r.se_a, "1", r.r2, r.n);
+    csv.row("santamarina_ruppel", f.sr_series, "b", r.b, r.se_b, "1", r.r2, r.n);
+    csv.row("santamarina_ruppel", f.sr_series, "c", r.c, r.se_c, "1", r.r2, r.n);
+    csv.row("santamarina_ruppel", f.sr_series, "q_maxc", hp.q_c, 0.0, "Pa", r.r2, r.n);
+  } catch (const Error& e) {
+    sr["error"] = e.what();
+  }
+  return sr;
+}
+
+}  // namespace
+
+io::Json fit_campaign(const std::string& dir) {
+  const fs::path d(dir);
+  if (!fs::exists(d / "manifest.json"))
+    throw Error(dir + " has no manifest.json (is it a campaign folder written by `mhbs campaign`?)");
+  const FitSettings settings = read_fit_settings(d);
+  int skipped = 0;
+  const std::vector<Peak> peaks = read_peaks(d, skipped);
+  if (peaks.empty()) throw Error(dir + ": no finished cases to fit");
+  io::Json out = io::Json::object();
+  out["campaign"] = dir;
+  out["finished_cases"] = static_cast<long>(peaks.size());
+  out["unfinished_cases"] = skipped;
+  FitsCsv csv(d / "fits.csv");
+  out["peaks"] = peaks_json(peaks);
+  out["envelopes"] = envelopes_json(peaks, csv);
+  out["santamarina_ruppel"] = santamarina_ruppel_json(peaks, settings, csv);
+  std::ofstream(d / "fits.json") << io::dump(out) << "\n";
+  return out;
+}
+
+std::string fits_text(const io::Json& j) {
+  std::string out = fmt::format("fits of {}: {:g} finished cases ({:g} unfinished left out)\n", io::string_or(j, "campaign", "").c_str(),
+                           io::number_or(j, "finished_cases", 0), io::number_or(j, "unfinished_cases", 0));
+  out += "Mohr-Coulomb, q = p sin(phi) + c cos(phi) at the peaks (2D invariants):\n";
+  out += fmt::format("  {:<16} {:>6}  {:<18} {:<20} {:<18} {:<20}\n", "condition", "points", "phi' [deg]", "c' [MPa]", "phi [deg]", "c [MPa]");
+  auto pm = [](const io::Json* e, const char* v, const char* se, double k) {
+    if (!e || !io::find(*e, v)) return std::string(e && io::find(*e, "error") ? "-" : "");
+    const double x = io::number_or(*e, v, NAN) * k, s = io::number_or(*e, se, NAN) * k;
+    return std::isnan(s) ? fmt::format("{:.3g}", x) : fmt::format("{:.3g} +- {:.2g}", x, s);
+  };
+  if (const io::Json* envs = io::find(j, "envelopes"))
+    for (const auto& e : *envs) {
+      const io::Json* ef = io::find(e, "effective");
+      const io::Json* tt = io::find(e, "total");
+      out += fmt::format("  {:<16} {:6g}  {:<18} {:<20} {:<18} {:<20}\n", io::string_or(e, "condition", "").c_str(), io::number_or(e, "points", 0),
+                    pm(ef, "phi_deg", "se_phi_deg", 1).c_str(), pm(ef, "c_Pa", "se_c_Pa", 1e-6).c_str(),
+                    pm(tt, "phi_deg", "se_phi_deg", 1).c_str(), pm(tt, "c_Pa", "se_c_Pa", 1e-6).c_str());
+    }
+  if (const io::Json* sr = io::find(j, "santamarina_ruppel")) {
+    out += fmt::format("Santamarina-Ruppel ([M] eq. 30) over series '{}' ({:g} points, n = {}, q_max,c = {:.4g} MPa):\n",
+                  io::string_or(*sr, "series", "").c_str(), io::number_or(*sr, "points", 0), io::string_or(*sr, "normaliser_n", "").c_str(),
+                  io::number_or(*sr, "q_maxc_Pa", NAN) * 1e-6);
+    if (io::find(*sr, "error")) out += "  not fitted: " + io::string_or(*sr, "error", "") + "\n";
+    else
+      out += fmt::format("  a = {:.3g} +- {:.2g}, b = {:.3g} +- {:.2g}, c = {:.3g} +- {:.2g}, R^2 = {:.3f}   ([M]: a = 0.18, b = 0.08, c = 1.15)\n",
+                    io::number_or(*sr, "a", NAN), io::number_or(*sr, "se_a", NAN), io::number_or(*sr, "b", NAN), io::number_or(*sr, "se_b", NAN),
+                    io::number_or(*sr, "c", NAN), io::number_or(*sr, "se_c", NAN), io::number_or(*sr, "r2", NAN));
+  }
+  return out;
+}
+
+}  // namespace mhbs::campaign
