@@ -75,14 +75,10 @@ std::string minutes_limit(double seconds) {
 
 }  // namespace
 
-int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
-  if (!have("sbatch")) throw Error("--backend slurm: sbatch not found (run on a Slurm login node, or use --backend local)");
-  const fs::path out = fs::absolute(sub.output);
-  fs::create_directories(out / "logs");
-  fs::create_directories(out / "slurm");
-  const std::string exe = self_executable();
+namespace {
 
-  // which cases to submit: not finished, not still in the queue from an earlier submission
+// The cases to submit: not finished, and not still queued from an earlier submission.
+std::vector<size_t> cases_to_submit(const Submission& sub, const fs::path& out, double& longest) {
   std::set<std::string> arrays;
   std::map<std::string, std::string> prev_job;
   if (fs::exists(out / "manifest.json")) {
@@ -97,51 +93,40 @@ int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
   const auto q = queued(arrays);
   std::vector<size_t> todo;
   int done = 0, in_queue = 0;
-  double est = 0;
+  longest = 0;
   for (size_t k = 0; k < sub.jobs.size(); ++k) {
     const auto& j = sub.jobs[k];
     if (case_state_on_disk((out / "cases" / j.name).string()) == "done") { ++done; continue; }
     if (auto it = prev_job.find(j.name); it != prev_job.end() && q.count(it->second)) { ++in_queue; continue; }
     todo.push_back(k);
-    est = std::max(est, j.estimate_s);
+    longest = std::max(longest, j.estimate_s);
   }
-  log::info(fmt::format("{} (slurm): {} cases: {} finished, {} still queued, {} to submit", sub.kind.c_str(), sub.jobs.size(),
-                   done, in_queue, todo.size()));
-  if (todo.empty()) return 0;
+  log::info(fmt::format("{} (slurm): {} cases: {} finished, {} still queued, {} to submit", sub.kind, sub.jobs.size(),
+                        done, in_queue, todo.size()));
+  return todo;
+}
 
-  std::string common;
-  if (!opt.partition.empty()) common += " --partition=" + quote(opt.partition);
-  for (const auto& a : opt.sbatch_args) common += " " + a;
-
-  std::string prep_id;
-  if (!sub.prepare.empty()) {
-    prep_id = sbatch(common + " --job-name=" + quote(opt.prefix + "-sample") + " --output=" +
-                         quote((out / "logs" / "sample.log").string()) + " --wrap=" + quote(sub.prepare),
-                     "sample preparation");
-    log::info(sub.kind + " (slurm): sample preparation job " + prep_id);
-  }
-  const std::string limit = opt.time_limit == "auto" ? minutes_limit(est * opt.safety) : opt.time_limit;
-  std::string list;
-  for (size_t k : todo) list += (list.empty() ? "" : ",") + std::to_string(k);
+// The array script: one task per case, each running `mhbs <kind> FILE --task INDEX`.
+fs::path write_array_script(const Submission& sub, const SlurmOptions& opt, const fs::path& out, const std::string& list,
+                            const std::string& limit) {
   const fs::path script = out / "slurm" / "cases.sh";
-  {
-    std::ofstream s(script);
-    s << "#!/bin/bash\n"
-      << "# written by mhbs " << sub.kind << " --backend slurm: one array task per case\n"
-      << "#SBATCH --job-name=" << opt.prefix << "-cases\n"
-      << "#SBATCH --array=" << list << "\n"
-      << "#SBATCH --time=" << limit << "\n"
-      << "#SBATCH --cpus-per-task=" << opt.cpus_per_task << "\n"
-      << "#SBATCH --output=" << (out / "logs" / "slurm-%A_%a.out").string() << "\n"
-      << "export OMP_NUM_THREADS=" << opt.cpus_per_task << "\n"
-      << "exec " << quote(exe) << " " << sub.kind << " " << quote(fs::absolute(sub.file).string()) << " --output "
-      << quote(out.string()) << " --task \"$SLURM_ARRAY_TASK_ID\"\n";
-  }
-  const std::string dep = prep_id.empty() ? "" : " --dependency=afterok:" + prep_id;
-  const std::string array_id = sbatch(common + dep + " " + quote(script.string()), "case array");
-  log::info(fmt::format("{} (slurm): case array job {} (tasks {}, time limit {} per case)", sub.kind.c_str(),
-                   array_id.c_str(), list.c_str(), limit.c_str()));
-  // the manifest records each submitted case before any task starts
+  std::ofstream s(script);
+  s << "#!/bin/bash\n"
+    << "# written by mhbs " << sub.kind << " --backend slurm: one array task per case\n"
+    << "#SBATCH --job-name=" << opt.prefix << "-cases\n"
+    << "#SBATCH --array=" << list << "\n"
+    << "#SBATCH --time=" << limit << "\n"
+    << "#SBATCH --cpus-per-task=" << opt.cpus_per_task << "\n"
+    << "#SBATCH --output=" << (out / "logs" / "slurm-%A_%a.out").string() << "\n"
+    << "export OMP_NUM_THREADS=" << opt.cpus_per_task << "\n"
+    << "exec " << quote(self_executable()) << " " << sub.kind << " " << quote(fs::absolute(sub.file).string())
+    << " --output " << quote(out.string()) << " --task \"$SLURM_ARRAY_TASK_ID\"\n";
+  return script;
+}
+
+// The manifest records each submitted case before any task starts.
+void record_submission(const Submission& sub, const fs::path& out, const std::vector<size_t>& todo,
+                       const std::string& prep_id, const std::string& array_id) {
   edit_manifest(out.string(), [&](io::Json& m) {
     if (!io::find(m, "kind")) m["kind"] = sub.kind;
     m["source"] = sub.file;
@@ -176,9 +161,39 @@ int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
     s["array_job_id"] = array_id;
     m["slurm"] = s;
   });
+}
+
+}  // namespace
+
+int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
+  if (!have("sbatch")) throw Error("--backend slurm: sbatch not found (run on a Slurm login node, or use --backend local)");
+  const fs::path out = fs::absolute(sub.output);
+  fs::create_directories(out / "logs");
+  fs::create_directories(out / "slurm");
+  double est = 0;
+  const std::vector<size_t> todo = cases_to_submit(sub, out, est);
+  if (todo.empty()) return 0;
+  std::string common;
+  if (!opt.partition.empty()) common += " --partition=" + quote(opt.partition);
+  for (const auto& a : opt.sbatch_args) common += " " + a;
+  std::string prep_id;
+  if (!sub.prepare.empty()) {
+    prep_id = sbatch(common + " --job-name=" + quote(opt.prefix + "-sample") + " --output=" +
+                         quote((out / "logs" / "sample.log").string()) + " --wrap=" + quote(sub.prepare),
+                     "sample preparation");
+    log::info(sub.kind + " (slurm): sample preparation job " + prep_id);
+  }
+  const std::string limit = opt.time_limit == "auto" ? minutes_limit(est * opt.safety) : opt.time_limit;
+  std::string list;
+  for (size_t k : todo) list += (list.empty() ? "" : ",") + std::to_string(k);
+  const fs::path script = write_array_script(sub, opt, out, list, limit);
+  const std::string dep = prep_id.empty() ? "" : " --dependency=afterok:" + prep_id;
+  const std::string array_id = sbatch(common + dep + " " + quote(script.string()), "case array");
+  log::info(fmt::format("{} (slurm): case array job {} (tasks {}, time limit {} per case)", sub.kind, array_id, list, limit));
+  record_submission(sub, out, todo, prep_id, array_id);
   // fits / study table and the report after the array, whatever its outcome
-  const std::string fin = quote(exe) + " " + sub.kind + " " + quote(fs::absolute(sub.file).string()) + " --output " +
-                          quote(out.string()) + " --finalize";
+  const std::string fin = quote(self_executable()) + " " + sub.kind + " " + quote(fs::absolute(sub.file).string()) +
+                          " --output " + quote(out.string()) + " --finalize";
   const std::string fin_id = sbatch(common + " --dependency=afterany:" + array_id + " --job-name=" +
                                         quote(opt.prefix + "-finalize") + " --output=" +
                                         quote((out / "logs" / "finalize.log").string()) + " --wrap=" + quote(fin),

@@ -152,8 +152,11 @@ std::string write_study_csv(const std::string& dir) {
   return (d / "study.csv").string();
 }
 
-int run_study(const std::string& file, const RunSetOptions& opt) {
-  Config cfg = Config::from_file(file);
+namespace {
+
+// The reference run and one variant per knob value (a value equal to the reference's is
+// marked same_as and not run twice).
+std::vector<Job> study_jobs(Config& cfg) {
   Section st = cfg.section("study");
   const std::string base = st.string("base", std::nullopt);
   if (!fs::exists(base)) st.fail("base", "config file '" + base + "' does not exist");
@@ -166,7 +169,6 @@ int run_study(const std::string& file, const RunSetOptions& opt) {
   const double est = st.quantity("estimate_per_run", units::Dim::Time, 60.0, Range::positive());
   std::map<std::string, std::string> ref_value;
   for (const auto& v : reference) ref_value[key_of(v)] = value_of(v);
-
   std::vector<Job> jobs;
   Job ref;
   ref.name = "reference";
@@ -179,7 +181,6 @@ int run_study(const std::string& file, const RunSetOptions& opt) {
   Section knobs = cfg.section("knobs");
   const auto names = knobs.keys();
   if (names.empty()) cfg.root().fail("knobs", "no knobs; add tables like [knobs.timestep] with key and values");
-  std::vector<std::pair<std::string, std::string>> same;  // variant -> reference (not run)
   for (const auto& n : names) {
     Section k = knobs.sub(n);
     const std::string key = k.string("key", std::nullopt);
@@ -201,8 +202,36 @@ int run_study(const std::string& file, const RunSetOptions& opt) {
     }
   }
   cfg.check_unknown();
-  // variants equal to the reference are listed but not run
-  std::vector<Job> to_run;
+  return jobs;
+}
+
+// The manifest lists what ran; add the variants that share the reference run, then study.csv.
+void finalize_study(const std::string& out, const std::vector<Job>& jobs) {
+  edit_manifest(out, [&](io::Json& man) {
+    io::Json cases = io::Json::array();
+    std::set<std::string> have;
+    if (const io::Json* cs = io::find(man, "cases"); cs && cs->is_array())
+      for (const auto& c : *cs) { cases.push_back(c); have.insert(io::string_or(c, "name", "")); }
+    for (const auto& j : jobs) {
+      if (io::string_or(j.meta, "same_as", "").empty() || have.count(j.name)) continue;
+      io::Json c = io::Json::object();
+      c["name"] = j.name;
+      c["state"] = "same as reference";
+      c["dir"] = (fs::path(out) / "cases" / "reference").string();
+      c["meta"] = j.meta;
+      cases.push_back(c);
+    }
+    man["cases"] = cases;
+  });
+  log::info("study: " + write_study_csv(out));
+}
+
+}  // namespace
+
+int run_study(const std::string& file, const RunSetOptions& opt) {
+  Config cfg = Config::from_file(file);
+  const std::vector<Job> jobs = study_jobs(cfg);
+  std::vector<Job> to_run;  // variants equal to the reference are listed but not run
   for (const auto& j : jobs)
     if (io::string_or(j.meta, "same_as", "").empty()) to_run.push_back(j);
   const std::string out = opt.output.empty() ? "runs/" + fs::path(file).stem().string() : opt.output;
@@ -213,28 +242,8 @@ int run_study(const std::string& file, const RunSetOptions& opt) {
   ro.source = file;
   ro.jobs = opt.jobs;
   ro.dry_run = opt.dry_run;
-  auto finalize = [&]() {
-    // the manifest lists what ran; add the variants that share the reference run
-    edit_manifest(out, [&](io::Json& man) {
-      io::Json cases = io::Json::array();
-      std::set<std::string> have;
-      if (const io::Json* cs = io::find(man, "cases"); cs && cs->is_array())
-        for (const auto& c : *cs) { cases.push_back(c); have.insert(io::string_or(c, "name", "")); }
-      for (const auto& j : jobs) {
-        if (io::string_or(j.meta, "same_as", "").empty() || have.count(j.name)) continue;
-        io::Json c = io::Json::object();
-        c["name"] = j.name;
-        c["state"] = "same as reference";
-        c["dir"] = (fs::path(out) / "cases" / "reference").string();
-        c["meta"] = j.meta;
-        cases.push_back(c);
-      }
-      man["cases"] = cases;
-    });
-    log::info("study: " + write_study_csv(out));
-  };
   if (opt.finalize) {
-    finalize();
+    finalize_study(out, jobs);
     return 0;
   }
   if (opt.task >= 0) return run_task(to_run, static_cast<size_t>(opt.task), ro);
@@ -250,12 +259,12 @@ int run_study(const std::string& file, const RunSetOptions& opt) {
   const RunnerResult r = run_jobs(to_run, ro);
   if (opt.dry_run) return 0;
   try {
-    finalize();
+    finalize_study(out, jobs);
   } catch (const Error& e) {
     log::warn(std::string("study: no study.csv: ") + e.what());
   }
   log::info(fmt::format("study: {} finished now, {} kept, {} failed; wall {}", r.done, r.skipped, r.failed,
-                   format_duration(r.wall_time_s).c_str()));
+                        format_duration(r.wall_time_s)));
   if (r.interrupted) return 130;
   return r.failed ? 1 : 0;
 }

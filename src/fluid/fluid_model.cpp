@@ -136,15 +136,11 @@ void FluidModel::momentum_rhs(double* dJ, Terms terms) const {
   const double g_a = params_.gravity[D];
   const double mu = params_.viscosity;
   const auto& uf = uf_[D];
-  const auto& jf = jf_[D];
-  const auto& jo = jf_[1 - D];  // other-direction face fluxes
   const auto& uc_b = D == 0 ? ucy_ : ucx_;
   const auto& vs_a = D == 0 ? solid_.vx : solid_.vy;
   const auto& vs_b = D == 0 ? solid_.vy : solid_.vx;
   auto F = [&](int a, int b) { return static_cast<size_t>(D == 0 ? g.fx(a, b) : g.fy(b, a)); };
   auto C = [&](int a, int b) { return static_cast<size_t>(D == 0 ? g.cell(a, b) : g.cell(b, a)); };
-  // Other-direction face with normal index a2 (along b) and tangential index b2 (along a).
-  auto O = [&](int a2, int b2) { return static_cast<size_t>(D == 0 ? g.fy(b2, a2) : g.fx(a2, b2)); };
   const bool slip_lo_b = lo_b.type == BoundaryType::Pressure;
   const bool slip_hi_b = hi_b.type == BoundaryType::Pressure;
 
@@ -198,35 +194,51 @@ void FluidModel::momentum_rhs(double* dJ, Terms terms) const {
 
       // -div(J U), first-order upwind (the explicit part of the IMEX split: non-stiff at the
       // pore-water speeds of these tests, |U| dt_f / dx << 1).
-      if (params_.advection && terms != Terms::Stiff) {
-        double Fe, Fw;
-        if (hi) Fe = jf[f] * U;
-        else {
-          const double G = 0.5 * (jf[f] + jf[F(a + 1, b)]);
-          Fe = G * (G >= 0 ? U : uf[F(a + 1, b)]);
-        }
-        if (lo) Fw = jf[f] * U;
-        else {
-          const double G = 0.5 * (jf[F(a - 1, b)] + jf[f]);
-          Fw = G * (G >= 0 ? uf[F(a - 1, b)] : U);
-        }
-        auto corner_flux = [&](int a2) {  // mass flux along b through the corner row a2
-          double G = 0;
-          int cnt = 0;
-          if (a - 1 >= 0) { G += jo[O(a2, a - 1)]; ++cnt; }
-          if (a <= na - 1) { G += jo[O(a2, a)]; ++cnt; }
-          return cnt ? G / cnt : 0.0;
-        };
-        const double Gn = corner_flux(b + 1), Gs = corner_flux(b);
-        const double uUpN = b + 1 < nb ? uf[F(a, b + 1)] : U;
-        const double uUpS = b >= 1 ? uf[F(a, b - 1)] : U;
-        const double Fn = Gn * (Gn >= 0 ? U : uUpN);
-        const double Fs = Gs * (Gs >= 0 ? uUpS : U);
-        const double width = (lo || hi) ? 0.5 * da : da;
-        r -= (Fe - Fw) / width + (Fn - Fs) / db;
-      }
+      if (params_.advection && terms != Terms::Stiff) r -= advection<D>(a, b);
       dJ[f] = r;
     }
+}
+
+// div(J U) of the D-face (a, b) by first-order upwinding, over its control volume.
+template <int D>
+double FluidModel::advection(int a, int b) const {
+  const Grid& g = grid_;
+  const int na = D == 0 ? g.nx : g.ny, nb = D == 0 ? g.ny : g.nx;
+  const double da = D == 0 ? g.dx : g.dy, db = D == 0 ? g.dy : g.dx;
+  const auto& uf = uf_[D];
+  const auto& jf = jf_[D];
+  const auto& jo = jf_[1 - D];  // other-direction face fluxes
+  auto F = [&](int aa, int bb) { return static_cast<size_t>(D == 0 ? g.fx(aa, bb) : g.fy(bb, aa)); };
+  // Other-direction face with normal index a2 (along b) and tangential index b2 (along a).
+  auto O = [&](int a2, int b2) { return static_cast<size_t>(D == 0 ? g.fy(b2, a2) : g.fx(a2, b2)); };
+  const size_t f = F(a, b);
+  const bool lo = a == 0, hi = a == na;
+  const double U = uf[f];
+  double Fe, Fw;
+  if (hi) Fe = jf[f] * U;
+  else {
+    const double G = 0.5 * (jf[f] + jf[F(a + 1, b)]);
+    Fe = G * (G >= 0 ? U : uf[F(a + 1, b)]);
+  }
+  if (lo) Fw = jf[f] * U;
+  else {
+    const double G = 0.5 * (jf[F(a - 1, b)] + jf[f]);
+    Fw = G * (G >= 0 ? uf[F(a - 1, b)] : U);
+  }
+  auto corner_flux = [&](int a2) {  // mass flux along b through the corner row a2
+    double G = 0;
+    int cnt = 0;
+    if (a - 1 >= 0) { G += jo[O(a2, a - 1)]; ++cnt; }
+    if (a <= na - 1) { G += jo[O(a2, a)]; ++cnt; }
+    return cnt ? G / cnt : 0.0;
+  };
+  const double Gn = corner_flux(b + 1), Gs = corner_flux(b);
+  const double uUpN = b + 1 < nb ? uf[F(a, b + 1)] : U;
+  const double uUpS = b >= 1 ? uf[F(a, b - 1)] : U;
+  const double Fn = Gn * (Gn >= 0 ? U : uUpN);
+  const double Fs = Gs * (Gs >= 0 ? uUpS : U);
+  const double width = (lo || hi) ? 0.5 * da : da;
+  return (Fe - Fw) / width + (Fn - Fs) / db;
 }
 
 void FluidModel::rhs(double t, const double* y, double* ydot, Terms terms) const {

@@ -123,6 +123,8 @@ class FluidModel {
  private:
   template <int D>
   void momentum_rhs(double* dJ, Terms terms) const;
+  template <int D>
+  double advection(int a, int b) const;
   void face_fields(double t, const double* y) const;
 
   void set_geometry(double t) const;
