@@ -10,11 +10,9 @@ namespace mhbs::analysis {
 double settling_time_to_fraction(double d, double rho_p, double rho_f, double mu, double g,
                                  double fraction, double n) {
   const double vt = terminal_velocity(d, rho_p, rho_f, mu, g, n).v;
-  // dv/dt per unit mass (V cancels): (1 - rho_f/rho_p) g - 0.75 C_D Re mu n^-2.65 v / (rho_p d^2) * n
+  // dv/dt = (1 - rho_f/rho_p) g - beta/(1-n) v / rho_p, the Wen-Yu coefficient of the simulation.
   auto a = [&](double v) {
-    const double Re = n * rho_f * d * v / mu;
-    const double drag = 0.75 * models::drag_coefficient_times_re(Re) * mu * std::pow(n, -2.65) * v / (d * d);
-    return (1.0 - rho_f / rho_p) * g - drag / rho_p;
+    return (1.0 - rho_f / rho_p) * g - models::wen_yu_grain_coefficient(n, d, rho_f, mu, v) * v / rho_p;
   };
   const double h = 1e-5;
   double v = 0, t = 0;

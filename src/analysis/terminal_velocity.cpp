@@ -15,14 +15,11 @@ struct Params {
   double d, rho_p, rho_f, mu, g, n;
 };
 
-// Drag minus buoyant weight per unit (pi/4 d^2), for the Wen-Yu form at porosity n:
-//   0.75 C_D(Re) n^-1.65 rho_f v^2 - (rho_p - rho_f) g d,   Re = n rho_f d v / mu.
+// Drag minus buoyant weight per unit grain volume [N/m^3]: beta/(1-n) v - (rho_p - rho_f) g,
+// with the Wen-Yu coefficient of the simulation (models/drag.hpp).
 double balance(double v, void* vp) {
   const auto& p = *static_cast<Params*>(vp);
-  const double Re = p.n * p.rho_f * p.d * v / p.mu;
-  const double cdre = models::drag_coefficient_times_re(Re);
-  const double drag = 0.75 * cdre * p.mu / (p.d * p.n) * std::pow(p.n, -1.65) * v;
-  return drag - (p.rho_p - p.rho_f) * p.g * p.d;
+  return models::wen_yu_grain_coefficient(p.n, p.d, p.rho_f, p.mu, v) * v - (p.rho_p - p.rho_f) * p.g;
 }
 
 }  // namespace

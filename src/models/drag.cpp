@@ -23,6 +23,11 @@ double beta_wen_yu(double n, double d, double rho_f, double mu, double slip) {
   return 0.75 * drag_coefficient_times_re(Re) * mu * (1.0 - n) * std::pow(n, -2.65) / (d * d);
 }
 
+double wen_yu_grain_coefficient(double n, double d, double rho_f, double mu, double slip) {
+  const double Re = n * rho_f * d * slip / mu;
+  return 0.75 * drag_coefficient_times_re(Re) * mu * std::pow(n, -2.65) / (d * d);
+}
+
 double beta_gidaspow(double n, double d, double rho_f, double mu, double slip) {
   return n < 0.8 ? beta_ergun(n, d, rho_f, mu, slip) : beta_wen_yu(n, d, rho_f, mu, slip);
 }

@@ -20,6 +20,9 @@ double drag_coefficient_times_re(double Re);
 double beta_ergun(double n, double d, double rho_f, double mu, double slip);
 /// Wen-Yu (n >= 0.8): 0.75 C_D Re mu (1-n) n^-2.65 / d^2, Re = n rho d |du| / mu.
 double beta_wen_yu(double n, double d, double rho_f, double mu, double slip);
+/// Wen-Yu drag on one grain per unit of its volume and of the slip, beta / (1 - n)
+/// [kg/(m^3 s)] = 0.75 C_D Re mu n^-2.65 / d^2: finite at n = 1 (a single grain in still water).
+double wen_yu_grain_coefficient(double n, double d, double rho_f, double mu, double slip);
 /// Gidaspow: Ergun below n = 0.8, Wen-Yu above ([M] eq. 14-16).
 double beta_gidaspow(double n, double d, double rho_f, double mu, double slip);
 
