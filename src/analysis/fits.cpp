@@ -1,14 +1,14 @@
 #include "mhbs/analysis/fits.hpp"
 
-#include <gsl/gsl_blas.h>
-#include <gsl/gsl_errno.h>
-#include <gsl/gsl_fit.h>
-#include <gsl/gsl_multifit_nlinear.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
+
+#include <gsl/gsl_blas.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_fit.h>
+#include <gsl/gsl_multifit_nlinear.h>
 
 #include "mhbs/core/error.hpp"
 

@@ -1,9 +1,9 @@
 #include "mhbs/analysis/terminal_velocity.hpp"
 
+#include <cmath>
+
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_roots.h>
-
-#include <cmath>
 
 #include "mhbs/core/error.hpp"
 #include "mhbs/models/drag.hpp"

@@ -1,10 +1,10 @@
 #include "mhbs/analysis/terzaghi.hpp"
 
+#include <cmath>
+
 #include <gsl/gsl_fit.h>
 #include <gsl/gsl_sf_exp.h>
 #include <gsl/gsl_sf_trig.h>
-
-#include <cmath>
 
 #include "mhbs/core/error.hpp"
 

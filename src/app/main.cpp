@@ -4,11 +4,10 @@
 //   mhbs run configs/settling.toml --output runs/settling
 //   mhbs run configs/settling.toml --set particle.diameter="2 mm" --set fluid.viscosity=1e-3
 //   mhbs props --temperature "274 K" --pressure "10 MPa" --salinity 35
-#include <CLI/CLI.hpp>
-
 #include <functional>
 #include <iostream>
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include "mhbs/campaign/campaign.hpp"

@@ -1,20 +1,19 @@
-#include <fmt/format.h>
-
 #include "mhbs/campaign/campaign.hpp"
-
-#include <sys/wait.h>
 
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sys/wait.h>
+
+#include <fmt/format.h>
 
 #include "mhbs/campaign/slurm.hpp"
+#include "mhbs/core/checkpoint.hpp"
 #include "mhbs/core/config.hpp"
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
 #include "mhbs/dem/serialize.hpp"
-#include "mhbs/core/checkpoint.hpp"
 #include "mhbs/scenes/scene.hpp"
 
 namespace fs = std::filesystem;

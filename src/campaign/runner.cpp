@@ -1,23 +1,22 @@
-#include <fmt/format.h>
-
 #include "mhbs/campaign/runner.hpp"
-
-#include <fcntl.h>
-#include <sys/file.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstring>
 #include <ctime>
+#include <fcntl.h>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/wait.h>
 #include <thread>
+#include <unistd.h>
+
+#include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"

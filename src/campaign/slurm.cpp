@@ -1,8 +1,4 @@
-#include <fmt/format.h>
-
 #include "mhbs/campaign/slurm.hpp"
-
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
@@ -12,6 +8,9 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <sys/wait.h>
+
+#include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"

@@ -1,5 +1,3 @@
-#include <fmt/format.h>
-
 #include "mhbs/campaign/study.hpp"
 
 #include <cmath>
@@ -10,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include <fmt/format.h>
 #include <toml++/toml.h>
 
 #include "mhbs/campaign/runner.hpp"

@@ -1,8 +1,8 @@
-#include <fmt/format.h>
-
 #include "mhbs/core/checkpoint.hpp"
 
 #include <filesystem>
+
+#include <fmt/format.h>
 
 #include "mhbs/core/files.hpp"
 

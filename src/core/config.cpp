@@ -1,14 +1,13 @@
-#include <fmt/format.h>
-
 #include "mhbs/core/config.hpp"
 
 #include <algorithm>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <sstream>
+
+#include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
 

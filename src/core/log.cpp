@@ -1,12 +1,11 @@
-#include <fmt/format.h>
-
 #include "mhbs/core/log.hpp"
-
-#include <unistd.h>
 
 #include <cstdio>
 #include <fstream>
 #include <mutex>
+#include <unistd.h>
+
+#include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
 

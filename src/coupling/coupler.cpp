@@ -1,13 +1,13 @@
-#include <fmt/format.h>
-
-#include "mhbs/models/porosity.hpp"
 #include "mhbs/coupling/coupler.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
+#include <fmt/format.h>
+
 #include "mhbs/core/error.hpp"
+#include "mhbs/models/porosity.hpp"
 
 namespace mhbs::coupling {
 

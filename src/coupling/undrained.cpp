@@ -1,5 +1,3 @@
-#include <fmt/format.h>
-
 #include "mhbs/coupling/undrained.hpp"
 
 #include <algorithm>
@@ -7,8 +5,10 @@
 #include <utility>
 #include <vector>
 
-#include "mhbs/core/error.hpp"
+#include <fmt/format.h>
+
 #include "mhbs/core/checkpoint.hpp"
+#include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
 #include "mhbs/models/porosity.hpp"
 #include "mhbs/models/tait.hpp"

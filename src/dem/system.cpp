@@ -1,10 +1,10 @@
-#include <fmt/format.h>
-
 #include "mhbs/dem/system.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/parallel.hpp"

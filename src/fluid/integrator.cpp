@@ -1,16 +1,15 @@
-#include <fmt/format.h>
-
 #include "mhbs/fluid/integrator.hpp"
-
-#include <arkode/arkode_arkstep.h>
-#include <cvode/cvode.h>
-#include <nvector/nvector_serial.h>
-#include <sunlinsol/sunlinsol_klu.h>
-#include <sunmatrix/sunmatrix_sparse.h>
 
 #include <algorithm>
 #include <cstring>
 #include <exception>
+
+#include <arkode/arkode_arkstep.h>
+#include <cvode/cvode.h>
+#include <fmt/format.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
 
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"

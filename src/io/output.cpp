@@ -1,10 +1,10 @@
-#include <fmt/format.h>
-
 #include "mhbs/io/output.hpp"
 
 #include <charconv>
 #include <filesystem>
 #include <fstream>
+
+#include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/files.hpp"

@@ -1,9 +1,9 @@
-#include <fmt/format.h>
-
 #include "mhbs/models/hydrate.hpp"
 
 #include <algorithm>
 #include <cmath>
+
+#include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
 

@@ -1,21 +1,19 @@
-#include <fmt/format.h>
-
 #include "mhbs/scenes/bench.hpp"
-
-#include <sys/resource.h>
 
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sys/resource.h>
+
+#include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
-#include "mhbs/core/log.hpp"
 #include "mhbs/core/files.hpp"
+#include "mhbs/core/log.hpp"
 #include "mhbs/core/parallel.hpp"
 #include "mhbs/dem/psd.hpp"
 #include "mhbs/dem/sample.hpp"
-#include "mhbs/core/files.hpp"
 #include "mhbs/io/output.hpp"
 
 namespace mhbs::scenes {

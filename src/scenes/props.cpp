@@ -1,8 +1,8 @@
-#include <fmt/format.h>
-
 #include "mhbs/scenes/props.hpp"
 
 #include <cmath>
+
+#include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
 #include "mhbs/models/hydrate.hpp"

@@ -3,8 +3,9 @@
 //   M = (2m+1) pi/2,  T_v = C_v t / H^2.
 // Summed with GSL special functions until the terms are below `tol` (at least `min_terms`).
 #pragma once
-#include "mhbs/analysis/fits.hpp"  // fit_line
 #include <vector>
+
+#include "mhbs/analysis/fits.hpp"  // fit_line
 
 namespace mhbs::analysis {
 

@@ -11,12 +11,12 @@
 #include <string>
 #include <vector>
 
-#include "mhbs/models/drag.hpp"
-#include "mhbs/coupling/void_fraction.hpp"
 #include "mhbs/core/log.hpp"
+#include "mhbs/coupling/void_fraction.hpp"
 #include "mhbs/dem/system.hpp"
 #include "mhbs/fluid/fluid_model.hpp"
 #include "mhbs/fluid/integrator.hpp"
+#include "mhbs/models/drag.hpp"
 
 namespace mhbs::coupling {
 

@@ -5,8 +5,8 @@
 #pragma once
 #include <string>
 
-#include "mhbs/models/hydrate.hpp"
 #include "mhbs/dem/system.hpp"
+#include "mhbs/models/hydrate.hpp"
 
 namespace mhbs::dem {
 

@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "mhbs/models/contact.hpp"
-#include "mhbs/models/hydrate.hpp"
 #include "mhbs/dem/particles.hpp"
 #include "mhbs/dem/walls.hpp"
+#include "mhbs/models/contact.hpp"
+#include "mhbs/models/hydrate.hpp"
 
 namespace mhbs::dem {
 

@@ -12,9 +12,9 @@
 #include <array>
 #include <vector>
 
-#include "mhbs/models/drag.hpp"
 #include "mhbs/fluid/grid.hpp"
 #include "mhbs/fluid/sparse.hpp"
+#include "mhbs/models/drag.hpp"
 #include "mhbs/models/tait.hpp"
 
 namespace mhbs::fluid {

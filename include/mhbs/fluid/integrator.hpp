@@ -4,8 +4,8 @@
 // Jacobian of the implicit part.
 #pragma once
 #include <memory>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mhbs/core/registry.hpp"

@@ -1,9 +1,9 @@
 // The one place for SUNDIALS version differences (Debian 12 ships 6.4.1; 7.x changed
 // SUNContext_Create's first argument to a SUNComm).
 #pragma once
+#include <sundials/sundials_config.h>
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_types.h>
-#include <sundials/sundials_config.h>
 
 namespace mhbs::fluid::compat {
 
