@@ -7,10 +7,10 @@ one tenth of the sample width of the best diagonal line (about 0.2 for no band).
     python3 analysis/plot_bonds.py runs/cu_ref [--strains 0.01 0.05 0.12] [-o bonds.png]
 """
 import argparse
-import csv
 import math
 import os
-import sys
+
+import mhbs_run as mr
 
 COLORS = {"compression": "red", "tension": "black", "shear": "tab:blue"}
 MODES = {"1": "tension", "2": "compression", "3": "shear"}  # bonds_broken.csv mode codes
@@ -41,21 +41,11 @@ def main():
     ap.add_argument("--strains", nargs="+", type=float, default=[0.01, 0.05, 0.12], help="axial strains (fractions)")
     ap.add_argument("-o", "--output", help="PNG (default <run>/bonds_broken.png)")
     args = ap.parse_args()
-    path = os.path.join(args.run, "bonds_broken.csv")
-    if not os.path.exists(path):
-        sys.exit(f"error: {path} not found (is {args.run} a bonded biaxial run?)")
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    if rows and not {"axial_strain", "x_m", "y_m", "mode"} <= set(rows[0]):
-        sys.exit(f"error: {path} lacks axial_strain, x_m, y_m, mode")
-    for r in rows:
-        r["mode"] = MODES.get(r["mode"], r["mode"])
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        sys.exit("error: matplotlib is missing; install Debian's python3-matplotlib and run with /usr/bin/python3")
+    mr.Run(args.run, scene="biaxial")
+    c = mr.read_csv(os.path.join(args.run, "bonds_broken.csv"), ["axial_strain", "x_m", "y_m", "mode"], "a bonds_broken.csv")
+    rows = [{"axial_strain": e, "x_m": x, "y_m": y, "mode": MODES.get(str(int(m)), str(m))}
+            for e, x, y, m in zip(c["axial_strain"], c["x_m"], c["y_m"], c["mode"])]
+    plt = mr.pyplot()
     xs = [float(r["x_m"]) for r in rows] or [0.0]
     ys = [float(r["y_m"]) for r in rows] or [0.0]
     W, H = max(xs) - min(xs), max(ys) - min(ys)
@@ -73,10 +63,7 @@ def main():
         a.legend(fontsize=6, loc="lower right")
         print(f"axial strain <= {eps:g}: {len(sel)} broken bonds, band index {share:.2f}"
               + (f" along {ang:.0f} deg" if ang is not None else ""))
-    fig.tight_layout()
-    out = args.output or os.path.join(args.run, "bonds_broken.png")
-    fig.savefig(out, dpi=110)
-    print(out)
+    mr.save(fig, args.output or os.path.join(args.run, "bonds_broken.png"))
 
 
 if __name__ == "__main__":

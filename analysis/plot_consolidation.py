@@ -1,23 +1,14 @@
 #!/usr/bin/env python3
 """Terzaghi one-dimensional consolidation (manuscript Figs. 6-7): isochrones u/p0 vs z/H at
-several T_v (simulation and theory) and the degree of consolidation U vs T_v.
+several T_v (simulation and theory) and the degree of consolidation U vs T_v. The theory is
+the run's own: its time series carries Terzaghi's u per cell (u_terzaghi_cellNN_Pa) and U.
 
     python3 analysis/plot_consolidation.py runs/consol [-o consolidation.png]
 """
 import argparse
-import csv
-import json
-import math
 import os
-import sys
 
-
-def terzaghi_u(zH, tv, terms=200):
-    s = 0.0
-    for m in range(terms):
-        M = (2 * m + 1) * math.pi / 2
-        s += 2 / M * math.sin(M * zH) * math.exp(-M * M * tv)
-    return s
+import mhbs_run as mr
 
 
 def main():
@@ -26,62 +17,45 @@ def main():
     ap.add_argument("-o", "--output", help="PNG file to write")
     ap.add_argument("--tv", default="0.05,0.1,0.2,0.5,1.0", help="T_v values of the isochrones")
     args = ap.parse_args()
-    ts = os.path.join(args.run, "timeseries.csv")
-    sm = os.path.join(args.run, "summary.json")
-    if not os.path.exists(ts) or not os.path.exists(sm):
-        sys.exit(f"error: {ts} or {sm} not found (is {args.run} a consolidation_1d run folder?)")
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        sys.exit("error: matplotlib is missing; install Debian's python3-matplotlib and run with /usr/bin/python3")
-    with open(sm) as f:
-        s = json.load(f)
-    with open(ts, newline="") as f:
-        rows = list(csv.DictReader(f))
-    if not rows or "T_v" not in rows[0]:
-        sys.exit(f"error: {ts} has no T_v column: not a consolidation time series")
-    H, p0 = s["column_height_m"], s["surcharge_Pa"]
-    ucols = [k for k in rows[0] if k.startswith("u_excess_cell")]
-    ny = len(ucols)
-    height = H + (ny and 0)
-    # Cell centres from the grid spanning the column plus its clear-water margin.
-    top = s.get("grid_height_m", H)
-    dy = top / ny
+    run = mr.Run(args.run, scene="consolidation_1d")
+    ts = run.csv("timeseries.csv", ["T_v", "U_sim", "U_settlement", "U_theory"], "a consolidation time series")
+    plt = mr.pyplot()
+    H, p0, top = run.summary["column_height_m"], run.summary["surcharge_Pa"], run.summary["grid_height_m"]
+    ucols = sorted(k for k in ts if k.startswith("u_excess_cell"))
+    tcols = sorted(k for k in ts if k.startswith("u_terzaghi_cell"))
+    if len(tcols) != len(ucols):
+        mr.fail(f"{run.path('timeseries.csv')} has no Terzaghi columns u_terzaghi_cellNN_Pa (written by an older mhbs?)")
+    dy = top / len(ucols)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
-    tvs = [float(x) for x in args.tv.split(",")]
-    for tv in tvs:
-        row = min(rows, key=lambda r: abs(float(r["T_v"]) - tv))
-        z, u = [], []
-        for j, c in enumerate(ucols):
+    for tv in [float(x) for x in args.tv.split(",")]:
+        i = min(range(len(ts["T_v"])), key=lambda k: abs(ts["T_v"][k] - tv))
+        z, u, th = [], [], []
+        for j, (c, t) in enumerate(zip(ucols, tcols)):
             yc = (j + 0.5) * dy
             if yc > H:
                 continue
             z.append((H - yc) / H)
-            u.append(float(row[c]) / p0)
-        line, = a1.plot(u, z, "o", ms=3, label=f"sim T_v = {float(row['T_v']):.2f}")
-        zz = [k / 100 for k in range(101)]
-        a1.plot([terzaghi_u(q, tv) for q in zz], zz, "-", color=line.get_color(), lw=1)
+            u.append(ts[c][i] / p0)
+            th.append(ts[t][i] / p0)
+        line, = a1.plot(u, z, "o", ms=3, label=f"sim T_v = {ts['T_v'][i]:.2f}")
+        a1.plot(th, z, "-", color=line.get_color(), lw=1)
     a1.invert_yaxis()
-    a1.set_xlabel("excess pore pressure u / p0")
+    a1.set_xlabel("excess pore pressure u / p0 (lines: Terzaghi)")
     a1.set_ylabel("depth z / H (from the drained top)")
     a1.legend(fontsize=7)
     a1.grid(alpha=0.3)
-    tv = [float(r["T_v"]) for r in rows]
-    a2.semilogx([max(t, 1e-4) for t in tv], [float(r["U_sim"]) for r in rows], ".", ms=3, label="simulation (pore pressure)")
-    a2.semilogx([max(t, 1e-4) for t in tv], [float(r["U_settlement"]) for r in rows], ".", ms=2, label="simulation (settlement)")
-    a2.semilogx([max(t, 1e-4) for t in tv], [float(r["U_theory"]) for r in rows], "k-", lw=1, label="Terzaghi")
+    tv = [max(t, 1e-4) for t in ts["T_v"]]
+    a2.semilogx(tv, ts["U_sim"], ".", ms=3, label="simulation (pore pressure)")
+    a2.semilogx(tv, ts["U_settlement"], ".", ms=2, label="simulation (settlement)")
+    a2.semilogx(tv, ts["U_theory"], "k-", lw=1, label="Terzaghi")
     a2.set_xlabel("time factor T_v")
     a2.set_ylabel("degree of consolidation U")
     a2.set_ylim(-0.1, 1.2)
     a2.legend(fontsize=7)
     a2.grid(alpha=0.3)
-    fig.suptitle(f"1D consolidation: C_v = {s['cv_m2_s']:.3g} m^2/s, max |U - U_Terzaghi| = {s['max_abs_error_U']:.3f}")
-    fig.tight_layout()
-    out = args.output or os.path.join(args.run, "consolidation.png")
-    fig.savefig(out, dpi=120)
-    print(out)
+    fig.suptitle(f"1D consolidation: C_v = {run.get('cv_m2_s'):.3g} m^2/s, "
+                 f"max |U - U_Terzaghi| = {run.get('max_abs_error_U'):.3f}")
+    mr.save(fig, args.output or run.path("consolidation.png"))
 
 
 if __name__ == "__main__":

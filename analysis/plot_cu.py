@@ -6,29 +6,16 @@ Any number of runs; q = (s1 - s3)/2, p = (s1 + s3)/2 (2D invariants of the manus
     python3 analysis/plot_cu.py runs/cu_ref runs/cu_clean [-o cu.png]
 """
 import argparse
-import csv
-import json
 import os
-import sys
+
+import mhbs_run as mr
 
 
 def load(run):
-    path = os.path.join(run, "timeseries.csv")
-    if not os.path.exists(path):
-        sys.exit(f"error: {path} not found (is {run} a biaxial run folder?)")
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    need = ["axial_strain", "q_Pa", "p_Pa", "p_eff_Pa", "u_excess_mean_Pa"]
-    if not rows or any(k not in rows[0] for k in need):
-        sys.exit(f"error: {path} lacks the columns {need}: not a biaxial time series")
-    cols = {k: [float(r[k]) for r in rows] for k in need}
-    label = os.path.basename(os.path.normpath(run))
-    sp = os.path.join(run, "summary.json")
-    if os.path.exists(sp):
-        with open(sp) as f:
-            s = json.load(f)
-        c = s.get("conditions", {})
-        label += f" (S_Hb {100 * c.get('S_Hb', 0):.0f} %, sigma3' {c.get('confining_pressure_eff_Pa', 0) / 1e6:.1f} MPa)"
+    r = mr.Run(run, scene="biaxial")
+    cols = r.csv("timeseries.csv", ["axial_strain", "q_Pa", "p_Pa", "p_eff_Pa", "u_excess_mean_Pa"], "a biaxial time series")
+    c = r.summary.get("conditions", {})
+    label = r.name + f" (S_Hb {100 * c.get('S_Hb', 0):.0f} %, sigma3' {c.get('confining_pressure_eff_Pa', 0) / 1e6:.1f} MPa)"
     return cols, label
 
 
@@ -37,12 +24,7 @@ def main():
     ap.add_argument("runs", nargs="+", help="run folders of `mhbs run configs/cu_*.toml`")
     ap.add_argument("-o", "--output", help="PNG file to write (default <first run>/cu.png)")
     args = ap.parse_args()
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        sys.exit("error: matplotlib is missing; install Debian's python3-matplotlib and run with /usr/bin/python3")
+    plt = mr.pyplot()
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.5))
     for run in args.runs:
         c, label = load(run)
@@ -64,10 +46,7 @@ def main():
     for a in ax:
         a.grid(alpha=0.3)
         a.legend(fontsize=7)
-    fig.tight_layout()
-    out = args.output or os.path.join(args.runs[0], "cu.png")
-    fig.savefig(out, dpi=110)
-    print(out)
+    mr.save(fig, args.output or os.path.join(args.runs[0], "cu.png"))
 
 
 if __name__ == "__main__":

@@ -7,27 +7,16 @@ terminal velocity.
 Reads each run's timeseries.csv and summary.json; writes a PNG (default: <first run>/settling.png).
 """
 import argparse
-import csv
-import json
 import os
-import sys
+
+import mhbs_run as mr
 
 
 def load(run):
-    path = os.path.join(run, "timeseries.csv")
-    if not os.path.exists(path):
-        sys.exit(f"error: {path} not found (is {run} a settling run folder?)")
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    if not rows or "v_y_m_s" not in rows[0]:
-        sys.exit(f"error: {path} has no v_y_m_s column: not a settling time series")
-    cols = {k: [float(r[k]) for r in rows] for k in rows[0]}
-    summary = {}
-    spath = os.path.join(run, "summary.json")
-    if os.path.exists(spath):
-        with open(spath) as f:
-            summary = json.load(f)
-    return cols, summary
+    r = mr.Run(run, scene="settling")
+    cols = r.csv("timeseries.csv", ["t_s", "v_y_m_s", "fluid_u_y_m_s", "drag_y_N", "weight_N", "pressure_force_y_N",
+                                    "terminal_velocity_analytic_m_s"], "a settling time series")
+    return cols, r.summary
 
 
 def main():
@@ -35,12 +24,7 @@ def main():
     ap.add_argument("runs", nargs="+", help="run folders written by `mhbs run configs/settling.toml`")
     ap.add_argument("-o", "--output", help="PNG file to write")
     args = ap.parse_args()
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        sys.exit("error: matplotlib is missing; install Debian's python3-matplotlib and run with /usr/bin/python3")
+    plt = mr.pyplot()
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
     for run in args.runs:
@@ -67,10 +51,7 @@ def main():
         fig.suptitle(f"Single-grain settling: v_t = {s.get('terminal_velocity_m_s', float('nan')):.5f} m/s, "
                      f"error {100 * s.get('terminal_velocity_rel_error', float('nan')):+.2f}% "
                      f"(slip {100 * s.get('terminal_slip_rel_error', float('nan')):+.2f}%)")
-    fig.tight_layout()
-    out = args.output or os.path.join(args.runs[0], "settling.png")
-    fig.savefig(out, dpi=120)
-    print(out)
+    mr.save(fig, args.output or os.path.join(args.runs[0], "settling.png"))
 
 
 if __name__ == "__main__":

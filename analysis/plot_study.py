@@ -11,7 +11,8 @@ import argparse
 import csv
 import math
 import os
-import sys
+
+import mhbs_run as mr
 
 
 def main():
@@ -22,11 +23,11 @@ def main():
     args = ap.parse_args()
     path = os.path.join(args.study, "study.csv")
     if not os.path.exists(path):
-        sys.exit(f"error: {path} not found (is {args.study} a folder of `mhbs study`?)")
+        mr.fail(f"{path} not found (is {args.study} a folder of `mhbs study`?)")
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     if not rows or "wall_time_s" not in rows[0]:
-        sys.exit(f"error: {path} has no wall_time_s column")
+        mr.fail(f"{path} has no wall_time_s column")
     metrics = [k[: -len("_rel_error")] for k in rows[0] if k.endswith("_rel_error")]
     if args.table:
         print("| knob | value | " + " | ".join(f"{m} error [%]" for m in metrics) + " | wall [s] | speed-up |")
@@ -39,12 +40,7 @@ def main():
             w = f"{float(r['wall_time_s']):.1f}" if r["wall_time_s"] else "–"
             sp = f"{float(r['speedup_vs_reference']):.2f}" if r.get("speedup_vs_reference") else "–"
             print(f"| {r['knob']} | {r['value']} | " + " | ".join(errs) + f" | {w} | {sp} |")
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        sys.exit("error: matplotlib is missing; install Debian's python3-matplotlib and run with /usr/bin/python3")
+    plt = mr.pyplot()
     ref = [r for r in rows if r["variant"] == "reference"]
     fig, axes = plt.subplots(1, len(metrics), figsize=(5 * len(metrics), 4.5), squeeze=False)
     knobs = []
@@ -73,10 +69,7 @@ def main():
         ax.set_ylabel(f"|relative error| of {m} (floor 1e-7)")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    out = args.output or os.path.join(args.study, "study.png")
-    fig.savefig(out, dpi=100)
-    print(out)
+    mr.save(fig, args.output or os.path.join(args.study, "study.png"))
 
 
 if __name__ == "__main__":

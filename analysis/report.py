@@ -13,12 +13,13 @@ finished cases' timeseries.csv. Figures (PNG, also embedded in the HTML):
 """
 import argparse
 import base64
-import csv
 import html
 import json
 import math
 import os
-import sys
+
+import mhbs_run as mr
+from mhbs_run import fail
 
 # [M]'s numbers the report puts ours beside (manuscript §6.1-6.3, physics.md §6)
 MANUSCRIPT = {
@@ -27,10 +28,6 @@ MANUSCRIPT = {
     "sr": {"a": 0.18, "b": 0.08, "c": 1.15, "q_maxc_Pa": 11.45e6},
 }
 STYLES = {1: "-", 2: "--", 3: ":"}
-
-
-def fail(msg):
-    sys.exit(f"error: {msg}")
 
 
 def read_json(path, hint):
@@ -44,12 +41,7 @@ def read_series(case_dir):
     path = os.path.join(case_dir, "timeseries.csv")
     if not os.path.exists(path):
         return None
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    need = ["axial_strain", "q_Pa", "p_Pa", "p_eff_Pa", "u_excess_mean_Pa"]
-    if not rows or any(k not in rows[0] for k in need):
-        return None
-    return {k: [float(r[k]) for r in rows] for k in need}
+    return mr.read_csv(path, ["axial_strain", "q_Pa", "p_Pa", "p_eff_Pa", "u_excess_mean_Pa"], "a biaxial time series")
 
 
 def load(campaign):
@@ -490,12 +482,7 @@ def main():
     ap.add_argument("campaign", help="campaign folder of `mhbs campaign`")
     ap.add_argument("-o", "--output", help="HTML file (default <campaign>/report.html)")
     args = ap.parse_args()
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        fail("matplotlib is missing; install Debian's python3-matplotlib and run with /usr/bin/python3")
+    plt = mr.pyplot()
     man, fits, cases = load(args.campaign)
     if not finished(cases):
         fail(f"{args.campaign}: no finished cases to report")

@@ -12,5 +12,5 @@ rm -rf "$work"; mkdir -p "$work"
 "$py" "$src/analysis/plot_cu.py" "$work/cu" "$work/cu" -o "$work/cu.png"
 test -s "$work/cu.png" || { echo "FAIL: no PNG written"; exit 1; }
 if "$py" "$src/analysis/plot_cu.py" "$work/sample" 2>"$work/err.txt"; then echo "FAIL: accepted a sample folder"; exit 1; fi
-grep -q "not found\|lacks" "$work/err.txt" || { echo "FAIL: unclear error"; cat "$work/err.txt"; exit 1; }
+grep -q "not a biaxial run" "$work/err.txt" || { echo "FAIL: unclear error"; cat "$work/err.txt"; exit 1; }
 echo "ok"
