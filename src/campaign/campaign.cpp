@@ -191,12 +191,7 @@ int run_campaign(const std::string& file, const RunSetOptions& opt) {
     prepare = false;
   }
   const std::vector<Job> jobs = campaign_jobs(sp, ckpt, count_particles(sp, ckpt));
-  RunnerOptions ro;
-  ro.output = out;
-  ro.kind = "campaign";
-  ro.source = file;
-  ro.jobs = opt.jobs;
-  ro.dry_run = opt.dry_run;
+  const RunnerOptions ro = opt.runner("campaign", file, out);
   if (opt.task >= 0) return run_task(jobs, static_cast<size_t>(opt.task), ro);
   if (!opt.dry_run) prepare_reruns(out, jobs, opt.rerun);
   if (!opt.dry_run) {

@@ -235,12 +235,7 @@ int run_study(const std::string& file, const RunSetOptions& opt) {
     if (io::string_or(j.meta, "same_as", "").empty()) to_run.push_back(j);
   const std::string out = opt.output.empty() ? "runs/" + fs::path(file).stem().string() : opt.output;
   if (opt.status) return print_status(out);
-  RunnerOptions ro;
-  ro.output = out;
-  ro.kind = "study";
-  ro.source = file;
-  ro.jobs = opt.jobs;
-  ro.dry_run = opt.dry_run;
+  const RunnerOptions ro = opt.runner("study", file, out);
   if (opt.finalize) {
     finalize_study(out, jobs);
     return 0;

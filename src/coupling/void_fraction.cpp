@@ -37,6 +37,25 @@ double quadrant_area(double X, double Y, double r) {
   return Y * lin(-xc, b) + (chord_integral(b, r) - chord_integral(-xc, r));
 }
 
+// Porosity and solid-volume-weighted velocity and diameter per cell from the sums of the
+// grains' solid volume `solid` [m^3] and of its products with vx, vy, d.
+void finish_cells(const std::vector<double>& solid, const std::vector<double>& mx, const std::vector<double>& my,
+                  const std::vector<double>& md, double Vcell, CellMap& out) {
+  const size_t nc = solid.size();
+  out.porosity.resize(nc);
+  out.vx.resize(nc);
+  out.vy.resize(nc);
+  out.diameter.resize(nc);
+  out.min_porosity = 1.0;
+  for (size_t c = 0; c < nc; ++c) {
+    out.porosity[c] = 1.0 - solid[c] / Vcell;
+    out.min_porosity = std::min(out.min_porosity, out.porosity[c]);
+    out.vx[c] = solid[c] > 0 ? mx[c] / solid[c] : 0.0;
+    out.vy[c] = solid[c] > 0 ? my[c] / solid[c] : 0.0;
+    out.diameter[c] = solid[c] > 0 ? md[c] / solid[c] : 0.0;
+  }
+}
+
 }  // namespace
 
 double disk_rect_overlap(double cx, double cy, double r, double x0, double x1, double y0,
@@ -82,19 +101,7 @@ void map_particles_cic(const dem::Particles& p, const fluid::Grid& g, double dt_
         md[c] += vs * 2.0 * p.r[k];
       }
   }
-  const double Vcell = g.cell_volume();
-  out.porosity.resize(nc);
-  out.vx.resize(nc);
-  out.vy.resize(nc);
-  out.diameter.resize(nc);
-  out.min_porosity = 1.0;
-  for (size_t c = 0; c < nc; ++c) {
-    out.porosity[c] = 1.0 - solid[c] / Vcell;
-    out.min_porosity = std::min(out.min_porosity, out.porosity[c]);
-    out.vx[c] = solid[c] > 0 ? mx[c] / solid[c] : 0.0;
-    out.vy[c] = solid[c] > 0 ? my[c] / solid[c] : 0.0;
-    out.diameter[c] = solid[c] > 0 ? md[c] / solid[c] : 0.0;
-  }
+  finish_cells(solid, mx, my, md, g.cell_volume(), out);
 }
 
 void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out,
@@ -126,22 +133,7 @@ void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_pred
         md[c] += vs * 2.0 * r;
       }
   }
-  out.porosity.resize(nc);
-  out.vx.resize(nc);
-  out.vy.resize(nc);
-  out.diameter.resize(nc);
-  out.min_porosity = 1.0;
-  for (size_t c = 0; c < nc; ++c) {
-    out.porosity[c] = 1.0 - solid[c] / Vcell;
-    out.min_porosity = std::min(out.min_porosity, out.porosity[c]);
-    if (solid[c] > 0) {
-      out.vx[c] = mx[c] / solid[c];
-      out.vy[c] = my[c] / solid[c];
-      out.diameter[c] = md[c] / solid[c];
-    } else {
-      out.vx[c] = out.vy[c] = out.diameter[c] = 0.0;
-    }
-  }
+  finish_cells(solid, mx, my, md, Vcell, out);
 }
 
 }  // namespace mhbs::coupling

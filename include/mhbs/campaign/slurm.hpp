@@ -45,6 +45,16 @@ struct RunSetOptions {
   bool status = false;             ///< print the manifest's state (and squeue's) and exit
   long task = -1;                  ///< run only this case (a Slurm array task)
   bool finalize = false;           ///< fits / tables and report only (the job after the array)
+  /// The runner's options for a `kind` ("campaign" | "study") read from `source` into `output`.
+  RunnerOptions runner(const std::string& kind, const std::string& source, const std::string& output) const {
+    RunnerOptions ro;
+    ro.output = output;
+    ro.kind = kind;
+    ro.source = source;
+    ro.jobs = jobs;
+    ro.dry_run = dry_run;
+    return ro;
+  }
 };
 
 }  // namespace mhbs::campaign
