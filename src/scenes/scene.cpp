@@ -54,6 +54,7 @@ void run_scene(Scene& scene, io::RunDirectory& dir, io::Json& summary, bool rest
     scene.declare_outputs(sim);
     sim::run_stages(sim, scene.stages(), scene.type(), restart);
   } catch (...) {
+    summary["stopped_at_s"] = sim.dem.time;
     try {
       sim.close_outputs();  // what was written so far stays readable
     } catch (const std::exception& e) {

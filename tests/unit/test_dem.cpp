@@ -124,7 +124,7 @@ TEST_CASE("dem: rolling resistance stops a rolling disk in the distance the law 
   CHECK(s2.particles.vx[0] == doctest::Approx(v0).epsilon(0.01));
 }
 
-TEST_CASE("dem: servo walls reach and hold 200 kPa and 3 MPa; wall and Love-Weber stresses agree") {
+TEST_CASE("dem: servo walls reach and hold 200 kPa and 3 MPa, wall and Love-Weber stresses agree") {
   for (double target : {2e5, 3e6}) {
     CAPTURE(target);
     DemSystem s = small_sample(250, 42, target);
@@ -150,7 +150,7 @@ TEST_CASE("dem: servo walls reach and hold 200 kPa and 3 MPa; wall and Love-Webe
   }
 }
 
-TEST_CASE("dem: restart from a checkpoint continues bitwise; corrupt checkpoints are refused") {
+TEST_CASE("dem: restart from a checkpoint continues bitwise, corrupt checkpoints are refused") {
   DemSystem a = small_sample(150, 7, 2e5);
   a.contact.friction = 0.5;
   for (int k = 0; k < 3000; ++k) a.step();
@@ -197,7 +197,7 @@ TEST_CASE("dem: restart from a checkpoint continues bitwise; corrupt checkpoints
   CHECK_THROWS_WITH_AS(mhbs::read_checkpoint(path), doctest::Contains("format 99"), mhbs::Error);
 }
 
-TEST_CASE("dem: the same seed gives the same sample; 1 and 2 threads give the same result") {
+TEST_CASE("dem: the same seed gives the same sample, 1 and 2 threads give the same result") {
   DemSystem a = small_sample(200, 99, 2e5), b = small_sample(200, 99, 2e5), c = small_sample(200, 100, 2e5);
   CHECK(a.particles.x == b.particles.x);
   CHECK(a.particles.r == b.particles.r);

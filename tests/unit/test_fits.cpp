@@ -41,7 +41,7 @@ TEST_CASE("fits: Mohr-Coulomb envelope recovers phi and c, standard errors cover
   CHECK(inside_c < 0.80 * draws);
 }
 
-TEST_CASE("fits: an exact envelope gives phi, c exactly; two points give no standard error") {
+TEST_CASE("fits: an exact envelope gives phi, c exactly, two points give no standard error") {
   const double phi = 30 * M_PI / 180, c = 1e5;
   std::vector<double> p{1e6, 2e6, 3e6}, q;
   for (double v : p) q.push_back(v * std::sin(phi) + c * std::cos(phi));

@@ -41,7 +41,7 @@ std::string biaxial(const std::string& name, std::vector<std::string> sets, bool
 
 }  // namespace
 
-TEST_CASE("biaxial: small sample is prepared, consolidated and sheared; walls hold sigma_3") {
+TEST_CASE("biaxial: small sample is prepared, consolidated and sheared, walls hold sigma_3") {
   const std::string out = biaxial("cd", {});
   const auto rows = csv_rows(fs::path(out) / "timeseries.csv");
   REQUIRE(rows.size() > 10);
@@ -120,7 +120,7 @@ TEST_CASE("slow: the manuscript's sample reaches e_p = 0.22 +- 0.005 at 400 x 80
   CHECK(h == doctest::Approx(0.8).epsilon(0.02));
 }
 
-TEST_CASE("biaxial: MH bonds raise the peak strength; S_Hb = 0 bonds nothing") {
+TEST_CASE("biaxial: MH bonds raise the peak strength, S_Hb = 0 bonds nothing") {
   const std::string sample = small_sample("bonds");
   auto peak = [](const std::string& dir) { return testing::num(testing::summary(dir), "peak_q_Pa"); };
   const std::string clean = biaxial("clean", {"conditions.hydrate_saturation=0"}, false, sample);
