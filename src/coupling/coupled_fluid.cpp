@@ -5,13 +5,12 @@
 namespace mhbs::coupling {
 
 std::unique_ptr<fluid::FluidModel> make_fluid_model(const fluid::Grid& grid, const std::array<fluid::Boundary, 4>& bc,
-                                                    const FluidConfig& f, const CouplingConfig& c, double temperature_K,
-                                                    std::array<double, 2> gravity, const models::DragLaw& drag,
-                                                    bool track_outflow) {
+                                                    const FluidConfig& f, double temperature_K,
+                                                    std::array<double, 2> gravity, bool track_outflow) {
   const models::TaitEos eos(f.reference_density, f.reference_pressure, temperature_K, f.salinity);
-  fluid::FluidParams fp = fluid_params(f, c, gravity);
+  fluid::FluidParams fp = fluid_params(f, gravity);
   fp.track_outflow = track_outflow;
-  return std::make_unique<fluid::FluidModel>(grid, bc, eos, fp, &drag);
+  return std::make_unique<fluid::FluidModel>(grid, bc, eos, fp);
 }
 
 CoupledFluid CoupledFluid::build(dem::DemSystem& s, const fluid::Grid& grid, const std::array<fluid::Boundary, 4>& bc,
@@ -19,7 +18,7 @@ CoupledFluid CoupledFluid::build(dem::DemSystem& s, const fluid::Grid& grid, con
                                  std::array<double, 2> gravity, bool track_outflow) {
   CoupledFluid cf;
   cf.drag = models::drag_laws().make(c.drag);
-  cf.model = make_fluid_model(grid, bc, f, c, temperature_K, gravity, *cf.drag, track_outflow);
+  cf.model = make_fluid_model(grid, bc, f, temperature_K, gravity, track_outflow);
   cf.coupler = std::make_unique<Coupler>(*cf.model, s, *cf.drag, c.settings);
   cf.coupler->initialize_solid();
   return cf;

@@ -74,6 +74,7 @@ void Coupler::start_fluid(const fluid::IntegratorSettings& is, double t0,
   integ_ = fluid::make_fluid_integrator(is, model_, t0, y0);
   model_.evaluate(t0, integ_->state());
   interpolate_to_particles();
+  if (coef_.size() != dem_.particles.size()) build_exchange(model_.grid());  // forces before the first step
   if (settings_.dem_substeps == 0) {
     // Automatic: the largest interval that keeps omega_f * fluid dt below auto_stability (1 by
     // default; the split is stable to ~1.4).
@@ -93,7 +94,8 @@ void Coupler::step() {
   timers.coupling.start();
   auto& sf = model_.solid();
   if (follow_walls_) model_.set_motion(wall_box(0.0), t0, wall_box(dtf), t1);
-  map(settings_.predict_porosity ? dtf : 0.0, model_.grid_at(t1));
+  const fluid::Grid g1 = model_.grid_at(t1);
+  map(settings_.predict_porosity ? dtf : 0.0, g1);
   sf.n_start = sf.n_end;
   sf.n_end = cells_.porosity;
   warn_porosity_floor();
@@ -107,6 +109,7 @@ void Coupler::step() {
   }
   sf.t_start = t0;
   sf.t_end = t1;
+  build_exchange(g1);  // the grains' drag coefficients at t0, on the faces of the t1 grid
   timers.coupling.stop();
   // 2. Fluid over [t0, t1] with particle fields frozen.
   timers.fluid.start();
@@ -116,6 +119,7 @@ void Coupler::step() {
   timers.coupling.start();
   model_.evaluate(t1, integ_->state());
   interpolate_to_particles();
+  measure_exchange();
   timers.coupling.stop();
   // 4. DEM substeps.
   timers.dem.start();
@@ -185,18 +189,67 @@ void Coupler::interpolate_to_particles() {
   if (on_fluid_update) on_fluid_update();
 }
 
-void Coupler::add_forces(dem::Particles& p, double) {
-  const double mu = model_.params().viscosity;
+void Coupler::build_exchange(const fluid::Grid& g) {
+  const auto& p = dem_.particles;
   const size_t n = p.size();
+  const double mu = model_.params().viscosity;
+  coef_.resize(n);
+  v0x_ = p.vx;
+  v0y_ = p.vy;
+  auto& sf = model_.solid();
+  sf.drag_c[0].assign(static_cast<size_t>(g.nfx()), 0.0);
+  sf.drag_d[0].assign(static_cast<size_t>(g.nfx()), 0.0);
+  sf.drag_c[1].assign(static_cast<size_t>(g.nfy()), 0.0);
+  sf.drag_d[1].assign(static_cast<size_t>(g.nfy()), 0.0);
+  auto deposit = [](const Lattice& L, auto idx, double c, double cv, std::vector<double>& C, std::vector<double>& D) {
+    const double w[4] = {(1 - L.wx) * (1 - L.wy), L.wx * (1 - L.wy), (1 - L.wx) * L.wy, L.wx * L.wy};
+    const size_t f[4] = {idx(L.i0, L.j0), idx(L.i1, L.j0), idx(L.i0, L.j1), idx(L.i1, L.j1)};
+    for (int q = 0; q < 4; ++q) {
+      C[f[q]] += w[q] * c;
+      D[f[q]] += w[q] * cv;
+    }
+  };
+  auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
+  auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
   for (size_t k = 0; k < n; ++k) {
     const double sx = at.ux[k] - p.vx[k], sy = at.uy[k] - p.vy[k];
     const double slip = std::sqrt(sx * sx + sy * sy);
     const double n2 = std::min(at.n[k], 1.0 - 1e-9);
     const double nd = settings_.xu_yu ? models::xu_yu_porosity(n2) : n2;
-    // beta V_p / (1 - n): the 2D solid fraction, so the sum over a cell is beta V_cell (U - v).
+    // c_i = beta V_p / (1 - n): the 2D solid fraction, so the sum over a cell is beta V_cell.
     const double c = drag_.beta(nd, 2.0 * p.r[k], at.rho[k], mu, slip) * p.volume[k] / (1.0 - n2);
-    drag_x[k] = c * sx;
-    drag_y[k] = c * sy;
+    coef_[k] = c;
+    // the weights of interpolate_to_particles (same lattices, same grid): equal and opposite
+    deposit(lattice(g.nx + 1, g.ny, g.x0, g.y0 + 0.5 * g.dy, g.dx, g.dy, p.x[k], p.y[k]), ifx, c, c * p.vx[k],
+            sf.drag_c[0], sf.drag_d[0]);
+    deposit(lattice(g.nx, g.ny + 1, g.x0 + 0.5 * g.dx, g.y0, g.dx, g.dy, p.x[k], p.y[k]), ify, c, c * p.vy[k],
+            sf.drag_c[1], sf.drag_d[1]);
+  }
+}
+
+void Coupler::measure_exchange() {
+  // At this interval's state (U at its end, the grains where the fluid saw them): the
+  // grains' drag plus the fluid's reaction, over all faces (a no-flux wall face's share is
+  // carried by the wall, its fluid velocity being the wall's).
+  const auto& sf = model_.solid();
+  double gx = 0, gy = 0, ga = 0, fx = 0, fy = 0;
+  for (size_t k = 0; k < coef_.size(); ++k) {
+    const double dx = coef_[k] * (at.ux[k] - v0x_[k]), dy = coef_[k] * (at.uy[k] - v0y_[k]);
+    gx += dx;
+    gy += dy;
+    ga += std::hypot(dx, dy);
+  }
+  for (size_t f = 0; f < sf.drag_c[0].size(); ++f) fx -= sf.drag_c[0][f] * model_.ufx[f] - sf.drag_d[0][f];
+  for (size_t f = 0; f < sf.drag_c[1].size(); ++f) fy -= sf.drag_c[1][f] * model_.ufy[f] - sf.drag_d[1][f];
+  exch_diff_ += std::hypot(gx + fx, gy + fy);
+  exch_abs_ += ga;
+}
+
+void Coupler::add_forces(dem::Particles& p, double) {
+  const size_t n = p.size();
+  for (size_t k = 0; k < n; ++k) {
+    drag_x[k] = coef_[k] * (at.ux[k] - p.vx[k]);
+    drag_y[k] = coef_[k] * (at.uy[k] - p.vy[k]);
     pgrad_x[k] = -p.volume[k] * at.gpx[k];
     pgrad_y[k] = -p.volume[k] * at.gpy[k];
     p.ffx[k] = drag_x[k] + pgrad_x[k];

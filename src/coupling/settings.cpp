@@ -62,12 +62,11 @@ CouplingConfig read_coupling(const Section& s) {
   return c;
 }
 
-fluid::FluidParams fluid_params(const FluidConfig& f, const CouplingConfig& c, std::array<double, 2> gravity) {
+fluid::FluidParams fluid_params(const FluidConfig& f, std::array<double, 2> gravity) {
   fluid::FluidParams fp;
   fp.viscosity = f.viscosity;
   fp.gravity = gravity;
   fp.advection = f.advection;
-  fp.xu_yu = c.settings.xu_yu;
   fp.porosity_floor = f.porosity_floor;
   return fp;
 }

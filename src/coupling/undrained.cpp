@@ -278,6 +278,7 @@ std::string UndrainedFluid::save() const {
   w.put(fluid_.model->motion());
   w.put_vec(fluid_.coupler->boundary_fx);  // membrane forces: the relaxation's state
   w.put_vec(fluid_.coupler->boundary_fy);
+  w.put(fluid_.coupler->exchange_sums());
   return w.data();
 }
 
@@ -300,13 +301,12 @@ void UndrainedFluid::load(const std::string& blob, const std::string& what) {
   const bool moving = r.get<int32_t>() != 0;
   const auto mo = r.get<fluid::FluidModel::Motion>();
   if (moving) fluid_.model->set_motion(mo.b0, mo.t0, mo.b1, mo.t1);
-  if (!r.done()) {
-    fluid_.coupler->boundary_fx = r.get_vec<double>();
-    fluid_.coupler->boundary_fy = r.get_vec<double>();
-    if (!fluid_.coupler->boundary_fx.empty() && fluid_.coupler->boundary_fx.size() != dem_.particles.size())
-      throw Error(what + ": the membrane forces do not match the particles");
-    membrane_stress_from_forces();
-  }
+  fluid_.coupler->boundary_fx = r.get_vec<double>();
+  fluid_.coupler->boundary_fy = r.get_vec<double>();
+  if (!fluid_.coupler->boundary_fx.empty() && fluid_.coupler->boundary_fx.size() != dem_.particles.size())
+    throw Error(what + ": the membrane forces do not match the particles");
+  if (!fluid_.coupler->boundary_fx.empty()) membrane_stress_from_forces();
+  fluid_.coupler->set_exchange_sums(r.get<std::array<double, 2>>());
   // A fresh integrator: its finite-difference scales come from the restored reference mass,
   // as those of the original run did (which was restarted at this very point).
   fluid_.coupler->start_fluid(settings_.fluid.integrator, dem_.time, y);

@@ -130,7 +130,7 @@ void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_pred
         solid[c] += vs;
         mx[c] += vs * p.vx[k];
         my[c] += vs * p.vy[k];
-        md[c] += vs * 2.0 * r;
+        md[c] += vs * 2.0 * p.r[k];  // the grain's diameter, not the smoothing kernel's
       }
   }
   finish_cells(solid, mx, my, md, Vcell, out);

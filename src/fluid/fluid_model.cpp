@@ -4,7 +4,6 @@
 #include <cmath>
 
 #include "mhbs/core/error.hpp"
-#include "mhbs/models/porosity.hpp"
 
 namespace mhbs::fluid {
 
@@ -18,8 +17,8 @@ void SolidFields::resize(int nc) {
 }
 
 FluidModel::FluidModel(const Grid& grid, const std::array<Boundary, 4>& bc, const models::TaitEos& eos,
-                       const FluidParams& params, const models::DragLaw* drag)
-    : grid_(grid), ref_(grid), bc_(bc), eos_(eos), params_(params), drag_(drag) {
+                       const FluidParams& params)
+    : grid_(grid), ref_(grid), bc_(bc), eos_(eos), params_(params) {
   nc_ = grid_.ncells();
   nfx_ = grid_.nfx();
   nfy_ = grid_.nfy();
@@ -49,6 +48,24 @@ void FluidModel::set_motion(const GridBox& b0, double t0, const GridBox& b1, dou
 Grid FluidModel::grid_at(double t) const {
   set_geometry(t);
   return grid_;
+}
+
+double FluidModel::face_volume(int D, int a) const {
+  const Grid& g = grid_;
+  const int na = D == 0 ? g.nx : g.ny;
+  const double da = D == 0 ? g.dx : g.dy, db = D == 0 ? g.dy : g.dx;
+  return ((a == 0 || a == na) ? 0.5 * da : da) * db * g.thickness;
+}
+
+void FluidModel::set_uniform_drag(double beta) {
+  for (int D = 0; D < 2; ++D) {
+    const int na = D == 0 ? grid_.nx : grid_.ny, nb = D == 0 ? grid_.ny : grid_.nx;
+    solid_.drag_c[D].assign(static_cast<size_t>(D == 0 ? nfx_ : nfy_), 0.0);
+    solid_.drag_d[D].assign(solid_.drag_c[D].size(), 0.0);
+    for (int b = 0; b < nb; ++b)
+      for (int a = 0; a <= na; ++a)
+        solid_.drag_c[D][static_cast<size_t>(D == 0 ? grid_.fx(a, b) : grid_.fy(b, a))] = beta * face_volume(D, a);
+  }
 }
 
 void FluidModel::set_geometry(double t) const {
@@ -136,9 +153,6 @@ void FluidModel::momentum_rhs(double* dJ, Terms terms) const {
   const double g_a = params_.gravity[D];
   const double mu = params_.viscosity;
   const auto& uf = uf_[D];
-  const auto& uc_b = D == 0 ? ucy_ : ucx_;
-  const auto& vs_a = D == 0 ? solid_.vx : solid_.vy;
-  const auto& vs_b = D == 0 ? solid_.vy : solid_.vx;
   auto F = [&](int a, int b) { return static_cast<size_t>(D == 0 ? g.fx(a, b) : g.fy(b, a)); };
   auto C = [&](int a, int b) { return static_cast<size_t>(D == 0 ? g.cell(a, b) : g.cell(b, a)); };
   const bool slip_lo_b = lo_b.type == BoundaryType::Pressure;
@@ -162,24 +176,10 @@ void FluidModel::momentum_rhs(double* dJ, Terms terms) const {
         else gradP = (P_[C(a, b)] - P_[C(a - 1, b)]) / da;
         r = -nf * gradP + mf * g_a;
 
-        // Drag -beta (U - v_s) (eq. 14-16) with face values weighted by solid fraction.
-        {
-          double sL = 0, sR = 0;
-          size_t cL = 0, cR = 0;
-          if (!lo) { cL = C(a - 1, b); sL = s_[cL]; }
-          if (!hi) { cR = C(a, b); sR = s_[cR]; }
-          const double ssum = sL + sR;
-          if (ssum > 0.0 && (lo ? 0 : sL * solid_.diameter[cL]) + (hi ? 0 : sR * solid_.diameter[cR]) > 0.0) {
-            const double wL = sL / ssum, wR = sR / ssum;
-            const double va = wL * (lo ? 0 : vs_a[cL]) + wR * (hi ? 0 : vs_a[cR]);
-            const double vb = wL * (lo ? 0 : vs_b[cL]) + wR * (hi ? 0 : vs_b[cR]);
-            const double d = wL * (lo ? 0 : solid_.diameter[cL]) + wR * (hi ? 0 : solid_.diameter[cR]);
-            const double ub = lo ? uc_b[cR] : hi ? uc_b[cL] : 0.5 * (uc_b[cL] + uc_b[cR]);
-            const double slip = std::hypot(U - va, ub - vb);
-            const double ndrag = params_.xu_yu ? models::xu_yu_porosity(nf) : nf;
-            const double beta = drag_->beta(ndrag, d, mf / nf, mu, slip);
-            r -= beta * (U - va);
-          }
+        // Drag (eq. 14-16): the reaction of the grains' drag, -(C_f U - D_f) / V_f, from the
+        // coefficients the coupler built from the grains of this face (SolidFields).
+        if (!solid_.drag_c[D].empty()) {
+          r -= (solid_.drag_c[D][f] * U - solid_.drag_d[D][f]) / face_volume(D, a);
         }
 
         // n mu lap U; no-slip ghost across walls, zero gradient across pressure faces.

@@ -312,24 +312,18 @@ double PermeabilityStage::seepage_k(const dem::DemSystem& s) const {
   const double top = t.H + t.margin * 2 * t.radius;
   const fluid::Grid grid(static_cast<int>(t.fluid.cells[0]), static_cast<int>(t.fluid.cells[1]), 0.0, 0.0, W, top,
                          s.thickness);
-  const auto drag = models::drag_laws().make(t.coupling.drag);
+  // The frozen grains' porosity and drag coefficients (at rest in water at rest) from a
+  // coupled fluid on a copy of the column; the seepage fluid then runs without the grains.
+  dem::DemSystem frozen = s;
   auto bc = t.fluid.bc;
-  auto probe = coupling::make_fluid_model(grid, bc, t.fluid, t.coupling, t.fluid.temperature, {0.0, -t.gravity}, *drag);
-  coupling::CellMap cm;
-  if (t.coupling.settings.cic) coupling::map_particles_cic(s.particles, grid, 0.0, cm);
-  else coupling::map_particles(s.particles, grid, 0.0, cm, t.coupling.settings.smoothing_radius);
-  auto& sf = probe->solid();
-  sf.n_start = sf.n_end = cm.porosity;
-  sf.vx = cm.vx;
-  sf.vy = cm.vy;
-  sf.diameter = cm.diameter;
-  auto y0 = probe->hydrostatic_state(bc[fluid::kTop].pressure);
-  probe->evaluate(0.0, y0.data());
+  coupling::CoupledFluid probe = coupling::CoupledFluid::build(frozen, grid, bc, t.fluid, t.coupling, t.fluid.temperature,
+                                                               {0.0, -t.gravity});
+  probe.start_hydrostatic(bc[fluid::kTop].pressure, 0.0, t.fluid.integrator);
   // Bottom face pressure of the hydrostatic state, raised by dp.
-  const double Pb = probe->P[0] + probe->rho[0] * t.gravity * 0.5 * grid.dy + dp_;
+  const double Pb = probe.model->P[0] + probe.model->rho[0] * t.gravity * 0.5 * grid.dy + dp_;
   bc[fluid::kBottom] = fluid::Boundary{fluid::BoundaryType::Pressure, Pb};
-  auto model = coupling::make_fluid_model(grid, bc, t.fluid, t.coupling, t.fluid.temperature, {0.0, -t.gravity}, *drag);
-  model->solid() = sf;
+  auto model = coupling::make_fluid_model(grid, bc, t.fluid, t.fluid.temperature, {0.0, -t.gravity});
+  model->solid() = probe.model->solid();
   model->hydrostatic_state(bc[fluid::kTop].pressure);
   auto integ = fluid::make_fluid_integrator(t.fluid.integrator, *model, 0.0, std::vector<double>(model->size(), 0.0));
   // Integrate until the top flux is steady to 1e-6.
@@ -450,6 +444,7 @@ void ColumnConsolidateStage::run(sim::Simulation& sim) {
   result_["pore_volume_loss_m3"] = dpore;
   result_["mass_out_over_rho_pore_loss"] = dpore != 0 ? out / (t.fluid.reference_density * dpore) : NAN;
   result_["fluid_solver"] = io::integrator_stats_json(c.coupler->integrator().stats(), c.coupler->integrator().name());
+  result_["momentum_exchange_imbalance_rel"] = c.coupler->exchange_imbalance_rel();
   grid_ = c.model->grid();
 }
 
@@ -503,6 +498,7 @@ void ColumnConsolidateStage::summarise(const sim::Simulation& sim, io::Json& sum
     summary[k] = result_[k];
   summary["porosity_conversion"] = t.coupling.settings.xu_yu ? "xu_yu" : "none";
   summary["fluid_solver"] = result_["fluid_solver"];
+  summary["momentum_exchange_imbalance_rel"] = result_["momentum_exchange_imbalance_rel"];
   log::info(fmt::format("consolidation: max |U_sim - U_Terzaghi| = {:.4f} over T_v in [0.02, 2]; mass balance {:.2e}",
                         max_err, io::number_or(result_, "fluid_mass_balance_rel", NAN)));
 }

@@ -97,6 +97,7 @@ void ShearStage::run(sim::Simulation& sim) {
     fluid_stats_ = io::integrator_stats_json(fluid_->stats(), fluid_->coupler().integrator().name()).dump();
     sim.timers.add(fluid_->coupler().timers);
     equalisation_time_ = fluid_->equalisation_time();
+    exchange_imbalance_ = fluid_->coupler().exchange_imbalance_rel();
     substeps_ = fluid_->substeps();
   }
   record(sim, true);
@@ -227,7 +228,7 @@ std::vector<double> ShearStage::row(const dem::DemSystem& s) const {
 
 void ShearStage::save(BinaryWriter& w) const {
   w.put<int32_t>(started_ ? 1 : 0);
-  for (double v : {H0_, W0_, e0_, y_bottom0_, next_out_, next_vtk_, equalisation_time_}) w.put(v);
+  for (double v : {H0_, W0_, e0_, y_bottom0_, next_out_, next_vtk_, equalisation_time_, exchange_imbalance_}) w.put(v);
   w.put<int32_t>(substeps_);
   w.put_str(fluid_ ? fluid_->save() : std::string());
   w.put_str(fluid_stats_);
@@ -235,7 +236,8 @@ void ShearStage::save(BinaryWriter& w) const {
 
 void ShearStage::restore(BinaryReader& r) {
   started_ = r.get<int32_t>() != 0;
-  for (double* v : {&H0_, &W0_, &e0_, &y_bottom0_, &next_out_, &next_vtk_, &equalisation_time_}) *v = r.get<double>();
+  for (double* v : {&H0_, &W0_, &e0_, &y_bottom0_, &next_out_, &next_vtk_, &equalisation_time_, &exchange_imbalance_})
+    *v = r.get<double>();
   substeps_ = r.get<int32_t>();
   fluid_blob_ = r.get_str();
   fluid_stats_ = r.get_str();
@@ -302,6 +304,7 @@ void ShearStage::summarise_fluid(io::Json& summary, const std::vector<std::vecto
   if (!undrained_) return;
   summary["fluid_solver"] = fluid_stats_.empty() ? io::Json::object() : io::parse_json(fluid_stats_, "fluid solver statistics");
   summary["pore_pressure_equalisation_time_s"] = equalisation_time_;
+  summary["momentum_exchange_imbalance_rel"] = exchange_imbalance_;
   summary["loading_time_over_equalisation_time"] = (max_strain_ / strain_rate_) / equalisation_time_;
   summary["dem_substeps"] = substeps_;
 }

@@ -5,7 +5,9 @@
 #include <random>
 
 #include "mhbs/analysis/terminal_velocity.hpp"
+#include "mhbs/coupling/coupled_fluid.hpp"
 #include "mhbs/coupling/void_fraction.hpp"
+#include "mhbs/dem/sample.hpp"
 
 using namespace mhbs;
 
@@ -58,4 +60,66 @@ TEST_CASE("terminal velocity: physics.md §5.1 value 0.1256 m/s") {
   // Stokes limit: tiny grain, v = (rho_p - rho_f) g d^2 / (18 mu).
   const auto st = analysis::terminal_velocity(1e-5, 2650, 1000, 2e-3, 9.81);
   CHECK(st.v == doctest::Approx(1650 * 9.81 * 1e-10 / (18 * 2e-3)).epsilon(1e-3));
+}
+
+// DESIGN.md §3: per face the fluid receives the negative of what its grains receive. A
+// polydisperse packing (d 2-8 mm) with random grain velocities in a fluid with random face
+// velocities: the grains' total drag plus the fluid's total drag reaction vanishes to
+// round-off, on a moving grid, with the smoothing of the void fraction on and without.
+TEST_CASE("coupling: the grain-fluid drag exchange is equal and opposite (polydisperse)") {
+  for (const double smoothing : {0.0, 6e-3}) {
+    CAPTURE(smoothing);
+    dem::DemSystem s;
+    dem::Wall proto;
+    dem::add_box(s, 0, 0, 0.12, 0.12, proto, 0.02);
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<double> d(200);
+    for (auto& x : d) x = 2e-3 + 6e-3 * u(rng);
+    dem::place_random(s, d, 2600, 0, 0, 0.12, 0.12);
+    for (size_t k = 0; k < s.particles.size(); ++k) {
+      s.particles.vx[k] = 0.02 * (u(rng) - 0.5);
+      s.particles.vy[k] = 0.02 * (u(rng) - 0.5);
+    }
+    s.dt = 0.1 * s.critical_timestep();
+    s.walls[static_cast<size_t>(s.box[1])].vx = -0.01;  // the grid follows the walls
+    coupling::FluidConfig f;
+    f.viscosity = 2e-3;
+    f.cells = {4, 4};
+    coupling::CouplingConfig c;
+    c.settings.dem_substeps = 5;
+    c.settings.smoothing_radius = smoothing;
+    const fluid::Grid grid(4, 4, 0, 0, 0.12, 0.12, 1.0);
+    auto cf = coupling::CoupledFluid::build(s, grid, {}, f, c, 283.15, {0.0, 0.0});
+    cf.coupler->follow_walls();
+    std::vector<double> y0 = cf.model->hydrostatic_state(10e6);
+    for (size_t k = cf.model->offset_fx(); k < y0.size(); ++k) y0[k] = 10.0 * (u(rng) - 0.5);  // J = rho U, |U| ~ 5 mm/s
+    cf.coupler->start_fluid(fluid::IntegratorSettings{}, 0.0, y0);
+    for (int k = 0; k < 5; ++k) cf.coupler->step();
+    MESSAGE("imbalance " << cf.coupler->exchange_imbalance_rel());
+    CHECK(cf.coupler->exchange_imbalance_rel() < 1e-12);
+    CHECK(cf.coupler->exchange_imbalance_rel() >= 0.0);
+    // and the grains' drag is not nothing: the check compares forces that exist
+    double drag = 0;
+    for (double x : cf.coupler->drag_x) drag += std::abs(x);
+    CHECK(drag > 1e-6);
+  }
+}
+
+TEST_CASE("void fraction: smoothing spreads the solid volume but keeps the grains' diameter") {
+  fluid::Grid g(4, 4, 0.0, 0.0, 0.04, 0.04, 1.0);
+  dem::Particles p;
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> u(0.008, 0.032);
+  for (int k = 0; k < 20; ++k) p.add(u(rng), u(rng), 0.002, 2650, 1.0, dem::VolumeModel::Disk);
+  coupling::CellMap exact, smooth;
+  coupling::map_particles(p, g, 0.0, exact);
+  coupling::map_particles(p, g, 0.0, smooth, 0.008);  // a kernel four grain radii wide
+  double s0 = 0, s1 = 0;
+  for (size_t c = 0; c < exact.porosity.size(); ++c) {
+    s0 += 1 - exact.porosity[c];
+    s1 += 1 - smooth.porosity[c];
+    if (smooth.porosity[c] < 1) CHECK(smooth.diameter[c] == doctest::Approx(0.004).epsilon(1e-12));
+  }
+  CHECK(s1 == doctest::Approx(s0).epsilon(1e-9));  // the same solid, spread
 }

@@ -8,6 +8,7 @@
 
 #include "mhbs/fluid/fluid_model.hpp"
 #include "mhbs/fluid/integrator.hpp"
+#include "mhbs/models/drag.hpp"
 
 using namespace mhbs::fluid;
 using namespace mhbs::models;
@@ -19,14 +20,13 @@ struct Box {
   std::array<Boundary, 4> bc;
   TaitEos eos{1000.0, 101325.0, 293.15, 35.0};
   FluidParams params;
-  std::unique_ptr<mhbs::models::DragLaw> drag = mhbs::models::drag_laws().make("gidaspow");
   std::unique_ptr<FluidModel> model;
   Box(int nx, int ny, double lx, double ly, bool open_top) {
     grid = Grid(nx, ny, 0.0, 0.0, lx, ly, 1.0);
     if (open_top) bc[kTop] = Boundary{BoundaryType::Pressure, 101325.0};
     params.viscosity = 2e-3;
     params.gravity = {0.0, -9.81};
-    model = std::make_unique<FluidModel>(grid, bc, eos, params, drag.get());
+    model = std::make_unique<FluidModel>(grid, bc, eos, params);
   }
 };
 
@@ -40,6 +40,16 @@ void random_solids(Box& box, std::mt19937& rng) {
     sf.vx[c] = 0.01 * (u(rng) - 0.5);
     sf.vy[c] = 0.01 * (u(rng) - 0.5);
     sf.diameter[c] = 2e-3;
+  }
+  // grains' drag on every face: c ~ beta V_f with beta up to 1e5 kg/(m^3 s), moving grains
+  for (int D = 0; D < 2; ++D) {
+    const size_t nf = static_cast<size_t>(D == 0 ? box.grid.nfx() : box.grid.nfy());
+    sf.drag_c[D].resize(nf);
+    sf.drag_d[D].resize(nf);
+    for (size_t f = 0; f < nf; ++f) {
+      sf.drag_c[D][f] = 1e5 * box.grid.cell_volume() * u(rng);
+      sf.drag_d[D][f] = sf.drag_c[D][f] * 0.01 * (u(rng) - 0.5);
+    }
   }
 }
 
@@ -182,13 +192,13 @@ TEST_CASE("fluid: water squeezed out of a compacting column leaves through the d
   fp.viscosity = 2e-3;
   fp.gravity = {0.0, -9.81};
   fp.track_outflow = true;
-  auto drag = mhbs::models::drag_laws().make("gidaspow");
-  FluidModel m(grid, bc, eos, fp, drag.get());
+  FluidModel m(grid, bc, eos, fp);
   auto& sf = m.solid();
   for (int c = 0; c < grid.ncells(); ++c) {
     sf.n_start[c] = sf.n_end[c] = 0.35;
     sf.diameter[c] = 2e-3;
   }
+  m.set_uniform_drag(beta_ergun(0.35, 2e-3, 1000.0, 2e-3, 0.0));  // Darcy drag of 2 mm grains at rest
   auto y = m.hydrostatic_state(101325.0);
   const double mass0 = m.fluid_mass(y.data());
   double pore0 = 0;

@@ -97,12 +97,12 @@ TEST_CASE("extremes: cavitation under a tiny back pressure is detected with time
   const mhbs::Checkpoint ck = mhbs::read_checkpoint(failed);
   CHECK(ck.blob("dem") != nullptr);
   CHECK(ck.stage == "shear");
-  // the shear stage's state: started, 7 numbers, the coupling interval, then the fluid state
+  // the shear stage's state: started, 8 numbers, the coupling interval, then the fluid state
   const std::string* shear = ck.blob("stage:shear");
   REQUIRE(shear != nullptr);
   mhbs::BinaryReader r(*shear, failed);
   CHECK(r.get<int32_t>() == 1);
-  for (int k = 0; k < 7; ++k) r.get<double>();
+  for (int k = 0; k < 8; ++k) r.get<double>();
   r.get<int32_t>();
   CHECK(r.get_str().size() > 100);
   // the time series written up to the failure is kept

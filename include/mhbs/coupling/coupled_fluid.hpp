@@ -25,10 +25,10 @@ struct CoupledFluid {
   void start_hydrostatic(double P_top, double t0, const fluid::IntegratorSettings& is);
 };
 
-/// The fluid model alone (no grains coupled), as CoupledFluid::build makes it.
+/// The fluid model alone (no grains coupled: no drag until SolidFields has the grains'
+/// exchange coefficients), as CoupledFluid::build makes it.
 std::unique_ptr<fluid::FluidModel> make_fluid_model(const fluid::Grid& grid, const std::array<fluid::Boundary, 4>& bc,
-                                                    const FluidConfig& f, const CouplingConfig& c, double temperature_K,
-                                                    std::array<double, 2> gravity, const models::DragLaw& drag,
-                                                    bool track_outflow = false);
+                                                    const FluidConfig& f, double temperature_K,
+                                                    std::array<double, 2> gravity, bool track_outflow = false);
 
 }  // namespace mhbs::coupling

@@ -4,8 +4,14 @@
 //   2. advance the fluid over the interval with SUNDIALS, stop time at the interval end;
 //   3. interpolate U, grad P, n, rho_f to each particle;
 //   4. run dem_substeps DEM steps; each computes the drag with the particle's current
-//      velocity:  f_i = beta V_p (U - v_i)/(1 - n)  -  V_p grad P   (buoyancy is in grad P).
+//      velocity:  f_i = c_i (U(x_i) - v_i)  -  V_p grad P   (buoyancy is in grad P),
+//      c_i = beta_i V_p / (1 - n_i) frozen over the interval.
+// The drag exchange is equal and opposite (DESIGN.md §3): before the fluid step the grains'
+// c_i are gathered onto the faces with the weights that interpolate U to them, and the fluid
+// takes -(C_f U_f - D_f) (SolidFields::drag_c, drag_d), exactly minus the grains' drag at the
+// interval's state; the imbalance is measured every interval.
 #pragma once
+#include <array>
 #include <functional>
 #include <memory>
 #include <string>
@@ -73,11 +79,21 @@ class Coupler final : public dem::ForceField {
   double grain_fluid_frequency() const;
   /// Cell void fractions (after initialize_solid / step), before the fluid's floor.
   const std::vector<double>& cell_porosity() const { return cells_.porosity; }
+  /// |sum of the grains' drag + sum of the fluid's drag reaction| over sum |grain drag|,
+  /// accumulated over the intervals so far at each interval's state (round-off: ~1e-16).
+  double exchange_imbalance_rel() const { return exch_abs_ > 0 ? exch_diff_ / exch_abs_ : 0.0; }
+  /// The accumulated sums behind it (checkpoints): |imbalance| and sum |grain drag| [N].
+  std::array<double, 2> exchange_sums() const { return {exch_diff_, exch_abs_}; }
+  void set_exchange_sums(const std::array<double, 2>& s) { exch_diff_ = s[0]; exch_abs_ = s[1]; }
+  /// The drag coefficients c_i = beta_i V_p / (1 - n_i) [kg/s] of the current interval.
+  const std::vector<double>& drag_coefficients() const { return coef_; }
 
   void add_forces(dem::Particles& p, double t) override;
 
  private:
   void interpolate_to_particles();
+  void build_exchange(const fluid::Grid& g);
+  void measure_exchange();
   void map(double dt_predict, const fluid::Grid& g);
   fluid::GridBox wall_box(double dt_ahead) const;
   bool follow_walls_ = false;
@@ -88,6 +104,9 @@ class Coupler final : public dem::ForceField {
   std::unique_ptr<fluid::FluidIntegrator> integ_;
   CellMap cells_;
   bool floor_warned_ = false;
+  std::vector<double> coef_;            // c_i of the interval [kg/s]
+  std::vector<double> v0x_, v0y_;       // grain velocities the fluid's D_f was built with
+  double exch_diff_ = 0, exch_abs_ = 0;
   void warn_porosity_floor();
 };
 

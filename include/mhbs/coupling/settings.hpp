@@ -42,7 +42,7 @@ const Registry<bool>& void_fraction_mappings();  // true: cloud in cell
 /// `coupling.porosity_conversion`: "none" (default) | "xu_yu" (2D -> 3D porosity for the drag).
 const Registry<bool>& porosity_conversions();    // true: Xu-Yu
 
-/// The fluid model's parameters from the sections above.
-fluid::FluidParams fluid_params(const FluidConfig& f, const CouplingConfig& c, std::array<double, 2> gravity);
+/// The fluid model's parameters from [fluid] and the gravity [m/s^2].
+fluid::FluidParams fluid_params(const FluidConfig& f, std::array<double, 2> gravity);
 
 }  // namespace mhbs::coupling

@@ -14,7 +14,6 @@
 
 #include "mhbs/fluid/grid.hpp"
 #include "mhbs/fluid/sparse.hpp"
-#include "mhbs/models/drag.hpp"
 #include "mhbs/models/tait.hpp"
 
 namespace mhbs::fluid {
@@ -23,7 +22,6 @@ struct FluidParams {
   double viscosity = 1e-3;                ///< mu [Pa s]
   std::array<double, 2> gravity{0, 0};    ///< g [m/s^2]
   bool advection = true;                  ///< include div(J U) (first-order upwind)
-  bool xu_yu = false;                     ///< drag sees the Xu-Yu 3D porosity
   double porosity_floor = 0.05;           ///< n used by the fluid is at least this
   bool track_outflow = false;             ///< one more unknown: mass out through pressure faces [kg]
 };
@@ -34,6 +32,13 @@ struct SolidFields {
   double t_start = 0.0, t_end = 0.0;
   std::vector<double> vx, vy;          ///< volume-weighted mean particle velocity [m/s]
   std::vector<double> diameter;        ///< volume-weighted mean particle diameter [m]
+  /// Drag exchange per face direction (0: x-faces, 1: y-faces), built by the coupler from the
+  /// grains and frozen over the interval: the fluid's drag sink on face f is
+  /// -(drag_c[f] U_f - drag_d[f]) / V_f with drag_c = sum_i w_if c_i [kg/s] and
+  /// drag_d = sum_i w_if c_i v_i [N] over the grains i (c_i = beta_i V_i / (1 - n_i), w_if the
+  /// weights that interpolate U_f to grain i), so it is exactly minus the grains' drag.
+  /// Empty: no drag.
+  std::array<std::vector<double>, 2> drag_c, drag_d;
   void resize(int nc);
 };
 
@@ -57,7 +62,7 @@ struct GridBox {
 class FluidModel {
  public:
   FluidModel(const Grid& grid, const std::array<Boundary, 4>& bc, const models::TaitEos& eos,
-             const FluidParams& params, const models::DragLaw* drag);
+             const FluidParams& params);
 
   /// Geometry at the time of the last evaluation (moving grids) or the fixed grid.
   const Grid& grid() const { return grid_; }
@@ -116,6 +121,12 @@ class FluidModel {
   /// Mass flux out through the Pressure boundaries [kg/s] for state y.
   double boundary_outflow(const double* y) const;
 
+  /// A uniform drag beta [kg/(m^3 s)] on every face against solid at rest (tests, drained
+  /// columns without a coupler): drag_c = beta V_f, drag_d = 0.
+  void set_uniform_drag(double beta);
+  /// Control volume of D-face (a, b) in local axes at the current geometry [m^3].
+  double face_volume(int D, int a) const;
+
   /// Porosity of cell c at time t (ramped, floored).
   double porosity(int c, double t) const;
   mutable RhsCounters counters;
@@ -137,7 +148,6 @@ class FluidModel {
   std::array<Boundary, 4> bc_;
   models::TaitEos eos_;
   FluidParams params_;
-  const models::DragLaw* drag_;
   SolidFields solid_;
   int nc_, nfx_, nfy_;
   std::vector<double> m_ref_;
