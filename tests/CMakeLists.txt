@@ -27,6 +27,9 @@ add_test(NAME "analysis: plot_settling.py"
 add_test(NAME "analysis: plot_cu.py"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/plot_cu.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_plot_cu)
+add_test(NAME "analysis: plot_bonds.py"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/plot_bonds.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_plot_bonds)
 add_test(NAME "analysis: plot_consolidation.py"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/plot_consolidation.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_plot_consolidation)

@@ -88,7 +88,7 @@ BondReport activate_bonds(DemSystem& s, const BondSettings& b) {
       bd.kn = b.props.E * bd.B * t / hbar;
     }
     bd.ks = 2.0 / 3.0 * bd.kn;
-    bd.kr = bd.kn * bd.B * bd.B / 12.0;
+    bd.kr = models::rolling_stiffness(bd.kn, bd.B);
     s.bonds.push_back(bd);
     rep.B_mean += bd.B;
     rep.B_min = std::min(rep.B_min, bd.B);

@@ -62,6 +62,7 @@ struct PairData {
   Bond* bonds;
   models::EnvelopeReading reading;
   double rolling_length_factor;
+  bool failure_on_springs;
   double *FS, *MR, *FX, *FY, *TI, *TJ, *FN;
   const double *X, *Y, *VX, *VY, *W, *R, *M;
   double *PFX, *PFY, *PTQ;
@@ -71,150 +72,138 @@ struct PairData {
 
 constexpr long kBondBroke = 1L << 52;  // summed over chunks: up to 2^10 chunks report it
 
-// A bonded pair: the grain contact (if touching) in parallel with the bond (physics.md §3.6).
-// Returns the same flags as pair_range, plus kBondBroke when the bond fails now.
-template <bool Rolling, bool Scatter>
-inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, double dx, double dy,
-                        double rs, double d2) {
-  Bond& bd = d.bonds[d.BI[k]];
-  const double kn = d.c.kn, ks = d.c.ks, mu = d.c.friction, beta = d.c.rolling_beta, h = d.h;
-  const double zeta2 = 2.0 * d.c.damping_ratio;
+// Relative motion of pair (a, b): normal n from a to b, overlap (< 0 across a gap), normal
+// velocity vn (> 0 separating), tangential velocity at the contact vt, relative rotation rate.
+struct Kinematics {
+  double nx, ny, overlap, vn, vt, wr, meff;
+};
+
+inline Kinematics kinematics(const PairData& d, uint32_t a, uint32_t b, double dx, double dy, double rs, double d2) {
+  Kinematics q;
   const double dist = std::sqrt(d2);
-  const double nx = dx / dist, ny = dy / dist;
-  const double overlap = rs - dist;  // negative across a gap
+  const double inv = 1.0 / dist;
+  q.nx = dx * inv;
+  q.ny = dy * inv;
+  q.overlap = rs - dist;
   const double dvx = d.VX[b] - d.VX[a], dvy = d.VY[b] - d.VY[a];
-  const double vn = dvx * nx + dvy * ny;
-  const double vt = -dvx * ny + dvy * nx - (d.W[a] * d.R[a] + d.W[b] * d.R[b]);
-  const double wr = d.W[a] - d.W[b];
-  const double meff = d.M[a] * d.M[b] / (d.M[a] + d.M[b]);
-  long flags = 0;
-  // Grain contact part: the laws of the unbonded contact.
-  double fnp = 0, fst = 0, mt = 0;
-  if (overlap > 0) {
-    flags += 1;
-    const double cn = zeta2 * std::sqrt(meff * kn);
-    const double cs = cn * std::sqrt(ks / kn);
-    fnp = models::normal_force(kn, cn, overlap, vn);
-    bool slid = false;
-    fst = models::tangential_force(ks, cs, mu * fnp, vt, h, d.FS[k], slid);
-    if constexpr (Rolling) {
-      const double B = beta * (2.0 * d.R[a] * d.R[b] / rs);
-      mt = models::rolling_moment(kn * B * B / 12.0, cn * B * B / 12.0, fnp * B / 6.0, wr, h, d.MR[k]);
-    }
-  } else {
-    d.FS[k] = d.MR[k] = 0.0;
+  q.vn = dvx * q.nx + dvy * q.ny;
+  q.vt = -dvx * q.ny + dvy * q.nx - (d.W[a] * d.R[a] + d.W[b] * d.R[b]);
+  q.wr = d.W[a] - d.W[b];
+  q.meff = d.M[a] * d.M[b] / (d.M[a] + d.M[b]);
+  return q;
+}
+
+struct ContactForce {
+  double fn = 0, fs = 0, m = 0;  // normal (compression +), tangential on b along t, moment on a
+  bool slid = false;
+};
+
+// The unbonded grain contact of physics.md §1 for a touching pair k; updates its springs.
+template <bool Rolling>
+inline ContactForce grain_contact(const PairData& d, long k, uint32_t a, uint32_t b, const Kinematics& q) {
+  const double kn = d.c.kn, ks = d.c.ks;
+  ContactForce f;
+  const double cn = 2.0 * d.c.damping_ratio * std::sqrt(q.meff * kn);
+  const double cs = cn * std::sqrt(ks / kn);
+  f.fn = models::normal_force(kn, cn, q.overlap, q.vn);
+  f.fs = models::tangential_force(ks, cs, d.c.friction * f.fn, q.vt, d.h, d.FS[k], f.slid);
+  if constexpr (Rolling) {
+    const double B = d.c.rolling_beta * models::common_radius(d.R[a], d.R[b]);
+    f.m = models::rolling_moment(models::rolling_stiffness(kn, B), models::rolling_stiffness(cn, B),
+                                 models::rolling_limit(f.fn, B), q.wr, d.h, d.MR[k]);
   }
-  // Bond part: springs from the bonding instant, with dashpots at the contact damping ratio.
-  const double cbn = zeta2 * std::sqrt(meff * bd.kn);
-  const double cbs = zeta2 * std::sqrt(meff * bd.ks);
-  const double fnb = bd.kn * (overlap - bd.un0) - cbn * vn;
-  bd.fs -= bd.ks * vt * h;
-  bd.m -= bd.kr * wr * h;
-  const double fsb = bd.fs - cbs * vt;
-  const double mb = bd.m - cbn * bd.B * bd.B / 12.0 * wr;
-  const double Fn = fnp + fnb;
-  const models::BondFailure mode = models::bond_failure(Fn, fsb, mb, bd.Rtb, bd.Rcb, bd.h_min,
-                                        d.rolling_length_factor * bd.B, d.reading);
-  bd.fn = fnb;
-  double fn_tot = fnp, fs_tot = fst, m_tot = mt;
-  if (mode != models::BondFailure::None) {
-    bd.state = static_cast<uint8_t>(mode);  // removed from now on; the contact carries on
-    bd.fs = fsb;
-    bd.m = mb;
-    bd.fn = Fn;
-    flags += kBondBroke;
-  } else {
-    fn_tot += fnb;
-    fs_tot += fsb;
-    m_tot += mb;
-  }
-  const double fx = fn_tot * nx - fs_tot * ny, fy = fn_tot * ny + fs_tot * nx;
-  const double ti = -fs_tot * d.R[a] + m_tot, tj = -fs_tot * d.R[b] - m_tot;
-  d.FN[k] = fn_tot;
+  return f;
+}
+
+// Pair k's force on b (on a: minus) and torques, stored and, serially, scattered in pair order.
+template <bool Scatter>
+inline void store(const PairData& d, long k, uint32_t a, uint32_t b, const Kinematics& q, const ContactForce& f) {
+  const double fx = f.fn * q.nx - f.fs * q.ny, fy = f.fn * q.ny + f.fs * q.nx;
+  const double ti = -f.fs * d.R[a] + f.m, tj = -f.fs * d.R[b] - f.m;
+  d.FN[k] = f.fn;
   d.FX[k] = fx;
   d.FY[k] = fy;
   d.TI[k] = ti;
   d.TJ[k] = tj;
-  if constexpr (Scatter) {
+  if constexpr (Scatter) {  // serial only: the summation order of gather()
     d.PFX[a] -= fx; d.PFY[a] -= fy; d.PTQ[a] += ti;
     d.PFX[b] += fx; d.PFY[b] += fy; d.PTQ[b] += tj;
   }
+}
+
+// A bonded pair: the grain contact (if touching) in parallel with the bond (physics.md §3.6).
+// Returns the same flags as pair_range, plus kBondBroke when the bond fails now.
+template <bool Rolling, bool Scatter>
+inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, double dx, double dy, double rs, double d2) {
+  Bond& bd = d.bonds[d.BI[k]];
+  const Kinematics q = kinematics(d, a, b, dx, dy, rs, d2);
+  long flags = 0;
+  ContactForce f;
+  if (q.overlap > 0) {
+    flags += 1;
+    f = grain_contact<Rolling>(d, k, a, b, q);
+  } else {
+    d.FS[k] = d.MR[k] = 0.0;
+  }
+  // The bond: springs from the bonding instant (tension allowed), with dashpots at the
+  // contact damping ratio.
+  const double zeta2 = 2.0 * d.c.damping_ratio;
+  const double cbn = zeta2 * std::sqrt(q.meff * bd.kn);
+  const double cbs = zeta2 * std::sqrt(q.meff * bd.ks);
+  const double fnb_spring = bd.kn * (q.overlap - bd.un0);
+  bd.fs -= bd.ks * q.vt * d.h;
+  bd.m -= bd.kr * q.wr * d.h;
+  const double fnb = fnb_spring - cbn * q.vn;
+  const double fsb = bd.fs - cbs * q.vt;
+  const double mb = bd.m - models::rolling_stiffness(cbn, bd.B) * q.wr;
+  // The failure test of physics.md §3.6 on the springs: F_n = K_n u_n + K_n^b (u_n - u_n0),
+  // F_s^b, M^b (dem.bonds.failure_forces = "springs"); or on springs + dashpots, which makes
+  // the strength depend on the loading rate.
+  const double fn_grain_spring = q.overlap > 0 ? d.c.kn * q.overlap : 0.0;
+  const double Fn = d.failure_on_springs ? fn_grain_spring + fnb_spring : f.fn + fnb;
+  const double Fs = d.failure_on_springs ? bd.fs : fsb;
+  const double Mb = d.failure_on_springs ? bd.m : mb;
+  const models::BondFailure mode =
+      models::bond_failure(Fn, Fs, Mb, bd.Rtb, bd.Rcb, bd.h_min, d.rolling_length_factor * bd.B, d.reading);
+  bd.fn = fnb;
+  if (mode != models::BondFailure::None) {
+    bd.state = static_cast<uint8_t>(mode);  // removed from now on; the contact carries on
+    bd.fn = Fn;  // the forces of the failure test
+    bd.fs = Fs;
+    bd.m = Mb;
+    flags += kBondBroke;
+  } else {
+    f.fn += fnb;
+    f.fs += fsb;
+    f.m += mb;
+  }
+  store<Scatter>(d, k, a, b, q, f);
   return flags;
 }
 
 // Pairs [begin, end). Returns touching + (sliding << 32) (+ kBondBroke).
 template <bool Rolling, bool Scatter>
 long pair_range(const PairData& d, long begin, long end) {
-  const uint32_t* __restrict I = d.I;
-  const uint32_t* __restrict J = d.J;
-  double* __restrict FS = d.FS;
-  double* __restrict MR = d.MR;
-  double* __restrict FX = d.FX;
-  double* __restrict FY = d.FY;
-  double* __restrict TI = d.TI;
-  double* __restrict TJ = d.TJ;
-  double* __restrict FN = d.FN;
-  const double* __restrict X = d.X;
-  const double* __restrict Y = d.Y;
-  const double* __restrict VX = d.VX;
-  const double* __restrict VY = d.VY;
-  const double* __restrict W = d.W;
-  const double* __restrict R = d.R;
-  const double* __restrict M = d.M;
-  double* __restrict PFX = d.PFX;
-  double* __restrict PFY = d.PFY;
-  double* __restrict PTQ = d.PTQ;
-  const double kn = d.c.kn, ks = d.c.ks, mu = d.c.friction, beta = d.c.rolling_beta, h = d.h;
-  const double zeta2 = 2.0 * d.c.damping_ratio;
-  const double sqrt_ks_kn = std::sqrt(ks / kn);
   long flags = 0;
   for (long k = begin; k < end; ++k) {
-    const uint32_t a = I[k], b = J[k];
-    const double dx = X[b] - X[a], dy = Y[b] - Y[a];
-    const double rs = R[a] + R[b];
+    const uint32_t a = d.I[k], b = d.J[k];
+    const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
+    const double rs = d.R[a] + d.R[b];
     const double d2 = dx * dx + dy * dy;
     if (d.BI[k] >= 0 && d.bonds[d.BI[k]].state == 0) {
       flags += bonded_pair<Rolling, Scatter>(d, k, a, b, dx, dy, rs, d2);
       continue;
     }
     if (d2 >= rs * rs) {
-      if (FN[k] != 0.0 || FS[k] != 0.0 || MR[k] != 0.0)
-        FS[k] = MR[k] = FX[k] = FY[k] = TI[k] = TJ[k] = FN[k] = 0.0;
+      if (d.FN[k] != 0.0 || d.FS[k] != 0.0 || d.MR[k] != 0.0)
+        d.FS[k] = d.MR[k] = d.FX[k] = d.FY[k] = d.TI[k] = d.TJ[k] = d.FN[k] = 0.0;
       continue;
     }
     flags += 1;
-    const double dist = std::sqrt(d2);
-    const double inv = 1.0 / dist;
-    const double nx = dx * inv, ny = dy * inv;  // from a to b
-    const double overlap = rs - dist;
-    const double dvx = VX[b] - VX[a], dvy = VY[b] - VY[a];
-    const double vn = dvx * nx + dvy * ny;  // > 0 separating
-    const double vt = -dvx * ny + dvy * nx - (W[a] * R[a] + W[b] * R[b]);
-    const double meff = M[a] * M[b] / (M[a] + M[b]);
-    const double cn = zeta2 * std::sqrt(meff * kn);
-    const double cs = cn * sqrt_ks_kn;
-    const double fn = models::normal_force(kn, cn, overlap, vn);
-    // Tangential spring (on b, along t), Coulomb cap on spring + dashpot.
-    bool slid = false;
-    const double fst = models::tangential_force(ks, cs, mu * fn, vt, h, FS[k], slid);
-    if (slid) flags += 1L << 32;
-    double mt = 0.0;
-    if constexpr (Rolling) {
-      const double B = beta * (2.0 * R[a] * R[b] / rs);
-      const double B2 = B * B * (1.0 / 12.0);  // K_r = K_n B^2 / 12, C_r = C_n B^2 / 12
-      mt = models::rolling_moment(kn * B2, cn * B2, fn * B * (1.0 / 6.0), W[a] - W[b], h, MR[k]);
-    }
-    const double fx = fn * nx - fst * ny, fy = fn * ny + fst * nx;
-    const double ti = -fst * R[a] + mt, tj = -fst * R[b] - mt;
-    FN[k] = fn;
-    FX[k] = fx;
-    FY[k] = fy;
-    TI[k] = ti;
-    TJ[k] = tj;
-    if constexpr (Scatter) {  // serial only: same summation order as gather()
-      PFX[a] -= fx; PFY[a] -= fy; PTQ[a] += ti;
-      PFX[b] += fx; PFY[b] += fy; PTQ[b] += tj;
-    }
+    const Kinematics q = kinematics(d, a, b, dx, dy, rs, d2);
+    const ContactForce f = grain_contact<Rolling>(d, k, a, b, q);
+    if (f.slid) flags += 1L << 32;
+    store<Scatter>(d, k, a, b, q, f);
   }
   return flags;
 }
@@ -225,7 +214,7 @@ template <bool Rolling, bool Scatter>
 void DemSystem::pair_forces() {
   Particles& p = particles;
   const PairData d{pairs_.i.data(), pairs_.j.data(), pairs_.bond.data(), bonds.data(), envelope,
-                   rolling_length_factor, pairs_.fs.data(), pairs_.mr.data(),
+                   rolling_length_factor, bond_failure_on_springs, pairs_.fs.data(), pairs_.mr.data(),
                    pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(),
                    pairs_.fn.data(), p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
                    p.omega.data(), p.r.data(), p.mass.data(), p.fx.data(), p.fy.data(),
@@ -263,6 +252,13 @@ void DemSystem::record_bond_events() {
 long DemSystem::intact_bonds() const {
   long n = 0;
   for (const auto& b : bonds) n += b.state == 0;
+  return n;
+}
+
+long DemSystem::broken_bonds(models::ManuscriptLabel label) const {
+  long n = 0;
+  for (const auto& b : bonds)
+    n += b.state != 0 && models::manuscript_label(static_cast<models::BondFailure>(b.state), b.fn) == label;
   return n;
 }
 
@@ -311,8 +307,8 @@ void DemSystem::wall_forces() {
     double mt = 0.0;
     if (model == models::ContactModel::JiangRolling && wl.rolling_beta > 0) {
       const double B = wl.rolling_beta * p.r[a];
-      mt = models::rolling_moment(models::rolling_stiffness(wl.kn, B), cn * B * B / 12.0, models::rolling_limit(fn, B),
-                                  p.omega[a], h, wpairs_.mr[k]);
+      mt = models::rolling_moment(models::rolling_stiffness(wl.kn, B), models::rolling_stiffness(cn, B),
+                                  models::rolling_limit(fn, B), p.omega[a], h, wpairs_.mr[k]);
     }
     wpairs_.fn[k] = fn;
     wpairs_.nx[k] = nx;

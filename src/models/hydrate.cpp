@@ -81,6 +81,12 @@ BondFailure bond_failure(double Fn, double Fs, double M, double Rtb, double Rcb,
   return a * a + b * b >= 1.0 ? BondFailure::Shear : BondFailure::None;
 }
 
+ManuscriptLabel manuscript_label(BondFailure mode, double Fn) {
+  if (mode == BondFailure::Tension) return ManuscriptLabel::Tension;
+  if (mode == BondFailure::Compression) return ManuscriptLabel::Compression;
+  return Fn < 0 ? ManuscriptLabel::Tension : ManuscriptLabel::Compression;
+}
+
 const char* bond_failure_name(BondFailure f) {
   switch (f) {
     case BondFailure::Tension: return "tension";

@@ -23,13 +23,15 @@ TestConditions TestConditions::read(const Section& c) {
 }
 
 std::vector<std::string> bond_event_columns() {
-  return {"t_s", "axial_strain", "x_m", "y_m", "mode", "normal_force_N", "shear_force_N", "moment_N_m", "bond"};
+  return {"t_s", "axial_strain", "x_m", "y_m", "mode", "normal_force_N", "shear_force_N", "moment_N_m", "bond",
+          "mode_manuscript"};
 }
 
 void flush_bond_events(sim::Simulation& sim, double ea) {
   auto& csv = sim.series("bonds_broken");
   for (const auto& e : sim.dem.bond_events)
-    csv.add({e.t, ea, e.x, e.y, static_cast<double>(e.mode), e.fn, e.fs, e.m, static_cast<double>(e.bond)});
+    csv.add({e.t, ea, e.x, e.y, static_cast<double>(e.mode), e.fn, e.fs, e.m, static_cast<double>(e.bond),
+             static_cast<double>(models::manuscript_label(static_cast<models::BondFailure>(e.mode), e.fn))});
   sim.dem.bond_events.clear();
 }
 
@@ -93,11 +95,13 @@ BondStage::BondStage(Config& cfg, const TestConditions& c, const dem::TimestepCo
   bonds_.stiffness = bd.choice("bond_stiffness_rule", {"2Et", "EBt/h"}, "2Et") == "2Et" ? dem::BondStiffnessRule::TwoEt
                                                                                          : dem::BondStiffnessRule::EBtOverH;
   s_h0_ = bd.number("S_H0", 0.26, Range::closed(0.0, 1.0));
+  failure_on_springs_ = bd.choice("failure_forces", {"springs", "springs_and_dashpots"}, "springs") == "springs";
   bonds_.saturation = cond_.hydrate_saturation;
 }
 
 void BondStage::run(sim::Simulation& sim) {
   dem::DemSystem& s = sim.dem;
+  s.bond_failure_on_springs = failure_on_springs_;
   const auto hp = models::hydrate_properties(cond_.back_pressure, cond_.temperature, hydrate_density_, kelvin_ratio_);
   for (const auto& w : hp.warnings) log::warn("hydrate: " + w);
   bonds_.props = hp;
@@ -149,11 +153,15 @@ void BondStage::summarise(const sim::Simulation& sim, io::Json& summary) const {
   bj["h_min_mean_m"] = report_.h_mean;
   bj["h_min_max_m"] = report_.h_max;
   bj["envelope_reading"] = s.envelope == models::EnvelopeReading::A ? "A" : "B";
+  bj["failure_forces"] = failure_on_springs_ ? "springs" : "springs_and_dashpots";
   summary["bonding"] = bj;
   summary["bonds_initial"] = static_cast<long>(s.bonds.size());
   summary["bonds_broken_tension"] = s.broken_bonds(models::BondFailure::Tension);
   summary["bonds_broken_compression"] = s.broken_bonds(models::BondFailure::Compression);
   summary["bonds_broken_shear"] = s.broken_bonds(models::BondFailure::Shear);
+  // [M]'s two-way count (Fig. 11): shear failures by the sign of F_n
+  summary["bonds_broken_manuscript_tension"] = s.broken_bonds(models::ManuscriptLabel::Tension);
+  summary["bonds_broken_manuscript_compression"] = s.broken_bonds(models::ManuscriptLabel::Compression);
 }
 
 // ---------------------------------------------------------------------------------------- consolidate

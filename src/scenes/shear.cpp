@@ -41,7 +41,7 @@ std::vector<std::string> ShearStage::columns() {
           "coordination_number", "sliding_fraction", "inertial_number", "kinetic_energy_J", "width_m",
           "height_m", "bonds_intact", "bonds_broken_tension", "bonds_broken_compression", "bonds_broken_shear",
           "u_excess_mean_Pa", "u_excess_max_Pa", "sigma1_eff_Pa", "sigma3_eff_Pa", "p_eff_Pa",
-          "fluid_mass_drift"};
+          "fluid_mass_drift", "bonds_broken_manuscript_tension", "bonds_broken_manuscript_compression"};
 }
 
 ShearStage::ShearStage(Config& cfg, const TestConditions& c, double sigma3) : cond_(c), sigma3_(sigma3) {
@@ -223,7 +223,9 @@ std::vector<double> ShearStage::row(const dem::DemSystem& s) const {
           static_cast<double>(s.intact_bonds()), static_cast<double>(s.broken_bonds(models::BondFailure::Tension)),
           static_cast<double>(s.broken_bonds(models::BondFailure::Compression)),
           static_cast<double>(s.broken_bonds(models::BondFailure::Shear)),
-          fl ? um - cond_.back_pressure : 0.0, fl ? umax : 0.0, s1e, s3e, pe, drift};
+          fl ? um - cond_.back_pressure : 0.0, fl ? umax : 0.0, s1e, s3e, pe, drift,
+          static_cast<double>(s.broken_bonds(models::ManuscriptLabel::Tension)),
+          static_cast<double>(s.broken_bonds(models::ManuscriptLabel::Compression))};
 }
 
 void ShearStage::save(BinaryWriter& w) const {

@@ -99,9 +99,14 @@ class DemSystem {
   std::vector<Bond> bonds;
   models::EnvelopeReading envelope = models::EnvelopeReading::A;
   double rolling_length_factor = 1.0;  ///< moment arm of R_r = factor x B ("rolling_length")
+  /// The bond failure test on the spring forces (physics.md §3.6; default) or on springs and
+  /// dashpots (dem.bonds.failure_forces).
+  bool bond_failure_on_springs = true;
   std::vector<BondEvent> bond_events;  ///< breakages since the last take_bond_events()
   long intact_bonds() const;
   long broken_bonds(models::BondFailure mode) const;
+  /// Broken bonds by [M]'s two-way label (the sign of F_n at failure for shear failures).
+  long broken_bonds(models::ManuscriptLabel label) const;
   /// Walls forming a rectangular box: indices of left, right, bottom, top (-1 = none). When
   /// set, each wall's loaded length is the current distance between the two walls across it.
   std::array<int, 4> box{-1, -1, -1, -1};

@@ -30,10 +30,11 @@ const Registry<ContactModel>& contact_models();
 
 /// Common radius rbar = 2 r1 r2 / (r1 + r2) (physics.md §1).
 inline double common_radius(double r1, double r2) { return 2.0 * r1 * r2 / (r1 + r2); }
-/// Rolling stiffness K_r = K_n B^2 / 12 [N m / rad].
-inline double rolling_stiffness(double kn, double B) { return kn * B * B / 12.0; }
+/// Rolling stiffness K_r = K_n B^2 / 12 [N m / rad] (and the rolling dashpot C_r = C_n B^2 / 12
+/// from C_n): uniform springs over the contact width B.
+inline double rolling_stiffness(double kn, double B) { return kn * (B * B * (1.0 / 12.0)); }
 /// Rolling moment limit M* = F_n B / 6 [N m].
-inline double rolling_limit(double fn, double B) { return fn * B / 6.0; }
+inline double rolling_limit(double fn, double B) { return fn * B * (1.0 / 6.0); }
 
 // The three laws of one contact over one step h, shared by grain pairs (bonded or not) and
 // grain-wall contacts; the callers supply the geometry and the coefficients.

@@ -44,5 +44,9 @@ enum class BondFailure { None = 0, Tension = 1, Compression = 2, Shear = 3 };
 BondFailure bond_failure(double Fn, double Fs, double M, double Rtb, double Rcb, double h_min,
                          double length, EnvelopeReading reading);
 const char* bond_failure_name(BondFailure f);
+/// [M]'s two-way label of a broken bond (physics.md §3.6, [M] Fig. 11): tension (black) or
+/// compression (red); a shear/rolling failure is labelled by the sign of its F_n.
+enum class ManuscriptLabel { Tension = 1, Compression = 2 };
+ManuscriptLabel manuscript_label(BondFailure mode, double Fn);
 
 }  // namespace mhbs::models

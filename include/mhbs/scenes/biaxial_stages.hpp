@@ -49,6 +49,7 @@ class BondStage final : public sim::Stage {
   BondStage(Config& cfg, const TestConditions& c, const dem::TimestepConfig& ts);
   std::string name() const override { return "bond"; }
   void run(sim::Simulation& sim) override;
+  void resume(sim::Simulation& sim) override { sim.dem.bond_failure_on_springs = failure_on_springs_; }
   void save(BinaryWriter& w) const override;
   void restore(BinaryReader& r) override;
   void summarise(const sim::Simulation& sim, io::Json& summary) const override;
@@ -56,6 +57,7 @@ class BondStage final : public sim::Stage {
  private:
   TestConditions cond_;
   dem::TimestepConfig timestep_;
+  bool failure_on_springs_ = true;
   dem::BondSettings bonds_;
   double hydrate_density_ = 0.8, s_h0_ = 0.26;
   bool kelvin_ratio_ = false;
