@@ -48,6 +48,9 @@ std::string save_dem(DemSystem& s) {
   w.put_str(rng.str());
   // force-evaluation statistics, so output rows written before the first step match
   for (long v : {s.stats.rebuilds, s.stats.contacts, s.stats.wall_contacts, s.stats.sliding}) w.put<int64_t>(v);
+  // appended later (older blobs end above): the servos' feed-forward and integral state
+  for (const auto& wl : s.walls)
+    for (double v : {wl.servo.feedforward, wl.servo.integral_gain, wl.servo.integral}) w.put(v);
   return w.data();
 }
 
@@ -105,6 +108,9 @@ void load_dem(const std::string& blob, DemSystem& s, const std::string& what) {
   rng >> s.rng;
   if (!r.done())  // absent in checkpoints written before the statistics were saved
     for (long* v : {&s.stats.rebuilds, &s.stats.contacts, &s.stats.wall_contacts, &s.stats.sliding}) *v = r.get<int64_t>();
+  if (!r.done())  // absent in checkpoints written before the servo integral
+    for (auto& wl : s.walls)
+      for (double* v : {&wl.servo.feedforward, &wl.servo.integral_gain, &wl.servo.integral}) *v = r.get<double>();
   for (uint32_t a : pl.i) if (a >= n) throw Error(what + ": contact refers to a missing particle (corrupt checkpoint)");
   for (uint32_t b : pl.j) if (b >= n) throw Error(what + ": contact refers to a missing particle (corrupt checkpoint)");
   for (uint32_t b : wp.p) if (b >= n) throw Error(what + ": wall contact refers to a missing particle (corrupt checkpoint)");

@@ -451,8 +451,10 @@ void DemSystem::servo_walls() {
     const double Nc = std::max(1, w.contacts);
     const double gain = w.servo.relaxation /
                         (T * (Nc * w.kn / A + w.servo.extra_stiffness) + Nc * cn / A);
+    // PI in velocity form with a feed-forward: v = G e + I + v_ff, I += k_I G e.
     double v = gain * (w.servo.target_stress - sigma);
-    v = std::clamp(v, -w.servo.max_speed, w.servo.max_speed);
+    w.servo.integral += w.servo.integral_gain * v;
+    v = std::clamp(v + w.servo.integral + w.servo.feedforward, -w.servo.max_speed, w.servo.max_speed);
     w.vx = v * w.nx;
     w.vy = v * w.ny;
   }

@@ -66,6 +66,10 @@ ShearStage::ShearStage(Config& cfg, const TestConditions& c, double sigma3) : co
   strain_rate_ = sh.quantity("strain_rate", Dim::Rate, 0.05, Range::positive());
   max_strain_ = sh.number("max_strain", 0.15, Range{0.0, 0.9, true, false});
   residual_from_ = sh.number("residual_from", 0.12, Range::closed(0.0, 0.9));
+  // The lateral servo: integral action (0: proportional only, which lags a moving target by an
+  // error proportional to the strain rate) and, undrained, the feed-forward of the wall speed.
+  servo_integral_ = sh.number("servo_integral", 0.1, Range::closed(0.0, 0.5));
+  feedforward_ = sh.boolean("servo_feedforward", true);
   if (residual_from_ >= max_strain_) sh.fail("residual_from", "must be below max_strain");
 }
 
@@ -86,6 +90,11 @@ void ShearStage::run(sim::Simulation& sim) {
   wall(s, 2).vy = v;
   wall(s, 3).vy = -v;
   wall(s, 2).vx = wall(s, 3).vx = 0;
+  if (!resumed)
+    for (int w : {0, 1}) {  // the lateral servo's integral action starts from rest
+      wall(s, w).servo.integral_gain = servo_integral_;
+      wall(s, w).servo.integral = 0.0;
+    }
   progress_ = std::make_unique<Progress>("shear", max_strain_, 10.0, "axial strain");
   if (undrained_) start_fluid(sim, resumed);
   if (!resumed) {
@@ -142,7 +151,11 @@ void ShearStage::loop(sim::Simulation& sim) {
   dem::DemSystem& s = sim.dem;
   while (axial_strain(s) < max_strain_) {
     if (fluid_) {
-      for (int w : {0, 1}) wall(s, w).servo.extra_stress = fluid_->servo_load(w);
+      for (int w : {0, 1}) {
+        wall(s, w).servo.extra_stress = fluid_->servo_load(w);
+        // undrained: the area W H is constant, so each lateral wall moves out at W eps_dot H0 / (2 H)
+        wall(s, w).servo.feedforward = feedforward_ ? -0.5 * strain_rate_ * H0_ * s.box_width() / s.box_height() : 0.0;
+      }
       fluid_->step();
       sim.count_steps(fluid_->substeps());
       if (log::level() == log::Level::Debug) {

@@ -109,7 +109,7 @@ TEST_CASE("undrained: a CU run stopped mid-shear and restarted continues identic
 // sand (no bond can hold a grain against the water) they must give the same test: 10 % on the
 // peak q and the maximum excess pore pressure allows for the force concentration on the few
 // grains that touch the wall and the membrane forces' relaxation. Both hold sigma_3 (contact
-// stress + pore pressure on the wall) within 5 % of sigma_3'; a membrane run restarts exactly.
+// stress + pore pressure on the wall) within 0.5 % of sigma_3'; a membrane run restarts exactly.
 TEST_CASE("undrained: membrane pressure transfer (eq. 28) agrees with the wall transfer") {
   const std::string sample = small_sample("membrane");
   const std::vector<std::string> sets{"stages.shear.max_strain=0.02", "stages.shear.residual_from=0.015",
@@ -135,7 +135,7 @@ TEST_CASE("undrained: membrane pressure transfer (eq. 28) agrees with the wall t
     double worst = 0;
     for (size_t k = 1; k < rows.size(); ++k) worst = std::max(worst, std::abs(rows[k][4] - (sigma3 + pb)));
     MESSAGE(dir << ": largest |sigma_3 - target| " << worst << " Pa");
-    CHECK(worst < 0.05 * sigma3);
+    CHECK(worst < 0.005 * sigma3);
   }
   const auto a = csv_rows(fs::path(mem) / "timeseries.csv");
   const std::string part = cu("transfer_membrane_part", with(with(sets, "stages.shear.pressure_transfer=\"membrane\""),
@@ -145,6 +145,33 @@ TEST_CASE("undrained: membrane pressure transfer (eq. 28) agrees with the wall t
   const auto b = csv_rows(fs::path(part) / "timeseries.csv");
   REQUIRE(a.size() == b.size());
   for (size_t k = 0; k < a.size(); ++k) CHECK(a[k] == b[k]);
+}
+
+// The lateral servo follows the moving walls without lag (integral action and the constant-
+// volume feed-forward): sigma_3 stays within 0.5 % of sigma_3' through the whole shear at 5 and
+// 20 %/s, and the maximum excess pore pressure, which followed the servo's lag one for one
+// (+11 % from 5 to 20 %/s on this sample with a proportional servo), no longer depends on it.
+TEST_CASE("undrained: the lateral servo holds sigma_3 within 0.5 % at any rate") {
+  const std::string sample = small_sample("servo");
+  double u[2] = {0, 0};
+  int k = 0;
+  for (const std::string rate : {"5 %/s", "20 %/s"}) {
+    CAPTURE(rate);
+    const std::string dir = cu(std::string("servo_") + (k ? "fast" : "slow"),
+                               {"stages.shear.max_strain=0.02", "stages.shear.residual_from=0.015",
+                                std::string("stages.shear.strain_rate=\"") + rate + "\""}, sample);
+    const io::Json s = testing::summary(dir);
+    const double target = 1e6 + s["conditions"]["back_pressure_Pa"].get<double>();
+    const auto rows = csv_rows(fs::path(dir) / "timeseries.csv");
+    REQUIRE(rows.size() > 10);
+    double worst = 0;
+    for (const auto& r : rows) worst = std::max(worst, std::abs(r[4] - target));
+    MESSAGE(rate << ": largest |sigma_3 - target| " << worst << " Pa");
+    CHECK(worst < 0.005 * 1e6);
+    u[k++] = testing::num(s, "max_excess_pore_pressure_Pa");
+  }
+  MESSAGE("max excess u at 5 %/s " << u[0] << " Pa, at 20 %/s " << u[1] << " Pa");
+  CHECK(u[1] == doctest::Approx(u[0]).epsilon(0.02));
 }
 
 TEST_CASE("undrained: bad test conditions are refused with the key") {

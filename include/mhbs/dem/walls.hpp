@@ -15,6 +15,13 @@ struct WallServo {
   double extra_stress = 0.0;   ///< [Pa] stress carried by something else (pore pressure), added to the measured one
   double extra_stiffness = 0.0;  ///< [Pa/m] stiffness of that other load path (pore water: K_f/(n W))
   long update_every = 1;       ///< steps between velocity updates (the pore pressure changes once per coupling step)
+  /// A velocity the wall is known to need [m/s] along its inward normal (the lateral walls of an
+  /// undrained test: the volume is constant), added to the servo's; the feedback corrects the rest.
+  double feedforward = 0.0;
+  /// Integral action: each update adds integral_gain x the proportional velocity to `integral`
+  /// [m/s], which the wall keeps, so a steady error (the lag behind a moving target) vanishes.
+  double integral_gain = 0.0;
+  double integral = 0.0;
 };
 
 struct Wall {

@@ -110,6 +110,8 @@ class ShearStage final : public sim::Stage {
   double sigma3_;
   double out_strain_ = 1e-3, vtk_strain_ = 0.01;
   double strain_rate_ = 0.05, max_strain_ = 0.15, residual_from_ = 0.12;
+  double servo_integral_ = 0.1;
+  bool feedforward_ = true;
   bool undrained_ = false;
   coupling::PressureTransfer transfer_ = coupling::PressureTransfer::Wall;
   coupling::UndrainedSettings fluid_settings_;
