@@ -31,6 +31,16 @@ double mass_d50(const dem::Particles& p) {
 
 }  // namespace
 
+BoxStresses box_stresses(const std::array<double, 4>& c, const std::array<double, 4>& load,
+                         const std::array<double, 4>& pore) {
+  BoxStresses b;
+  b.s1 = 0.5 * ((c[2] + load[2]) + (c[3] + load[3]));
+  b.s3 = 0.5 * ((c[0] + load[0]) + (c[1] + load[1]));
+  b.s1e = 0.5 * ((c[2] + (load[2] - pore[2])) + (c[3] + (load[3] - pore[3])));
+  b.s3e = 0.5 * ((c[0] + (load[0] - pore[0])) + (c[1] + (load[1] - pore[1])));
+  return b;
+}
+
 std::vector<std::string> ShearStage::headline() {
   return {"peak_q_Pa", "axial_strain_at_peak", "max_excess_pore_pressure_Pa", "residual_q_Pa"};
 }
@@ -208,23 +218,24 @@ void ShearStage::record(sim::Simulation& sim, bool force) {
 
 std::vector<double> ShearStage::row(const dem::DemSystem& s) const {
   const double W = s.box_width(), H = s.box_height();
-  // Contact stresses on the walls are effective (grain) stresses; the totals add the pore
-  // pressure the wall carries itself ([M] eq. 29: sigma' = sigma - u). With the "membrane"
-  // transfer the excess reaches the lateral walls through the grains' contacts instead.
-  double up = 0, ul = 0, um = cond_.back_pressure, umax = 0, drift = 0;
+  // One effective stress: per wall, sigma' = what the wall carries - the pore pressure on it.
+  std::array<double, 4> contact{}, load{}, pore{};
+  double um = cond_.back_pressure, umax = 0, drift = 0;
   const coupling::UndrainedFluid* fl = fluid_.get();
+  for (int w = 0; w < 4; ++w) {
+    contact[static_cast<size_t>(w)] = wall_stress(s, w);
+    if (fl) {
+      load[static_cast<size_t>(w)] = fl->wall_load(w);
+      pore[static_cast<size_t>(w)] = fl->wall_pressure(w);
+    }
+  }
   if (fl) {
-    up = 0.5 * (fl->wall_pressure(2) + fl->wall_pressure(3));
-    ul = 0.5 * (fl->wall_load(0) + fl->wall_load(1));
     um = fl->mean_pressure();
     umax = fl->max_excess();
     drift = fl->mass_drift();
   }
-  const double s1 = 0.5 * (wall_stress(s, 2) + wall_stress(s, 3)) + up;
-  const double s3 = 0.5 * (wall_stress(s, 0) + wall_stress(s, 1)) + ul;
-  const double u = fl ? um : 0.0;
-  const double p = 0.5 * (s1 + s3), q = 0.5 * (s1 - s3);
-  const double s1e = s1 - u, s3e = s3 - u, pe = 0.5 * (s1e + s3e);
+  const BoxStresses b = box_stresses(contact, load, pore);
+  const double s1 = b.s1, s3 = b.s3, p = b.p(), q = b.q(), s1e = b.s1e, s3e = b.s3e, pe = b.pe();
   const dem::Stress2 lw = dem::love_weber(s, W * H);
   const double ev = W0_ > 0 ? 1.0 - (W * H) / (W0_ * H0_) : 0.0;
   const double rho_p = s.particles.mass.empty() ? 0.0 : s.particles.mass[0] / s.particles.volume[0];

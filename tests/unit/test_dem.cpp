@@ -11,6 +11,7 @@
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/dem/serialize.hpp"
 #include "mhbs/dem/stress.hpp"
+#include "mhbs/scenes/biaxial_stages.hpp"
 #include "mhbs/core/checkpoint.hpp"
 
 using namespace mhbs;
@@ -256,4 +257,26 @@ TEST_CASE("dem: renumbering particles for locality keeps the physics and the his
   }
   CHECK(dmax < 1e-12);
   CHECK(b.stats.contacts == a.stats.contacts);
+}
+
+// One effective stress (issue 15): sigma'_i = sigma_i - the pore pressure on wall i. A uniform
+// pore pressure carried by the walls leaves sigma' equal to the contact stress, to the bit;
+// with a different pressure on each wall each wall's own is taken off.
+TEST_CASE("biaxial: the effective stress is the contact stress when the walls carry the pore pressure") {
+  const std::array<double, 4> contact{1.01e6, 0.99e6, 2.3e6, 2.1e6};
+  const std::array<double, 4> u{10.7e6, 10.7e6, 10.7e6, 10.7e6};
+  const auto b = mhbs::scenes::box_stresses(contact, u, u);
+  CHECK(b.s1e == 0.5 * (2.3e6 + 2.1e6));
+  CHECK(b.s3e == 0.5 * (1.01e6 + 0.99e6));
+  CHECK(b.s1 == doctest::Approx(2.2e6 + 10.7e6).epsilon(1e-15));
+  CHECK(b.q() == doctest::Approx(0.5 * (2.2e6 - 1.0e6)).epsilon(1e-12));
+  const std::array<double, 4> u2{10.6e6, 10.8e6, 10.5e6, 10.9e6};
+  const auto c = mhbs::scenes::box_stresses(contact, u2, u2);
+  CHECK(c.s1e == b.s1e);  // per wall: no mean pore pressure enters
+  CHECK(c.s3 - c.s3e == doctest::Approx(10.7e6).epsilon(1e-12));
+  // a membrane carries 0.3 MPa of excess through the grains: the wall's own load is lower
+  const std::array<double, 4> load{10.4e6, 10.4e6, 10.7e6, 10.7e6};
+  const auto m = mhbs::scenes::box_stresses(contact, load, u);
+  CHECK(m.s3e == doctest::Approx(1.0e6 - 0.3e6).epsilon(1e-12));
+  CHECK(m.s3 == doctest::Approx(1.0e6 + 10.4e6).epsilon(1e-12));
 }

@@ -23,6 +23,21 @@ struct TestConditions {
   static TestConditions read(const Section& conditions);
 };
 
+/// The stresses of the biaxial box [Pa] (compression positive; sigma_1 on the platens, sigma_3
+/// on the lateral walls) from, per wall (left, right, bottom, top), the grains' contact stress,
+/// the pore pressure the wall carries itself (`load`) and the pore pressure acting on it
+/// (`pore`): sigma_i = contact_i + load_i and sigma'_i = sigma_i - pore_i (eq. 29 wall by wall).
+/// When the wall carries its pore pressure (load = pore) sigma'_i is the contact stress exactly;
+/// with the membrane transfer the excess reaches the wall through the grains and is taken off.
+struct BoxStresses {
+  double s1 = 0, s3 = 0, s1e = 0, s3e = 0;
+  double p() const { return 0.5 * (s1 + s3); }
+  double q() const { return 0.5 * (s1 - s3); }
+  double pe() const { return 0.5 * (s1e + s3e); }
+};
+BoxStresses box_stresses(const std::array<double, 4>& contact, const std::array<double, 4>& load,
+                         const std::array<double, 4>& pore);
+
 /// Columns of bonds_broken.csv; flush_bond_events() appends the DEM's new breakages to it.
 std::vector<std::string> bond_event_columns();
 void flush_bond_events(sim::Simulation& sim, double axial_strain);
