@@ -455,12 +455,16 @@ def build_html(campaign, man, fits, cases, figs, found):
     if "a" in sr:
         parts.append(f"<p>Santamarina–Ruppel (eq. 30), σ_peak = a σ3' + b q_max,c (S_Hb/n)^c over the "
                      f"'{e(sr.get('series', ''))}' series, {sr.get('points')} points, n = {e(sr.get('normaliser_n', ''))}, "
-                     f"q_max,c = {fmt(mpa(sr['q_maxc_Pa']), 4)} MPa from {e(sr.get('q_maxc_source', ''))} "
-                     f"([M] uses 11.45 MPa, see physics.md §2).</p>")
-        parts.append(table(["", "a", "b", "c", "R²"],
-                           [["ours", f"{fmt(sr['a'])} ± {fmt(sr['se_a'], 2)}", f"{fmt(sr['b'])} ± {fmt(sr['se_b'], 2)}",
-                             f"{fmt(sr['c'])} ± {fmt(sr['se_c'], 2)}", fmt(sr.get("r2"))],
-                            ["[M]", "0.18", "0.08", "1.15", "–"]]))
+                     f"ours with q_max,c = {fmt(mpa(sr['q_maxc_Pa']), 4)} MPa from {e(sr.get('q_maxc_source', ''))}; "
+                     f"[M]'s with 11.45 MPa ({e(sr.get('manuscript', {}).get('q_maxc_source', 'physics.md §2'))}). "
+                     f"The data identify only the product b·q_max,c, so that is what is compared.</p>")
+        bq = sr.get("b_q_maxc_Pa", sr["b"] * sr["q_maxc_Pa"])
+        sbq = sr.get("se_b_q_maxc_Pa", (sr.get("se_b") or math.nan) * sr["q_maxc_Pa"])
+        parts.append(table(["", "a", "b·q_max,c [MPa]", "c", "q_max,c used [MPa]", "b", "R²"],
+                           [["ours", f"{fmt(sr['a'])} ± {fmt(sr['se_a'], 2)}", f"{fmt(mpa(bq))} ± {fmt(mpa(sbq), 2)}",
+                             f"{fmt(sr['c'])} ± {fmt(sr['se_c'], 2)}", fmt(mpa(sr['q_maxc_Pa']), 4),
+                             f"{fmt(sr['b'])} ± {fmt(sr['se_b'], 2)}", fmt(sr.get("r2"))],
+                            ["[M]", "0.18", fmt(0.08 * 11.45), "1.15", "11.45", "0.08", "–"]]))
     else:
         parts.append(f"<p>Santamarina–Ruppel fit: not fitted ({e(sr.get('error', 'no data'))}).</p>")
     parts.append("<h2>The manuscript's findings, checked against these data</h2>")

@@ -188,6 +188,10 @@ io::Json santamarina_ruppel_json(const std::vector<Peak>& peaks, const FitSettin
   sr["manuscript"]["b"] = 0.08;
   sr["manuscript"]["c"] = 1.15;
   sr["manuscript"]["q_maxc_Pa"] = 11.45e6;
+  // only the product b q_max,c is identified by the data: compare it, not b
+  sr["manuscript"]["b_q_maxc_Pa"] = 0.08 * 11.45e6;
+  sr["manuscript"]["q_maxc_source"] = "[M] §6.3: 11.45 MPa 'at 283 K and 10 MPa', reproduced only with T/T0 in kelvin "
+                                      "(physics.md §2)";
   std::vector<double> s3, s, y;
   for (const auto& p : peaks) {
     bool in = false;
@@ -204,12 +208,15 @@ io::Json santamarina_ruppel_json(const std::vector<Peak>& peaks, const FitSettin
     for (auto [k, v] : {std::pair{"a", r.a}, {"se_a", r.se_a}, {"b", r.b}, {"se_b", r.se_b}, {"c", r.c}, {"se_c", r.se_c},
                         {"r2", r.r2}})
       sr[k] = v;
+    sr["b_q_maxc_Pa"] = r.b * hp.q_c;
+    sr["se_b_q_maxc_Pa"] = r.se_b * hp.q_c;
     sr["converged"] = r.converged;
     sr["iterations"] = r.iterations;
     csv.row("santamarina_ruppel", f.sr_series, "a", r.a, r.se_a, "1", r.r2, r.n);
     csv.row("santamarina_ruppel", f.sr_series, "b", r.b, r.se_b, "1", r.r2, r.n);
     csv.row("santamarina_ruppel", f.sr_series, "c", r.c, r.se_c, "1", r.r2, r.n);
     csv.row("santamarina_ruppel", f.sr_series, "q_maxc", hp.q_c, 0.0, "Pa", r.r2, r.n);
+    csv.row("santamarina_ruppel", f.sr_series, "b_q_maxc", r.b * hp.q_c, r.se_b * hp.q_c, "Pa", r.r2, r.n);
   } catch (const Error& e) {
     sr["error"] = e.what();
   }
@@ -262,9 +269,11 @@ std::string fits_text(const io::Json& j) {
                   io::number_or(*sr, "q_maxc_Pa", NAN) * 1e-6);
     if (io::find(*sr, "error")) out += "  not fitted: " + io::string_or(*sr, "error", "") + "\n";
     else
-      out += fmt::format("  a = {:.3g} +- {:.2g}, b = {:.3g} +- {:.2g}, c = {:.3g} +- {:.2g}, R^2 = {:.3f}   ([M]: a = 0.18, b = 0.08, c = 1.15)\n",
-                    io::number_or(*sr, "a", NAN), io::number_or(*sr, "se_a", NAN), io::number_or(*sr, "b", NAN), io::number_or(*sr, "se_b", NAN),
-                    io::number_or(*sr, "c", NAN), io::number_or(*sr, "se_c", NAN), io::number_or(*sr, "r2", NAN));
+      out += fmt::format("  a = {:.3g} +- {:.2g}, b q_max,c = {:.3g} +- {:.2g} MPa, c = {:.3g} +- {:.2g}, R^2 = {:.3f}   "
+                         "([M]: a = 0.18, b q_max,c = 0.916 MPa (0.08 x 11.45), c = 1.15)\n",
+                         io::number_or(*sr, "a", NAN), io::number_or(*sr, "se_a", NAN),
+                         io::number_or(*sr, "b_q_maxc_Pa", NAN) * 1e-6, io::number_or(*sr, "se_b_q_maxc_Pa", NAN) * 1e-6,
+                         io::number_or(*sr, "c", NAN), io::number_or(*sr, "se_c", NAN), io::number_or(*sr, "r2", NAN));
   }
   return out;
 }

@@ -14,10 +14,23 @@ h = open(sys.argv[1]).read()
 imgs = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', h)
 assert len(imgs) >= 3, f"only {len(imgs)} embedded figures"
 assert "src=\"http" not in h and "src=\"file" not in h, "the report is not self-contained"
-for k in ("Conditions and results", "[M] φ", "0.18", "1.15", "reproduced"):
-    assert k in h, f"missing {k!r}"
+import json
+fits = json.load(open(os.path.join(sys.argv[2], "fits.json")))
+def g3(v): return f"{v:.3g}"
+# our fitted values, as the report prints them (not the manuscript's constants it always prints)
+sr = fits["santamarina_ruppel"]
+for k in ("a", "c"):
+    assert g3(sr[k]) in h, f"our Santamarina-Ruppel {k} = {g3(sr[k])} is not in the report"
+assert g3(sr["b_q_maxc_Pa"] / 1e6) in h, "our b q_max,c is not in the report"
+for env in fits["envelopes"]:
+    for kind in ("effective", "total"):
+        if "phi_deg" in env.get(kind, {}):
+            assert g3(env[kind]["phi_deg"]) in h, f"{env['condition']} {kind} phi {g3(env[kind]['phi_deg'])} missing"
 verdicts = re.findall(r'<span class="(reproduced|not-reproduced|insufficient-data)">', h)
 assert len(verdicts) >= 15, len(verdicts)
+# the smoke campaign's data decide some findings each way, and leave some open
+for kind in ("reproduced", "not-reproduced", "insufficient-data"):
+    assert kind in verdicts, f"no finding judged {kind!r}: {sorted(set(verdicts))}"
 for f in ("series_saturation.png", "peak_vs_SHb.png", "phi_c_vs_SHb.png"):
     assert os.path.getsize(os.path.join(sys.argv[2], "figures", f)) > 10000, f
 print("report ok:", len(imgs), "figures,", len(verdicts), "findings")
@@ -28,9 +41,15 @@ test -s "$work/bonds.png" || { echo "FAIL: plot_bonds.py wrote no PNG"; exit 1; 
 grep -q "broken bonds, band index" "$work/bonds.txt" || { echo "FAIL: no band index"; exit 1; }
 if "$py" "$src/analysis/report.py" "$src/configs" 2>"$work/err.txt"; then echo "FAIL: accepted a non-campaign folder"; exit 1; fi
 grep -q "manifest.json not found" "$work/err.txt" || { echo "FAIL: unclear error"; cat "$work/err.txt"; exit 1; }
+# the page renders in a real browser (CI installs chromium; MHBS_NO_BROWSER=1 skips it on purpose)
 set +e
 "$src/analysis/check_report_render.sh" "$work/report.html" "$work/shot.png"
 rc=$?
 set -e
-[ $rc -eq 0 ] || [ $rc -eq 77 ] || exit 1
+if [ $rc -eq 77 ]; then
+  [ "${MHBS_NO_BROWSER:-0}" = 1 ] || { echo "FAIL: no chromium to render the report (install chromium, or set MHBS_NO_BROWSER=1)"; exit 1; }
+  echo "browser check skipped (MHBS_NO_BROWSER=1)"
+elif [ $rc -ne 0 ]; then
+  exit 1
+fi
 echo ok

@@ -60,7 +60,7 @@ sr = f["santamarina_ruppel"]
 assert "error" not in sr and sr["points"] == 4 and math.isfinite(sr["a"]), sr
 rows = open(d + "/fits.csv").read().splitlines()
 assert rows[0] == "fit,condition,parameter,value,std_error,unit,r2,points", rows[0]
-assert len(rows) == 1 + 2 * 4 + 4, len(rows)
+assert len(rows) == 1 + 2 * 4 + 5, len(rows)  # header, phi and c of 2 envelopes x 2 kinds, SR a b c q_maxc b_q_maxc
 print("manifest, summaries and fits ok")
 PY
 "$mhbs" fit "$work/c" | grep -q "Santamarina-Ruppel" || fail "mhbs fit printed no fit"
