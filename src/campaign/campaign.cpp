@@ -193,7 +193,8 @@ int run_campaign(const std::string& file, const RunSetOptions& opt) {
   const std::vector<Job> jobs = campaign_jobs(sp, ckpt, count_particles(sp, ckpt));
   const RunnerOptions ro = opt.runner("campaign", file, out);
   if (opt.task >= 0) return run_task(jobs, static_cast<size_t>(opt.task), ro);
-  if (!opt.dry_run) prepare_reruns(out, jobs, opt.rerun);
+  if (opt.dry_run) check_reruns(jobs, opt.rerun);
+  else prepare_reruns(out, jobs, opt.rerun);
   if (!opt.dry_run) {
     fs::create_directories(out);
     io::Json extra = io::Json::object();

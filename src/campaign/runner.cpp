@@ -147,7 +147,19 @@ std::string format_duration(double s) {
   return fmt::format("{} s", t);
 }
 
+void check_reruns(const std::vector<Job>& jobs, const std::vector<std::string>& names) {
+  std::set<std::string> valid;
+  std::string list;
+  for (const auto& j : jobs) {
+    valid.insert(j.name);
+    list += (list.empty() ? "" : ", ") + j.name;
+  }
+  for (const auto& n : names)
+    if (!valid.count(n)) throw ConfigError("--rerun " + n + ": no such case; the cases are: " + list);
+}
+
 void prepare_reruns(const std::string& dir, const std::vector<Job>& jobs, const std::vector<std::string>& names) {
+  check_reruns(jobs, names);
   if (names.empty()) return;
   std::set<std::string> valid;
   std::string list;

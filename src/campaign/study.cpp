@@ -201,6 +201,17 @@ std::vector<Job> study_jobs(Config& cfg) {
     }
   }
   cfg.check_unknown();
+  // every variant's config is read now, so a knob naming no key (or a bad value) is refused
+  // before anything runs
+  for (const auto& j : jobs) {
+    try {
+      scenes::load_scene(j.config, j.overrides);
+    } catch (const ConfigError& e) {
+      const std::string knob = io::string_or(j.meta, "knob", "");
+      const std::string where = knob == "reference" ? st.where("reference") : knobs.sub(knob).where("key");
+      throw ConfigError(where + ": variant " + j.name + " cannot run: " + e.what());
+    }
+  }
   return jobs;
 }
 
@@ -241,7 +252,8 @@ int run_study(const std::string& file, const RunSetOptions& opt) {
     return 0;
   }
   if (opt.task >= 0) return run_task(to_run, static_cast<size_t>(opt.task), ro);
-  if (!opt.dry_run) prepare_reruns(out, to_run, opt.rerun);
+  if (opt.dry_run) check_reruns(to_run, opt.rerun);
+  else prepare_reruns(out, to_run, opt.rerun);
   if (opt.backend == "slurm" && !opt.dry_run) {
     Submission sub;
     sub.kind = "study";

@@ -275,8 +275,9 @@ void PermeabilityStage::run(sim::Simulation& sim) {
   t.k_seepage = seepage_k(s);
   const double gamma_w = t.fluid.reference_density * t.gravity;
   t.cv = t.k_seepage / (t.mv * gamma_w);
-  log::info(fmt::format("consolidation: m_v = {:.4g} 1/Pa (R^2 {:.4f}), alpha = {:.4g} 1/Pa, k = {:.4g} m/s (Ergun {:.4g} m/s), "
-                        "C_v = {:.4g} m^2/s", t.mv, t.mv_r2, t.alpha, t.k_seepage, t.k_formula, t.cv));
+  log::info(fmt::format("consolidation: m_v = {:.4g} 1/Pa (R^2 {:.4f}), alpha = {:.4g} 1/Pa, k = {:.4g} m/s "
+                        "(face series {:.4g}, Ergun {:.4g} m/s), C_v = {:.4g} m^2/s", t.mv, t.mv_r2, t.alpha, t.k_seepage,
+                        t.k_face_series, t.k_formula, t.cv));
   if (!(t.mv > 0) || !(t.cv > 0)) throw SolverError("consolidation: non-positive m_v or C_v; the column is not settling under load");
 }
 
@@ -305,6 +306,31 @@ double PermeabilityStage::darcy_limit_k(const fluid::FluidModel& m, const models
   return len / resist;
 }
 
+// k of the discrete steady seepage, summed face by face: each row j of y-faces drops
+// dP_j = q dy_j (C_f/V_f + side-wall viscosity) / n_f^2 at the superficial velocity q (the
+// faces of a row in parallel, the rows in series, clear water included); k = gamma_w H / sum.
+double PermeabilityStage::face_series_k(const fluid::FluidModel& m, double W) const {
+  const ColumnTest& t = *t_;
+  const auto& g = m.grid();
+  const auto& sf = m.solid();
+  double sum = 0;
+  for (int j = 0; j <= g.ny; ++j) {
+    double conductance = 0;  // of the row, per unit width
+    for (int i = 0; i < g.nx; ++i) {
+      const auto f = static_cast<size_t>(g.fy(i, j));
+      const double n = j == 0 ? m.porosity(g.cell(i, 0), 0.0)
+                      : j == g.ny ? m.porosity(g.cell(i, g.ny - 1), 0.0)
+                                  : 0.5 * (m.porosity(g.cell(i, j - 1), 0.0) + m.porosity(g.cell(i, j), 0.0));
+      const double dyj = (j == 0 || j == g.ny) ? 0.5 * g.dy : g.dy;
+      const double walls = (i == 0 ? 2.0 : 0.0) + (i == g.nx - 1 ? 2.0 : 0.0);  // no-slip ghosts -U
+      const double drag = sf.drag_c[1].empty() ? 0.0 : sf.drag_c[1][f] / m.face_volume(1, j);
+      conductance += g.dx / (dyj * (drag + n * t.fluid.viscosity * walls / (g.dx * g.dx)) / (n * n));
+    }
+    sum += W / conductance;
+  }
+  return t.fluid.reference_density * t.gravity * t.H / sum;
+}
+
 // Steady upward seepage through the frozen column: bottom face at hydrostatic + dp.
 double PermeabilityStage::seepage_k(const dem::DemSystem& s) const {
   const ColumnTest& t = *t_;
@@ -319,6 +345,7 @@ double PermeabilityStage::seepage_k(const dem::DemSystem& s) const {
   coupling::CoupledFluid probe = coupling::CoupledFluid::build(frozen, grid, bc, t.fluid, t.coupling, t.fluid.temperature,
                                                                {0.0, -t.gravity});
   probe.start_hydrostatic(bc[fluid::kTop].pressure, 0.0, t.fluid.integrator);
+  t_->k_face_series = face_series_k(*probe.model, W);
   // Bottom face pressure of the hydrostatic state, raised by dp.
   const double Pb = probe.model->P[0] + probe.model->rho[0] * t.gravity * 0.5 * grid.dy + dp_;
   bc[fluid::kBottom] = fluid::Boundary{fluid::BoundaryType::Pressure, Pb};
@@ -488,6 +515,7 @@ void ColumnConsolidateStage::summarise(const sim::Simulation& sim, io::Json& sum
   summary["settlements_m"] = t.settlements;
   summary["k_m_s"] = t.k_seepage;
   summary["k_darcy_limit_ergun_m_s"] = t.k_formula;
+  summary["k_face_series_m_s"] = t.k_face_series;
   summary["cv_m2_s"] = t.cv;
   summary["consolidation_time_Tv1_s"] = H * H / t.cv;
   summary["max_abs_error_U"] = max_err;                    // U from the excess pore pressure

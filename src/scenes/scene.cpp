@@ -66,14 +66,23 @@ void run_scene(Scene& scene, io::RunDirectory& dir, io::Json& summary, bool rest
   wall_time();
 }
 
+LoadedScene load_scene(const std::string& config_path, const std::vector<std::string>& overrides) {
+  LoadedScene l{Config::from_file(config_path), nullptr, "", io::Json()};
+  for (const auto& o : overrides) l.config.apply_override(o);
+  l.type = l.config.root().sub("scene").choice("type", scenes().names(), std::nullopt);
+  l.scene = scenes().make(l.type);
+  l.fidelity = apply_fidelity(l.config, l.type);
+  l.scene->configure(l.config);
+  l.config.check_unknown();
+  return l;
+}
+
 std::string run_config(const std::string& config_path, const RunOptions& opt) {
-  Config cfg = Config::from_file(config_path);
-  for (const auto& o : opt.overrides) cfg.apply_override(o);
-  const std::string type = cfg.root().sub("scene").choice("type", scenes().names(), std::nullopt);
-  auto scene = scenes().make(type);
-  const io::Json fidelity = apply_fidelity(cfg, type);
-  scene->configure(cfg);
-  cfg.check_unknown();
+  LoadedScene l = load_scene(config_path, opt.overrides);
+  Config& cfg = l.config;
+  auto& scene = l.scene;
+  const std::string& type = l.type;
+  const io::Json& fidelity = l.fidelity;
 
   std::string out = opt.output;
   if (out.empty()) out = "runs/" + std::filesystem::path(config_path).stem().string();

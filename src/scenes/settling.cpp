@@ -117,7 +117,7 @@ class SettleStage final : public sim::Stage {
   coupling::FluidConfig fluid_;
   coupling::CouplingConfig coupling_;
   analysis::TerminalVelocity tv_, tv_n_;
-  double t99_analytic_ = 0, n_cell_ = 0, dtf_ = 0, exchange_imbalance_ = 0;
+  double t99_analytic_ = 0, t99_added_mass_ = 0, n_cell_ = 0, dtf_ = 0, exchange_imbalance_ = 0;
   std::vector<double> times_, vel_, slip_;
   io::Json solver_ = io::Json::object();
 };
@@ -152,6 +152,8 @@ void SettleStage::run(sim::Simulation& sim) {
   n_cell_ = cpl.at.n[0];
   tv_n_ = analysis::terminal_velocity(k.diameter, k.density, rho_f, fluid_.viscosity, k.gravity, n_cell_);
   t99_analytic_ = analysis::settling_time_to_fraction(k.diameter, k.density, rho_f, fluid_.viscosity, k.gravity, 0.99);
+  t99_added_mass_ = analysis::settling_time_to_fraction(k.diameter, k.density, rho_f, fluid_.viscosity, k.gravity, 0.99,
+                                                        1.0, 1.0);
   log::info(fmt::format("settling: analytical terminal velocity {:.6g} m/s (Re = {:.4g}, C_D = {:.4g}); "
                         "at the cell porosity n = {:.6f}: {:.6g} m/s", tv_.v, tv_.Re, tv_.Cd, n_cell_, tv_n_.v));
   dtf_ = cpl.fluid_dt();
@@ -213,6 +215,8 @@ void SettleStage::summarise(const sim::Simulation& sim, io::Json& summary) const
   summary["drag_coefficient_analytic"] = tv_.Cd;
   summary["time_to_99pct_s"] = t99;
   summary["time_to_99pct_analytic_s"] = t99_analytic_;
+  // with the added mass of a circular cylinder (C_a = 1): the water the grain must accelerate
+  summary["time_to_99pct_analytic_added_mass_s"] = t99_added_mass_;
   summary["cell_porosity_at_start"] = n_cell_;
   summary["particle_volume_model"] = c_->volume == dem::VolumeModel::Disk ? "disk" : "sphere";
   summary["porosity_conversion"] = coupling_.settings.xu_yu ? "xu_yu" : "none";

@@ -32,7 +32,9 @@ assert by["coupling_10"]["status"] == "same as reference", by["coupling_10"]
 assert float(by["coupling_10"]["terminal_velocity_m_s_rel_error"]) == 0.0
 assert float(by["reference"]["terminal_velocity_m_s_rel_error"]) == 0.0
 e = abs(float(by["coupling_100"]["terminal_velocity_m_s_rel_error"]))
-assert 0 < e < 0.5, e
+# the settling study moves the terminal velocity by <= 0.02 % with the coupling interval
+# (docs/studies/settling.md): a 1 % bound on a knob that changes it at all
+assert 0 < e < 0.01, e
 for r in rows:
     assert float(r["wall_time_s"]) > 0 and float(r["speedup_vs_reference"]) > 0, r
 print("study.csv ok:", len(rows), "rows")

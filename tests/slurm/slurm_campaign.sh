@@ -31,6 +31,12 @@ wait_idle
 cat "$work/status1.txt"
 grep -q "^4 done, 0 running, 0 pending, 0 failed of 4" "$work/status1.txt" || fail "not all cases done through Slurm"
 diff "$work/local/fits.csv" "$work/slurm/fits.csv" || fail "Slurm fits differ from the local ones"
+# every case's time series, bit for bit: the backend does not change results
+for c in "$work"/local/cases/*/; do
+  n=$(basename "$c")
+  cmp -s "$c/timeseries.csv" "$work/slurm/cases/$n/timeseries.csv" || fail "case $n: the Slurm time series differs from the local one"
+  cmp -s "$c/bonds_broken.csv" "$work/slurm/cases/$n/bonds_broken.csv" || fail "case $n: the Slurm bonds_broken.csv differs"
+done
 $py - "$work/slurm" <<'PY'
 import json, sys
 m = json.load(open(sys.argv[1] + "/manifest.json"))
@@ -82,4 +88,8 @@ for n in $done_before; do
   [ "$s" = "${started[$n]}" ] || fail "finished case $n was run again"
 done
 diff "$work/local/fits.csv" "$work/cancel/fits.csv" || fail "fits after cancel and resubmit differ"
+for c in "$work"/local/cases/*/; do  # the cancelled cases continued from their checkpoints
+  n=$(basename "$c")
+  cmp -s "$c/timeseries.csv" "$work/cancel/cases/$n/timeseries.csv" || fail "case $n: time series after cancel and resubmit differs"
+done
 echo "slurm campaign ok"

@@ -46,7 +46,7 @@ DemSystem small_sample(int n, uint64_t seed, double stress) {
 }  // namespace
 
 TEST_CASE("dem: binary collision restitution follows the damping ratio") {
-  for (double zeta : {0.05, 0.1, 0.3, 0.5}) {
+  for (double zeta : {0.0, 0.05, 0.1, 0.3, 0.5}) {
     CAPTURE(zeta);
     DemSystem s;
     s.contact.damping_ratio = zeta;
@@ -57,10 +57,9 @@ TEST_CASE("dem: binary collision restitution follows the damping ratio") {
     s.dt = 0.005 * s.critical_timestep();
     for (int k = 0; k < 200000 && !(s.particles.vx[0] < 0 && s.particles.x[1] - s.particles.x[0] > 0.0085); ++k) s.step();
     const double e = (s.particles.vx[1] - s.particles.vx[0]) / 0.2;
-    CHECK(e == doctest::Approx(restitution_no_tension(zeta)).epsilon(1e-3));
+    // the simulated collision against the closed form (elastic without damping)
+    CHECK(e == doctest::Approx(zeta == 0.0 ? 1.0 : restitution_no_tension(zeta)).epsilon(1e-3));
   }
-  // Without damping the collision is elastic.
-  CHECK(restitution_no_tension(0.0) == 1.0);
 }
 
 TEST_CASE("dem: a disk that cannot roll sticks below atan(mu) and slides above it") {

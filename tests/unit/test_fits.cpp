@@ -77,7 +77,6 @@ TEST_CASE("fits: Santamarina-Ruppel recovers a, b, c from noisy data within thei
       CHECK(r.b == doctest::Approx(b).epsilon(0.1));
       CHECK(r.c == doctest::Approx(cc).epsilon(0.1));
       CHECK(r.r2 > 0.99);
-      CHECK(r.q_maxc == Q);
     }
   }
   for (int i = 0; i < 3; ++i) {

@@ -12,7 +12,9 @@
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/dem/system.hpp"
 #include "mhbs/core/checkpoint.hpp"
+#include "mhbs/dem/serialize.hpp"
 #include "mhbs/io/json.hpp"
+#include "mhbs/sim/stage.hpp"
 
 using namespace mhbs;
 namespace fs = std::filesystem;
@@ -111,10 +113,15 @@ TEST_CASE("extremes: cavitation under a tiny back pressure is detected with time
 
 TEST_CASE("extremes: DEM time step at 0.9 of the critical step, and above it") {
   const std::string sample = testing::small_sample(kWork, "dt");
-  // 0.9: runs to the end with finite results, or stops naming the particle that escaped
+  // 0.9: the sample loses a grain through a wall in the isotropic consolidation; the
+  // run stops naming it, says so in the summary and keeps the state at the failure
   const std::string err = try_cu("dt09", {"dem.timestep_factor=0.9"}, sample);
-  if (err.empty()) check_sane(summary((kWork / "dt09").string()));
-  else CHECK(err.find("particle") != std::string::npos);
+  CHECK(err.find("escaped the box") != std::string::npos);
+  CHECK(err.find("particle") != std::string::npos);
+  const io::Json s09 = summary((kWork / "dt09").string());
+  CHECK(io::string_or(s09, "status", "") == "failed");
+  CHECK(io::string_or(s09, "stopped_in_stage", "") == "consolidate");
+  CHECK(fs::exists(io::string_or(s09, "failed_state_checkpoint", "")));
   // above the critical step: refused before anything runs
   const std::string over = try_cu("dt15", {"dem.timestep_factor=1.5"}, sample);
   CHECK(over.find("dem.timestep_factor") != std::string::npos);
@@ -153,6 +160,46 @@ TEST_CASE("extremes: void fraction -> 0 in a crowded cell (floor, warned) and ->
   coupling::map_particles(p, g, 0.0, cm);
   CHECK(cm.porosity[1] == 1.0);
   CHECK(cm.porosity[0] < 0.0);  // overlapping grains: the raw fraction is negative, the fluid clamps it
+}
+
+// A stage that puts a NaN into the DEM state and steps: the stage runner stops with the
+// particle named, records the stage and keeps the failure state, NaN included.
+TEST_CASE("extremes: a NaN in a run stops it and keeps the failure state") {
+  struct NanStage final : sim::Stage {
+    std::string name() const override { return "poison"; }
+    void run(sim::Simulation& sim) override {
+      sim.dem.particles.vy[1] = NAN;
+      sim.dem.step();
+      sim.dem.check_finite();
+    }
+  };
+  const fs::path dir = kWork / "nan";
+  io::RunDirectory rd(dir.string(), true);
+  io::Json summary = io::Json::object();
+  sim::CheckpointSettings ck;
+  ck.enabled = true;
+  sim::Simulation run(rd, summary, ck);
+  run.dem.particles.add(0.05, 0.05, 0.003, 2650, 1.0, dem::VolumeModel::Disk);
+  run.dem.particles.add(0.02, 0.02, 0.003, 2650, 1.0, dem::VolumeModel::Disk);
+  dem::Wall proto;
+  dem::add_box(run.dem, 0.0, 0.0, 0.1, 0.1, proto, 0.0);
+  run.dem.dt = 1e-6;
+  sim::StageList stages;
+  stages.push_back(std::make_unique<NanStage>());
+  try {
+    sim::run_stages(run, stages, "test", false);
+    FAIL("a NaN went unnoticed");
+  } catch (const SolverError& e) {
+    CHECK(std::string(e.what()).find("particle 1 has a non-finite state") != std::string::npos);
+  }
+  CHECK(io::string_or(summary, "stopped_in_stage", "") == "poison");
+  const std::string failed = io::string_or(summary, "failed_state_checkpoint", "");
+  REQUIRE(fs::exists(failed));
+  const mhbs::Checkpoint c = mhbs::read_checkpoint(failed);
+  CHECK(c.stage == "poison");
+  dem::DemSystem back;
+  dem::load_dem(*c.blob("dem"), back, failed);
+  CHECK(std::isnan(back.particles.vy[1]));
 }
 
 TEST_CASE("extremes: an escaped grain and a NaN are caught at once, naming the particle and step") {

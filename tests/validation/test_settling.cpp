@@ -22,8 +22,12 @@ TEST_CASE("settling: terminal velocity within 1% of the drag law (CVODE BDF)") {
   CHECK(std::abs(num(s, "terminal_velocity_rel_error")) < 0.01);
   // The slip (grain relative to the local fluid) is what the drag law predicts.
   CHECK(std::abs(num(s, "terminal_slip_rel_error")) < 0.01);
-  // The transient: 99 % of v_t near the 0.068 s of physics.md §5.1 (no added mass).
-  CHECK(num(s, "time_to_99pct_s") == doctest::Approx(0.068).epsilon(0.2));
+  // The transient: 99 % of v_t between physics.md §5.1's 0.068 s without added mass (any water
+  // the grain drags along only slows it) and the time with a cylinder's added mass (C_a = 1,
+  // the potential-flow value of a disk: the averaged water cannot add more).
+  CHECK(num(s, "time_to_99pct_analytic_s") == doctest::Approx(0.068).epsilon(0.01));
+  CHECK(num(s, "time_to_99pct_s") > num(s, "time_to_99pct_analytic_s"));
+  CHECK(num(s, "time_to_99pct_s") < num(s, "time_to_99pct_analytic_added_mass_s"));
 }
 
 TEST_CASE("settling: terminal velocity within 1% of the drag law (ARKODE DIRK)") {

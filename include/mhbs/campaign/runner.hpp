@@ -57,6 +57,8 @@ std::string self_executable();
 /// <name>.replaced-<UTC time>, nothing is deleted) and drop its manifest entry, so the next
 /// run starts it afresh. Unknown names are refused with the valid ones.
 void prepare_reruns(const std::string& dir, const std::vector<Job>& jobs, const std::vector<std::string>& names);
+/// Refuse --rerun names that are not cases (also on a dry run).
+void check_reruns(const std::vector<Job>& jobs, const std::vector<std::string>& names);
 
 /// "1 h 05 min", "3 min 20 s", "12 s"
 std::string format_duration(double seconds);

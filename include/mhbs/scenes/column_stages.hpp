@@ -35,7 +35,7 @@ struct ColumnTest {
   // measured
   double H = 0, W = 0, e0 = 0;  ///< column height, width [m], planar void ratio
   std::vector<double> loads{0.0}, settlements{0.0};
-  double mv = 0, alpha = 0, mv_r2 = 0, k_seepage = 0, k_formula = 0, cv = 0;
+  double mv = 0, alpha = 0, mv_r2 = 0, k_seepage = 0, k_formula = 0, k_face_series = 0, cv = 0;
 
   /// The settling surface: the platen, whose position is exact, or the top grains' mean.
   double surface(const dem::DemSystem& s) const;
@@ -76,6 +76,7 @@ class PermeabilityStage final : public sim::Stage {
  private:
   double darcy_limit_k(const fluid::FluidModel& m, const models::DragLaw& drag) const;
   double seepage_k(const dem::DemSystem& s) const;
+  double face_series_k(const fluid::FluidModel& m, double W) const;
   std::shared_ptr<ColumnTest> t_;
   double dp_ = 100, max_time_ = 0.5;
 };

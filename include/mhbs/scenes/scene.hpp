@@ -52,6 +52,16 @@ struct RunOptions {
 /// Throws on failure (after writing summary.json with "status": "failed" when the run had started).
 std::string run_config(const std::string& config_path, const RunOptions& opt);
 
+/// A config file with its overrides and preset, read by its scene and checked for unknown
+/// keys: what run_config runs. Throws ConfigError naming the file, line and key.
+struct LoadedScene {
+  Config config;
+  std::unique_ptr<Scene> scene;
+  std::string type;
+  io::Json fidelity;
+};
+LoadedScene load_scene(const std::string& config_path, const std::vector<std::string>& overrides);
+
 /// Run a configured scene in `dir`: its stages on one Simulation, then the wall time and its
 /// split into `summary` (also when a stage throws).
 void run_scene(Scene& scene, io::RunDirectory& dir, io::Json& summary, bool restart = false);
