@@ -68,6 +68,7 @@ struct PairData {
   double *PFX, *PFY, *PTQ;
   models::ContactParams c;
   double h;
+  double shear_damping_factor;  // sqrt(K_s / K_n): C_s = C_n sqrt(K_s / K_n), the same for every pair
 };
 
 constexpr long kBondBroke = 1L << 52;  // summed over chunks: up to 2^10 chunks report it
@@ -101,12 +102,12 @@ struct ContactForce {
 // The unbonded grain contact of physics.md §1 for a touching pair k; updates its springs.
 template <bool Rolling>
 inline ContactForce grain_contact(const PairData& d, long k, uint32_t a, uint32_t b, const Kinematics& q) {
-  const double kn = d.c.kn, ks = d.c.ks;
+  const double kn = d.c.kn;
   ContactForce f;
   const double cn = 2.0 * d.c.damping_ratio * std::sqrt(q.meff * kn);
-  const double cs = cn * std::sqrt(ks / kn);
+  const double cs = cn * d.shear_damping_factor;
   f.fn = models::normal_force(kn, cn, q.overlap, q.vn);
-  f.fs = models::tangential_force(ks, cs, d.c.friction * f.fn, q.vt, d.h, d.FS[k], f.slid);
+  f.fs = models::tangential_force(d.c.ks, cs, d.c.friction * f.fn, q.vt, d.h, d.FS[k], f.slid);
   if constexpr (Rolling) {
     const double B = d.c.rolling_beta * models::common_radius(d.R[a], d.R[b]);
     f.m = models::rolling_moment(models::rolling_stiffness(kn, B), models::rolling_stiffness(cn, B),
@@ -163,8 +164,10 @@ inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, doubl
   const double Fn = d.failure_on_springs ? fn_grain_spring + fnb_spring : f.fn + fnb;
   const double Fs = d.failure_on_springs ? bd.fs : fsb;
   const double Mb = d.failure_on_springs ? bd.m : mb;
-  const models::BondFailure mode =
-      models::bond_failure(Fn, Fs, Mb, bd.Rtb, bd.Rcb, bd.h_min, d.rolling_length_factor * bd.B, d.reading);
+  const double arm = d.rolling_length_factor * bd.B;
+  const models::BondFailure mode = models::bond_surely_intact(Fn, Fs, Mb, bd.Rtb, bd.Rcb, bd.h_min, arm, d.reading)
+                                       ? models::BondFailure::None
+                                       : models::bond_failure(Fn, Fs, Mb, bd.Rtb, bd.Rcb, bd.h_min, arm, d.reading);
   bd.fn = fnb;
   if (mode != models::BondFailure::None) {
     bd.state = static_cast<uint8_t>(mode);  // removed from now on; the contact carries on
@@ -218,7 +221,7 @@ void DemSystem::pair_forces() {
                    pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(),
                    pairs_.fn.data(), p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
                    p.omega.data(), p.r.data(), p.mass.data(), p.fx.data(), p.fy.data(),
-                   p.tq.data(), contact, dt};
+                   p.tq.data(), contact, dt, std::sqrt(contact.ks / contact.kn)};
   const long np = static_cast<long>(pairs_.size());
   long counts = 0;
   if (Scatter) {

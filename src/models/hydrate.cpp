@@ -40,8 +40,6 @@ double bond_area(double B, double h, double R) {
 
 double bond_fs(double h) { const double z = 1000 * h - 1.15; return 2.05 - 0.89 * std::exp(-z * z); }
 double bond_fr(double h) { const double z = 1000 * h - 1.15; return 2.05 - 0.92 * std::exp(-z * z); }
-double bond_kappa_s(double h) { return 0.41 - 61.07 * h; }
-double bond_kappa_r(double h) { return 0.83 - 146.36 * h; }
 
 BondEnvelope bond_envelope(double Fn, double Rtb, double Rcb, double h, double length, EnvelopeReading reading) {
   BondEnvelope e;
@@ -63,18 +61,7 @@ BondFailure bond_failure(double Fn, double Fs, double M, double Rtb, double Rcb,
                          EnvelopeReading reading) {
   if (Fn <= -Rtb) return BondFailure::Tension;
   if (Fn >= Rcb) return BondFailure::Compression;
-  if (reading == EnvelopeReading::A) {
-    // Cheap screen that cannot change the answer: ln y >= 2(y-1)/(y+1) (y = L/x > 1),
-    // l^0.59 >= min(l, sqrt(l)), f_s >= 1.16 and f_r >= 1.13 bound R_s and R_r from below, so
-    // a bond well inside these bounds is intact without the pow and log of the full envelope.
-    const double x = Fn + Rtb, L = Rcb + Rtb, ks = bond_kappa_s(h), kr = bond_kappa_r(h);
-    const double lgl = 2.0 * (L - x) / (L + x);
-    const double pl = lgl >= 1.0 ? std::sqrt(lgl) : lgl;
-    if (ks > 0 && kr > 0 && pl > 0) {
-      const double a = Fs / (1.16 * ks * x * pl), b = M / (1.13 * kr * length * x * pl);
-      if (a * a + b * b < 1.0 - 1e-9) return BondFailure::None;
-    }
-  }
+  if (bond_surely_intact(Fn, Fs, M, Rtb, Rcb, h, length, reading)) return BondFailure::None;
   const BondEnvelope e = bond_envelope(Fn, Rtb, Rcb, h, length, reading);
   if (!(e.Rs > 0) || !(e.Rr > 0)) return BondFailure::Shear;
   const double a = Fs / e.Rs, b = M / e.Rr;

@@ -1,6 +1,7 @@
 // Methane-hydrate properties and MH bond formulas (physics.md §2-§3, [M] eq. 7-12 corrected).
 // All pure functions of scalars in SI units unless stated.
 #pragma once
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -25,8 +26,8 @@ double bond_area(double B, double h_min, double Rbar);
 /// Fitting functions of h_min [m] (physics.md §3.3), dimensionless.
 double bond_fs(double h_min);
 double bond_fr(double h_min);
-double bond_kappa_s(double h_min);
-double bond_kappa_r(double h_min);
+inline double bond_kappa_s(double h) { return 0.41 - 61.07 * h; }
+inline double bond_kappa_r(double h) { return 0.83 - 146.36 * h; }
 
 enum class EnvelopeReading { A, B };
 /// Shear and rolling strengths of a bond at total normal force F_n (compression positive),
@@ -44,6 +45,20 @@ enum class BondFailure { None = 0, Tension = 1, Compression = 2, Shear = 3, Diss
 /// Failure test of physics.md §3.6 (the corrected [M] eq. 12).
 BondFailure bond_failure(double Fn, double Fs, double M, double Rtb, double Rcb, double h_min,
                          double length, EnvelopeReading reading);
+/// The screen bond_failure starts with (reading A), inline for the DEM's every-step test:
+/// true only for a bond that is intact by lower bounds of R_s and R_r (ln y >= 2(y-1)/(y+1)
+/// for y = L/x > 1, l^0.59 >= min(l, sqrt(l)), f_s >= 1.16, f_r >= 1.13), so it cannot
+/// change the answer; false: run the full test.
+inline bool bond_surely_intact(double Fn, double Fs, double M, double Rtb, double Rcb, double h, double length,
+                               EnvelopeReading reading) {
+  if (reading != EnvelopeReading::A || Fn <= -Rtb || Fn >= Rcb) return false;
+  const double x = Fn + Rtb, L = Rcb + Rtb, ks = bond_kappa_s(h), kr = bond_kappa_r(h);
+  const double lgl = 2.0 * (L - x) / (L + x);
+  const double pl = lgl >= 1.0 ? std::sqrt(lgl) : lgl;
+  if (!(ks > 0 && kr > 0 && pl > 0)) return false;
+  const double a = Fs / (1.16 * ks * x * pl), b = M / (1.13 * kr * length * x * pl);
+  return a * a + b * b < 1.0 - 1e-9;
+}
 const char* bond_failure_name(BondFailure f);
 /// [M]'s two-way label of a broken bond (physics.md §3.6, [M] Fig. 11): tension (black) or
 /// compression (red); a shear/rolling failure is labelled by the sign of its F_n.
