@@ -2,7 +2,8 @@
 # The rate study of the reference CU test (issue 16, target 1): the same samples (seeds) at
 # several axial strain rates, to a fixed strain (peak q and max u come at ~0.4 %), so that
 # each rate's effect is a paired difference on one sample. Resumable: a completed run is
-# skipped.  usage: analysis/rate/run.sh OUT [STRAIN] [RATES...]   (env: MHBS, SEEDS, JOBS)
+# skipped.  usage: analysis/rate/run.sh OUT [STRAIN] [RATES...]   (env: MHBS, SEEDS, JOBS, and
+# SET: more config overrides for every run, separated by ';', e.g. SET='fluid.cells=[5, 10]')
 #   analysis/rate/run.sh runs/rate 0.03 30 10 3.333
 #   /usr/bin/python3 analysis/rate/summarise.py runs/rate
 set -euo pipefail
@@ -27,16 +28,20 @@ for rate in "${rates[@]}"; do for seed in "${seeds[@]}"; do tasks+=("$seed:$rate
 run_one() {
   local seed=${1%%:*} rate=${1##*:}
   local d="$out/seed${seed}_rate${rate}"
+  local extra=() o
+  IFS=';' read -ra o <<< "${SET:-}"
+  for x in "${o[@]}"; do [ -n "$x" ] && extra+=(--set "$x"); done
   done_run "$d" && return 0
   echo "$(date +%T) start seed $seed rate $rate %/s" >&2
   "$mhbs" -q run configs/cu_reference.toml --output "$d" --force \
     --set "sample.checkpoint=\"$out/sample_seed$seed/sample.ckpt\"" --set 'sample.prepare=""' \
     --set "stages.shear.strain_rate=\"$rate %/s\"" --set "stages.shear.max_strain=$strain" \
     --set "stages.shear.residual_from=$(awk "BEGIN{print 0.8*$strain}")" --set scene.vtk_strain_interval=0 \
+    "${extra[@]}" \
     > "$d.log" 2>&1 || echo "$(date +%T) FAILED seed $seed rate $rate: $d.log" >&2
   echo "$(date +%T) done seed $seed rate $rate %/s" >&2
 }
 export -f run_one done_run
-export out strain mhbs
+export out strain mhbs SET
 printf '%s\n' "${tasks[@]}" | xargs -P "$jobs" -I{} bash -c 'run_one {}'
 echo "rate study complete: $out" >&2

@@ -282,7 +282,7 @@ void Coupler::measure_exchange() {
     const double dx = coef_[k] * (at.ux[k] - v0x_[k]), dy = coef_[k] * (at.uy[k] - v0y_[k]);
     gx += dx;
     gy += dy;
-    ga += std::hypot(dx, dy);
+    ga += std::sqrt(dx * dx + dy * dy);  // not hypot: per grain per interval, and a norm of N-sized forces cannot overflow
   }
   for (size_t f = 0; f < sf.drag_c[0].size(); ++f) fx -= sf.drag_c[0][f] * model_.ufx[f] - sf.drag_d[0][f];
   for (size_t f = 0; f < sf.drag_c[1].size(); ++f) fy -= sf.drag_c[1][f] * model_.ufy[f] - sf.drag_d[1][f];
@@ -296,7 +296,7 @@ void Coupler::measure_exchange() {
   for (size_t k = 0; k < at.gpx.size(); ++k) {
     px += p.volume[k] * at.gpx[k];
     py += p.volume[k] * at.gpy[k];
-    pa += p.volume[k] * std::hypot(at.gpx[k], at.gpy[k]);
+    pa += p.volume[k] * std::sqrt(at.gpx[k] * at.gpx[k] + at.gpy[k] * at.gpy[k]);
   }
   const auto& g = model_.grid();
   for (int D = 0; D < 2; ++D) {
