@@ -4,20 +4,19 @@ namespace mhbs::scenes {
 
 std::vector<FidelityPreset> fidelity_presets(const std::string& scene) {
   if (scene != "biaxial") return {};
-  // Error bands: measured by configs/studies/cu_presets_full.toml and cu_presets.toml (README,
-  // "Choosing speed or accuracy"): peak q and max excess pore pressure against "reference".
+  // Error bands: configs/studies/cu_presets_ensemble.toml (docs/studies/presets_ensemble.md):
+  // mean +- standard error over 3 samples of the paired difference to "reference", to 15 %.
   return {
       {"reference", {"dem.timestep_factor=0.05", "fluid.integrator.rtol=1e-8", "coupling.dem_substeps=0"},
        "the finest settings of the study (error 0 by definition)"},
       {"standard", {"dem.timestep_factor=0.2", "fluid.integrator.rtol=1e-6", "coupling.dem_substeps=0"},
-       "vs reference on configs/studies/cu_presets_full.toml (6000 disks, 5 %): peak q -0.8 %, max excess pore "
-       "pressure -0.1 %, 3.2x faster (1500 disks, configs/studies/cu_presets.toml: q +9.3 %, u +1.4 %; peak q "
-       "scatters +-4 % there)"},
+       "vs reference, 3 samples of 1500 disks to 15 % (configs/studies/cu_presets_ensemble.toml): peak q "
+       "-2.13 +- 0.93 %, max excess pore pressure -0.05 +- 0.25 %, residual q -12.1 +- 8.1 % (not resolved), 2.67x faster"},
       // omega_f dt_f < 1 as in standard: at 1.25 the reference test blew up (cavitation) at
       // 10.4 % strain, as the porosity of the shear band raises omega_f above the start's.
       {"fast", {"dem.timestep_factor=0.33", "fluid.integrator.rtol=1e-4", "coupling.dem_substeps=0"},
-       "vs reference on configs/studies/cu_presets_full.toml (6000 disks, 5 %), measured with omega_f dt_f < 1.25 "
-       "(now < 1, not yet re-measured): peak q -4.0 %, max excess pore pressure +0.0 %, 5.2x faster"},
+       "vs reference, 3 samples of 1500 disks to 15 % (configs/studies/cu_presets_ensemble.toml): peak q "
+       "-2.75 +- 2.33 %, max excess pore pressure +0.18 +- 0.35 %, residual q -1.67 +- 0.93 %, 3.17x faster"},
   };
 }
 
