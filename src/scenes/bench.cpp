@@ -200,10 +200,12 @@ io::Json bench_cu(const BenchCuOptions& o) {
   const double wall = num(s, "wall_time_s");
   const io::Json& sp = s["wall_time_split"];
   j["fluid_and_coupling_share"] = (num(sp, "fluid_s") + num(sp, "coupling_s")) / wall;
-  const double dem_steps = num(s, "dem_steps"), shear_steps = dem_steps - num(s, "consolidation_steps");
-  j["dem_steps"] = dem_steps;
+  // The shear's steps (dem_steps counts the system's from the sample's preparation on); the
+  // dem_s timer covers the shear's coupled DEM substeps.
+  const double shear_steps = num(s, "shear_dem_steps");
+  j["dem_steps"] = shear_steps;
   j["dem_timestep_s"] = s["timestep_s"];
-  j["dem_particle_steps_per_s"] = num(s, "particles") * dem_steps / num(sp, "dem_s");
+  j["dem_particle_steps_per_s"] = num(s, "particles") * shear_steps / num(sp, "dem_s");
   j["dem_substeps"] = s["dem_substeps"];
   const double intervals = shear_steps / num(s, "dem_substeps");
   j["coupling_intervals"] = intervals;

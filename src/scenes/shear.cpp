@@ -313,7 +313,10 @@ void ShearStage::summarise(const sim::Simulation& sim, io::Json& summary) const 
   summary["void_ratio_consolidated"] = e0_;
   summary["size_consolidated_m"] = io::Json::array({W0_, H0_});
   summary["particles"] = static_cast<long>(s.particles.size());
-  summary["dem_steps"] = s.steps;
+  summary["dem_steps"] = s.steps;  // the system's, from the sample's preparation on
+  // the shear's own: from its first row (its start) at the constant shear time step
+  const size_t it = rec.column("t_s");
+  summary["shear_dem_steps"] = rows.empty() ? 0L : std::lround((s.time - rows.front()[it]) / s.dt);
   summary["timestep_s"] = s.dt;
   summary["simulated_time_s"] = s.time;
   summary["d50_m"] = d50_;

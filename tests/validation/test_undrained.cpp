@@ -211,8 +211,14 @@ TEST_CASE("undrained: bench cu reports the run's wall time split, steps per coup
   double split = 0;
   for (const auto& [k, v] : j["wall_time_split"].items()) split += v.get<double>();
   CHECK(split == doctest::Approx(wall).epsilon(0.02));
+  // The shear's own DEM steps (not the system's count, which starts at the sample's
+  // preparation) span the loading time max_strain / rate: 0.004 / 0.2 1/s = 0.02 s.
+  const double shear_steps = s["shear_dem_steps"].get<double>();
+  CHECK(shear_steps * s["timestep_s"].get<double>() == doctest::Approx(0.004 / 0.2).epsilon(0.01));
+  CHECK(j["dem_steps"].get<double>() == shear_steps);
+  CHECK(s["dem_steps"].get<double>() > shear_steps + s["consolidation_steps"].get<double>());  // the sample's steps too
   // intervals = shear DEM steps / substeps; CVODE steps per interval from the run's own counts
-  const double iv = (s["dem_steps"].get<double>() - s["consolidation_steps"].get<double>()) / s["dem_substeps"].get<double>();
+  const double iv = shear_steps / s["dem_substeps"].get<double>();
   CHECK(j["coupling_intervals"].get<double>() == doctest::Approx(iv));
   CHECK(j["cvode_steps_per_interval"].get<double>() == doctest::Approx(s["fluid_solver"]["steps"].get<double>() / iv));
   CHECK(j["peak_q_Pa"].get<double>() == s["peak_q_Pa"].get<double>());
