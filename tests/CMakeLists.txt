@@ -70,6 +70,9 @@ add_test(NAME "analysis: plot_study.py on a tiny settling study"
 add_test(NAME "analysis: rate/summarise.py paired differences"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/rate_summarise.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_rate_summarise)
+add_test(NAME "analysis: rate/runs_table.py one row per run, sigma_3' and bonds at peak"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/runs_table.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_runs_table)
 
 # Golden regression tests (tests/regression/cases.toml against golden/): "regression: <case>".
 add_executable(mhbs_regression_tests regression/main.cpp regression/test_regression.cpp)
