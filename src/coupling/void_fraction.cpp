@@ -22,13 +22,16 @@ double quadrant_area(double X, double Y, double r) {
   const double xc = std::sqrt(r * r - Y * Y);  // where s(x) = |Y|
   auto lin = [&](double a, double b) { return std::max(0.0, b - a); };  // length of [a, b]
   if (Y >= 0) {
-    // |x| >= xc: full chord 2s; |x| < xc: Y + s.
-    double A = 2.0 * chord_integral(std::min(X, -xc), r);
+    // |x| >= xc: full chord 2s; |x| < xc: Y + s. (The integrals at -xc and xc are each
+    // needed twice: evaluated once, the same values.)
+    const double c_lo = chord_integral(-xc, r);
+    double A = 2.0 * (X <= -xc ? chord_integral(X, r) : c_lo);
     if (X > -xc) {
       const double b = std::min(X, xc);
-      A += Y * lin(-xc, b) + (chord_integral(b, r) - chord_integral(-xc, r));
+      const double c_b = chord_integral(b, r);  // b = xc when X >= xc
+      A += Y * lin(-xc, b) + (c_b - c_lo);
+      if (X > xc) A += 2.0 * (chord_integral(X, r) - c_b);
     }
-    if (X > xc) A += 2.0 * (chord_integral(X, r) - chord_integral(xc, r));
     return A;
   }
   // Y < 0: only |x| < xc contributes, with Y + s.
