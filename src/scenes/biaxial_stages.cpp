@@ -44,9 +44,15 @@ double add_sample_stages(Config& cfg, const TestConditions& cond, sim::StageList
   const dem::DemConfig dem = load->dem_config();
   auto consolidate = std::make_unique<ConsolidateStage>(cfg, dem.local_damping);
   const double sigma3 = consolidate->confining_pressure();
+  auto bond = std::make_unique<BondStage>(cfg, cond, dem.timestep);
+  // dem.bonds.formed: the bonds of the prepared sample consolidated with it (default), or
+  // grown at the consolidated state (hydrate formed under sigma_3': the bonds start unloaded
+  // and the consolidation cannot break them; docs/studies/transfer.md).
+  const bool after = bond->formed_after_consolidation();
   stages.push_back(std::move(load));
-  stages.push_back(std::make_unique<BondStage>(cfg, cond, dem.timestep));
+  if (!after) stages.push_back(std::move(bond));
   stages.push_back(std::move(consolidate));
+  if (after) stages.push_back(std::move(bond));
   return sigma3;
 }
 
@@ -116,6 +122,8 @@ BondStage::BondStage(Config& cfg, const TestConditions& c, const dem::TimestepCo
                                                                                          : dem::BondStiffnessRule::EBtOverH;
   s_h0_ = bd.number("S_H0", 0.26, Range::closed(0.0, 1.0));
   failure_on_springs_ = bd.choice("failure_forces", {"springs", "springs_and_dashpots"}, "springs") == "springs";
+  after_consolidation_ =
+      bd.choice("formed", {"before_consolidation", "after_consolidation"}, "before_consolidation") == "after_consolidation";
   bonds_.saturation = cond_.hydrate_saturation;
   salinity_ = cfg.section("fluid").quantity("salinity", Dim::Salinity, 35.0, Range::closed(0.0, 50.0));
   if (cond_.temperature >= models::kPhaseTMin_K && cond_.temperature <= models::kPhaseTMax_K &&
@@ -166,6 +174,7 @@ void BondStage::summarise(const sim::Simulation& sim, io::Json& summary) const {
   cond["T_K"] = cond_.temperature;
   cond["back_pressure_Pa"] = cond_.back_pressure;
   cond["S_Hb"] = cond_.hydrate_saturation;
+  summary["bonds_formed"] = after_consolidation_ ? "after_consolidation" : "before_consolidation";
   cond["S_H_total"] = cond_.hydrate_saturation > 0 ? cond_.hydrate_saturation + s_h0_ : 0.0;
   summary["conditions"] = cond;
   io::Json hj = io::Json::object();

@@ -40,6 +40,17 @@ inline std::vector<std::vector<double>> csv_rows(const std::filesystem::path& p)
   return rows;
 }
 
+/// The column names of a CSV file's header line.
+inline std::vector<std::string> csv_header(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::string line, cell;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream ss(line);
+  while (std::getline(ss, cell, ',')) names.push_back(cell);
+  return names;
+}
+
 /// Two time-series rows equal bit for bit, NaN cells (e.g. skempton_A before the deviator
 /// builds, or drained) equal to NaN: a restart must give NaN where the full run did.
 inline bool same_row(const std::vector<double>& a, const std::vector<double>& b) {

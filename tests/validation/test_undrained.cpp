@@ -177,6 +177,40 @@ TEST_CASE("undrained: the lateral servo holds sigma_3 within 0.5 % at any rate")
   CHECK(u[1] == doctest::Approx(u[0]).epsilon(0.02));
 }
 
+// dem.bonds.formed = "after_consolidation": the bonds grow on the consolidated sample, so the
+// consolidation (to 3 MPa, where the default order breaks ~18 % of them on 6000 disks) cannot
+// break any: the shear starts with every bond formed, and the summary says the order.
+TEST_CASE("undrained: bonds formed after the consolidation start the shear intact") {
+  const std::string sample = small_sample("bonds_after");
+  const std::vector<std::string> at3 = {"stages.consolidate.confining_pressure=\"3 MPa\"", "stages.shear.max_strain=0.002",
+                                        "stages.shear.residual_from=0.001"};
+  auto with = [&](std::vector<std::string> v, const std::string& s) { v.push_back(s); return v; };
+  const std::string after = testing::cu_small(kWork, "bonds_after", with(at3, "dem.bonds.formed=\"after_consolidation\""), sample, false, "cu_reference.toml");
+  const io::Json sa = testing::summary(after);
+  CHECK(sa["status"] == "completed");
+  CHECK(sa["bonds_formed"] == "after_consolidation");
+  const double formed = sa["bonds_initial"].get<double>();
+  CHECK(formed > 100);
+  CHECK(sa["consolidation_steps"].get<double>() > 0);
+  const auto rows = csv_rows(fs::path(after) / "timeseries.csv");
+  REQUIRE(!rows.empty());
+  const auto header = testing::csv_header(fs::path(after) / "timeseries.csv");
+  const auto col = static_cast<size_t>(std::find(header.begin(), header.end(), "bonds_intact") - header.begin());
+  REQUIRE(col < header.size());
+  CHECK(rows.front()[col] == formed);
+  const std::string before = testing::cu_small(kWork, "bonds_before", at3, sample, false, "cu_reference.toml");
+  const io::Json sb = testing::summary(before);
+  CHECK(sb["bonds_formed"] == "before_consolidation");
+  // the default order: the consolidation to 3 MPa breaks some (here 21 of 817)
+  CHECK(csv_rows(fs::path(before) / "timeseries.csv").front()[col] < sb["bonds_initial"].get<double>());
+  scenes::RunOptions o;
+  o.output = (kWork / "bonds_bad").string();
+  o.force = true;
+  o.overrides = {"sample.checkpoint=\"" + sample + "\"", "sample.prepare=\"\"", "dem.bonds.formed=\"later\""};
+  CHECK_THROWS_WITH_AS(scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/cu_reference.toml", o),
+                       doctest::Contains("dem.bonds.formed"), ConfigError);
+}
+
 TEST_CASE("undrained: bad test conditions are refused with the key") {
   scenes::RunOptions o;
   o.output = (kWork / "bad").string();

@@ -75,6 +75,7 @@ class BondStage final : public sim::Stage {
   void save(BinaryWriter& w) const override;
   void restore(BinaryReader& r) override;
   void summarise(const sim::Simulation& sim, io::Json& summary) const override;
+  bool formed_after_consolidation() const { return after_consolidation_; }
 
  private:
   TestConditions cond_;
@@ -86,6 +87,7 @@ class BondStage final : public sim::Stage {
   dem::BondReport report_;
   models::HydrateProps hydrate_;
   double salinity_ = 35, p_eq_ = NAN;  ///< [g/kg]; hydrate equilibrium pressure at T, S [Pa] (NaN: outside the correlation)
+  bool after_consolidation_ = false;   ///< dem.bonds.formed = "after_consolidation"
 };
 
 /// Isotropic consolidation by four servo walls to sigma_3' ([stages.consolidate], DEM only).
