@@ -164,10 +164,8 @@ inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, doubl
   const double Fn = d.failure_on_springs ? fn_grain_spring + fnb_spring : f.fn + fnb;
   const double Fs = d.failure_on_springs ? bd.fs : fsb;
   const double Mb = d.failure_on_springs ? bd.m : mb;
-  const double arm = d.rolling_length_factor * bd.B;
-  const models::BondFailure mode = models::bond_surely_intact(Fn, Fs, Mb, bd.Rtb, bd.Rcb, bd.h_min, arm, d.reading)
-                                       ? models::BondFailure::None
-                                       : models::bond_failure(Fn, Fs, Mb, bd.Rtb, bd.Rcb, bd.h_min, arm, d.reading);
+  const models::BondFailure mode =
+      models::bond_failure(Fn, Fs, Mb, bd.Rtb, bd.Rcb, bd.h_min, d.rolling_length_factor * bd.B, d.reading);
   bd.fn = fnb;
   if (mode != models::BondFailure::None) {
     bd.state = static_cast<uint8_t>(mode);  // removed from now on; the contact carries on

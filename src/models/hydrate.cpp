@@ -57,11 +57,8 @@ BondEnvelope bond_envelope(double Fn, double Rtb, double Rcb, double h, double l
   return e;
 }
 
-BondFailure bond_failure(double Fn, double Fs, double M, double Rtb, double Rcb, double h, double length,
-                         EnvelopeReading reading) {
-  if (Fn <= -Rtb) return BondFailure::Tension;
-  if (Fn >= Rcb) return BondFailure::Compression;
-  if (bond_surely_intact(Fn, Fs, M, Rtb, Rcb, h, length, reading)) return BondFailure::None;
+BondFailure bond_failure_by_envelope(double Fn, double Fs, double M, double Rtb, double Rcb, double h, double length,
+                                     EnvelopeReading reading) {
   const BondEnvelope e = bond_envelope(Fn, Rtb, Rcb, h, length, reading);
   if (!(e.Rs > 0) || !(e.Rr > 0)) return BondFailure::Shear;
   const double a = Fs / e.Rs, b = M / e.Rr;

@@ -42,22 +42,31 @@ BondEnvelope bond_envelope(double Fn, double Rtb, double Rcb, double h_min, doub
 
 /// Dissociated: the hydrate left the stability field and the bond lost its width (scene dissociation).
 enum class BondFailure { None = 0, Tension = 1, Compression = 2, Shear = 3, Dissociated = 4 };
-/// Failure test of physics.md §3.6 (the corrected [M] eq. 12).
-BondFailure bond_failure(double Fn, double Fs, double M, double Rtb, double Rcb, double h_min,
-                         double length, EnvelopeReading reading);
-/// The screen bond_failure starts with (reading A), inline for the DEM's every-step test:
-/// true only for a bond that is intact by lower bounds of R_s and R_r (ln y >= 2(y-1)/(y+1)
-/// for y = L/x > 1, l^0.59 >= min(l, sqrt(l)), f_s >= 1.16, f_r >= 1.13), so it cannot
-/// change the answer; false: run the full test.
+/// The shear/rolling part of the failure test for -R_tb < F_n < R_cb: the full envelope.
+BondFailure bond_failure_by_envelope(double Fn, double Fs, double M, double Rtb, double Rcb, double h_min,
+                                     double length, EnvelopeReading reading);
+/// The screen of bond_failure (reading A): true only for a bond that is intact by lower
+/// bounds of R_s and R_r (ln y >= 2(y-1)/(y+1) for y = L/x > 1, l^0.59 >= min(l, sqrt(l)),
+/// f_s >= 1.16, f_r >= 1.13), so it cannot change the answer; false: run the full test.
+/// For -R_tb < F_n < R_cb (bond_failure has decided tension and crushing before).
 inline bool bond_surely_intact(double Fn, double Fs, double M, double Rtb, double Rcb, double h, double length,
                                EnvelopeReading reading) {
-  if (reading != EnvelopeReading::A || Fn <= -Rtb || Fn >= Rcb) return false;
+  if (reading != EnvelopeReading::A) return false;
   const double x = Fn + Rtb, L = Rcb + Rtb, ks = bond_kappa_s(h), kr = bond_kappa_r(h);
   const double lgl = 2.0 * (L - x) / (L + x);
   const double pl = lgl >= 1.0 ? std::sqrt(lgl) : lgl;
   if (!(ks > 0 && kr > 0 && pl > 0)) return false;
   const double a = Fs / (1.16 * ks * x * pl), b = M / (1.13 * kr * length * x * pl);
   return a * a + b * b < 1.0 - 1e-9;
+}
+/// Failure test of physics.md §3.6 (the corrected [M] eq. 12); inline for the DEM's
+/// every-step test: most bonds end at the screen, without the pow and log of the envelope.
+inline BondFailure bond_failure(double Fn, double Fs, double M, double Rtb, double Rcb, double h_min, double length,
+                                EnvelopeReading reading) {
+  if (Fn <= -Rtb) return BondFailure::Tension;
+  if (Fn >= Rcb) return BondFailure::Compression;
+  if (bond_surely_intact(Fn, Fs, M, Rtb, Rcb, h_min, length, reading)) return BondFailure::None;
+  return bond_failure_by_envelope(Fn, Fs, M, Rtb, Rcb, h_min, length, reading);
 }
 const char* bond_failure_name(BondFailure f);
 /// [M]'s two-way label of a broken bond (physics.md §3.6, [M] Fig. 11): tension (black) or
