@@ -8,8 +8,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include "helpers.hpp"
 
@@ -77,15 +75,7 @@ TEST_CASE("slow: Terzaghi: the quasi-static column, pore-pressure form within 0.
   // (single rows jump by ~2 % when grains rearrange). 1 % of p0: the mismatched pressure
   // exchange was 2-7 % low.
   const auto dir = std::filesystem::temp_directory_path() / "mhbs_val_consolidation_quasistatic";
-  std::ifstream in(dir / "timeseries.csv");
-  std::string header;
-  std::getline(in, header);
-  std::vector<std::string> names;
-  {
-    std::stringstream ss(header);
-    std::string c;
-    while (std::getline(ss, c, ',')) names.push_back(c);
-  }
+  const std::vector<std::string> names = testing::csv_header(dir / "timeseries.csv");
   auto col = [&](const std::string& n) {
     const auto it = std::find(names.begin(), names.end(), n);
     REQUIRE(it != names.end());
