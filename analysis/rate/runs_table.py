@@ -8,28 +8,17 @@ consolidation left). Prints the table as Markdown too.
 """
 import argparse
 import csv
-import json
 import os
-import re
 import sys
+
+from summarise import completed_runs
 
 HEAD = ["peak_q_Pa", "axial_strain_at_peak", "max_excess_pore_pressure_Pa", "residual_q_Pa", "skempton_A_at_peak",
         "wall_time_s"]
 
 
-def run_row(label, folder, name):
-    m = re.fullmatch(r"seed(\d+)_rate([0-9.]+)", name)
-    if not m:
-        return None
-    d = os.path.join(folder, name)
-    p = os.path.join(d, "summary.json")
-    if not os.path.exists(p):
-        return None
-    s = json.load(open(p))
-    if s.get("status") != "completed":
-        print(f"skipped {d}: status {s.get('status')}", file=sys.stderr)
-        return None
-    row = {"variant": label, "seed": int(m.group(1)), "strain_rate_pct_s": float(m.group(2)),
+def run_row(label, seed, rate, d, s):
+    row = {"variant": label, "seed": seed, "strain_rate_pct_s": float(rate),
            "pressure_transfer": s.get("pressure_transfer", "")}
     for k in HEAD:
         row[k] = s.get(k, "")
@@ -56,10 +45,7 @@ def main():
         label, folder = spec.split("=", 1)
         if not os.path.isdir(folder):
             sys.exit(f"{folder}: no such folder")
-        for name in sorted(os.listdir(folder)):
-            r = run_row(label, folder, name)
-            if r:
-                out.append(r)
+        out += [run_row(label, *run) for run in completed_runs(folder)]
     if not out:
         sys.exit("no completed runs")
     cols = []

@@ -31,21 +31,26 @@ def mean_se(xs):
     return m, math.sqrt(var / n)
 
 
-def load_runs(folder):
-    """{(seed, rate string): summary} of the completed seed<N>_rate<R> runs of a study folder."""
-    runs = {}
+def completed_runs(folder):
+    """(seed, rate string, run folder, summary) of each completed seed<N>_rate<R> run, in name order."""
     for name in sorted(os.listdir(folder)):
         m = re.fullmatch(r"seed(\d+)_rate([0-9.]+)", name)
         if not m:
             continue
-        p = os.path.join(folder, name, "summary.json")
+        d = os.path.join(folder, name)
+        p = os.path.join(d, "summary.json")
         if not os.path.exists(p):
             continue
         s = json.load(open(p))
         if s.get("status") != "completed":
             print(f"skipped {name}: status {s.get('status')}", file=sys.stderr)
             continue
-        runs[(int(m.group(1)), m.group(2))] = s
+        yield int(m.group(1)), m.group(2), d, s
+
+
+def load_runs(folder):
+    """{(seed, rate string): summary} of the completed seed<N>_rate<R> runs of a study folder."""
+    runs = {(seed, rate): s for seed, rate, _, s in completed_runs(folder)}
     if not runs:
         sys.exit(f"{folder}: no completed seed<N>_rate<R> runs")
     return runs
