@@ -136,9 +136,11 @@ std::vector<Job> campaign_jobs(const CampaignSpec& sp, const SampleSet& samples,
   std::vector<Job> jobs;
   std::map<std::string, int> seen;
   const size_t ns = samples.checkpoints.size();
-  for (const auto& k : sp.conditions)
-    for (double s3 : sp.confining_pressures_Pa)
-      for (size_t is = 0; is < ns; ++is) {
+  // sample-major: a campaign stopped part-way holds the whole programme on its first samples,
+  // so every comparison it reports is paired, rather than some cases on all samples and the rest on none
+  for (size_t is = 0; is < ns; ++is)
+    for (const auto& k : sp.conditions)
+      for (double s3 : sp.confining_pressures_Pa) {
       Job j;
       j.name = k.name + "_" + fmt_g(s3 * 1e-6) + "MPa" + (ns > 1 ? "_s" + std::to_string(is + 1) : "");
       if (seen[j.name]++) throw ConfigError(sp.file + ": two cases are both named " + j.name);

@@ -25,6 +25,9 @@ assert cj["samples"] == 2 and cj["sample_seeds"] == [3, 4], cj
 m = json.load(open(d + "/manifest.json"))
 names = sorted(c["name"] for c in m["cases"])
 assert names == ["S25_1MPa_s1", "S25_1MPa_s2", "S25_2MPa_s1", "S25_2MPa_s2"], names
+# sample-major run order: a campaign stopped part-way has every case on its first samples
+order = [c["name"] for c in m["cases"]]
+assert order == ["S25_1MPa_s1", "S25_2MPa_s1", "S25_1MPa_s2", "S25_2MPa_s2"], order
 peak = {}
 for c in m["cases"]:
     sm = json.load(open(c["dir"] + "/summary.json"))
