@@ -24,8 +24,8 @@ from mhbs_run import fail
 
 # [M]'s numbers the report puts ours beside (manuscript §6.1-6.3, physics.md §6)
 MANUSCRIPT = {
-    "phi_eff_deg": {0.0: 21.1, 0.25: 17.3},
-    "phi_total_deg": {0.0: 16.8, 0.25: 7.36},
+    "phi_eff_deg": {0.0: 21.1, 0.25: 17.3, 0.5: 23.0},   # 50 %: "about 23°" (OCR "23 % 8", physics.md §6 [U])
+    "phi_total_deg": {0.0: 16.8, 0.25: 7.36, 0.5: 8.0},
     "sr": {"a": 0.18, "b": 0.08, "c": 1.15, "q_maxc_Pa": 11.45e6},
 }
 STYLES = {1: "-", 2: "--", 3: ":"}
@@ -89,6 +89,37 @@ def envelope(fits, cond, kind):
             if "phi_deg" in x:
                 return x
     return None
+
+
+PARAM_HEADERS = ["condition", "S_Hb [%]", "points", "φ' [deg]", "[M] φ'", "c' [MPa]", "φ [deg]", "[M] φ", "c [MPa]"]
+SR_HEADERS = ["", "a", "b·q_max,c [MPa]", "c", "q_max,c used [MPa]", "b", "R²"]
+
+
+def param_rows(fits, esc=lambda x: x):
+    """Per condition: effective and total Mohr-Coulomb envelope, mean ± SE, beside [M]'s angles."""
+    def pm(x, key, scale=1.0):
+        v, se = x.get(key), x.get("se_" + key)
+        return f"{fmt(v * scale if v is not None else None)} ± {fmt(se * scale if se is not None else None, 2)}"
+    rows = []
+    for env in fits.get("envelopes", []):
+        ef, tt = env.get("effective", {}), env.get("total", {})
+        S = env.get("S_Hb")
+        rows.append([esc(env["condition"]), fmt(100 * S), str(env.get("points", "")),
+                     pm(ef, "phi_deg"), fmt(MANUSCRIPT["phi_eff_deg"].get(S)), pm(ef, "c_Pa", 1e-6),
+                     pm(tt, "phi_deg"), fmt(MANUSCRIPT["phi_total_deg"].get(S)), pm(tt, "c_Pa", 1e-6)])
+    return rows
+
+
+def sr_rows(sr):
+    """Santamarina-Ruppel eq. 30: ours (mean ± SE) and [M]'s; only b·q_max,c is identified by the data."""
+    bq = sr.get("b_q_maxc_Pa", sr["b"] * sr["q_maxc_Pa"])
+    sbq = sr.get("se_b_q_maxc_Pa", (sr.get("se_b") or math.nan) * sr["q_maxc_Pa"])
+    m = MANUSCRIPT["sr"]
+    return [["ours", f"{fmt(sr['a'])} ± {fmt(sr['se_a'], 2)}", f"{fmt(mpa(bq))} ± {fmt(mpa(sbq), 2)}",
+             f"{fmt(sr['c'])} ± {fmt(sr['se_c'], 2)}", fmt(mpa(sr['q_maxc_Pa']), 4),
+             f"{fmt(sr['b'])} ± {fmt(sr['se_b'], 2)}", fmt(sr.get("r2"))],
+            ["[M]", fmt(m["a"]), fmt(m["b"] * mpa(m["q_maxc_Pa"])), fmt(m["c"]), fmt(mpa(m["q_maxc_Pa"]), 4),
+             fmt(m["b"]), "–"]]
 
 
 # ---------------------------------------------------------------- figures
@@ -305,18 +336,7 @@ def build_html(campaign, man, fits, cases, figs, found):
                  table(["case", "condition", "sample", "σ3' [MPa]", "state", "peak q [MPa]", "ε_a at peak [%]",
                         "max excess u [MPa]", "residual q [MPa]", "Skempton A at peak", "wall [min]"], rows) + "</details>")
     parts.append("<h2>Strength parameters beside the manuscript's</h2>")
-    rows = []
-    for env in fits.get("envelopes", []):
-        ef, tt = env.get("effective", {}), env.get("total", {})
-        S = env.get("S_Hb")
-        mphe = MANUSCRIPT["phi_eff_deg"].get(S)
-        mpht = MANUSCRIPT["phi_total_deg"].get(S)
-        rows.append([e(env["condition"]), fmt(100 * S), str(env.get("points", "")),
-                     f"{fmt(ef.get('phi_deg'))} ± {fmt(ef.get('se_phi_deg'), 2)}", fmt(mphe),
-                     f"{fmt(mpa(ef['c_Pa']) if 'c_Pa' in ef else None)} ± {fmt(mpa(ef['se_c_Pa']) if ef.get('se_c_Pa') is not None else None, 2)}",
-                     f"{fmt(tt.get('phi_deg'))} ± {fmt(tt.get('se_phi_deg'), 2)}", fmt(mpht),
-                     f"{fmt(mpa(tt['c_Pa']) if 'c_Pa' in tt else None)} ± {fmt(mpa(tt['se_c_Pa']) if tt.get('se_c_Pa') is not None else None, 2)}"])
-    parts.append(table(["condition", "S_Hb [%]", "points", "φ' [deg]", "[M] φ'", "c' [MPa]", "φ [deg]", "[M] φ", "c [MPa]"], rows))
+    parts.append(table(PARAM_HEADERS, param_rows(fits, e)))
     sr = fits.get("santamarina_ruppel", {})
     if "a" in sr:
         parts.append(f"<p>Santamarina–Ruppel (eq. 30), σ_peak = a σ3' + b q_max,c (S_Hb/n)^c over the "
@@ -324,13 +344,7 @@ def build_html(campaign, man, fits, cases, figs, found):
                      f"ours with q_max,c = {fmt(mpa(sr['q_maxc_Pa']), 4)} MPa from {e(sr.get('q_maxc_source', ''))}; "
                      f"[M]'s with 11.45 MPa ({e(sr.get('manuscript', {}).get('q_maxc_source', 'physics.md §2'))}). "
                      f"The data identify only the product b·q_max,c, so that is what is compared.</p>")
-        bq = sr.get("b_q_maxc_Pa", sr["b"] * sr["q_maxc_Pa"])
-        sbq = sr.get("se_b_q_maxc_Pa", (sr.get("se_b") or math.nan) * sr["q_maxc_Pa"])
-        parts.append(table(["", "a", "b·q_max,c [MPa]", "c", "q_max,c used [MPa]", "b", "R²"],
-                           [["ours", f"{fmt(sr['a'])} ± {fmt(sr['se_a'], 2)}", f"{fmt(mpa(bq))} ± {fmt(mpa(sbq), 2)}",
-                             f"{fmt(sr['c'])} ± {fmt(sr['se_c'], 2)}", fmt(mpa(sr['q_maxc_Pa']), 4),
-                             f"{fmt(sr['b'])} ± {fmt(sr['se_b'], 2)}", fmt(sr.get("r2"))],
-                            ["[M]", "0.18", fmt(0.08 * 11.45), "1.15", "11.45", "0.08", "–"]]))
+        parts.append(table(SR_HEADERS, sr_rows(sr)))
     else:
         parts.append(f"<p>Santamarina–Ruppel fit: not fitted ({e(sr.get('error', 'no data'))}).</p>")
     parts.append("<h2>The manuscript's findings, checked against these data</h2>")
@@ -353,10 +367,83 @@ def build_html(campaign, man, fits, cases, figs, found):
             f"<style>{style}</style></head><body>\n" + "\n".join(parts) + "\n</body></html>\n")
 
 
+# ---------------------------------------------------------------- markdown and publishing
+def md_table(headers, rows):
+    def cell(x):
+        return str(x).replace("|", "\\|")
+    return "\n".join(["| " + " | ".join(cell(h) for h in headers) + " |", "|" + "---|" * len(headers)] +
+                      ["| " + " | ".join(cell(c) for c in r) + " |" for r in rows]) + "\n"
+
+
+def timing(man, cases):
+    """Wall time of the finished cases: per case (one core each) and the campaign's span."""
+    done = [c for c in cases if c["summary"] is not None]
+    bonded = [c["wall_s"] for c in done if (c["S_Hb"] or 0) > 0]
+    clean = [c["wall_s"] for c in done if not (c["S_Hb"] or 0) > 0]
+    total = sum(c["wall_s"] for c in done)
+    jobs = max(1, int(man.get("jobs", 1) or 1))
+    return {"finished": len(done), "cases": len(cases), "case_wall_sum_s": total, "jobs": jobs,
+            "mean_bonded_s": sum(bonded) / len(bonded) if bonded else None,
+            "mean_clean_s": sum(clean) / len(clean) if clean else None,
+            "wall_at_jobs_s": total / jobs}
+
+
+def markdown(campaign, man, fits, cases, found):
+    """The findings table (finding | verdict | ours) and the strength parameters beside [M]'s, for README files."""
+    t = timing(man, cases)
+    per_sample = {}
+    for c in cases:
+        if c["summary"] is not None:
+            per_sample[c["sample"]] = per_sample.get(c["sample"], 0) + 1
+    ncase = len({(c["condition"], c["s3_Pa"]) for c in cases})
+    full = sorted(k for k, v in per_sample.items() if v == ncase)
+    out = [f"{t['finished']} of {t['cases']} CU tests finished ({ncase} cases; samples with every case finished: "
+           f"{', '.join(map(str, full)) or 'none'}; finished tests per sample: "
+           f"{', '.join(f's{k}: {v}' for k, v in sorted(per_sample.items()))}).\n",
+           "**Findings** (paired over the samples; reproduced / contradicted = [M]'s / the opposite direction at "
+           "≥ 2 standard errors):\n", md_table(["finding ([M])", "verdict", "ours, mean ± SE"], [[x, v, ev] for x, v, ev in found]),
+           "\n**Mohr–Coulomb envelopes** (2D invariants; per-sample fits averaged, ± standard error over the samples):\n",
+           md_table(PARAM_HEADERS, param_rows(fits))]
+    sr = fits.get("santamarina_ruppel", {})
+    if "a" in sr:
+        out += [f"\n**Santamarina–Ruppel** (eq. 30 over the '{sr.get('series', '')}' series, n = {sr.get('normaliser_n', '')}, "
+                f"{sr.get('points')} points):\n", md_table(SR_HEADERS, sr_rows(sr))]
+    else:
+        out.append(f"\nSantamarina–Ruppel fit: not fitted ({sr.get('error', 'no data')}).\n")
+    return "\n".join(out)
+
+
+def publish(campaign, dest, man, fits, cases, found, html_path, figs):
+    """Copy what a reader needs without running anything into dest: report, figures, tables, fits."""
+    import shutil
+    os.makedirs(os.path.join(dest, "figures"), exist_ok=True)
+    if os.path.abspath(html_path) != os.path.abspath(os.path.join(dest, "report.html")):
+        shutil.copyfile(html_path, os.path.join(dest, "report.html"))
+    for p, _ in figs:
+        shutil.copyfile(p, os.path.join(dest, "figures", os.path.basename(p)))
+    for f in ("fits.csv", "fits.json", "cases.csv", "case_means.csv"):
+        src = os.path.join(campaign, f)
+        if os.path.exists(src):
+            shutil.copyfile(src, os.path.join(dest, f))
+    t = timing(man, cases)
+    def minutes(v):
+        return "–" if v is None else f"{v / 60:.1f} min"
+    with open(os.path.join(dest, "results.md"), "w") as f:
+        f.write(f"# Campaign {os.path.basename(os.path.normpath(campaign))}: results\n\n"
+                f"Campaign file `{man.get('source', '')}`. Generated by `analysis/report.py {campaign} --publish {dest}`.\n\n"
+                f"Wall time of the finished tests (each on one core): sum {t['case_wall_sum_s'] / 3600:.2f} h; mean "
+                f"{minutes(t['mean_bonded_s'])} per bonded test, {minutes(t['mean_clean_s'])} per clean test; "
+                f"{t['wall_at_jobs_s'] / 3600:.2f} h at --jobs {t['jobs']}.\n\n" + markdown(campaign, man, fits, cases, found))
+    return os.path.join(dest, "results.md")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("campaign", help="campaign folder of `mhbs campaign`")
     ap.add_argument("-o", "--output", help="HTML file (default <campaign>/report.html)")
+    ap.add_argument("--markdown", metavar="FILE", help="also write the findings and strength tables as Markdown")
+    ap.add_argument("--publish", metavar="DIR", help="copy report.html, figures/, fits and case tables into DIR with "
+                    "results.md (findings, parameters, wall time), e.g. docs/table1")
     args = ap.parse_args()
     plt = mr.pyplot()
     man, fits, cases = load(args.campaign)
@@ -388,6 +475,12 @@ def main():
     with open(out, "w") as f:
         f.write(build_html(args.campaign, man, fits, cases, figs, found))
     print(out)
+    if args.markdown:
+        with open(args.markdown, "w") as f:
+            f.write(markdown(args.campaign, man, fits, cases, found))
+        print(args.markdown)
+    if args.publish:
+        print(publish(args.campaign, args.publish, man, fits, cases, found, out, figs))
     for t, v, ev in found:
         print(f"  [{v}] {t}: {ev}")
 

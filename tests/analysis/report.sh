@@ -38,6 +38,22 @@ for f in ("series_saturation.png", "peak_vs_SHb.png", "phi_c_vs_SHb.png"):
     assert os.path.getsize(os.path.join(sys.argv[2], "figures", f)) > 10000, f
 print("report ok:", len(imgs), "figures,", len(verdicts), "findings")
 PY
+# --publish: what docs/table1 holds (report, figures, tables, results.md with the same verdicts as the page)
+"$py" "$src/analysis/report.py" "$campaign" -o "$work/report2.html" --publish "$work/pub" --markdown "$work/f.md" > /dev/null
+"$py" - "$work/pub" "$work/report.html" "$work/f.md" <<'PY'
+import os, re, sys
+d = sys.argv[1]
+for f in ("report.html", "fits.csv", "fits.json", "cases.csv", "case_means.csv", "results.md", "figures/peak_vs_SHb.png"):
+    assert os.path.getsize(os.path.join(d, f)) > 0, f
+md = open(os.path.join(d, "results.md")).read()
+h = open(sys.argv[2]).read()
+rows = re.findall(r"^\| (§[^|]*|lab:[^|]*) \| (reproduced|contradicted|not resolved|insufficient data) \|", md, re.M)
+page = re.findall(r'<span class="(reproduced|contradicted|not-resolved|insufficient-data)">', h)
+assert [v for _, v in rows] == [v.replace("-", " ") for v in page], (rows, page)
+assert "| condition | S_Hb [%] | points | φ' [deg] | [M] φ' |" in md and "Wall time of the finished tests" in md
+assert open(sys.argv[3]).read() in md, "--markdown is not the tables of results.md"
+print("publish ok:", len(rows), "findings in results.md")
+PY
 # plot_bonds.py on a bonded case of the same campaign ([M] Fig. 11)
 "$py" "$src/analysis/plot_bonds.py" "$campaign/cases/S50_1MPa" --strains 0.01 0.05 -o "$work/bonds.png" | tee "$work/bonds.txt"
 test -s "$work/bonds.png" || { echo "FAIL: plot_bonds.py wrote no PNG"; exit 1; }
