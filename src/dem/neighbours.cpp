@@ -179,11 +179,32 @@ void DemSystem::rebuild_lists() {
   carry_history(nw, wpairs_, [](const WallPairs& l, size_t k) { return pair_key(l.w[k], l.p[k]); });
   wpairs_ = std::move(nw);
   build_gather_tables();
+  pair_constants();
   ref_x_ = p.x;
   ref_y_ = p.y;
   ref_wall_.resize(2 * walls.size());
   for (size_t w = 0; w < walls.size(); ++w) { ref_wall_[2 * w] = walls[w].x0; ref_wall_[2 * w + 1] = walls[w].y0; }
   lists_valid_ = true;
+}
+
+// Per-pair constants of the contact law, so the force loop does no division or square root
+// for them; the same expressions as before, so the forces are bitwise unchanged.
+void DemSystem::pair_constants() {
+  const Particles& p = particles;
+  const size_t np = pairs_.size();
+  pairs_.meff.resize(np);
+  pairs_.cn.resize(np);
+  pairs_.B.resize(np);
+  for (size_t k = 0; k < np; ++k) {
+    const uint32_t a = pairs_.i[k], b = pairs_.j[k];
+    const double meff = p.mass[a] * p.mass[b] / (p.mass[a] + p.mass[b]);
+    pairs_.meff[k] = meff;
+    pairs_.cn[k] = 2.0 * contact.damping_ratio * std::sqrt(meff * contact.kn);
+    pairs_.B[k] = contact.rolling_beta * models::common_radius(p.r[a], p.r[b]);
+  }
+  constants_kn_ = contact.kn;
+  constants_zeta_ = contact.damping_ratio;
+  constants_beta_ = contact.rolling_beta;
 }
 
 void DemSystem::build_gather_tables() {

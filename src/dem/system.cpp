@@ -64,6 +64,7 @@ struct PairData {
   double rolling_length_factor;
   bool failure_on_springs;
   double *FS, *MR, *FX, *FY, *TI, *TJ, *FN;
+  const double *MEFF, *CN, *BR;  // per-pair constants (PairList::meff, cn, B)
   const double *X, *Y, *VX, *VY, *W, *R, *M;
   double *PFX, *PFY, *PTQ;
   models::ContactParams c;
@@ -79,7 +80,7 @@ struct Kinematics {
   double nx, ny, overlap, vn, vt, wr, meff;
 };
 
-inline Kinematics kinematics(const PairData& d, uint32_t a, uint32_t b, double dx, double dy, double rs, double d2) {
+inline Kinematics kinematics(const PairData& d, long k, uint32_t a, uint32_t b, double dx, double dy, double rs, double d2) {
   Kinematics q;
   const double dist = std::sqrt(d2);
   const double inv = 1.0 / dist;
@@ -90,7 +91,7 @@ inline Kinematics kinematics(const PairData& d, uint32_t a, uint32_t b, double d
   q.vn = dvx * q.nx + dvy * q.ny;
   q.vt = -dvx * q.ny + dvy * q.nx - (d.W[a] * d.R[a] + d.W[b] * d.R[b]);
   q.wr = d.W[a] - d.W[b];
-  q.meff = d.M[a] * d.M[b] / (d.M[a] + d.M[b]);
+  q.meff = d.MEFF[k];
   return q;
 }
 
@@ -101,15 +102,15 @@ struct ContactForce {
 
 // The unbonded grain contact of physics.md §1 for a touching pair k; updates its springs.
 template <bool Rolling>
-inline ContactForce grain_contact(const PairData& d, long k, uint32_t a, uint32_t b, const Kinematics& q) {
+inline ContactForce grain_contact(const PairData& d, long k, const Kinematics& q) {
   const double kn = d.c.kn;
   ContactForce f;
-  const double cn = 2.0 * d.c.damping_ratio * std::sqrt(q.meff * kn);
+  const double cn = d.CN[k];
   const double cs = cn * d.shear_damping_factor;
   f.fn = models::normal_force(kn, cn, q.overlap, q.vn);
   f.fs = models::tangential_force(d.c.ks, cs, d.c.friction * f.fn, q.vt, d.h, d.FS[k], f.slid);
   if constexpr (Rolling) {
-    const double B = d.c.rolling_beta * models::common_radius(d.R[a], d.R[b]);
+    const double B = d.BR[k];
     f.m = models::rolling_moment(models::rolling_stiffness(kn, B), models::rolling_stiffness(cn, B),
                                  models::rolling_limit(f.fn, B), q.wr, d.h, d.MR[k]);
   }
@@ -137,12 +138,12 @@ inline void store(const PairData& d, long k, uint32_t a, uint32_t b, const Kinem
 template <bool Rolling, bool Scatter>
 inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, double dx, double dy, double rs, double d2) {
   Bond& bd = d.bonds[d.BI[k]];
-  const Kinematics q = kinematics(d, a, b, dx, dy, rs, d2);
+  const Kinematics q = kinematics(d, k, a, b, dx, dy, rs, d2);
   long flags = 0;
   ContactForce f;
   if (q.overlap > 0) {
     flags += 1;
-    f = grain_contact<Rolling>(d, k, a, b, q);
+    f = grain_contact<Rolling>(d, k, q);
   } else {
     d.FS[k] = d.MR[k] = 0.0;
   }
@@ -201,8 +202,8 @@ long pair_range(const PairData& d, long begin, long end) {
       continue;
     }
     flags += 1;
-    const Kinematics q = kinematics(d, a, b, dx, dy, rs, d2);
-    const ContactForce f = grain_contact<Rolling>(d, k, a, b, q);
+    const Kinematics q = kinematics(d, k, a, b, dx, dy, rs, d2);
+    const ContactForce f = grain_contact<Rolling>(d, k, q);
     if (f.slid) flags += 1L << 32;
     store<Scatter>(d, k, a, b, q, f);
   }
@@ -214,10 +215,13 @@ long pair_range(const PairData& d, long begin, long end) {
 template <bool Rolling, bool Scatter>
 void DemSystem::pair_forces() {
   Particles& p = particles;
+  if (pairs_.cn.size() != pairs_.size() || constants_kn_ != contact.kn || constants_zeta_ != contact.damping_ratio ||
+      constants_beta_ != contact.rolling_beta)
+    pair_constants();
   const PairData d{pairs_.i.data(), pairs_.j.data(), pairs_.bond.data(), bonds.data(), envelope,
                    rolling_length_factor, bond_failure_on_springs, pairs_.fs.data(), pairs_.mr.data(),
                    pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(),
-                   pairs_.fn.data(), p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
+                   pairs_.fn.data(), pairs_.meff.data(), pairs_.cn.data(), pairs_.B.data(), p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
                    p.omega.data(), p.r.data(), p.mass.data(), p.fx.data(), p.fy.data(),
                    p.tq.data(), contact, dt, std::sqrt(contact.ks / contact.kn)};
   const long np = static_cast<long>(pairs_.size());

@@ -56,6 +56,10 @@ struct PairList {
   std::vector<double> fx, fy;  ///< total contact force on j [N] (on i: minus)
   std::vector<double> ti, tj;  ///< torque on i and on j [N m]
   std::vector<double> fn;      ///< normal force [N], 0 when not touching
+  // Constants of each pair's grain contact, derived (not saved): DemSystem::pair_constants()
+  std::vector<double> meff;    ///< reduced mass m_i m_j / (m_i + m_j) [kg]
+  std::vector<double> cn;      ///< normal dashpot C_n = 2 zeta sqrt(m_eff K_n) [N s/m]
+  std::vector<double> B;       ///< rolling contact width beta 2 r_i r_j / (r_i + r_j) [m]
   size_t size() const { return i.size(); }
   void resize(size_t n);
 };
@@ -169,6 +173,7 @@ class DemSystem {
   void wall_forces();
   void gather(bool pairs_done);
   void rebuild_lists();
+  void pair_constants();  // PairList::meff, cn, B for the current contact parameters
   void build_gather_tables();
   bool needs_rebuild() const;
   void servo_walls();
@@ -183,6 +188,7 @@ class DemSystem {
   std::vector<double> ref_x_, ref_y_, ref_wall_;
   bool forces_valid_ = false;
   bool lists_valid_ = false;
+  double constants_kn_ = -1, constants_zeta_ = -1, constants_beta_ = -1;  // what pair_constants() used
   double cutoff_skin_ = 0;
 };
 
