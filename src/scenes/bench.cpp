@@ -124,17 +124,39 @@ io::Json bench_dem(const BenchDemOptions& o) {
   dem::DemSystem bonded;
   if (o.bonded_saturation > 0) bonded = s;  // the same settled state, bonded below
   const long rebuilds0 = s.stats.rebuilds;
-  auto timed = [&](dem::DemSystem& sys, double& contacts) {
-    contacts = 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (long k = 0; k < o.steps; ++k) {
-      sys.step();
-      if (k % 100 == 0) contacts += static_cast<double>(sys.stats.contacts);
+  // Interactions of one step: touching pairs plus intact bonds across a gap (a bonded pair
+  // is evaluated in full whether or not the grains touch). Sampled outside the timing.
+  auto gapped_bonds = [](const dem::DemSystem& sys) {
+    const auto& pl = sys.pairs();
+    const auto& p = sys.particles;
+    long n = 0;
+    for (size_t k = 0; k < pl.size(); ++k) {
+      if (pl.bond[k] < 0 || sys.bonds[static_cast<size_t>(pl.bond[k])].state != 0) continue;
+      const uint32_t a = pl.i[k], b = pl.j[k];
+      const double dx = p.x[b] - p.x[a], dy = p.y[b] - p.y[a], rs = p.r[a] + p.r[b];
+      n += dx * dx + dy * dy >= rs * rs;
     }
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return n;
   };
-  double contacts = 0;
-  const double wall = timed(s, contacts);
+  auto timed = [&](dem::DemSystem& sys, double& contacts, double& interactions) {
+    contacts = interactions = 0;
+    double t = 0;
+    for (long k = 0; k < o.steps; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      sys.step();
+      t += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (k % 100 == 0) {
+        contacts += static_cast<double>(sys.stats.contacts);
+        interactions += static_cast<double>(sys.stats.contacts + gapped_bonds(sys));
+      }
+    }
+    const double samples = static_cast<double>((o.steps + 99) / 100);
+    contacts /= samples;
+    interactions /= samples;
+    return t;
+  };
+  double contacts = 0, interactions = 0;
+  const double wall = timed(s, contacts, interactions);
   io::Json j = io::Json::object();
   j["benchmark"] = "dem";
   j["particles"] = o.particles;
@@ -145,7 +167,9 @@ io::Json bench_dem(const BenchDemOptions& o) {
   j["wall_time_s"] = wall;
   j["particle_steps_per_s"] = static_cast<double>(o.particles) * static_cast<double>(o.steps) / wall;
   j["steps_per_s"] = static_cast<double>(o.steps) / wall;
-  j["contacts_per_particle"] = 2.0 * contacts / (static_cast<double>((o.steps + 99) / 100) * static_cast<double>(o.particles));
+  j["contacts_per_particle"] = 2.0 * contacts / static_cast<double>(o.particles);
+  j["interactions_per_step"] = interactions;
+  j["time_per_interaction_step_s"] = wall / (static_cast<double>(o.steps) * interactions);
   j["coordination_number_at_start"] = coordination0;
   j["kinetic_energy_at_start_J"] = ke0;
   j["neighbour_rebuilds"] = s.stats.rebuilds - rebuilds0;
@@ -157,8 +181,8 @@ io::Json bench_dem(const BenchDemOptions& o) {
     b.saturation = o.bonded_saturation;
     b.props = models::hydrate_properties(10e6, 268.0, 0.8);
     const dem::BondReport rep = dem::activate_bonds(bonded, b);
-    double bc = 0;
-    const double wb = timed(bonded, bc);
+    double bc = 0, bi = 0;
+    const double wb = timed(bonded, bc, bi);
     long intact = 0;
     for (const auto& bd : bonded.bonds) intact += bd.state == 0;
     io::Json jb = io::Json::object();
@@ -167,8 +191,13 @@ io::Json bench_dem(const BenchDemOptions& o) {
     jb["bonds_intact_at_end"] = intact;
     jb["wall_time_s"] = wb;
     jb["particle_steps_per_s"] = static_cast<double>(o.particles) * static_cast<double>(o.steps) / wb;
-    jb["contacts_per_particle"] = 2.0 * bc / (static_cast<double>((o.steps + 99) / 100) * static_cast<double>(o.particles));
+    jb["contacts_per_particle"] = 2.0 * bc / static_cast<double>(o.particles);
+    jb["interactions_per_step"] = bi;
+    jb["time_per_interaction_step_s"] = wb / (static_cast<double>(o.steps) * bi);
     jb["time_over_unbonded"] = wb / wall;
+    // the "cost of a bonded pair against an unbonded one": whole-step time per
+    // interaction (touching pair or intact bond), so per-grain work counts against both
+    jb["time_per_interaction_over_unbonded"] = (wb / bi) / (wall / interactions);
     j["bonded"] = jb;
   }
   j["peak_rss_bytes"] = static_cast<double>(peak_rss_bytes());

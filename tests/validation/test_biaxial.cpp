@@ -150,4 +150,12 @@ TEST_CASE("biaxial: bench dem --bonded times the same state with bonds at the re
   CHECK(b["bonds_intact_at_end"].get<long>() <= b["bonds_initial"].get<long>());
   CHECK(b["time_over_unbonded"].get<double>() > 0);
   CHECK(b["wall_time_s"].get<double>() / j["wall_time_s"].get<double>() == doctest::Approx(b["time_over_unbonded"].get<double>()));
+  // interactions: the bonded state evaluates every intact bond, touching or not, so it has more
+  // of them than it has contacts, and more than the unbonded state has contacts
+  const double ib = b["interactions_per_step"].get<double>(), iu = j["interactions_per_step"].get<double>();
+  CHECK(ib >= b["contacts_per_particle"].get<double>() * 300 / 2);
+  CHECK(iu == doctest::Approx(j["contacts_per_particle"].get<double>() * 300 / 2));
+  CHECK(ib > iu);
+  CHECK(b["time_per_interaction_over_unbonded"].get<double>() ==
+        doctest::Approx(b["time_per_interaction_step_s"].get<double>() / j["time_per_interaction_step_s"].get<double>()));
 }
