@@ -21,6 +21,44 @@ NODATA = "insufficient data"  # the comparison cannot be formed from these cases
 Z = 2.0  # standard errors for a decision
 
 
+# What in the model or in [M]'s reading would move each finding (physics.md §8's switches and
+# the scene's), for the report's disagreements; measured effects are cited where a study has them.
+LEVERS = [
+    ("strain softening", "the clean skeleton's dilatancy: rolling resistance (dem.contact.rolling_coefficient), "
+     "the sample's density (e_p of sample_prep.toml), damping_ratio; bonded: the bond strength (rho_MH, T_ratio_kelvin)"),
+    ("excess pore pressure rises to its maximum", "the pressure transfer: the wall caps u at σ3' (walls cannot pull), "
+     "stages.shear.pressure_transfer = \"membrane\" lets bonds hold tension (docs/studies/transfer.md)"),
+    ("peak q increases with σ3'", "the bond order: dem.bonds.formed = \"after_consolidation\" (+7.0 ± 1.5 % from 1 to 3 MPa "
+     "on T268, 3 samples, docs/studies/transfer.md; [M] §5.2's order breaks 18–19 % of the bonds at 3 MPa); "
+     "R_cb (rho_MH, T_ratio_kelvin), envelope_reading B, bond_stiffness_rule; the membrane transfer at 1 MPa"),
+    ("maximum excess pore pressure increases with σ3'", "the pressure transfer (wall: u stops near σ3')"),
+    ("residual q is close to the clean sand's", "broken bonds leave no debris in the model; rolling_length (B) of the "
+     "bonded contacts"),
+    ("lower temperature", "T_ratio_kelvin (T/T0 in kelvin flattens the temperature dependence of q_t, q_c, E), rho_MH"),
+    ("temperature has a small impact", "the pressure transfer (with the wall every bonded peak comes at u ≈ σ3')"),
+    ("higher back pressure", "p_c = back pressure in the hydrate fits (physics.md §2); T_ratio_kelvin, rho_MH"),
+    ("pore-pressure histories of similar magnitude", "the pressure transfer (wall: u ≈ σ3' at the peak)"),
+    ("total φ and c increase", "the envelopes of peaks capped at u = σ3' (pressure transfer) and of the bond "
+     "order's consolidation damage at 3 MPa (dem.bonds.formed)"),
+    ("peak strength enhanced by S_Hb", "the bond widths from S_Hb (physics.md §3.1), bond_stiffness_rule"),
+    ("maximum excess pore pressure enhanced by S_Hb", "the pressure transfer (wall: u ≈ σ3' at the peak)"),
+    ("φ' and φ fall from S_Hb", "dem.bonds.formed (the falling σ3' trend gives a low or negative φ'), the pressure transfer"),
+    ("φ' rises again", "dem.bonds.formed, the pressure transfer"),
+    ("total cohesion rises", "R_cb (rho_MH, T_ratio_kelvin), envelope_reading"),
+    ("saturation exponent", "[fit] sr_normaliser (void ratio or porosity), the S_Hb → bond-width rule, and the σ3' "
+     "trend inside each saturation's peaks (dem.bonds.formed)"),
+    ("Skempton's A", "the pressure transfer (wall: Δu stops at σ3')"),
+]
+
+
+def levers(text):
+    """What would move a finding (the LEVERS entry its text names), or '' if none."""
+    for key, what in LEVERS:
+        if key in text:
+            return what
+    return ""
+
+
 def mean_se(xs):
     """(mean, standard error, n) of the finite values (a list, or a {sample: value} dict); SE is
     NaN for n < 2."""

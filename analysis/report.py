@@ -348,8 +348,9 @@ def build_html(campaign, man, fits, cases, figs, found):
     else:
         parts.append(f"<p>Santamarina–Ruppel fit: not fitted ({e(sr.get('error', 'no data'))}).</p>")
     parts.append("<h2>The manuscript's findings, checked against these data</h2>")
-    parts.append(table(["finding", "verdict", "evidence"],
-                       [[e(t), f'<span class="{v.replace(" ", "-")}">{e(v)}</span>', e(ev)] for t, v, ev in found]))
+    parts.append(table(["finding", "verdict", "evidence", "what would move it (where we disagree or do not resolve)"],
+                       [[e(t), f'<span class="{v.replace(" ", "-")}">{e(v)}</span>', e(ev),
+                         e(fd.levers(t)) if v in (fd.CONTRADICTED, fd.UNRESOLVED) else ""] for t, v, ev in found]))
     parts.append("<p>Each finding is decided by its effect against its standard error over the samples (every case "
                  "runs on the same samples, so effects between cases are paired differences, sample by sample): "
                  "<i>reproduced</i> = the manuscript's direction at ≥ 2 standard errors, <i>contradicted</i> = the "
@@ -401,7 +402,8 @@ def markdown(campaign, man, fits, cases, found):
            f"{', '.join(map(str, full)) or 'none'}; finished tests per sample: "
            f"{', '.join(f's{k}: {v}' for k, v in sorted(per_sample.items()))}).\n",
            "**Findings** (paired over the samples; reproduced / contradicted = [M]'s / the opposite direction at "
-           "≥ 2 standard errors):\n", md_table(["finding ([M])", "verdict", "ours, mean ± SE"], [[x, v, ev] for x, v, ev in found]),
+           "≥ 2 standard errors):\n", md_table(["finding ([M])", "verdict", "ours, mean ± SE", "what would move it"],
+                    [[x, v, ev, fd.levers(x) if v in (fd.CONTRADICTED, fd.UNRESOLVED) else ""] for x, v, ev in found]),
            "\n**Mohr–Coulomb envelopes** (2D invariants; per-sample fits averaged, ± standard error over the samples):\n",
            md_table(PARAM_HEADERS, param_rows(fits))]
     sr = fits.get("santamarina_ruppel", {})

@@ -125,4 +125,10 @@ only = {k: conds[k] for k in ("S25", "S50")}
 few = {t: v for t, v, ev in fd.findings(cases_for(only, SAMPLES), {"envelopes": []})}
 assert few[[k for k in few if k.startswith("§6.2 lower temperature")][0]] == N
 assert few[[k for k in few if k.startswith("§6.1 the bonded samples")][0]] == N
+# every finding names what would move it (the report shows it where we disagree), and each
+# LEVERS entry is used by a finding
+for t in found:
+    assert fd.levers(t), f"no lever for: {t}"
+for key, _ in fd.LEVERS:
+    assert any(key in t for t in found), key
 print("findings verdicts ok:", len(found), "findings")

@@ -51,6 +51,9 @@ rows = re.findall(r"^\| (§[^|]*|lab:[^|]*) \| (reproduced|contradicted|not reso
 page = re.findall(r'<span class="(reproduced|contradicted|not-resolved|insufficient-data)">', h)
 assert [v for _, v in rows] == [v.replace("-", " ") for v in page], (rows, page)
 assert "| condition | S_Hb [%] | points | φ' [deg] | [M] φ' |" in md and "Wall time of the finished tests" in md
+# what would move a finding, beside each one not reproduced (findings.LEVERS)
+assert "what would move it" in md and "what would move it" in h
+assert "pressure_transfer" in md, "no lever shown for the smoke campaign's unresolved findings"
 assert open(sys.argv[3]).read() in md, "--markdown is not the tables of results.md"
 print("publish ok:", len(rows), "findings in results.md")
 PY
