@@ -415,6 +415,20 @@ def markdown(campaign, man, fits, cases, found):
     return "\n".join(out)
 
 
+MARKERS = ("<!-- table1:begin -->", "<!-- table1:end -->")
+
+
+def replace_between_markers(path, text):
+    """Put text between the marker lines of path (both must be there, in order)."""
+    with open(path) as f:
+        doc = f.read()
+    a, b = doc.find(MARKERS[0]), doc.find(MARKERS[1])
+    if a < 0 or b < a:
+        fail(f"{path}: needs the lines {MARKERS[0]} and {MARKERS[1]} (in this order) around the tables")
+    with open(path, "w") as f:
+        f.write(doc[:a + len(MARKERS[0])] + "\n" + text.rstrip("\n") + "\n" + doc[b:])
+
+
 def publish(campaign, dest, man, fits, cases, found, html_path, figs):
     """Copy what a reader needs without running anything into dest: report, figures, tables, fits."""
     import shutil
@@ -444,6 +458,8 @@ def main():
     ap.add_argument("campaign", help="campaign folder of `mhbs campaign`")
     ap.add_argument("-o", "--output", help="HTML file (default <campaign>/report.html)")
     ap.add_argument("--markdown", metavar="FILE", help="also write the findings and strength tables as Markdown")
+    ap.add_argument("--readme", metavar="FILE", help="replace the text between the lines '<!-- table1:begin -->' and "
+                    "'<!-- table1:end -->' of FILE with the Markdown tables (README.md's findings table)")
     ap.add_argument("--publish", metavar="DIR", help="copy report.html, figures/, fits and case tables into DIR with "
                     "results.md (findings, parameters, wall time), e.g. docs/table1")
     args = ap.parse_args()
@@ -481,6 +497,9 @@ def main():
         with open(args.markdown, "w") as f:
             f.write(markdown(args.campaign, man, fits, cases, found))
         print(args.markdown)
+    if args.readme:
+        replace_between_markers(args.readme, markdown(args.campaign, man, fits, cases, found))
+        print(args.readme)
     if args.publish:
         print(publish(args.campaign, args.publish, man, fits, cases, found, out, figs))
     for t, v, ev in found:

@@ -57,6 +57,15 @@ assert "pressure_transfer" in md, "no lever shown for the smoke campaign's unres
 assert open(sys.argv[3]).read() in md, "--markdown is not the tables of results.md"
 print("publish ok:", len(rows), "findings in results.md")
 PY
+# --readme: the tables go between the markers, the rest of the file stays; no markers: a clear error
+printf 'head\n<!-- table1:begin -->\nold\n<!-- table1:end -->\ntail\n' > "$work/R.md"
+"$py" "$src/analysis/report.py" "$campaign" -o "$work/report3.html" --readme "$work/R.md" > /dev/null
+head -1 "$work/R.md" | grep -qx head && tail -1 "$work/R.md" | grep -qx tail && ! grep -qx old "$work/R.md" \
+  && grep -q "what would move it" "$work/R.md" || { echo "FAIL: --readme did not replace the marked block"; cat "$work/R.md"; exit 1; }
+printf 'no markers\n' > "$work/R2.md"
+if "$py" "$src/analysis/report.py" "$campaign" -o "$work/report4.html" --readme "$work/R2.md" > /dev/null 2> "$work/err2.txt"; then
+  echo "FAIL: --readme accepted a file without markers"; exit 1; fi
+grep -q "table1:begin" "$work/err2.txt" || { echo "FAIL: unclear --readme error"; cat "$work/err2.txt"; exit 1; }
 # plot_bonds.py on a bonded case of the same campaign ([M] Fig. 11)
 "$py" "$src/analysis/plot_bonds.py" "$campaign/cases/S50_1MPa" --strains 0.01 0.05 -o "$work/bonds.png" | tee "$work/bonds.txt"
 test -s "$work/bonds.png" || { echo "FAIL: plot_bonds.py wrote no PNG"; exit 1; }
