@@ -213,8 +213,14 @@ io::Json envelope_json(const analysis::MohrCoulomb& m) {
 io::Json envelope_over_samples(const std::vector<const Peak*>& v, bool effective) {
   std::vector<analysis::MohrCoulomb> fits;
   io::Json per = io::Json::array();
+  // a sample missing some of the others' cases (a campaign stopped part-way) would average a
+  // fit over fewer confining pressures into the rest: it is left out, and said so
+  size_t most = 0;
+  for (const auto& [k, ps] : by_sample(v)) most = std::max(most, ps.size());
+  io::Json left = io::Json::array();
   for (const auto& [k, ps] : by_sample(v)) {
-    if (ps.size() < 2) continue;
+    if (ps.size() < most) left.push_back(k);
+    if (ps.size() < 2 || ps.size() < most) continue;
     std::vector<double> p, q;
     for (const auto* x : ps) { p.push_back(effective ? x->p_eff : x->p_tot); q.push_back(x->q); }
     fits.push_back(analysis::fit_mohr_coulomb(p, q));
@@ -227,6 +233,7 @@ io::Json envelope_over_samples(const std::vector<const Peak*>& v, bool effective
     io::Json j = envelope_json(fits[0]);
     j["samples"] = 1;
     j["uncertainty"] = "regression standard error (one sample)";
+    if (!left.empty()) j["left_out_samples"] = left;
     return j;
   }
   std::vector<double> phi, c, r2;
@@ -242,6 +249,7 @@ io::Json envelope_over_samples(const std::vector<const Peak*>& v, bool effective
   j["points"] = n;
   j["samples"] = static_cast<long>(fits.size());
   j["uncertainty"] = "standard error over the samples' envelopes";
+  if (!left.empty()) j["left_out_samples"] = left;
   j["per_sample"] = per;
   return j;
 }
@@ -321,7 +329,15 @@ io::Json santamarina_ruppel_json(const std::vector<Peak>& peaks, const FitSettin
   std::vector<analysis::SantamarinaRuppel> fits;
   io::Json per = io::Json::array();
   std::string last_error = "no points in the series";
+  // as for the envelopes: a sample missing some of the series' cases is left out
+  size_t most = 0;
+  for (const auto& [k, ps] : by_sample(in_series)) most = std::max(most, ps.size());
+  io::Json left = io::Json::array();
   for (const auto& [k, ps] : by_sample(in_series)) {
+    if (ps.size() < most) {
+      left.push_back(k);
+      continue;
+    }
     std::vector<double> s3, s, y;
     for (const auto* p : ps) {
       const double n = f.sr_normaliser == "porosity" ? p->e / (1.0 + p->e) : p->e;
@@ -342,6 +358,7 @@ io::Json santamarina_ruppel_json(const std::vector<Peak>& peaks, const FitSettin
       last_error = e.what();
     }
   }
+  if (!left.empty()) sr["left_out_samples"] = left;
   if (fits.empty()) {
     sr["error"] = last_error;
     return sr;

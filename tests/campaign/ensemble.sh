@@ -81,4 +81,17 @@ sed 's/^back_pressure = "10 MPa"/back_pressure = "3 MPa"/' tests/campaign/ensemb
 grep -q "condition S25 (283 K, 3 MPa) is outside the hydrate stability field" "$work/unstable.log" \
   || fail "no stability warning: $(head -5 "$work/unstable.log")"
 grep -q "hydrate_stability_margin_Pa=-" "$work/unstable.log" || fail "the cases do not carry a negative margin"
+# a sample missing one of the others' cases (a campaign stopped part-way) is left out of the
+# envelope, and the fits say so; with the case back, both samples count again
+mv "$work/e/cases/S25_2MPa_s2/summary.json" "$work/e/s2.json"
+"$mhbs" fit "$work/e" > "$work/fit_part.log" 2>&1 || fail "fit of a part-finished ensemble failed: $(cat "$work/fit_part.log")"
+$py - "$work/e" <<'PY' || fail "the incomplete sample was not left out"
+import json, sys
+e = json.load(open(sys.argv[1] + "/fits.json"))["envelopes"][0]["effective"]
+assert e["samples"] == 1 and e["left_out_samples"] == [2], e
+PY
+mv "$work/e/s2.json" "$work/e/cases/S25_2MPa_s2/summary.json"
+"$mhbs" fit "$work/e" > /dev/null 2>&1
+$py -c "import json,sys; e=json.load(open('$work/e/fits.json'))['envelopes'][0]['effective']; sys.exit(0 if e['samples'] == 2 and 'left_out_samples' not in e else 1)" \
+  || fail "the complete ensemble lost a sample"
 echo "ensemble campaign ok"
