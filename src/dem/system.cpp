@@ -65,7 +65,7 @@ struct PairData {
   bool failure_on_springs;
   double *FS, *MR, *FX, *FY, *TI, *TJ, *FN;
   const double *MEFF, *CN, *BR;  // per-pair constants (PairList::meff, cn, B)
-  const double *X, *Y, *VX, *VY, *W, *R, *M;
+  const double *X, *Y, *VX, *VY, *W, *R;
   double *PFX, *PFY, *PTQ;
   models::ContactParams c;
   double h;
@@ -77,10 +77,10 @@ constexpr long kBondBroke = 1L << 52;  // summed over chunks: up to 2^10 chunks 
 // Relative motion of pair (a, b): normal n from a to b, overlap (< 0 across a gap), normal
 // velocity vn (> 0 separating), tangential velocity at the contact vt, relative rotation rate.
 struct Kinematics {
-  double nx, ny, overlap, vn, vt, wr, meff;
+  double nx, ny, overlap, vn, vt, wr;
 };
 
-inline Kinematics kinematics(const PairData& d, long k, uint32_t a, uint32_t b, double dx, double dy, double rs, double d2) {
+inline Kinematics kinematics(const PairData& d, uint32_t a, uint32_t b, double dx, double dy, double rs, double d2) {
   Kinematics q;
   const double dist = std::sqrt(d2);
   const double inv = 1.0 / dist;
@@ -91,7 +91,6 @@ inline Kinematics kinematics(const PairData& d, long k, uint32_t a, uint32_t b, 
   q.vn = dvx * q.nx + dvy * q.ny;
   q.vt = -dvx * q.ny + dvy * q.nx - (d.W[a] * d.R[a] + d.W[b] * d.R[b]);
   q.wr = d.W[a] - d.W[b];
-  q.meff = d.MEFF[k];
   return q;
 }
 
@@ -138,7 +137,7 @@ inline void store(const PairData& d, long k, uint32_t a, uint32_t b, const Kinem
 template <bool Rolling, bool Scatter>
 inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, double dx, double dy, double rs, double d2) {
   Bond& bd = d.bonds[d.BI[k]];
-  const Kinematics q = kinematics(d, k, a, b, dx, dy, rs, d2);
+  const Kinematics q = kinematics(d, a, b, dx, dy, rs, d2);
   long flags = 0;
   ContactForce f;
   if (q.overlap > 0) {
@@ -150,8 +149,8 @@ inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, doubl
   // The bond: springs from the bonding instant (tension allowed), with dashpots at the
   // contact damping ratio.
   const double zeta2 = 2.0 * d.c.damping_ratio;
-  const double cbn = zeta2 * std::sqrt(q.meff * bd.kn);
-  const double cbs = zeta2 * std::sqrt(q.meff * bd.ks);
+  const double cbn = zeta2 * std::sqrt(d.MEFF[k] * bd.kn);
+  const double cbs = zeta2 * std::sqrt(d.MEFF[k] * bd.ks);
   const double fnb_spring = bd.kn * (q.overlap - bd.un0);
   bd.fs -= bd.ks * q.vt * d.h;
   bd.m -= bd.kr * q.wr * d.h;
@@ -202,7 +201,7 @@ long pair_range(const PairData& d, long begin, long end) {
       continue;
     }
     flags += 1;
-    const Kinematics q = kinematics(d, k, a, b, dx, dy, rs, d2);
+    const Kinematics q = kinematics(d, a, b, dx, dy, rs, d2);
     const ContactForce f = grain_contact<Rolling>(d, k, q);
     if (f.slid) flags += 1L << 32;
     store<Scatter>(d, k, a, b, q, f);
@@ -221,8 +220,9 @@ void DemSystem::pair_forces() {
   const PairData d{pairs_.i.data(), pairs_.j.data(), pairs_.bond.data(), bonds.data(), envelope,
                    rolling_length_factor, bond_failure_on_springs, pairs_.fs.data(), pairs_.mr.data(),
                    pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(),
-                   pairs_.fn.data(), pairs_.meff.data(), pairs_.cn.data(), pairs_.B.data(), p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
-                   p.omega.data(), p.r.data(), p.mass.data(), p.fx.data(), p.fy.data(),
+                   pairs_.fn.data(), pairs_.meff.data(), pairs_.cn.data(), pairs_.B.data(),
+                   p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
+                   p.omega.data(), p.r.data(), p.fx.data(), p.fy.data(),
                    p.tq.data(), contact, dt, std::sqrt(contact.ks / contact.kn)};
   const long np = static_cast<long>(pairs_.size());
   long counts = 0;
