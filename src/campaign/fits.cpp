@@ -40,6 +40,25 @@ std::map<int, std::vector<const Peak*>> by_sample(const std::vector<const Peak*>
   return m;
 }
 
+/// by_sample for the samples that have every case the fullest one has: a campaign stopped
+/// part-way leaves some short, and their fit over fewer points would be averaged into the
+/// rest. The samples left out go into `left` (their numbers).
+std::map<int, std::vector<const Peak*>> complete_samples(const std::vector<const Peak*>& v, io::Json& left) {
+  std::map<int, std::vector<const Peak*>> m = by_sample(v);
+  size_t most = 0;
+  for (const auto& [k, ps] : m) most = std::max(most, ps.size());
+  left = io::Json::array();
+  for (auto it = m.begin(); it != m.end();) {
+    if (it->second.size() < most) {
+      left.push_back(it->first);
+      it = m.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  return m;
+}
+
 /// fits.csv in long format: fit, condition, parameter, value, std_error, unit, r2, points.
 class FitsCsv {
  public:
@@ -213,14 +232,9 @@ io::Json envelope_json(const analysis::MohrCoulomb& m) {
 io::Json envelope_over_samples(const std::vector<const Peak*>& v, bool effective) {
   std::vector<analysis::MohrCoulomb> fits;
   io::Json per = io::Json::array();
-  // a sample missing some of the others' cases (a campaign stopped part-way) would average a
-  // fit over fewer confining pressures into the rest: it is left out, and said so
-  size_t most = 0;
-  for (const auto& [k, ps] : by_sample(v)) most = std::max(most, ps.size());
-  io::Json left = io::Json::array();
-  for (const auto& [k, ps] : by_sample(v)) {
-    if (ps.size() < most) left.push_back(k);
-    if (ps.size() < 2 || ps.size() < most) continue;
+  io::Json left;
+  for (const auto& [k, ps] : complete_samples(v, left)) {
+    if (ps.size() < 2) continue;
     std::vector<double> p, q;
     for (const auto* x : ps) { p.push_back(effective ? x->p_eff : x->p_tot); q.push_back(x->q); }
     fits.push_back(analysis::fit_mohr_coulomb(p, q));
@@ -329,15 +343,8 @@ io::Json santamarina_ruppel_json(const std::vector<Peak>& peaks, const FitSettin
   std::vector<analysis::SantamarinaRuppel> fits;
   io::Json per = io::Json::array();
   std::string last_error = "no points in the series";
-  // as for the envelopes: a sample missing some of the series' cases is left out
-  size_t most = 0;
-  for (const auto& [k, ps] : by_sample(in_series)) most = std::max(most, ps.size());
-  io::Json left = io::Json::array();
-  for (const auto& [k, ps] : by_sample(in_series)) {
-    if (ps.size() < most) {
-      left.push_back(k);
-      continue;
-    }
+  io::Json left;
+  for (const auto& [k, ps] : complete_samples(in_series, left)) {
     std::vector<double> s3, s, y;
     for (const auto* p : ps) {
       const double n = f.sr_normaliser == "porosity" ? p->e / (1.0 + p->e) : p->e;
