@@ -71,12 +71,19 @@ void write_lammps(const dem::DemSystem& s, const std::string& dir, long steps, d
   write_file_atomic(dir + "/in.bench", in);
 }
 
-}  // namespace
-
-io::Json bench_dem(const BenchDemOptions& o) {
-  if (o.particles < 10 || o.steps < 1) throw ConfigError("bench dem: needs --particles >= 10 and --steps >= 1");
-  parallel::set_threads(o.threads);
+// The benchmark state: o.particles disks of the manuscript's PSD settled in a 400 mm box, the
+// top wall just above the highest grain and moving down at wall_speed.
+struct SettledState {
   dem::DemSystem s;
+  long settle_steps = 40000;
+  double coordination0 = 0, ke0 = 0;  // after the settling
+};
+
+constexpr double kBenchWallSpeed = 0.05;  // [m/s]
+
+SettledState settled_state(const BenchDemOptions& o) {
+  SettledState st;
+  dem::DemSystem& s = st.s;
   s.rng.seed(o.seed);
   s.contact = models::ContactParams{};  // Kn 6e7, Ks 4e7, mu 0.5, beta 0.5, zeta 0.05
   const dem::Psd psd = manuscript_psd();
@@ -100,8 +107,7 @@ io::Json bench_dem(const BenchDemOptions& o) {
   s.dt = 0.2 * s.critical_timestep();
   s.contact.damping_ratio = 0.5;
   s.gy = -98.1;
-  const long settle = 40000;
-  for (long k = 0; k < settle; ++k) {
+  for (long k = 0; k < st.settle_steps; ++k) {
     if (k == 30000) {
       s.gy = -9.81;
       s.local_damping = 0.7;
@@ -110,96 +116,110 @@ io::Json bench_dem(const BenchDemOptions& o) {
   }
   s.local_damping = 0.0;
   s.contact.damping_ratio = 0.05;
-  const double coordination0 = s.coordination_number();
-  const double ke0 = s.kinetic_energy();
-  // Top wall: just above the highest grain, moving down at 0.05 m/s.
+  st.coordination0 = s.coordination_number();
+  st.ke0 = s.kinetic_energy();
   double ytop = 0;
   for (size_t k = 0; k < s.particles.size(); ++k) ytop = std::max(ytop, s.particles.y[k] + s.particles.r[k]);
   auto& top = s.walls[static_cast<size_t>(s.box[3])];
   top.y0 = top.y1 = ytop;
-  const double wall_speed = 0.05;
-  top.vy = -wall_speed;
+  top.vy = -kBenchWallSpeed;
   s.invalidate_forces();
-  if (!o.lammps_dir.empty()) write_lammps(s, o.lammps_dir, o.steps, wall_speed);
+  return st;
+}
+
+// Intact bonds across a gap: with the touching pairs, the interactions of one step (a bonded
+// pair is evaluated in full whether or not the grains touch).
+long gapped_bonds(const dem::DemSystem& sys) {
+  const auto& pl = sys.pairs();
+  const auto& p = sys.particles;
+  long n = 0;
+  for (size_t k = 0; k < pl.size(); ++k) {
+    if (pl.bond[k] < 0 || sys.bonds[static_cast<size_t>(pl.bond[k])].state != 0) continue;
+    const uint32_t a = pl.i[k], b = pl.j[k];
+    const double dx = p.x[b] - p.x[a], dy = p.y[b] - p.y[a], rs = p.r[a] + p.r[b];
+    n += dx * dx + dy * dy >= rs * rs;
+  }
+  return n;
+}
+
+struct TimedSteps {
+  double wall = 0;                       // [s], the steps only
+  double contacts = 0, interactions = 0;  // per step, sampled every 100 steps outside the timing
+};
+
+TimedSteps time_steps(dem::DemSystem& sys, long steps) {
+  TimedSteps t;
+  for (long k = 0; k < steps; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    sys.step();
+    t.wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (k % 100 == 0) {
+      t.contacts += static_cast<double>(sys.stats.contacts);
+      t.interactions += static_cast<double>(sys.stats.contacts + gapped_bonds(sys));
+    }
+  }
+  const double samples = static_cast<double>((steps + 99) / 100);
+  t.contacts /= samples;
+  t.interactions /= samples;
+  return t;
+}
+
+void put_timing(io::Json& j, const TimedSteps& t, const BenchDemOptions& o) {
+  j["wall_time_s"] = t.wall;
+  j["particle_steps_per_s"] = static_cast<double>(o.particles) * static_cast<double>(o.steps) / t.wall;
+  j["steps_per_s"] = static_cast<double>(o.steps) / t.wall;
+  j["contacts_per_particle"] = 2.0 * t.contacts / static_cast<double>(o.particles);
+  j["interactions_per_step"] = t.interactions;
+  j["time_per_interaction_step_s"] = t.wall / (static_cast<double>(o.steps) * t.interactions);
+}
+
+// The bonded workload: the reference's hydrate (268 K, 10 MPa, rho_H/rho_w 0.8) at S_Hb,
+// bonds at gaps < 5 % of the mean diameter, the same steps from the same state.
+io::Json bonded_run(dem::DemSystem& bonded, const BenchDemOptions& o, const TimedSteps& unbonded) {
+  dem::BondSettings b;
+  b.saturation = o.bonded_saturation;
+  b.props = models::hydrate_properties(10e6, 268.0, 0.8);
+  const dem::BondReport rep = dem::activate_bonds(bonded, b);
+  const TimedSteps t = time_steps(bonded, o.steps);
+  long intact = 0;
+  for (const auto& bd : bonded.bonds) intact += bd.state == 0;
+  io::Json jb = io::Json::object();
+  jb["saturation"] = rep.saturation;
+  jb["bonds_initial"] = rep.bonds;
+  jb["bonds_intact_at_end"] = intact;
+  put_timing(jb, t, o);
+  jb["time_over_unbonded"] = t.wall / unbonded.wall;
+  // the "cost of a bonded pair against an unbonded one": whole-step time per
+  // interaction (touching pair or intact bond), so per-grain work counts against both
+  jb["time_per_interaction_over_unbonded"] = (t.wall / t.interactions) / (unbonded.wall / unbonded.interactions);
+  return jb;
+}
+
+}  // namespace
+
+io::Json bench_dem(const BenchDemOptions& o) {
+  if (o.particles < 10 || o.steps < 1) throw ConfigError("bench dem: needs --particles >= 10 and --steps >= 1");
+  parallel::set_threads(o.threads);
+  SettledState st = settled_state(o);
+  dem::DemSystem& s = st.s;
+  if (!o.lammps_dir.empty()) write_lammps(s, o.lammps_dir, o.steps, kBenchWallSpeed);
   dem::DemSystem bonded;
-  if (o.bonded_saturation > 0) bonded = s;  // the same settled state, bonded below
+  if (o.bonded_saturation > 0) bonded = s;  // the same settled state, bonded in bonded_run
   const long rebuilds0 = s.stats.rebuilds;
-  // Interactions of one step: touching pairs plus intact bonds across a gap (a bonded pair
-  // is evaluated in full whether or not the grains touch). Sampled outside the timing.
-  auto gapped_bonds = [](const dem::DemSystem& sys) {
-    const auto& pl = sys.pairs();
-    const auto& p = sys.particles;
-    long n = 0;
-    for (size_t k = 0; k < pl.size(); ++k) {
-      if (pl.bond[k] < 0 || sys.bonds[static_cast<size_t>(pl.bond[k])].state != 0) continue;
-      const uint32_t a = pl.i[k], b = pl.j[k];
-      const double dx = p.x[b] - p.x[a], dy = p.y[b] - p.y[a], rs = p.r[a] + p.r[b];
-      n += dx * dx + dy * dy >= rs * rs;
-    }
-    return n;
-  };
-  auto timed = [&](dem::DemSystem& sys, double& contacts, double& interactions) {
-    contacts = interactions = 0;
-    double t = 0;
-    for (long k = 0; k < o.steps; ++k) {
-      const auto t0 = std::chrono::steady_clock::now();
-      sys.step();
-      t += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      if (k % 100 == 0) {
-        contacts += static_cast<double>(sys.stats.contacts);
-        interactions += static_cast<double>(sys.stats.contacts + gapped_bonds(sys));
-      }
-    }
-    const double samples = static_cast<double>((o.steps + 99) / 100);
-    contacts /= samples;
-    interactions /= samples;
-    return t;
-  };
-  double contacts = 0, interactions = 0;
-  const double wall = timed(s, contacts, interactions);
+  const TimedSteps t = time_steps(s, o.steps);
   io::Json j = io::Json::object();
   j["benchmark"] = "dem";
   j["particles"] = o.particles;
   j["steps"] = o.steps;
   j["threads"] = o.threads;
   j["timestep_s"] = s.dt;
-  j["settle_steps"] = settle;
-  j["wall_time_s"] = wall;
-  j["particle_steps_per_s"] = static_cast<double>(o.particles) * static_cast<double>(o.steps) / wall;
-  j["steps_per_s"] = static_cast<double>(o.steps) / wall;
-  j["contacts_per_particle"] = 2.0 * contacts / static_cast<double>(o.particles);
-  j["interactions_per_step"] = interactions;
-  j["time_per_interaction_step_s"] = wall / (static_cast<double>(o.steps) * interactions);
-  j["coordination_number_at_start"] = coordination0;
-  j["kinetic_energy_at_start_J"] = ke0;
+  j["settle_steps"] = st.settle_steps;
+  put_timing(j, t, o);
+  j["coordination_number_at_start"] = st.coordination0;
+  j["kinetic_energy_at_start_J"] = st.ke0;
   j["neighbour_rebuilds"] = s.stats.rebuilds - rebuilds0;
   j["dem_memory_bytes"] = static_cast<double>(s.memory_bytes());
-  if (o.bonded_saturation > 0) {
-    // The bonded workload: the reference's hydrate (268 K, 10 MPa, rho_H/rho_w 0.8) at S_Hb,
-    // bonds at gaps < 5 % of the mean diameter, the same steps from the same state.
-    dem::BondSettings b;
-    b.saturation = o.bonded_saturation;
-    b.props = models::hydrate_properties(10e6, 268.0, 0.8);
-    const dem::BondReport rep = dem::activate_bonds(bonded, b);
-    double bc = 0, bi = 0;
-    const double wb = timed(bonded, bc, bi);
-    long intact = 0;
-    for (const auto& bd : bonded.bonds) intact += bd.state == 0;
-    io::Json jb = io::Json::object();
-    jb["saturation"] = rep.saturation;
-    jb["bonds_initial"] = rep.bonds;
-    jb["bonds_intact_at_end"] = intact;
-    jb["wall_time_s"] = wb;
-    jb["particle_steps_per_s"] = static_cast<double>(o.particles) * static_cast<double>(o.steps) / wb;
-    jb["contacts_per_particle"] = 2.0 * bc / static_cast<double>(o.particles);
-    jb["interactions_per_step"] = bi;
-    jb["time_per_interaction_step_s"] = wb / (static_cast<double>(o.steps) * bi);
-    jb["time_over_unbonded"] = wb / wall;
-    // the "cost of a bonded pair against an unbonded one": whole-step time per
-    // interaction (touching pair or intact bond), so per-grain work counts against both
-    jb["time_per_interaction_over_unbonded"] = (wb / bi) / (wall / interactions);
-    j["bonded"] = jb;
-  }
+  if (o.bonded_saturation > 0) j["bonded"] = bonded_run(bonded, o, t);
   j["peak_rss_bytes"] = static_cast<double>(peak_rss_bytes());
   return j;
 }
