@@ -1,0 +1,203 @@
+#!/usr/bin/env python3
+"""A variant campaign beside its base campaign, case by case on the same samples.
+
+A switch variant (e.g. configs/campaign_table1_bonds_after.toml) reruns some of a programme's
+conditions with one setting changed and the programme's seeds, so each variant case pairs with
+the base case of the same condition, sigma_3' and sample seed (campaign.json's sample_seeds).
+For each (condition, sigma_3') the paired difference variant - base, mean +- standard error over
+the common samples (DESIGN.md §9), of peak q, max excess u and residual q (relative, %) and of
+Skempton's A at the peak (absolute); per condition the sigma_3' trend of peak q (lowest to highest
+sigma_3', relative) in both and its paired change; and the Mohr-Coulomb envelopes of both (the
+per-sample fits of fits.json) with their paired differences. "differs" means |mean| >= 2 SE.
+
+    python3 analysis/compare_campaigns.py runs/table1 runs/table1_bonds_after [--markdown FILE] [--csv FILE]
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import findings as fd  # noqa: E402
+from mhbs_run import fail  # noqa: E402
+
+QUANTITIES = [  # (fits.json peak key, column label, relative?)
+    ("peak_q_Pa", "peak q", True),
+    ("max_excess_pore_pressure_Pa", "max u", True),
+    ("residual_q_Pa", "residual q", True),
+    ("skempton_A_at_peak", "A at peak", False),
+]
+
+
+def read_campaign(folder):
+    """(fits.json, {sample index: seed}) of a campaign folder."""
+    paths = [os.path.join(folder, n) for n in ("fits.json", "campaign.json")]
+    for p in paths:
+        if not os.path.exists(p):
+            fail(f"{p} not found: not a fitted campaign folder (run `mhbs fit {folder}`)")
+    with open(paths[0]) as f:
+        fits = json.load(f)
+    with open(paths[1]) as f:
+        cj = json.load(f)
+    seeds = cj.get("sample_seeds")
+    if not seeds:
+        fail(f"{paths[1]} has no sample_seeds: pairing by sample needs campaigns with [campaign] samples >= 2")
+    return fits, {k + 1: s for k, s in enumerate(seeds)}
+
+
+def peaks_by_seed(fits, seeds):
+    """{(condition, sigma_3' [Pa]): {seed: peak record}}."""
+    out = {}
+    for p in fits.get("peaks", []):
+        key = (p["condition"], round(p["confining_pressure_eff_Pa"]))
+        out.setdefault(key, {})[seeds[p["sample"]]] = p
+    return out
+
+
+def paired(a, b, key, relative):
+    """{seed: b - a} (relative to |a|, in %, when `relative`) over the seeds both have."""
+    d = {}
+    for s in sorted(set(a) & set(b)):
+        x, y = a[s].get(key), b[s].get(key)
+        if x is None or y is None or not (math.isfinite(x) and math.isfinite(y)) or (relative and x == 0):
+            continue
+        d[s] = 100.0 * (y - x) / abs(x) if relative else y - x
+    return d
+
+
+def verdict(m, se):
+    if not (math.isfinite(m) and math.isfinite(se)):
+        return "no SE"
+    return "differs" if m != 0 and abs(m) >= fd.Z * se else "within 2 SE"
+
+
+def pm(m, se, nd=2):
+    if not math.isfinite(m):
+        return "–"
+    return f"{m:+.{nd}f} ± {se:.{nd}f}" if math.isfinite(se) else f"{m:+.{nd}f}"
+
+
+def case_rows(base, var):
+    """One row per (condition, sigma_3') both campaigns ran on a common seed; means over those seeds."""
+    rows = []
+    for key in sorted(set(base) & set(var)):
+        a, b = base[key], var[key]
+        common = sorted(set(a) & set(b))
+        if not common:
+            continue
+        row = {"condition": key[0], "confining_pressure_eff_MPa": key[1] / 1e6, "samples": len(common),
+               "base_peak_q_MPa": fd.mean_se([a[s]["peak_q_Pa"] / 1e6 for s in common])[0],
+               "variant_peak_q_MPa": fd.mean_se([b[s]["peak_q_Pa"] / 1e6 for s in common])[0]}
+        for k, label, rel in QUANTITIES:
+            m, se, _ = fd.mean_se(paired(a, b, k, rel))
+            row[label] = (m, se)
+        rows.append(row)
+    return rows
+
+
+def trend_rows(base, var):
+    """Per condition: peak q at the highest sigma_3' over the lowest, -1 (%), per seed, in both."""
+    rows = []
+    for cond in sorted({k[0] for k in var}):
+        s3 = sorted(k[1] for k in var if k[0] == cond and (cond, k[1]) in base)
+        if len(s3) < 2:
+            continue
+        lo, hi = (cond, s3[0]), (cond, s3[-1])
+        tb = paired(base[lo], base[hi], "peak_q_Pa", True)
+        tv = paired(var[lo], var[hi], "peak_q_Pa", True)
+        common = sorted(set(tb) & set(tv))
+        rows.append({"condition": cond, "from_MPa": s3[0] / 1e6, "to_MPa": s3[-1] / 1e6,
+                     "base": fd.mean_se([tb[s] for s in common]), "variant": fd.mean_se([tv[s] for s in common]),
+                     "change": fd.mean_se([tv[s] - tb[s] for s in common])})
+    return rows
+
+
+def envelope_rows(fb, sb, fv, sv, conditions):
+    """Per condition and kind: (phi, c) of both as mean +- SE over samples and the paired change."""
+    rows = []
+    for cond in conditions:
+        for kind in ("effective", "total"):
+            eb = {sb[k]: v for k, v in fd.envelope_per_sample(fb, cond, kind).items() if k in sb}
+            ev = {sv[k]: v for k, v in fd.envelope_per_sample(fv, cond, kind).items() if k in sv}
+            common = sorted(set(eb) & set(ev))
+            if not common:
+                continue
+            row = {"condition": cond, "kind": kind, "samples": len(common)}
+            for i, name, scale in ((0, "phi_deg", 1.0), (1, "c_MPa", 1e-6)):
+                row["base_" + name] = fd.mean_se([eb[s][i] * scale for s in common])
+                row["variant_" + name] = fd.mean_se([ev[s][i] * scale for s in common])
+                row["change_" + name] = fd.mean_se([(ev[s][i] - eb[s][i]) * scale for s in common])
+            rows.append(row)
+    return rows
+
+
+def markdown(base_dir, var_dir, cases, trends, envs):
+    out = [f"Variant `{var_dir}` against base `{base_dir}`: paired differences variant − base, "
+           "mean ± standard error over the samples both ran (same seeds); *differs* = |mean| ≥ 2 SE.", ""]
+    out += ["| condition | σ3' [MPa] | samples | peak q base → variant [MPa] | Δ peak q [%] | Δ max u [%] "
+            "| Δ residual q [%] | Δ A at peak | peak q |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in cases:
+        q = r["peak q"]
+        out.append(f"| {r['condition']} | {r['confining_pressure_eff_MPa']:g} | {r['samples']} | "
+                   f"{r['base_peak_q_MPa']:.3f} → {r['variant_peak_q_MPa']:.3f} | {pm(*q)} | {pm(*r['max u'])} | "
+                   f"{pm(*r['residual q'])} | {pm(*r['A at peak'], nd=3)} | {verdict(*q)} |")
+    if trends:
+        out += ["", "Peak q from the lowest to the highest σ3' (relative, per sample):", "",
+                "| condition | σ3' [MPa] | samples | base [%] | variant [%] | change [points] | change |",
+                "|---|---|---|---|---|---|---|"]
+        for t in trends:
+            out.append(f"| {t['condition']} | {t['from_MPa']:g} → {t['to_MPa']:g} | {t['change'][2]} | "
+                       f"{pm(*t['base'][:2], nd=1)} | {pm(*t['variant'][:2], nd=1)} | {pm(*t['change'][:2], nd=1)} | "
+                       f"{verdict(*t['change'][:2])} |")
+    if envs:
+        out += ["", "Mohr–Coulomb envelopes (2D invariants, per-sample fits, mean ± SE):", "",
+                "| condition | envelope | samples | φ base [°] | φ variant [°] | Δφ [°] | c base [MPa] | c variant [MPa] "
+                "| Δc [MPa] |", "|---|---|---|---|---|---|---|---|---|"]
+        for e in envs:
+            def v(k, nd):
+                m, se, _ = e[k]
+                return f"{m:.{nd}f} ± {se:.{nd}f}" if math.isfinite(se) else f"{m:.{nd}f}"
+            out.append(f"| {e['condition']} | {e['kind']} | {e['samples']} | {v('base_phi_deg', 1)} | "
+                       f"{v('variant_phi_deg', 1)} | {pm(*e['change_phi_deg'][:2], nd=1)} | {v('base_c_MPa', 2)} | "
+                       f"{v('variant_c_MPa', 2)} | {pm(*e['change_c_MPa'][:2], nd=2)} |")
+    return "\n".join(out) + "\n"
+
+
+def write_csv(path, cases):
+    cols = ["condition", "confining_pressure_eff_MPa", "samples", "base_peak_q_MPa", "variant_peak_q_MPa"]
+    names = {"peak q": "d_peak_q_pct", "max u": "d_max_u_pct", "residual q": "d_residual_q_pct",
+             "A at peak": "d_skempton_A_at_peak"}
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols + [x for n in names.values() for x in (n, n + "_se")])
+        for r in cases:
+            w.writerow([r[c] for c in cols] + [x for n in names for x in r[n]])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("base", help="the programme's campaign folder")
+    ap.add_argument("variant", help="the variant's campaign folder (same seeds, a subset of the conditions)")
+    ap.add_argument("--markdown", metavar="FILE", help="also write the tables to FILE")
+    ap.add_argument("--csv", metavar="FILE", help="per-case paired differences as CSV")
+    a = ap.parse_args()
+    fb, sb = read_campaign(a.base)
+    fv, sv = read_campaign(a.variant)
+    base, var = peaks_by_seed(fb, sb), peaks_by_seed(fv, sv)
+    cases = case_rows(base, var)
+    if not cases:
+        fail(f"{a.variant} and {a.base} share no finished case (condition, σ3' and seed)")
+    conds = sorted({r["condition"] for r in cases})
+    text = markdown(a.base, a.variant, cases, trend_rows(base, var), envelope_rows(fb, sb, fv, sv, conds))
+    print(text, end="")
+    if a.markdown:
+        with open(a.markdown, "w") as f:
+            f.write(text)
+    if a.csv:
+        write_csv(a.csv, cases)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# analysis/compare_campaigns.py on two hand-made fitted campaigns whose samples pair by seed
+# (the variant's samples 1, 2 are the base's 2, 3): paired differences, the sigma_3' trend and
+# the envelopes against numbers worked out by hand; an unpaired seed is left out; bad folders fail.
+set -euo pipefail
+src="$2"; work="$3"
+py=python3; command -v "$py" >/dev/null || py=/usr/bin/python3
+rm -rf "$work"; mkdir -p "$work/base" "$work/var"
+"$py" - "$work" <<'PY'
+import json, sys
+w = sys.argv[1]
+def peak(cond, s3, sample, q, u, A):
+    return {"condition": cond, "confining_pressure_eff_Pa": s3, "sample": sample, "peak_q_Pa": q,
+            "max_excess_pore_pressure_Pa": u, "residual_q_Pa": 0.5 * q, "skempton_A_at_peak": A}
+def env(cond, phis):
+    ps = [{"sample": k + 1, "phi_deg": p, "c_Pa": 1e6} for k, p in enumerate(phis)]
+    return {"condition": cond, "effective": {"per_sample": ps}}
+base = {"peaks": [peak("T268", 1e6, k, q, 8e5, 0.5) for k, q in ((1, 1.0e6), (2, 1.1e6), (3, 1.2e6))]
+                 + [peak("T268", 3e6, k, q, 8e5, 0.5) for k, q in ((1, 1.0e6), (2, 1.1e6), (3, 1.2e6))]
+                 + [peak("clean", 1e6, 1, 5e5, 4e5, 0.4)],
+        "envelopes": [env("T268", [20, 21, 22])]}
+# variant samples 1, 2, 3 = seeds 2, 3, 4: peak q +2 %, +4 % at 1 MPa, +12 %, +14 % at 3 MPa; seed 4 has no pair
+var = {"peaks": [peak("T268", 1e6, 1, 1.122e6, 8e5, 0.6), peak("T268", 1e6, 2, 1.248e6, 8e5, 0.7),
+                 peak("T268", 1e6, 3, 5e6, 1e5, 0.1),
+                 peak("T268", 3e6, 1, 1.232e6, 8e5, 0.5), peak("T268", 3e6, 2, 1.368e6, 8e5, 0.5)],
+       "envelopes": [env("T268", [24, 26, 90])]}
+for name, fits, seeds in (("base", base, [1, 2, 3]), ("var", var, [2, 3, 4])):
+    json.dump(fits, open(f"{w}/{name}/fits.json", "w"))
+    json.dump({"sample_seeds": seeds}, open(f"{w}/{name}/campaign.json", "w"))
+PY
+out=$("$py" "$src/analysis/compare_campaigns.py" "$work/base" "$work/var" --markdown "$work/c.md" --csv "$work/c.csv" 2>&1)
+echo "$out"
+fail() { echo "FAIL: $*"; exit 1; }
+# 1 MPa: +2, +4 % -> +3.00 +- 1.00 (sd sqrt 2 / sqrt 2), differs; u unchanged; A +0.1, +0.2 -> +0.150 +- 0.050
+echo "$out" | grep -q '^| T268 | 1 | 2 | 1.150 → 1.185 | +3.00 ± 1.00 | +0.00 ± 0.00 | +3.00 ± 1.00 | +0.150 ± 0.050 | differs |' \
+  || fail "1 MPa row"
+echo "$out" | grep -q '^| T268 | 3 | 2 | .* | +13.00 ± 1.00 | ' || fail "3 MPa row"
+# trend 1 -> 3 MPa: base 0, 0 %; variant 9.804, 9.615 % -> +9.7 +- 0.1
+echo "$out" | grep -q '^| T268 | 1 → 3 | 2 | +0.0 ± 0.0 | +9.7 ± 0.1 | +9.7 ± 0.1 | differs |' || fail "sigma_3' trend"
+# envelope: base seeds 2, 3 -> 21, 22; variant 24, 26 -> change +3, +4 = +3.5 +- 0.5 (seed 4's 90 unpaired)
+echo "$out" | grep -q '^| T268 | effective | 2 | 21.5 ± 0.5 | 25.0 ± 1.0 | +3.5 ± 0.5 |' || fail "envelope row"
+echo "$out" | grep -q 'clean' && fail "a base-only condition was compared"
+cmp -s <(echo "$out") "$work/c.md" || fail "--markdown differs from the printed tables"
+grep -q '^condition,confining_pressure_eff_MPa,samples,base_peak_q_MPa,variant_peak_q_MPa,d_peak_q_pct,d_peak_q_pct_se,' "$work/c.csv" \
+  || fail "CSV header"
+[ "$(wc -l < "$work/c.csv")" -eq 3 ] || fail "CSV rows"
+# a folder that is not a fitted campaign, and campaigns without a shared case, are errors
+if "$py" "$src/analysis/compare_campaigns.py" "$work/base" "$work/nothing" 2>"$work/err"; then fail "missing folder accepted"; fi
+grep -q "fits.json not found" "$work/err" || fail "no clear error for a missing fits.json"
+mkdir -p "$work/other"; echo '{"peaks": []}' > "$work/other/fits.json"; echo '{"sample_seeds": [1, 2]}' > "$work/other/campaign.json"
+if "$py" "$src/analysis/compare_campaigns.py" "$work/base" "$work/other" 2>"$work/err"; then fail "no shared case accepted"; fi
+grep -q "share no finished case" "$work/err" || fail "no clear error without shared cases"
+echo "ok"
