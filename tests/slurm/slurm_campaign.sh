@@ -2,7 +2,8 @@
 # The smoke campaign through a real single-node Slurm cluster (tests/slurm/cluster.sh): the
 # sample job, the case array and the finalize job run; the fits equal --backend local's; a case
 # made to fail fails alone and is reported; the array cancelled midway (scancel) and
-# resubmitted finishes without redoing finished cases.   usage: slurm_campaign.sh <mhbs> <src> <work>
+# resubmitted finishes without redoing finished cases; an ensemble (samples = 2) runs its samples
+# as tasks of one array, bit for bit the local backend's.   usage: slurm_campaign.sh <mhbs> <src> <work>
 set -euo pipefail
 mhbs=$(realpath "$1"); src=$(realpath "$2"); work=$(realpath -m "$3")
 py=python3
@@ -92,4 +93,35 @@ for c in "$work"/local/cases/*/; do  # the cancelled cases continued from their 
   n=$(basename "$c")
   cmp -s "$c/timeseries.csv" "$work/cancel/cases/$n/timeseries.csv" || fail "case $n: time series after cancel and resubmit differs"
 done
+
+# 4. an ensemble (samples = 2): one preparation job prepares both samples, every sample's cases
+#    run as tasks of the same array; samples and results bit for bit those of the local backend
+"$mhbs" -q campaign tests/campaign/ensemble.toml --output "$work/ens_local" --jobs 2 || fail "local ensemble campaign failed"
+"$mhbs" campaign tests/campaign/ensemble.toml --output "$work/ens_slurm" --backend slurm --job-prefix t5 > "$work/submit5.log" 2>&1 \
+  || fail "ensemble submission failed: $(cat "$work/submit5.log")"
+grep -q "sample preparation job" "$work/submit5.log" || fail "no sample preparation job for the ensemble"
+grep -q "tasks 0,1,2,3" "$work/submit5.log" || fail "the ensemble's 4 cases are not one array: $(cat "$work/submit5.log")"
+wait_idle
+"$mhbs" campaign tests/campaign/ensemble.toml --output "$work/ens_slurm" --status > "$work/status5.txt"
+grep -q "^4 done, 0 running, 0 pending, 0 failed of 4" "$work/status5.txt" || { cat "$work/status5.txt"; fail "the ensemble did not finish through Slurm"; }
+for k in 1 2; do
+  cmp -s "$work/ens_local/samples/cases/s$k/sample.ckpt" "$work/ens_slurm/samples/cases/s$k/sample.ckpt" \
+    || fail "sample $k prepared by Slurm differs from the local one"
+done
+for c in "$work"/ens_local/cases/*/; do
+  n=$(basename "$c")
+  cmp -s "$c/timeseries.csv" "$work/ens_slurm/cases/$n/timeseries.csv" || fail "ensemble case $n: the Slurm time series differs"
+done
+diff "$work/ens_local/fits.csv" "$work/ens_slurm/fits.csv" || fail "ensemble fits differ between Slurm and local"
+diff "$work/ens_local/case_means.csv" "$work/ens_slurm/case_means.csv" || fail "ensemble case means differ between Slurm and local"
+$py - "$work/ens_slurm" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1] + "/manifest.json"))
+tasks = sorted((c["meta"]["sample"], c["slurm"]["array_index"]) for c in m["cases"])
+assert [t[0] for t in tasks] == [1, 1, 2, 2], tasks
+assert len({c["slurm"]["array_job_id"] for c in m["cases"]}) == 1, "the samples' cases are not one array job"
+f = json.load(open(sys.argv[1] + "/fits.json"))
+assert f["samples"] == 2 and f["finished_cases"] == 4, (f["samples"], f["finished_cases"])
+print("slurm ensemble ok")
+PY
 echo "slurm campaign ok"
