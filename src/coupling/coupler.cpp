@@ -163,7 +163,10 @@ void Coupler::interpolate_to_particles() {
   const auto& p = dem_.particles;
   const size_t n = p.size();
   for (auto* v : {&at.ux, &at.uy, &at.gpx, &at.gpy, &at.n, &at.rho}) v->resize(n);
-  for (auto* v : {&drag_x, &drag_y, &pgrad_x, &pgrad_y}) v->assign(n, 0.0);
+  drag_x.assign(n, 0.0);
+  drag_y.assign(n, 0.0);
+  pgrad_x.resize(n);
+  pgrad_y.resize(n);
   auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
   auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
   auto ic = [&](int i, int j) { return static_cast<size_t>(g.cell(i, j)); };
@@ -193,6 +196,9 @@ void Coupler::interpolate_to_particles() {
       at.gpx[k] = lx(model_.gpx, ifx);
       at.gpy[k] = ly(model_.gpy, ify);
     }
+    // -V_p grad P [N], frozen over the interval with grad P: once here, not every substep
+    pgrad_x[k] = -p.volume[k] * at.gpx[k];
+    pgrad_y[k] = -p.volume[k] * at.gpy[k];
   }
   if (on_fluid_update) on_fluid_update();
 }
@@ -324,8 +330,6 @@ void Coupler::add_forces(dem::Particles& p, double) {
   for (size_t k = 0; k < n; ++k) {
     drag_x[k] = coef_[k] * (at.ux[k] - p.vx[k]);
     drag_y[k] = coef_[k] * (at.uy[k] - p.vy[k]);
-    pgrad_x[k] = -p.volume[k] * at.gpx[k];
-    pgrad_y[k] = -p.volume[k] * at.gpy[k];
     p.ffx[k] = drag_x[k] + pgrad_x[k];
     p.ffy[k] = drag_y[k] + pgrad_y[k];
     if (!boundary_fx.empty()) {
