@@ -32,7 +32,9 @@ QUANTITIES = [  # (fits.json peak key, column label, relative?)
 
 
 def read_campaign(folder):
-    """(fits.json, {sample index: seed}) of a campaign folder."""
+    """(fits.json, {sample index: pairing key}): the key is the sample's seed (campaign.json's
+    sample_seeds), or for a one-sample campaign the path of its sample checkpoint, so two
+    campaigns on the same prepared sample pair too."""
     paths = [os.path.join(folder, n) for n in ("fits.json", "campaign.json")]
     for p in paths:
         if not os.path.exists(p):
@@ -42,13 +44,16 @@ def read_campaign(folder):
     with open(paths[1]) as f:
         cj = json.load(f)
     seeds = cj.get("sample_seeds")
-    if not seeds:
-        fail(f"{paths[1]} has no sample_seeds: pairing by sample needs campaigns with [campaign] samples >= 2")
-    return fits, {k + 1: s for k, s in enumerate(seeds)}
+    if seeds:
+        return fits, {k + 1: f"seed {s}" for k, s in enumerate(seeds)}
+    ck = cj.get("sample_checkpoint")
+    if not ck:
+        fail(f"{paths[1]} has neither sample_seeds nor sample_checkpoint: cannot pair its samples")
+    return fits, {1: "checkpoint " + os.path.realpath(ck)}
 
 
 def peaks_by_seed(fits, seeds):
-    """{(condition, sigma_3' [Pa]): {seed: peak record}}."""
+    """{(condition, sigma_3' [Pa]): {pairing key: peak record}}."""
     out = {}
     for p in fits.get("peaks", []):
         key = (p["condition"], round(p["confining_pressure_eff_Pa"]))
@@ -133,36 +138,53 @@ def envelope_rows(fb, sb, fv, sv, conditions):
     return rows
 
 
-def markdown(base_dir, var_dir, cases, trends, envs):
+def tables(cases, trends, envs):
+    """[(title, headers, rows)] of the comparison, cells as text (report.py renders them)."""
+    out = [("Paired differences variant − base per case, mean ± SE over the samples both ran",
+            ["condition", "σ3' [MPa]", "samples", "peak q base → variant [MPa]", "Δ peak q [%]", "Δ max u [%]",
+             "Δ residual q [%]", "Δ A at peak", "peak q"],
+            [[r["condition"], f"{r['confining_pressure_eff_MPa']:g}", str(r["samples"]),
+              f"{r['base_peak_q_MPa']:.3f} → {r['variant_peak_q_MPa']:.3f}", pm(*r["peak q"]), pm(*r["max u"]),
+              pm(*r["residual q"]), pm(*r["A at peak"], nd=3), verdict(*r["peak q"])] for r in cases])]
+    if trends:
+        out.append(("Peak q from the lowest to the highest σ3' (relative, per sample)",
+                    ["condition", "σ3' [MPa]", "samples", "base [%]", "variant [%]", "change [points]", "change"],
+                    [[t["condition"], f"{t['from_MPa']:g} → {t['to_MPa']:g}", str(t["change"][2]),
+                      pm(*t["base"][:2], nd=1), pm(*t["variant"][:2], nd=1), pm(*t["change"][:2], nd=1),
+                      verdict(*t["change"][:2])] for t in trends]))
+    if envs:
+        def v(e, k, nd):
+            m, se, _ = e[k]
+            return f"{m:.{nd}f} ± {se:.{nd}f}" if math.isfinite(se) else f"{m:.{nd}f}"
+        out.append(("Mohr–Coulomb envelopes (2D invariants, per-sample fits, mean ± SE)",
+                    ["condition", "envelope", "samples", "φ base [°]", "φ variant [°]", "Δφ [°]", "c base [MPa]",
+                     "c variant [MPa]", "Δc [MPa]"],
+                    [[e["condition"], e["kind"], str(e["samples"]), v(e, "base_phi_deg", 1), v(e, "variant_phi_deg", 1),
+                      pm(*e["change_phi_deg"][:2], nd=1), v(e, "base_c_MPa", 2), v(e, "variant_c_MPa", 2),
+                      pm(*e["change_c_MPa"][:2], nd=2)] for e in envs]))
+    return out
+
+
+def compare(base_dir, var_dir):
+    """The comparison's tables and per-case rows of a variant folder against its base folder."""
+    fb, sb = read_campaign(base_dir)
+    fv, sv = read_campaign(var_dir)
+    base, var = peaks_by_seed(fb, sb), peaks_by_seed(fv, sv)
+    cases = case_rows(base, var)
+    if not cases:
+        fail(f"{var_dir} and {base_dir} share no finished case (condition, σ3' and sample)")
+    conds = sorted({r["condition"] for r in cases})
+    return tables(cases, trend_rows(base, var), envelope_rows(fb, sb, fv, sv, conds)), cases
+
+
+def markdown(base_dir, var_dir, tabs):
     out = [f"Variant `{var_dir}` against base `{base_dir}`: paired differences variant − base, "
            "mean ± standard error over the samples both ran (same seeds); *differs* = |mean| ≥ 2 SE.", ""]
-    out += ["| condition | σ3' [MPa] | samples | peak q base → variant [MPa] | Δ peak q [%] | Δ max u [%] "
-            "| Δ residual q [%] | Δ A at peak | peak q |", "|---|---|---|---|---|---|---|---|---|"]
-    for r in cases:
-        q = r["peak q"]
-        out.append(f"| {r['condition']} | {r['confining_pressure_eff_MPa']:g} | {r['samples']} | "
-                   f"{r['base_peak_q_MPa']:.3f} → {r['variant_peak_q_MPa']:.3f} | {pm(*q)} | {pm(*r['max u'])} | "
-                   f"{pm(*r['residual q'])} | {pm(*r['A at peak'], nd=3)} | {verdict(*q)} |")
-    if trends:
-        out += ["", "Peak q from the lowest to the highest σ3' (relative, per sample):", "",
-                "| condition | σ3' [MPa] | samples | base [%] | variant [%] | change [points] | change |",
-                "|---|---|---|---|---|---|---|"]
-        for t in trends:
-            out.append(f"| {t['condition']} | {t['from_MPa']:g} → {t['to_MPa']:g} | {t['change'][2]} | "
-                       f"{pm(*t['base'][:2], nd=1)} | {pm(*t['variant'][:2], nd=1)} | {pm(*t['change'][:2], nd=1)} | "
-                       f"{verdict(*t['change'][:2])} |")
-    if envs:
-        out += ["", "Mohr–Coulomb envelopes (2D invariants, per-sample fits, mean ± SE):", "",
-                "| condition | envelope | samples | φ base [°] | φ variant [°] | Δφ [°] | c base [MPa] | c variant [MPa] "
-                "| Δc [MPa] |", "|---|---|---|---|---|---|---|---|---|"]
-        for e in envs:
-            def v(k, nd):
-                m, se, _ = e[k]
-                return f"{m:.{nd}f} ± {se:.{nd}f}" if math.isfinite(se) else f"{m:.{nd}f}"
-            out.append(f"| {e['condition']} | {e['kind']} | {e['samples']} | {v('base_phi_deg', 1)} | "
-                       f"{v('variant_phi_deg', 1)} | {pm(*e['change_phi_deg'][:2], nd=1)} | {v('base_c_MPa', 2)} | "
-                       f"{v('variant_c_MPa', 2)} | {pm(*e['change_c_MPa'][:2], nd=2)} |")
-    return "\n".join(out) + "\n"
+    for title, headers, rows in tabs:
+        out += [f"{title}:", "", "| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+        out += ["| " + " | ".join(r) + " |" for r in rows]
+        out.append("")
+    return "\n".join(out)
 
 
 def write_csv(path, cases):
@@ -183,14 +205,8 @@ def main():
     ap.add_argument("--markdown", metavar="FILE", help="also write the tables to FILE")
     ap.add_argument("--csv", metavar="FILE", help="per-case paired differences as CSV")
     a = ap.parse_args()
-    fb, sb = read_campaign(a.base)
-    fv, sv = read_campaign(a.variant)
-    base, var = peaks_by_seed(fb, sb), peaks_by_seed(fv, sv)
-    cases = case_rows(base, var)
-    if not cases:
-        fail(f"{a.variant} and {a.base} share no finished case (condition, σ3' and seed)")
-    conds = sorted({r["condition"] for r in cases})
-    text = markdown(a.base, a.variant, cases, trend_rows(base, var), envelope_rows(fb, sb, fv, sv, conds))
+    tabs, cases = compare(a.base, a.variant)
+    text = markdown(a.base, a.variant, tabs)
     print(text, end="")
     if a.markdown:
         with open(a.markdown, "w") as f:

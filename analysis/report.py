@@ -9,7 +9,10 @@ finished cases' timeseries.csv. Figures (PNG, also embedded in the HTML):
   phi_c_vs_SHb.png    friction angle and cohesion vs S_Hb ([M] Fig. 17)
   stress_paths.png    total and effective stress paths with the envelopes ([M] Fig. 10c)
 
-    python3 analysis/report.py runs/table1 [-o runs/table1/report.html]
+    python3 analysis/report.py runs/table1 [-o runs/table1/report.html] [--variant runs/table1_bonds_after]
+
+A --variant folder (a switch variant on the programme's samples) adds its paired comparison
+(analysis/compare_campaigns.py) to report.html and to the Markdown tables.
 """
 import argparse
 import base64
@@ -18,6 +21,7 @@ import json
 import math
 import os
 
+import compare_campaigns as cc
 import findings as fd
 import mhbs_run as mr
 from mhbs_run import fail
@@ -302,7 +306,43 @@ def table(headers, rows):
     return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
 
 
-def build_html(campaign, man, fits, cases, figs, found):
+def variant_label(folder):
+    """'<folder name> (<campaign file>)' of a variant campaign folder."""
+    src = ""
+    p = os.path.join(folder, "campaign.json")
+    if os.path.exists(p):
+        with open(p) as f:
+            src = json.load(f).get("campaign", "")
+    name = os.path.basename(os.path.normpath(folder))
+    return f"{name} ({src})" if src else name
+
+
+def variants_html(variants):
+    e = html.escape
+    if not variants:
+        return []
+    parts = ["<h2>Switch variants beside the programme</h2>",
+             "<p>Each variant reruns some conditions with one setting changed on the programme's samples (same "
+             "seeds): differences are paired, variant − programme, mean ± standard error over the samples both ran; "
+             "<i>differs</i> = |mean| ≥ 2 standard errors.</p>"]
+    for folder, tabs in variants:
+        parts.append(f"<h3>{e(variant_label(folder))}</h3>")
+        for title, headers, rows in tabs:
+            parts.append(f"<p>{e(title)}:</p>" + table(headers, [[e(c) for c in r] for r in rows]))
+    return parts
+
+
+def variants_markdown(variants):
+    out = []
+    for folder, tabs in variants:
+        out.append(f"\n**Switch variant {variant_label(folder)}**, paired with the programme's samples "
+                   "(variant − programme, mean ± SE; *differs* = |mean| ≥ 2 SE):\n")
+        for title, headers, rows in tabs:
+            out += [f"{title}:\n", md_table(headers, rows)]
+    return out
+
+
+def build_html(campaign, man, fits, cases, figs, found, variants=()):
     e = html.escape
     parts = [f"<h1>CU test campaign: {e(os.path.basename(os.path.normpath(campaign)))}</h1>",
              f"<p>Campaign file <code>{e(str(man.get('source', '')))}</code>; {man.get('counts', {}).get('done', 0)} of "
@@ -357,6 +397,7 @@ def build_html(campaign, man, fits, cases, figs, found):
                  "opposite direction at ≥ 2 standard errors, <i>not resolved</i> = within 2 standard errors. "
                  "Findings stated as small, similar or near a value are judged against the band given in their text "
                  "(mean ± 2 standard errors inside it, or wholly outside).</p>")
+    parts.extend(variants_html(variants))
     parts.append("<h2>Figures</h2>")
     parts.extend(img_tag(p, cap) for p, cap in figs)
     style = ("body{font-family:sans-serif;max-width:1200px;margin:2em auto;color:#222}"
@@ -389,7 +430,7 @@ def timing(man, cases):
             "wall_at_jobs_s": total / jobs}
 
 
-def markdown(campaign, man, fits, cases, found):
+def markdown(campaign, man, fits, cases, found, variants=()):
     """The findings table (finding | verdict | ours) and the strength parameters beside [M]'s, for README files."""
     t = timing(man, cases)
     per_sample = {}
@@ -412,6 +453,7 @@ def markdown(campaign, man, fits, cases, found):
                 f"{sr.get('points')} points):\n", md_table(SR_HEADERS, sr_rows(sr))]
     else:
         out.append(f"\nSantamarina–Ruppel fit: not fitted ({sr.get('error', 'no data')}).\n")
+    out += variants_markdown(variants)
     return "\n".join(out)
 
 
@@ -463,9 +505,13 @@ def main():
                     "'<!-- table1:end -->' of FILE with the Markdown tables (README.md's findings table)")
     ap.add_argument("--publish", metavar="DIR", help="copy report.html, figures/, fits and case tables into DIR with "
                     "results.md (findings, parameters, wall time), e.g. docs/table1")
+    ap.add_argument("--variant", metavar="DIR", action="append", default=[],
+                    help="a switch-variant campaign on the same samples (analysis/compare_campaigns.py), shown beside "
+                    "the programme in the report and the Markdown tables; repeatable")
     args = ap.parse_args()
     plt = mr.pyplot()
     man, fits, cases = load(args.campaign)
+    variants = [(d, cc.compare(args.campaign, d)[0]) for d in args.variant]
     if not finished(cases):
         fail(f"{args.campaign}: no finished cases to report")
     fdir = os.path.join(args.campaign, "figures")
@@ -492,9 +538,9 @@ def main():
     found = fd.findings(cases, fits)
     out = args.output or os.path.join(args.campaign, "report.html")
     with open(out, "w") as f:
-        f.write(build_html(args.campaign, man, fits, cases, figs, found))
+        f.write(build_html(args.campaign, man, fits, cases, figs, found, variants))
     print(out)
-    tables = markdown(args.campaign, man, fits, cases, found) if args.markdown or args.readme or args.publish else ""
+    tables = markdown(args.campaign, man, fits, cases, found, variants) if args.markdown or args.readme or args.publish else ""
     if args.markdown:
         with open(args.markdown, "w") as f:
             f.write(tables)

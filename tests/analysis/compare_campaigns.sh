@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # analysis/compare_campaigns.py on two hand-made fitted campaigns whose samples pair by seed
 # (the variant's samples 1, 2 are the base's 2, 3): paired differences, the sigma_3' trend and
-# the envelopes against numbers worked out by hand; an unpaired seed is left out; bad folders fail.
+# the envelopes against numbers worked out by hand; an unpaired seed is left out; one-sample
+# campaigns pair on the same sample checkpoint only; bad folders fail.
 set -euo pipefail
 src="$2"; work="$3"
 py=python3; command -v "$py" >/dev/null || py=/usr/bin/python3
@@ -44,6 +45,15 @@ cmp -s <(echo "$out") "$work/c.md" || fail "--markdown differs from the printed 
 grep -q '^condition,confining_pressure_eff_MPa,samples,base_peak_q_MPa,variant_peak_q_MPa,d_peak_q_pct,d_peak_q_pct_se,' "$work/c.csv" \
   || fail "CSV header"
 [ "$(wc -l < "$work/c.csv")" -eq 3 ] || fail "CSV rows"
+# one-sample campaigns pair when they ran on the same prepared sample (checkpoint path)
+mkdir -p "$work/one_a" "$work/one_b"
+echo '{"peaks": [{"condition": "S25", "confining_pressure_eff_Pa": 1e6, "sample": 1, "peak_q_Pa": 1e6}]}' > "$work/one_a/fits.json"
+echo '{"peaks": [{"condition": "S25", "confining_pressure_eff_Pa": 1e6, "sample": 1, "peak_q_Pa": 1.1e6}]}' > "$work/one_b/fits.json"
+for d in one_a one_b; do echo '{"sample_checkpoint": "runs/sample_small/sample.ckpt"}' > "$work/$d/campaign.json"; done
+out=$("$py" "$src/analysis/compare_campaigns.py" "$work/one_a" "$work/one_b" 2>&1) || fail "one-sample pairing: $out"
+echo "$out" | grep -q '^| S25 | 1 | 1 | 1.000 → 1.100 | +10.00 | ' || fail "one-sample pairing row: $out"
+echo '{"sample_checkpoint": "runs/other/sample.ckpt"}' > "$work/one_b/campaign.json"
+if "$py" "$src/analysis/compare_campaigns.py" "$work/one_a" "$work/one_b" 2>/dev/null; then fail "different samples were paired"; fi
 # a folder that is not a fitted campaign, and campaigns without a shared case, are errors
 if "$py" "$src/analysis/compare_campaigns.py" "$work/base" "$work/nothing" 2>"$work/err"; then fail "missing folder accepted"; fi
 grep -q "fits.json not found" "$work/err" || fail "no clear error for a missing fits.json"

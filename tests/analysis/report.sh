@@ -57,6 +57,17 @@ assert "pressure_transfer" in md, "no lever shown for the smoke campaign's unres
 assert open(sys.argv[3]).read() in md, "--markdown is not the tables of results.md"
 print("publish ok:", len(rows), "findings in results.md")
 PY
+# --variant: a switch variant on the same sample beside the programme (here the campaign itself:
+# every paired difference is zero), in the page and in the Markdown tables
+"$py" "$src/analysis/report.py" "$campaign" -o "$work/report5.html" --variant "$campaign" --markdown "$work/v.md" > /dev/null
+for f in "$work/report5.html" "$work/v.md"; do
+  grep -q "Switch variant" "$f" || { echo "FAIL: no switch-variant section in $f"; exit 1; }
+  grep -q "Peak q from the lowest to the highest" "$f" || { echo "FAIL: no σ3' trend table in $f"; exit 1; }
+done
+grep -q '^| S50 | 1 | 1 | .* | +0.00 | +0.00 | ' "$work/v.md" || { echo "FAIL: the self-comparison is not zero"; cat "$work/v.md"; exit 1; }
+if "$py" "$src/analysis/report.py" "$campaign" -o "$work/report6.html" --variant "$src/configs" 2>"$work/err3.txt"; then
+  echo "FAIL: a variant folder that is not a campaign was accepted"; exit 1; fi
+grep -q "fits.json not found" "$work/err3.txt" || { echo "FAIL: unclear --variant error"; cat "$work/err3.txt"; exit 1; }
 # --readme: the tables go between the markers, the rest of the file stays; no markers: a clear error
 printf 'head\n<!-- table1:begin -->\nold\n<!-- table1:end -->\ntail\n' > "$work/R.md"
 "$py" "$src/analysis/report.py" "$campaign" -o "$work/report3.html" --readme "$work/R.md" > /dev/null
