@@ -56,8 +56,10 @@ def peaks_by_seed(fits, seeds):
     """{(condition, sigma_3' [Pa]): {pairing key: peak record}}."""
     out = {}
     for p in fits.get("peaks", []):
-        key = (p["condition"], round(p["confining_pressure_eff_Pa"]))
-        out.setdefault(key, {})[seeds[p["sample"]]] = p
+        s = seeds.get(p.get("sample", 1))
+        if s is None:
+            fail(f"fits.json names sample {p.get('sample')} of case {p.get('case', '?')}, which campaign.json does not list")
+        out.setdefault((p["condition"], round(p["confining_pressure_eff_Pa"])), {})[s] = p
     return out
 
 
