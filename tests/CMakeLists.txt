@@ -71,7 +71,7 @@ set_tests_properties("slurm: smoke campaign through a single-node Slurm cluster"
 add_test(NAME "analysis: plot_study.py on a tiny settling study"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/plot_study.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_plot_study)
-add_test(NAME "analysis: compare_campaigns.py pairs a variant with its base by seed"
+add_test(NAME "analysis: a switch variant paired with its base by sample seed (compare script)"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/compare_campaigns.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_compare_campaigns)
 add_test(NAME "analysis: rate/summarise.py paired differences"
