@@ -102,6 +102,9 @@ Peak peak_of(const io::Json& c, const io::Json& s, const std::string& sfile) {
   p.P = io::number_or(*cond, "back_pressure_Pa", NAN);
   p.S = io::number_or(*cond, "S_Hb", NAN);
   p.s3 = io::number_or(*cond, "confining_pressure_eff_Pa", NAN);
+  // runs with dem.bonds.formed = "after_consolidation" before the summary fix lack sigma_3'
+  // in their conditions: the campaign's own record of the case has it
+  if (std::isnan(p.s3) && meta) p.s3 = io::number_or(*meta, "confining_pressure_eff_Pa", NAN);
   p.q = io::number_or(s, "peak_q_Pa", NAN);
   p.p_eff = io::number_or(s, "p_eff_at_peak_Pa", NAN);
   p.p_tot = io::number_or(s, "p_at_peak_Pa", NAN) - p.P;  // total stress relative to the back pressure

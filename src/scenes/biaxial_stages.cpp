@@ -170,13 +170,15 @@ void BondStage::restore(BinaryReader& r) {
 
 void BondStage::summarise(const sim::Simulation& sim, io::Json& summary) const {
   const dem::DemSystem& s = sim.dem;
-  io::Json cond = io::Json::object();
+  // merged into, not replacing, the conditions: with dem.bonds.formed = "after_consolidation"
+  // this stage summarises after the consolidation, which has put sigma_3' there
+  io::Json& cond = summary["conditions"];
+  if (!cond.is_object()) cond = io::Json::object();
   cond["T_K"] = cond_.temperature;
   cond["back_pressure_Pa"] = cond_.back_pressure;
   cond["S_Hb"] = cond_.hydrate_saturation;
   summary["bonds_formed"] = after_consolidation_ ? "after_consolidation" : "before_consolidation";
   cond["S_H_total"] = cond_.hydrate_saturation > 0 ? cond_.hydrate_saturation + s_h0_ : 0.0;
-  summary["conditions"] = cond;
   io::Json hj = io::Json::object();
   hj["q_t_max_Pa"] = hydrate_.q_t;
   hj["q_c_max_Pa"] = hydrate_.q_c;

@@ -189,6 +189,10 @@ TEST_CASE("undrained: bonds formed after the consolidation start the shear intac
   const io::Json sa = testing::summary(after);
   CHECK(sa["status"] == "completed");
   CHECK(sa["bonds_formed"] == "after_consolidation");
+  // sigma_3' stays in the conditions though the bond stage summarises after the consolidation
+  // (mhbs fit reads it there)
+  CHECK(sa["conditions"].value("confining_pressure_eff_Pa", 0.0) == doctest::Approx(3e6));
+  CHECK(sa["conditions"].value("T_K", 0.0) > 0);
   const double formed = sa["bonds_initial"].get<double>();
   CHECK(formed > 100);
   CHECK(sa["consolidation_steps"].get<double>() > 0);
@@ -201,6 +205,7 @@ TEST_CASE("undrained: bonds formed after the consolidation start the shear intac
   const std::string before = testing::cu_small(kWork, "bonds_before", at3, sample, false, "cu_reference.toml");
   const io::Json sb = testing::summary(before);
   CHECK(sb["bonds_formed"] == "before_consolidation");
+  CHECK(sb["conditions"].value("confining_pressure_eff_Pa", 0.0) == doctest::Approx(3e6));
   // the default order: the consolidation to 3 MPa breaks some (here 21 of 817)
   CHECK(csv_rows(fs::path(before) / "timeseries.csv").front()[col] < sb["bonds_initial"].get<double>());
   scenes::RunOptions o;
