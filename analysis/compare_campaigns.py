@@ -21,7 +21,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import findings as fd  # noqa: E402
-from mhbs_run import fail  # noqa: E402
+from mhbs_run import fail, md_table  # noqa: E402
 
 QUANTITIES = [  # (fits.json peak key, column label, relative?)
     ("peak_q_Pa", "peak q", True),
@@ -183,9 +183,7 @@ def markdown(base_dir, var_dir, tabs):
     out = [f"Variant `{var_dir}` against base `{base_dir}`: paired differences variant − base, "
            "mean ± standard error over the samples both ran (same seeds); *differs* = |mean| ≥ 2 SE.", ""]
     for title, headers, rows in tabs:
-        out += [f"{title}:", "", "| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-        out += ["| " + " | ".join(r) + " |" for r in rows]
-        out.append("")
+        out += [f"{title}:", "", md_table(headers, rows)]
     return "\n".join(out)
 
 

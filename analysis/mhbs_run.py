@@ -31,6 +31,14 @@ def pyplot():
     return plt
 
 
+def md_table(headers, rows):
+    """A Markdown table (cells as text, '|' escaped), ending in a newline."""
+    def cell(x):
+        return str(x).replace("|", "\\|")
+    return "\n".join(["| " + " | ".join(cell(h) for h in headers) + " |", "|" + "---|" * len(headers)] +
+                      ["| " + " | ".join(cell(c) for c in r) + " |" for r in rows]) + "\n"
+
+
 def number(text):
     """A CSV cell as a float (empty cells are NaN)."""
     return float(text) if text not in ("", None) else math.nan

@@ -338,7 +338,7 @@ def variants_markdown(variants):
         out.append(f"\n**Switch variant {variant_label(folder)}**, paired with the programme's samples "
                    "(variant − programme, mean ± SE; *differs* = |mean| ≥ 2 SE):\n")
         for title, headers, rows in tabs:
-            out += [f"{title}:\n", md_table(headers, rows)]
+            out += [f"{title}:\n", mr.md_table(headers, rows)]
     return out
 
 
@@ -410,13 +410,6 @@ def build_html(campaign, man, fits, cases, figs, found, variants=()):
 
 
 # ---------------------------------------------------------------- markdown and publishing
-def md_table(headers, rows):
-    def cell(x):
-        return str(x).replace("|", "\\|")
-    return "\n".join(["| " + " | ".join(cell(h) for h in headers) + " |", "|" + "---|" * len(headers)] +
-                      ["| " + " | ".join(cell(c) for c in r) + " |" for r in rows]) + "\n"
-
-
 def timing(man, cases):
     """Wall time of the finished cases (each on one core): sum, mean bonded / clean, the sum over --jobs."""
     done = [c for c in cases if c["summary"] is not None]
@@ -443,14 +436,14 @@ def markdown(campaign, man, fits, cases, found, variants=()):
            f"{', '.join(map(str, full)) or 'none'}; finished tests per sample: "
            f"{', '.join(f's{k}: {v}' for k, v in sorted(per_sample.items()))}).\n",
            "**Findings** (paired over the samples; reproduced / contradicted = [M]'s / the opposite direction at "
-           "≥ 2 standard errors):\n", md_table(["finding ([M])", "verdict", "ours, mean ± SE", "what would move it"],
+           "≥ 2 standard errors):\n", mr.md_table(["finding ([M])", "verdict", "ours, mean ± SE", "what would move it"],
                     [[x, v, ev, fd.levers(x) if v in (fd.CONTRADICTED, fd.UNRESOLVED) else ""] for x, v, ev in found]),
            "\n**Mohr–Coulomb envelopes** (2D invariants; per-sample fits averaged, ± standard error over the samples):\n",
-           md_table(PARAM_HEADERS, param_rows(fits))]
+           mr.md_table(PARAM_HEADERS, param_rows(fits))]
     sr = fits.get("santamarina_ruppel", {})
     if "a" in sr:
         out += [f"\n**Santamarina–Ruppel** (eq. 30 over the '{sr.get('series', '')}' series, n = {sr.get('normaliser_n', '')}, "
-                f"{sr.get('points')} points):\n", md_table(SR_HEADERS, sr_rows(sr))]
+                f"{sr.get('points')} points):\n", mr.md_table(SR_HEADERS, sr_rows(sr))]
     else:
         out.append(f"\nSantamarina–Ruppel fit: not fitted ({sr.get('error', 'no data')}).\n")
     out += variants_markdown(variants)
