@@ -18,6 +18,8 @@ include(MhbsDependencies)
 include(MhbsModules)
 
 add_compile_options(-Wall -Wextra)
+# sqrt without the errno branch (results unchanged: the same correctly rounded instruction)
+add_compile_options(-fno-math-errno)
 if(MHBS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)

@@ -145,6 +145,7 @@ long gapped_bonds(const dem::DemSystem& sys) {
 struct TimedSteps {
   double wall = 0;                       // [s], the steps only
   double contacts = 0, interactions = 0;  // per step, sampled every 100 steps outside the timing
+  double candidates = 0;                  // neighbour-list pairs per step (touching or within the skin)
 };
 
 TimedSteps time_steps(dem::DemSystem& sys, long steps) {
@@ -156,11 +157,13 @@ TimedSteps time_steps(dem::DemSystem& sys, long steps) {
     if (k % 100 == 0) {
       t.contacts += static_cast<double>(sys.stats.contacts);
       t.interactions += static_cast<double>(sys.stats.contacts + gapped_bonds(sys));
+      t.candidates += static_cast<double>(sys.pairs().size());
     }
   }
   const double samples = static_cast<double>((steps + 99) / 100);
   t.contacts /= samples;
   t.interactions /= samples;
+  t.candidates /= samples;
   return t;
 }
 
@@ -170,6 +173,7 @@ void put_timing(io::Json& j, const TimedSteps& t, const BenchDemOptions& o) {
   j["steps_per_s"] = static_cast<double>(o.steps) / t.wall;
   j["contacts_per_particle"] = 2.0 * t.contacts / static_cast<double>(o.particles);
   j["interactions_per_step"] = t.interactions;
+  j["candidate_pairs_per_step"] = t.candidates;
   j["time_per_interaction_step_s"] = t.wall / (static_cast<double>(o.steps) * t.interactions);
 }
 

@@ -51,6 +51,34 @@ BondEvent drive(DemSystem& s, double vx1, double vy1, double w0, double w1) {
   return s.bond_events.front();
 }
 
+// A small bonded sample (150 disks, S_Hb = 0.2) loaded to 3 MPa vertically for 3000 steps.
+DemSystem loaded_bonded_box() {
+  DemSystem a;
+  a.rng.seed(4);
+  Wall proto;
+  add_box(a, 0, 0, 0.12, 0.12, proto, 0.02);
+  Psd psd{{6e-3, 9e-3}, {0.0, 1.0}};
+  place_random(a, sample_diameters(psd, 150, a.rng), 2600, 0, 0, 0.12, 0.12);
+  a.dt = 0.1 * a.critical_timestep();
+  a.local_damping = 0.3;
+  for (int w = 0; w < 4; ++w) {
+    auto& sv = a.walls[static_cast<size_t>(a.box[static_cast<size_t>(w)])].servo;
+    sv.active = true;
+    sv.target_stress = 2e5;
+  }
+  for (int k = 0; k < 40000; ++k) a.step();
+  BondSettings bs;
+  bs.saturation = 0.2;
+  bs.props = hydrate_properties(10e6, 268.15, 0.8);
+  const BondReport rep = activate_bonds(a, bs);
+  REQUIRE(rep.bonds > 50);
+  REQUIRE(std::abs(rep.saturation - 0.2) < 0.005);
+  a.dt = 0.1 * a.critical_timestep();
+  for (auto w : {2, 3}) a.walls[static_cast<size_t>(a.box[static_cast<size_t>(w)])].servo.target_stress = 3e6;
+  for (int k = 0; k < 3000; ++k) a.step();
+  return a;
+}
+
 }  // namespace
 
 TEST_CASE("bond: pulled apart it breaks in tension at R_tb") {
@@ -99,29 +127,7 @@ TEST_CASE("bond: a broken bond never heals, and bonds survive a restart bitwise"
   CHECK(s.broken_bonds(BondFailure::Tension) == 1);
   CHECK(s.bond_events.size() == 1);
   // Restart with bonds: a small bonded sample, checkpoint, continue, compare.
-  DemSystem a;
-  a.rng.seed(4);
-  Wall proto;
-  add_box(a, 0, 0, 0.12, 0.12, proto, 0.02);
-  Psd psd{{6e-3, 9e-3}, {0.0, 1.0}};
-  place_random(a, sample_diameters(psd, 150, a.rng), 2600, 0, 0, 0.12, 0.12);
-  a.dt = 0.1 * a.critical_timestep();
-  a.local_damping = 0.3;
-  for (int w = 0; w < 4; ++w) {
-    auto& sv = a.walls[static_cast<size_t>(a.box[static_cast<size_t>(w)])].servo;
-    sv.active = true;
-    sv.target_stress = 2e5;
-  }
-  for (int k = 0; k < 40000; ++k) a.step();
-  BondSettings bs;
-  bs.saturation = 0.2;
-  bs.props = hydrate_properties(10e6, 268.15, 0.8);
-  const BondReport rep = activate_bonds(a, bs);
-  CHECK(rep.bonds > 50);
-  CHECK(std::abs(rep.saturation - 0.2) < 0.005);
-  a.dt = 0.1 * a.critical_timestep();
-  for (auto w : {2, 3}) a.walls[static_cast<size_t>(a.box[static_cast<size_t>(w)])].servo.target_stress = 3e6;
-  for (int k = 0; k < 3000; ++k) a.step();
+  DemSystem a = loaded_bonded_box();
   const auto path = (std::filesystem::temp_directory_path() / "mhbs_bonds.ckpt").string();
   mhbs::Checkpoint ck;
   ck.set("dem", save_dem(a));
@@ -140,7 +146,7 @@ TEST_CASE("bond: a broken bond never heals, and bonds survive a restart bitwise"
 TEST_CASE("bonds: the cheap intact-bond screen never changes the failure verdict") {
   std::mt19937 r(11);
   std::uniform_real_distribution<double> u(0, 1);
-  long mismatches = 0, shear = 0;
+  long mismatches = 0, shear = 0, deep = 0, screened = 0;
   for (long i = 0; i < 300000; ++i) {
     const double Rtb = 1e4 * (0.1 + u(r)), Rcb = 2 * Rtb * (0.5 + u(r)), h = 3e-5 * u(r), len = 4e-3 * (0.5 + u(r));
     const double Fn = -Rtb + (Rtb + Rcb) * u(r);
@@ -151,7 +157,32 @@ TEST_CASE("bonds: the cheap intact-bond screen never changes the failure verdict
     const auto got = bond_failure(Fn, Fs, Mb, Rtb, Rcb, h, len, EnvelopeReading::A);
     mismatches += got != full;
     shear += full == BondFailure::Shear;
+    // and it is a screen: most bonds well inside the envelope end there
+    if (a * a + c * c < 0.05) {
+      ++deep;
+      screened += bond_surely_intact(Fn, Fs, Mb, Rtb, Rcb, h, len, EnvelopeReading::A);
+    }
   }
   CHECK(mismatches == 0);
   CHECK(shear > 10000);  // both verdicts were exercised
+  CHECK(deep > 1000);
+  MESSAGE("screened ", screened, " of ", deep, " deep inside the envelope");
+  CHECK(screened > deep / 2);
+}
+
+TEST_CASE("bonds: a bond whose stiffness changes mid-run (dissociation) gets its new dashpots") {
+  // The bonded pairs' dashpots are cached per pair; a system that softened its bonds on the
+  // way must match one that starts from the softened state with no cache (a restart).
+  DemSystem a = loaded_bonded_box();
+  const auto path = (std::filesystem::temp_directory_path() / "mhbs_bonds_soft.ckpt").string();
+  mhbs::Checkpoint ck;
+  ck.set("dem", save_dem(a));
+  mhbs::write_checkpoint(path, ck);
+  DemSystem b;
+  load_dem(*mhbs::read_checkpoint(path).blob("dem"), b, path);
+  for (auto* s : {&a, &b})
+    for (auto& bd : s->bonds) { bd.kn *= 0.25; bd.ks *= 0.25; }
+  for (int k = 0; k < 2000; ++k) { a.step(); b.step(); }
+  CHECK(a.particles.x == b.particles.x);
+  CHECK(a.particles.omega == b.particles.omega);
 }
