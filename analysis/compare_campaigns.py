@@ -33,14 +33,19 @@ QUANTITIES = [  # (fits.json peak key, column label, relative?)
 
 def read_campaign(folder):
     """(fits.json, {sample index: pairing key}): the key is the sample's seed (campaign.json's
-    sample_seeds), or for a one-sample campaign the path of its sample checkpoint, so two
+    sample_seeds, or fits.json's in a published folder such as docs/table1 that has no
+    campaign.json), or for a one-sample campaign the path of its sample checkpoint, so two
     campaigns on the same prepared sample pair too."""
     paths = [os.path.join(folder, n) for n in ("fits.json", "campaign.json")]
-    for p in paths:
-        if not os.path.exists(p):
-            fail(f"{p} not found: not a fitted campaign folder (run `mhbs fit {folder}`)")
+    if not os.path.exists(paths[0]):
+        fail(f"{paths[0]} not found: not a fitted campaign folder (run `mhbs fit {folder}`)")
     with open(paths[0]) as f:
         fits = json.load(f)
+    if not os.path.exists(paths[1]):
+        if fits.get("sample_seeds"):
+            return fits, {k + 1: f"seed {s}" for k, s in enumerate(fits["sample_seeds"])}
+        fail(f"{paths[1]} not found and {paths[0]} has no sample_seeds: not a campaign folder "
+             f"(nor a published one) whose samples can be paired")
     with open(paths[1]) as f:
         cj = json.load(f)
     seeds = cj.get("sample_seeds")

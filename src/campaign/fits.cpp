@@ -425,6 +425,11 @@ io::Json fit_campaign(const std::string& dir) {
   std::map<int, int> samples;
   for (const auto& p : peaks) ++samples[p.sample];
   out["samples"] = static_cast<long>(samples.size());
+  // the seeds say which samples these are, so a published fits.json pairs with a variant
+  // on the same samples (analysis/compare_campaigns.py) without the campaign folder
+  if (fs::exists(d / "campaign.json"))
+    if (const io::Json c = io::read_json((d / "campaign.json").string()); const io::Json* sd = io::find(c, "sample_seeds"))
+      out["sample_seeds"] = *sd;
   FitsCsv csv(d / "fits.csv");
   out["peaks"] = peaks_json(peaks);
   out["case_means"] = case_means_json(peaks, d);

@@ -60,4 +60,13 @@ grep -q "fits.json not found" "$work/err" || fail "no clear error for a missing 
 mkdir -p "$work/other"; echo '{"peaks": []}' > "$work/other/fits.json"; echo '{"sample_seeds": [1, 2]}' > "$work/other/campaign.json"
 if "$py" "$src/analysis/compare_campaigns.py" "$work/base" "$work/other" 2>"$work/err"; then fail "no shared case accepted"; fi
 grep -q "share no finished case" "$work/err" || fail "no clear error without shared cases"
+# a published base (docs/table1: fits.json with its sample_seeds, no campaign.json) pairs the same
+mkdir -p "$work/published"
+"$py" -c "import json, sys; f = json.load(open(sys.argv[1])); f['sample_seeds'] = [1, 2, 3]; json.dump(f, open(sys.argv[2], 'w'))" \
+  "$work/base/fits.json" "$work/published/fits.json"
+out2=$("$py" "$src/analysis/compare_campaigns.py" "$work/published" "$work/var" 2>&1) || fail "published base: $out2"
+cmp -s <(echo "$out2" | sed "s#$work/published#B#") <(sed "s#$work/base#B#" "$work/c.md") || fail "published base pairs differently"
+rm "$work/published/fits.json"; echo '{"peaks": []}' > "$work/published/fits.json"
+if "$py" "$src/analysis/compare_campaigns.py" "$work/published" "$work/var" 2>"$work/err"; then fail "unpairable base accepted"; fi
+grep -q "has no sample_seeds" "$work/err" || fail "no clear error for a base without seeds"
 echo "ok"

@@ -37,6 +37,7 @@ for c in m["cases"]:
     peak[(c["meta"]["confining_pressure_eff_Pa"], k)] = sm["peak_q_Pa"]
 f = json.load(open(d + "/fits.json"))
 assert f["samples"] == 2 and f["finished_cases"] == 4, f["samples"]
+assert f["sample_seeds"] == [3, 4], f.get("sample_seeds")  # which samples: a published fits.json pairs by them
 for cm in f["case_means"]:
     a, b = peak[(cm["confining_pressure_eff_Pa"], 1)], peak[(cm["confining_pressure_eff_Pa"], 2)]
     assert cm["samples"] == 2
