@@ -95,4 +95,17 @@ mv "$work/e/s2.json" "$work/e/cases/S25_2MPa_s2/summary.json"
 "$mhbs" fit "$work/e" > /dev/null 2>&1
 $py -c "import json,sys; e=json.load(open('$work/e/fits.json'))['envelopes'][0]['effective']; sys.exit(0 if e['samples'] == 2 and 'left_out_samples' not in e else 1)" \
   || fail "the complete ensemble lost a sample"
+# a summary without sigma_3' in its conditions (bonds formed after the consolidation, before
+# the fix of f79cbf6) is fitted with the campaign's own record of the case (manifest meta)
+cp "$work/e/fits.json" "$work/fits_full.json"
+cp "$work/e/cases/S25_1MPa_s1/summary.json" "$work/s1.json"
+$py - "$work/e/cases/S25_1MPa_s1/summary.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+del s["conditions"]["confining_pressure_eff_Pa"]
+json.dump(s, open(sys.argv[1], "w"))
+PY
+"$mhbs" fit "$work/e" > "$work/fit_nos3.log" 2>&1 || fail "fit without sigma_3' in a summary failed: $(cat "$work/fit_nos3.log")"
+cmp -s "$work/e/fits.json" "$work/fits_full.json" || fail "the fit without sigma_3' in a summary differs"
+mv "$work/s1.json" "$work/e/cases/S25_1MPa_s1/summary.json"
 echo "ensemble campaign ok"
