@@ -195,10 +195,6 @@ void DemSystem::pair_constants() {
   pairs_.meff.resize(np);
   pairs_.cn.resize(np);
   pairs_.B.resize(np);
-  pairs_.cbn.assign(np, 0.0);
-  pairs_.cbs.assign(np, 0.0);
-  pairs_.cb_kn.assign(np, -1.0);  // no bond stiffness is negative: recomputed at first use
-  pairs_.cb_ks.assign(np, -1.0);
   for (size_t k = 0; k < np; ++k) {
     const uint32_t a = pairs_.i[k], b = pairs_.j[k];
     const double meff = p.mass[a] * p.mass[b] / (p.mass[a] + p.mass[b]);

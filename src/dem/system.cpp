@@ -65,7 +65,6 @@ struct PairData {
   bool failure_on_springs;
   double *FS, *MR, *FX, *FY, *TI, *TJ, *FN;
   const double *MEFF, *CN, *BR;  // per-pair constants (PairList::meff, cn, B)
-  double *CBN, *CBS, *CBKN, *CBKS;  // bond dashpots and the K^b they belong to (PairList::cbn, ...)
   const double *X, *Y, *VX, *VY, *W, *R;
   double *PFX, *PFY, *PTQ;
   models::ContactParams c;
@@ -149,14 +148,9 @@ inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, doubl
   }
   // The bond: springs from the bonding instant (tension allowed), with dashpots at the
   // contact damping ratio.
-  if (d.CBKN[k] != bd.kn || d.CBKS[k] != bd.ks) {
-    const double zeta2 = 2.0 * d.c.damping_ratio;
-    d.CBN[k] = zeta2 * std::sqrt(d.MEFF[k] * bd.kn);
-    d.CBS[k] = zeta2 * std::sqrt(d.MEFF[k] * bd.ks);
-    d.CBKN[k] = bd.kn;
-    d.CBKS[k] = bd.ks;
-  }
-  const double cbn = d.CBN[k], cbs = d.CBS[k];
+  const double zeta2 = 2.0 * d.c.damping_ratio;
+  const double cbn = zeta2 * std::sqrt(d.MEFF[k] * bd.kn);
+  const double cbs = zeta2 * std::sqrt(d.MEFF[k] * bd.ks);
   const double fnb_spring = bd.kn * (q.overlap - bd.un0);
   bd.fs -= bd.ks * q.vt * d.h;
   bd.m -= bd.kr * q.wr * d.h;
@@ -189,54 +183,28 @@ inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, doubl
 }
 
 // Pairs [begin, end). Returns touching + (sliding << 32) (+ kBondBroke).
-// Two passes per block: a branch-free screen collects the pairs that interact (touching, or
-// an intact bond) and those whose history must be cleared; the forces are then evaluated on
-// those only, in ascending pair order (the serial scatter's order, so 1 and 2 threads agree).
-// Most candidates in the list are within the skin but not touching, and a branch on each of
-// them is a coin toss the branch predictor loses.
 template <bool Rolling, bool Scatter>
 long pair_range(const PairData& d, long begin, long end) {
-  constexpr long kBlock = 256;
-  uint32_t act[kBlock], stale[kBlock];
-  uint8_t bonded[kBlock];
-  double bdx[kBlock], bdy[kBlock], brs[kBlock], bd2[kBlock];
   long flags = 0;
-  for (long b0 = begin; b0 < end; b0 += kBlock) {
-    const long b1 = std::min(end, b0 + kBlock);
-    long na = 0, ns = 0;
-    for (long k = b0; k < b1; ++k) {
-      const uint32_t a = d.I[k], b = d.J[k];
-      const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
-      const double rs = d.R[a] + d.R[b];
-      const double d2 = dx * dx + dy * dy;
-      const int32_t bi = d.BI[k];
-      const bool bond = bi >= 0 && d.bonds[bi].state == 0;  // (bonds may be empty: no load)
-      const bool on = bond | (d2 < rs * rs);
-      const bool history = (d.FN[k] != 0.0) | (d.FS[k] != 0.0) | (d.MR[k] != 0.0);
-      act[na] = static_cast<uint32_t>(k - b0);
-      bonded[na] = bond;
-      bdx[na] = dx; bdy[na] = dy; brs[na] = rs; bd2[na] = d2;
-      na += on;
-      stale[ns] = static_cast<uint32_t>(k - b0);
-      ns += !on & history;
+  for (long k = begin; k < end; ++k) {
+    const uint32_t a = d.I[k], b = d.J[k];
+    const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
+    const double rs = d.R[a] + d.R[b];
+    const double d2 = dx * dx + dy * dy;
+    if (d.BI[k] >= 0 && d.bonds[d.BI[k]].state == 0) {
+      flags += bonded_pair<Rolling, Scatter>(d, k, a, b, dx, dy, rs, d2);
+      continue;
     }
-    for (long q = 0; q < ns; ++q) {
-      const long k = b0 + stale[q];
-      d.FS[k] = d.MR[k] = d.FX[k] = d.FY[k] = d.TI[k] = d.TJ[k] = d.FN[k] = 0.0;
+    if (d2 >= rs * rs) {
+      if (d.FN[k] != 0.0 || d.FS[k] != 0.0 || d.MR[k] != 0.0)
+        d.FS[k] = d.MR[k] = d.FX[k] = d.FY[k] = d.TI[k] = d.TJ[k] = d.FN[k] = 0.0;
+      continue;
     }
-    for (long q = 0; q < na; ++q) {
-      const long k = b0 + act[q];
-      const uint32_t a = d.I[k], b = d.J[k];
-      if (bonded[q]) {
-        flags += bonded_pair<Rolling, Scatter>(d, k, a, b, bdx[q], bdy[q], brs[q], bd2[q]);
-        continue;
-      }
-      flags += 1;
-      const Kinematics kin = kinematics(d, a, b, bdx[q], bdy[q], brs[q], bd2[q]);
-      const ContactForce f = grain_contact<Rolling>(d, k, kin);
-      if (f.slid) flags += 1L << 32;
-      store<Scatter>(d, k, a, b, kin, f);
-    }
+    flags += 1;
+    const Kinematics q = kinematics(d, a, b, dx, dy, rs, d2);
+    const ContactForce f = grain_contact<Rolling>(d, k, q);
+    if (f.slid) flags += 1L << 32;
+    store<Scatter>(d, k, a, b, q, f);
   }
   return flags;
 }
@@ -253,7 +221,6 @@ void DemSystem::pair_forces() {
                    rolling_length_factor, bond_failure_on_springs, pairs_.fs.data(), pairs_.mr.data(),
                    pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(),
                    pairs_.fn.data(), pairs_.meff.data(), pairs_.cn.data(), pairs_.B.data(),
-                   pairs_.cbn.data(), pairs_.cbs.data(), pairs_.cb_kn.data(), pairs_.cb_ks.data(),
                    p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
                    p.omega.data(), p.r.data(), p.fx.data(), p.fy.data(),
                    p.tq.data(), contact, dt, std::sqrt(contact.ks / contact.kn)};

@@ -171,8 +171,8 @@ TEST_CASE("bonds: the cheap intact-bond screen never changes the failure verdict
 }
 
 TEST_CASE("bonds: a bond whose stiffness changes mid-run (dissociation) gets its new dashpots") {
-  // The bonded pairs' dashpots are cached per pair; a system that softened its bonds on the
-  // way must match one that starts from the softened state with no cache (a restart).
+  // A system that softened its bonds on the way must match one restarted from the softened
+  // state: nothing derived from a bond's stiffness (its dashpots) may go stale.
   DemSystem a = loaded_bonded_box();
   const auto path = (std::filesystem::temp_directory_path() / "mhbs_bonds_soft.ckpt").string();
   mhbs::Checkpoint ck;

@@ -60,9 +60,6 @@ struct PairList {
   std::vector<double> meff;    ///< reduced mass m_i m_j / (m_i + m_j) [kg]
   std::vector<double> cn;      ///< normal dashpot C_n = 2 zeta sqrt(m_eff K_n) [N s/m]
   std::vector<double> B;       ///< rolling contact width beta 2 r_i r_j / (r_i + r_j) [m]
-  // A bonded pair's dashpots C = 2 zeta sqrt(m_eff K^b) [N s/m], cached with the K^b_n, K^b_s
-  // they were computed for (a bond's stiffness changes when it dissociates): not saved.
-  std::vector<double> cbn, cbs, cb_kn, cb_ks;
   size_t size() const { return i.size(); }
   void resize(size_t n);
 };

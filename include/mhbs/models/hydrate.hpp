@@ -52,16 +52,12 @@ BondFailure bond_failure_by_envelope(double Fn, double Fs, double M, double Rtb,
 inline bool bond_surely_intact(double Fn, double Fs, double M, double Rtb, double Rcb, double h, double length,
                                EnvelopeReading reading) {
   if (reading != EnvelopeReading::A) return false;
-  // (Fs / (1.16 k_s x p_l))^2 + (M / (1.13 k_r B x p_l))^2 < 1 with p_l^2 = N / D (N >= D) or
-  // (N / D)^2, N / D = 2 (L - x) / (L + x): multiplied out, no division or square root (the
-  // every-step cost of an intact bond); rounding stays far inside the 1e-9 margin.
   const double x = Fn + Rtb, L = Rcb + Rtb, ks = bond_kappa_s(h), kr = bond_kappa_r(h);
-  const double N = 2.0 * (L - x), D = L + x;
-  if (!(ks > 0 && kr > 0 && N > 0)) return false;
-  const double cs = 1.16 * ks, cr = 1.13 * kr * length;
-  const double S = Fs * Fs * (cr * cr) + M * M * (cs * cs);
-  const double P = (1.0 - 1e-9) * (cs * cs) * (cr * cr) * (x * x);
-  return N >= D ? S * D < P * N : S * (D * D) < P * (N * N);
+  const double lgl = 2.0 * (L - x) / (L + x);
+  const double pl = lgl >= 1.0 ? std::sqrt(lgl) : lgl;
+  if (!(ks > 0 && kr > 0 && pl > 0)) return false;
+  const double a = Fs / (1.16 * ks * x * pl), b = M / (1.13 * kr * length * x * pl);
+  return a * a + b * b < 1.0 - 1e-9;
 }
 /// Failure test of physics.md §3.6 (the corrected [M] eq. 12); inline for the DEM's
 /// every-step test: most bonds end at the screen, without the pow and log of the envelope.
