@@ -53,14 +53,29 @@ for c in m["cases"]:
 f = json.load(open(d + "/fits.json"))
 assert f["finished_cases"] == 4
 assert len(f["envelopes"]) == 2
+# each envelope through its two peak states: q = p sin(phi) + c cos(phi), p' or p - back
+# pressure; two 400-disk points need not form an envelope (|dq/dp| >= 1), and then the fit
+# must say so instead of returning a number
+fitted = 0
 for e in f["envelopes"]:
-    for k in ("effective", "total"):
-        assert math.isfinite(e[k]["phi_deg"]) and math.isfinite(e[k]["c_Pa"]), e
+    pts = sorted((p["p_eff_at_peak_Pa"], p["p_total_at_peak_minus_back_pressure_Pa"], p["peak_q_Pa"])
+                 for p in f["peaks"] if p["condition"] == e["condition"])
+    assert len(pts) == 2, pts
+    for k, col in (("effective", 0), ("total", 1)):
+        slope = (pts[1][2] - pts[0][2]) / (pts[1][col] - pts[0][col])
+        if abs(slope) >= 1:
+            assert "not a sine" in e[k]["error"], e
+            continue
+        fitted += 1
+        phi = math.radians(e[k]["phi_deg"])
+        assert abs(math.sin(phi) - slope) < 1e-9, (e, slope)
+        assert abs(pts[0][col] * math.sin(phi) + e[k]["c_Pa"] * math.cos(phi) - pts[0][2]) < 1e-6 * pts[0][2], e
+assert fitted >= 2, "fewer than two envelopes fitted"
 sr = f["santamarina_ruppel"]
 assert "error" not in sr and sr["points"] == 4 and math.isfinite(sr["a"]), sr
 rows = open(d + "/fits.csv").read().splitlines()
 assert rows[0] == "fit,condition,parameter,value,std_error,unit,r2,points", rows[0]
-assert len(rows) == 1 + 2 * 4 + 5, len(rows)  # header, phi and c of 2 envelopes x 2 kinds, SR a b c q_maxc b_q_maxc
+assert len(rows) == 1 + 2 * fitted + 5, len(rows)  # header, phi and c of each fitted envelope, SR a b c q_maxc b_q_maxc
 print("manifest, summaries and fits ok")
 PY
 "$mhbs" fit "$work/c" | grep -q "Santamarina-Ruppel" || fail "mhbs fit printed no fit"
