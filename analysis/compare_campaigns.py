@@ -8,7 +8,8 @@ For each (condition, sigma_3') the paired difference variant - base, mean +- sta
 the common samples (DESIGN.md §9), of peak q, max excess u and residual q (relative, %) and of
 Skempton's A at the peak (absolute); per condition the sigma_3' trend of peak q (lowest to highest
 sigma_3', relative) in both and its paired change; and the Mohr-Coulomb envelopes of both (the
-per-sample fits of fits.json) with their paired differences. "differs" means |mean| >= 2 SE.
+per-sample fits of fits.json, or, where the two ran different sigma_3' for a condition, both
+refitted per sample on the sigma_3' they share) with their paired differences. "differs" means |mean| >= 2 SE.
 
     python3 analysis/compare_campaigns.py runs/table1 runs/table1_bonds_after [--markdown FILE] [--csv FILE]
 """
@@ -126,17 +127,53 @@ def trend_rows(base, var):
     return rows
 
 
-def envelope_rows(fb, sb, fv, sv, conditions):
-    """Per condition and kind: (phi, c) of both as mean +- SE over samples and the paired change."""
+P_OF = {"effective": "p_eff_at_peak_Pa", "total": "p_total_at_peak_minus_back_pressure_Pa"}
+
+
+def refit(peaks, cond, s3s, kind):
+    """{pairing key: (phi_deg, c_Pa)}: per sample, the least-squares line q = p sin(phi) + c cos(phi)
+    through the peaks at the σ3' in s3s only (p' or p minus the back pressure), so that two
+    campaigns that ran different σ3' are compared on the same points."""
+    out = {}
+    keys = set.intersection(*(set(peaks[(cond, s3)]) for s3 in s3s))
+    for k in keys:
+        pts = [(peaks[(cond, s3)][k].get(P_OF[kind]), peaks[(cond, s3)][k].get("peak_q_Pa")) for s3 in s3s]
+        if any(p is None or q is None for p, q in pts):
+            continue
+        n, sp, sq = len(pts), sum(p for p, _ in pts), sum(q for _, q in pts)
+        spp, spq = sum(p * p for p, _ in pts), sum(p * q for p, q in pts)
+        den = n * spp - sp * sp
+        if den == 0:
+            continue
+        b = (n * spq - sp * sq) / den
+        if abs(b) >= 1:
+            continue
+        phi = math.asin(b)
+        out[k] = (math.degrees(phi), (sq - b * sp) / n / math.cos(phi))
+    return out
+
+
+def envelope_rows(fb, sb, fv, sv, conditions, base, var):
+    """Per condition and kind: (phi, c) of both as mean +- SE over samples and the paired change.
+    Where the two ran different σ3' for a condition, both are refitted on the σ3' they share."""
     rows = []
     for cond in conditions:
+        s3b, s3v = sorted(s for c, s in base if c == cond), sorted(s for c, s in var if c == cond)
+        shared = sorted(set(s3b) & set(s3v))
         for kind in ("effective", "total"):
-            eb = {sb[k]: v for k, v in fd.envelope_per_sample(fb, cond, kind).items() if k in sb}
-            ev = {sv[k]: v for k, v in fd.envelope_per_sample(fv, cond, kind).items() if k in sv}
+            label = cond
+            if s3b == s3v:
+                eb = {sb[k]: v for k, v in fd.envelope_per_sample(fb, cond, kind).items() if k in sb}
+                ev = {sv[k]: v for k, v in fd.envelope_per_sample(fv, cond, kind).items() if k in sv}
+            elif len(shared) >= 2:
+                eb, ev = refit(base, cond, shared, kind), refit(var, cond, shared, kind)
+                label = f"{cond} (both on σ3' = {', '.join(f'{s / 1e6:g}' for s in shared)} MPa)"
+            else:
+                continue
             common = sorted(set(eb) & set(ev))
             if not common:
                 continue
-            row = {"condition": cond, "kind": kind, "samples": len(common)}
+            row = {"condition": label, "kind": kind, "samples": len(common)}
             for i, name, scale in ((0, "phi_deg", 1.0), (1, "c_MPa", 1e-6)):
                 row["base_" + name] = fd.mean_se([eb[s][i] * scale for s in common])
                 row["variant_" + name] = fd.mean_se([ev[s][i] * scale for s in common])
@@ -181,7 +218,7 @@ def compare(base_dir, var_dir):
     if not cases:
         fail(f"{var_dir} and {base_dir} share no finished case (condition, σ3' and sample)")
     conds = sorted({r["condition"] for r in cases})
-    return tables(cases, trend_rows(base, var), envelope_rows(fb, sb, fv, sv, conds)), cases
+    return tables(cases, trend_rows(base, var), envelope_rows(fb, sb, fv, sv, conds, base, var)), cases
 
 
 def markdown(base_dir, var_dir, tabs):

@@ -69,4 +69,24 @@ cmp -s <(echo "$out2" | sed "s#$work/published#B#") <(sed "s#$work/base#B#" "$wo
 rm "$work/published/fits.json"; echo '{"peaks": []}' > "$work/published/fits.json"
 if "$py" "$src/analysis/compare_campaigns.py" "$work/published" "$work/var" 2>"$work/err"; then fail "unpairable base accepted"; fi
 grep -q "has no sample_seeds" "$work/err" || fail "no clear error for a base without seeds"
+# a variant that ran fewer sigma_3' than its base: both envelopes refitted on the shared ones
+# (base 1/2/3 MPa, variant 1/3 MPa; on 1 and 3 MPa the base's slope is 0.25, the variant's 0.5)
+mkdir -p "$work/b3" "$work/v3"
+"$py" - "$work" <<'PY'
+import json, sys
+w = sys.argv[1]
+def pk(s3, sample, p, q):
+    return {"condition": "T268", "confining_pressure_eff_Pa": s3, "sample": sample, "peak_q_Pa": q,
+            "p_eff_at_peak_Pa": p, "max_excess_pore_pressure_Pa": 1e5, "residual_q_Pa": q, "skempton_A_at_peak": 0.5}
+b = [pk(s3, k, p, q) for k in (1, 2) for s3, p, q in ((1e6, 1e6, 1.0e6), (2e6, 2e6, 0.9e6), (3e6, 3e6, 1.5e6))]
+v = [pk(s3, k, p, q) for k in (1, 2) for s3, p, q in ((1e6, 1e6, 1.1e6), (3e6, 3e6, 2.1e6))]
+env = {"condition": "T268", "effective": {"per_sample": [{"sample": k, "phi_deg": 99, "c_Pa": 9e9} for k in (1, 2)]}}
+for name, peaks in (("b3", b), ("v3", v)):
+    json.dump({"peaks": peaks, "envelopes": [env]}, open(f"{w}/{name}/fits.json", "w"))
+    json.dump({"sample_seeds": [1, 2]}, open(f"{w}/{name}/campaign.json", "w"))
+PY
+out3=$("$py" "$src/analysis/compare_campaigns.py" "$work/b3" "$work/v3" 2>&1) || fail "fewer sigma_3': $out3"
+# phi asin(0.25) = 14.48 -> 30.00 deg; c = a / cos(phi): 0.75 / 0.9682 = 0.77, 0.6 / 0.8660 = 0.69 MPa
+echo "$out3" | grep -q "^| T268 (both on σ3' = 1, 3 MPa) | effective | 2 | 14.5 ± 0.0 | 30.0 ± 0.0 | +15.5 ± 0.0 | 0.77 ± 0.00 | 0.69 ± 0.00 | -0.08 ± 0.00 |" \
+  || fail "envelopes on the shared sigma_3': $out3"
 echo "ok"
