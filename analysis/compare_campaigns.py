@@ -42,13 +42,15 @@ def read_campaign(folder):
         fail(f"{paths[0]} not found: not a fitted campaign folder (run `mhbs fit {folder}`)")
     with open(paths[0]) as f:
         fits = json.load(f)
-    if not os.path.exists(paths[1]):
-        if fits.get("sample_seeds"):
-            return fits, {k + 1: f"seed {s}" for k, s in enumerate(fits["sample_seeds"])}
+    published = not os.path.exists(paths[1])
+    if published and not fits.get("sample_seeds"):
         fail(f"{paths[1]} not found and {paths[0]} has no sample_seeds: not a campaign folder "
              f"(nor a published one) whose samples can be paired")
-    with open(paths[1]) as f:
-        cj = json.load(f)
+    if published:
+        cj = fits
+    else:
+        with open(paths[1]) as f:
+            cj = json.load(f)
     seeds = cj.get("sample_seeds")
     if seeds:
         return fits, {k + 1: f"seed {s}" for k, s in enumerate(seeds)}

@@ -72,10 +72,13 @@ class FitsCsv {
   std::ofstream out_;
 };
 
-FitSettings read_fit_settings(const fs::path& d) {
+// campaign.json of a campaign folder (an empty object if there is none)
+io::Json read_campaign_record(const fs::path& d) {
+  return fs::exists(d / "campaign.json") ? io::read_json((d / "campaign.json").string()) : io::Json::object();
+}
+
+FitSettings read_fit_settings(const io::Json& c) {
   FitSettings f;
-  if (!fs::exists(d / "campaign.json")) return f;
-  const io::Json c = io::read_json((d / "campaign.json").string());
   if (const io::Json* j = io::find(c, "fit_settings")) {
     f.qc_T_K = io::number_or(*j, "q_maxc_T_K", f.qc_T_K);
     f.qc_back_pressure_Pa = io::number_or(*j, "q_maxc_back_pressure_Pa", f.qc_back_pressure_Pa);
@@ -414,7 +417,8 @@ io::Json fit_campaign(const std::string& dir) {
   const fs::path d(dir);
   if (!fs::exists(d / "manifest.json"))
     throw Error(dir + " has no manifest.json (is it a campaign folder written by `mhbs campaign`?)");
-  const FitSettings settings = read_fit_settings(d);
+  const io::Json record = read_campaign_record(d);
+  const FitSettings settings = read_fit_settings(record);
   int skipped = 0;
   const std::vector<Peak> peaks = read_peaks(d, skipped);
   if (peaks.empty()) throw Error(dir + ": no finished cases to fit");
@@ -427,9 +431,7 @@ io::Json fit_campaign(const std::string& dir) {
   out["samples"] = static_cast<long>(samples.size());
   // the seeds say which samples these are, so a published fits.json pairs with a variant
   // on the same samples (analysis/compare_campaigns.py) without the campaign folder
-  if (fs::exists(d / "campaign.json"))
-    if (const io::Json c = io::read_json((d / "campaign.json").string()); const io::Json* sd = io::find(c, "sample_seeds"))
-      out["sample_seeds"] = *sd;
+  if (const io::Json* sd = io::find(record, "sample_seeds")) out["sample_seeds"] = *sd;
   FitsCsv csv(d / "fits.csv");
   out["peaks"] = peaks_json(peaks);
   out["case_means"] = case_means_json(peaks, d);

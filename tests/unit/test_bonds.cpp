@@ -79,6 +79,17 @@ DemSystem loaded_bonded_box() {
   return a;
 }
 
+// A copy of `a` through a checkpoint file (the restart path: lists and derived constants rebuilt).
+DemSystem restarted(DemSystem& a, const char* file) {
+  const auto path = (std::filesystem::temp_directory_path() / file).string();
+  mhbs::Checkpoint ck;
+  ck.set("dem", save_dem(a));
+  mhbs::write_checkpoint(path, ck);
+  DemSystem b;
+  load_dem(*mhbs::read_checkpoint(path).blob("dem"), b, path);
+  return b;
+}
+
 }  // namespace
 
 TEST_CASE("bond: pulled apart it breaks in tension at R_tb") {
@@ -128,12 +139,7 @@ TEST_CASE("bond: a broken bond never heals, and bonds survive a restart bitwise"
   CHECK(s.bond_events.size() == 1);
   // Restart with bonds: a small bonded sample, checkpoint, continue, compare.
   DemSystem a = loaded_bonded_box();
-  const auto path = (std::filesystem::temp_directory_path() / "mhbs_bonds.ckpt").string();
-  mhbs::Checkpoint ck;
-  ck.set("dem", save_dem(a));
-  mhbs::write_checkpoint(path, ck);
-  DemSystem b;
-  load_dem(*mhbs::read_checkpoint(path).blob("dem"), b, path);
+  DemSystem b = restarted(a, "mhbs_bonds.ckpt");
   for (int k = 0; k < 3000; ++k) { a.step(); b.step(); }
   CHECK(a.particles.x == b.particles.x);
   CHECK(a.particles.omega == b.particles.omega);
@@ -174,12 +180,7 @@ TEST_CASE("bonds: a bond whose stiffness changes mid-run (dissociation) gets its
   // A system that softened its bonds on the way must match one restarted from the softened
   // state: nothing derived from a bond's stiffness (its dashpots) may go stale.
   DemSystem a = loaded_bonded_box();
-  const auto path = (std::filesystem::temp_directory_path() / "mhbs_bonds_soft.ckpt").string();
-  mhbs::Checkpoint ck;
-  ck.set("dem", save_dem(a));
-  mhbs::write_checkpoint(path, ck);
-  DemSystem b;
-  load_dem(*mhbs::read_checkpoint(path).blob("dem"), b, path);
+  DemSystem b = restarted(a, "mhbs_bonds_soft.ckpt");
   for (auto* s : {&a, &b})
     for (auto& bd : s->bonds) { bd.kn *= 0.25; bd.ks *= 0.25; }
   for (int k = 0; k < 2000; ++k) { a.step(); b.step(); }
