@@ -325,20 +325,35 @@ void Coupler::measure_exchange() {
   }
 }
 
-void Coupler::add_forces(dem::Particles& p, double) {
-  const size_t n = p.size();
+namespace {
+// F_drag = c (u_f - v_p) [N] (physics.md §4), plus the frozen -V_p grad P and the boundary
+// share bx, by (null when there is none); restrict lets the loop vectorize.
+void fluid_forces(size_t n, const double* __restrict coef, const double* __restrict ux, const double* __restrict uy,
+                  const double* __restrict vx, const double* __restrict vy, const double* __restrict gx,
+                  const double* __restrict gy, const double* __restrict bx, const double* __restrict by,
+                  double* __restrict dx, double* __restrict dy, double* __restrict ffx, double* __restrict ffy,
+                  double* __restrict fx, double* __restrict fy) {
   for (size_t k = 0; k < n; ++k) {
-    drag_x[k] = coef_[k] * (at.ux[k] - p.vx[k]);
-    drag_y[k] = coef_[k] * (at.uy[k] - p.vy[k]);
-    p.ffx[k] = drag_x[k] + pgrad_x[k];
-    p.ffy[k] = drag_y[k] + pgrad_y[k];
-    if (!boundary_fx.empty()) {
-      p.ffx[k] += boundary_fx[k];
-      p.ffy[k] += boundary_fy[k];
+    dx[k] = coef[k] * (ux[k] - vx[k]);
+    dy[k] = coef[k] * (uy[k] - vy[k]);
+    double sx = dx[k] + gx[k], sy = dy[k] + gy[k];
+    if (bx) {
+      sx += bx[k];
+      sy += by[k];
     }
-    p.fx[k] += p.ffx[k];
-    p.fy[k] += p.ffy[k];
+    ffx[k] = sx;
+    ffy[k] = sy;
+    fx[k] += sx;
+    fy[k] += sy;
   }
+}
+}  // namespace
+
+void Coupler::add_forces(dem::Particles& p, double) {
+  const bool b = !boundary_fx.empty();
+  fluid_forces(p.size(), coef_.data(), at.ux.data(), at.uy.data(), p.vx.data(), p.vy.data(), pgrad_x.data(),
+               pgrad_y.data(), b ? boundary_fx.data() : nullptr, b ? boundary_fy.data() : nullptr, drag_x.data(),
+               drag_y.data(), p.ffx.data(), p.ffy.data(), p.fx.data(), p.fy.data());
 }
 
 // Highest frequency of the grains on the pore water (undrained): the water's stiffness K/n

@@ -148,14 +148,11 @@ WallPairs candidate_wall_pairs(const Particles& p, const std::vector<Wall>& wall
 
 }  // namespace
 
-bool DemSystem::needs_rebuild() const {
+// `d2max`: the largest squared displacement of a particle since the last rebuild [m^2].
+bool DemSystem::needs_rebuild(double d2max) const {
   if (!lists_valid_) return true;
-  const Particles& p = particles;
   const double lim2 = 0.25 * cutoff_skin_ * cutoff_skin_;
-  for (size_t k = 0; k < p.size(); ++k) {
-    const double dx = p.x[k] - ref_x_[k], dy = p.y[k] - ref_y_[k];
-    if (dx * dx + dy * dy > lim2) return true;
-  }
+  if (d2max > lim2) return true;
   for (size_t w = 0; w < walls.size(); ++w) {
     const double dx = walls[w].x0 - ref_wall_[2 * w], dy = walls[w].y0 - ref_wall_[2 * w + 1];
     if (dx * dx + dy * dy > lim2) return true;

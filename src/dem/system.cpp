@@ -337,6 +337,22 @@ void DemSystem::wall_forces() {
   }
 }
 
+namespace {
+constexpr long kChunk = 1024;  // particles per task of the per-particle loops
+
+// PFC local damping: F -= alpha |F| sign(v), per component and for the torque; restrict lets
+// the loop vectorize (each particle's arithmetic is unchanged).
+void damp_locally(long b, long e, double alpha, const double* __restrict vx, const double* __restrict vy,
+                  const double* __restrict w, double* __restrict fx, double* __restrict fy, double* __restrict tq) {
+  auto sign = [](double v) { return (v > 0 ? 1.0 : 0.0) - (v < 0 ? 1.0 : 0.0); };  // 0 at v = 0
+  for (long k = b; k < e; ++k) {
+    fx[k] -= alpha * std::abs(fx[k]) * sign(vx[k]);
+    fy[k] -= alpha * std::abs(fy[k]) * sign(vy[k]);
+    tq[k] -= alpha * std::abs(tq[k]) * sign(w[k]);
+  }
+}
+}  // namespace
+
 void DemSystem::gather(bool pairs_done) {
   Particles& p = particles;
   const long n = static_cast<long>(p.size());
@@ -375,12 +391,10 @@ void DemSystem::gather(bool pairs_done) {
     }
   if (external) external->add_forces(p, time);
   if (local_damping > 0) {
-    const double a = local_damping;
-    parallel_for(n, [&](long k) {
-      // PFC local damping: -alpha |F| sign(v), per component and for the torque.
-      p.fx[k] -= a * std::abs(p.fx[k]) * ((p.vx[k] > 0) - (p.vx[k] < 0));
-      p.fy[k] -= a * std::abs(p.fy[k]) * ((p.vy[k] > 0) - (p.vy[k] < 0));
-      p.tq[k] -= a * std::abs(p.tq[k]) * ((p.omega[k] > 0) - (p.omega[k] < 0));
+    const long nchunks = (n + kChunk - 1) / kChunk;
+    parallel_for(nchunks, [&](long c) {
+      damp_locally(c * kChunk, std::min(n, (c + 1) * kChunk), local_damping, p.vx.data(), p.vy.data(),
+                   p.omega.data(), p.fx.data(), p.fy.data(), p.tq.data());
     });
   }
 }
@@ -485,6 +499,43 @@ void DemSystem::servo_walls() {
   }
 }
 
+namespace {
+// Velocity Verlet on particles [b, e): half kick, drift; returns the largest squared
+// displacement from (rx, ry) [m^2], the neighbour lists' reference. restrict: no array
+// aliases another, so the loop vectorizes (each particle's arithmetic is unchanged).
+double kick_drift(long b, long e, double h, double dt, const double* __restrict fx, const double* __restrict fy,
+                  const double* __restrict tq, const double* __restrict mass, const double* __restrict inertia,
+                  double* __restrict vx, double* __restrict vy, double* __restrict omega, double* __restrict x,
+                  double* __restrict y, double* __restrict theta, const double* __restrict rx,
+                  const double* __restrict ry) {
+  double d2max = 0.0;
+  for (long k = b; k < e; ++k) {
+    const double im = 1.0 / mass[k];
+    vx[k] += h * fx[k] * im;
+    vy[k] += h * fy[k] * im;
+    omega[k] += h * tq[k] / inertia[k];
+    x[k] += dt * vx[k];
+    y[k] += dt * vy[k];
+    theta[k] += dt * omega[k];
+    const double dx = x[k] - rx[k], dy = y[k] - ry[k];
+    d2max = std::max(d2max, dx * dx + dy * dy);
+  }
+  return d2max;
+}
+
+void kick(long b, long e, double h, const double* __restrict fx, const double* __restrict fy,
+          const double* __restrict tq, const double* __restrict mass, const double* __restrict inertia,
+          double* __restrict vx, double* __restrict vy, double* __restrict omega) {
+  for (long k = b; k < e; ++k) {
+    const double im = 1.0 / mass[k];
+    vx[k] += h * fx[k] * im;
+    vy[k] += h * fy[k] * im;
+    omega[k] += h * tq[k] / inertia[k];
+  }
+}
+
+}  // namespace
+
 void DemSystem::step() {
   Particles& p = particles;
   const long n = static_cast<long>(p.size());
@@ -492,14 +543,14 @@ void DemSystem::step() {
   if (!forces_valid_) compute_forces();
   servo_walls();
   const double h = 0.5 * dt;
-  parallel_for(n, [&](long k) {
-    const double im = 1.0 / p.mass[k];
-    p.vx[k] += h * p.fx[k] * im;
-    p.vy[k] += h * p.fy[k] * im;
-    p.omega[k] += h * p.tq[k] / p.inertia[k];
-    p.x[k] += dt * p.vx[k];
-    p.y[k] += dt * p.vy[k];
-    p.theta[k] += dt * p.omega[k];
+  const long nchunks = (n + kChunk - 1) / kChunk;
+  std::vector<double>& d2 = chunk_scratch_;
+  d2.assign(static_cast<size_t>(nchunks), 0.0);
+  parallel_for(nchunks, [&](long c) {
+    d2[static_cast<size_t>(c)] =
+        kick_drift(c * kChunk, std::min(n, (c + 1) * kChunk), h, dt, p.fx.data(), p.fy.data(),
+                   p.tq.data(), p.mass.data(), p.inertia.data(), p.vx.data(), p.vy.data(), p.omega.data(),
+                   p.x.data(), p.y.data(), p.theta.data(), ref_x_.data(), ref_y_.data());
   });
   for (auto& w : walls) {
     w.x0 += dt * w.vx; w.y0 += dt * w.vy;
@@ -507,13 +558,13 @@ void DemSystem::step() {
   }
   time += dt;
   ++steps;
-  if (needs_rebuild()) rebuild_lists();
+  double d2max = 0.0;
+  for (double v : d2) d2max = std::max(d2max, v);
+  if (needs_rebuild(d2max)) rebuild_lists();
   compute_forces();
-  parallel_for(n, [&](long k) {
-    const double im = 1.0 / p.mass[k];
-    p.vx[k] += h * p.fx[k] * im;
-    p.vy[k] += h * p.fy[k] * im;
-    p.omega[k] += h * p.tq[k] / p.inertia[k];
+  parallel_for(nchunks, [&](long c) {
+    kick(c * kChunk, std::min(n, (c + 1) * kChunk), h, p.fx.data(), p.fy.data(), p.tq.data(),
+         p.mass.data(), p.inertia.data(), p.vx.data(), p.vy.data(), p.omega.data());
   });
 }
 
