@@ -103,10 +103,16 @@ Action add_study(CLI::App& app) {
 Action add_fit(CLI::App& app) {
   auto* fit = app.add_subcommand("fit", "Strength fits (Mohr-Coulomb envelopes, Santamarina-Ruppel) of a campaign folder");
   auto dir = std::make_shared<std::string>();
-  fit->add_option("dir", *dir, "Campaign folder (with manifest.json)")->required()->check(CLI::ExistingDirectory);
-  return [fit, dir] {
+  auto o = std::make_shared<campaign::FitOptions>();
+  fit->add_option("dir", *dir, "Campaign folder (with manifest.json), or a published one (fits.json, e.g. docs/table1)")
+      ->required()->check(CLI::ExistingDirectory);
+  fit->add_option("-o,--output", o->output, "Write the fits into this folder (required for a published folder)");
+  fit->add_option("--sr-normaliser", o->sr_normaliser, "n in [M] eq. 30's S_Hb/n, instead of the campaign's [fit] sr_normaliser")
+      ->check(CLI::IsMember({"void_ratio", "porosity"}));
+  fit->footer("Example:\n  mhbs fit docs/table1 --sr-normaliser porosity --output runs/table1_sr_porosity");
+  return [fit, dir, o] {
     if (!*fit) return -1;
-    std::cout << campaign::fits_text(campaign::fit_campaign(*dir));
+    std::cout << campaign::fits_text(campaign::fit_campaign(*dir, *o));
     return 0;
   };
 }

@@ -252,6 +252,8 @@ int campaign_samples(const CampaignSpec& sp, const std::string& out, const RunSe
   return 0;
 }
 
+}  // namespace
+
 io::Json fit_settings_json(const FitSettings& f) {
   io::Json j = io::Json::object();
   j["q_maxc_T_K"] = f.qc_T_K;
@@ -262,8 +264,6 @@ io::Json fit_settings_json(const FitSettings& f) {
   j["sr_normaliser"] = f.sr_normaliser;
   return j;
 }
-
-}  // namespace
 
 int run_campaign(const std::string& file, const RunSetOptions& opt) {
   const CampaignSpec sp = read_campaign(file);

@@ -156,6 +156,7 @@ io::Json peaks_json(const std::vector<Peak>& peaks) {
     j["residual_q_Pa"] = p.q_res;
     j["void_ratio_consolidated"] = p.e;
     j["skempton_A_at_peak"] = p.A;
+    j["hydrate_stability_margin_Pa"] = p.margin;
     table.push_back(j);
   }
   return table;
@@ -411,19 +412,84 @@ io::Json santamarina_ruppel_json(const std::vector<Peak>& peaks, const FitSettin
   return sr;
 }
 
+// A published folder (docs/table1: fits.json with its peaks, no manifest): the peaks as the
+// fits that wrote it read them, each condition's series from its envelope.
+std::vector<Peak> published_peaks(const io::Json& fj, const std::string& file) {
+  const io::Json* table = io::find(fj, "peaks");
+  if (!table || !table->is_array() || table->empty()) throw Error(file + " has no peaks to refit");
+  std::map<std::string, std::vector<std::string>> series;
+  if (const io::Json* envs = io::find(fj, "envelopes"))
+    for (const auto& e : *envs)
+      if (const io::Json* se = io::find(e, "series"); se && se->is_array())
+        for (const auto& x : *se) series[io::string_or(e, "condition", "")].push_back(x.get<std::string>());
+  // the stability margin, per condition and sigma_3', in files whose peaks do not carry it
+  std::map<std::pair<std::string, double>, double> margin;
+  if (const io::Json* cm = io::find(fj, "case_means"))
+    for (const auto& c : *cm)
+      margin[{io::string_or(c, "condition", ""), io::number_or(c, "confining_pressure_eff_Pa", NAN)}] =
+          io::number_or(c, "hydrate_stability_margin_Pa", NAN);
+  std::vector<Peak> peaks;
+  for (const auto& j : *table) {
+    Peak p;
+    p.name = io::string_or(j, "case", "");
+    p.condition = io::string_or(j, "condition", "");
+    p.sample = static_cast<int>(io::number_or(j, "sample", 1));
+    p.series = series[p.condition];
+    p.T = io::number_or(j, "T_K", NAN);
+    p.P = io::number_or(j, "back_pressure_Pa", NAN);
+    p.S = io::number_or(j, "S_Hb", NAN);
+    p.s3 = io::number_or(j, "confining_pressure_eff_Pa", NAN);
+    for (const auto& [k, m] : headline_fields()) p.*m = io::number_or(j, k, NAN);
+    p.p_tot = io::number_or(j, "p_total_at_peak_minus_back_pressure_Pa", NAN);
+    if (!io::find(j, "hydrate_stability_margin_Pa") && margin.count({p.condition, p.s3})) p.margin = margin[{p.condition, p.s3}];
+    if (p.condition.empty() || std::isnan(p.q) || std::isnan(p.s3))
+      throw Error(file + ": a peak without condition, peak_q_Pa or confining_pressure_eff_Pa");
+    peaks.push_back(p);
+  }
+  return peaks;
+}
+
+// The fit settings of a published fits.json: its fit_settings, or (files written before they
+// were kept) the defaults with its SR series and normaliser, if they give its q_max,c.
+FitSettings published_fit_settings(const io::Json& fj, const std::string& file) {
+  if (io::find(fj, "fit_settings")) return read_fit_settings(fj);
+  FitSettings f;
+  const io::Json* sr = io::find(fj, "santamarina_ruppel");
+  if (!sr) return f;
+  f.sr_series = io::string_or(*sr, "series", f.sr_series);
+  f.sr_normaliser = io::string_or(*sr, "normaliser_n", f.sr_normaliser);
+  const double qc = models::hydrate_properties(f.qc_back_pressure_Pa, f.qc_T_K, f.hydrate_density, f.T_ratio_kelvin).q_c;
+  const double published = io::number_or(*sr, "q_maxc_Pa", NAN);
+  if (!(std::abs(qc - published) <= 1e-9 * std::abs(qc)))
+    throw Error(fmt::format("{}: has no fit_settings, and its q_max,c ({:.6g} Pa) is not the default settings' ({:.6g} Pa): "
+                            "cannot tell what it was fitted with", file, published, qc));
+  return f;
+}
+
 }  // namespace
 
-io::Json fit_campaign(const std::string& dir) {
+io::Json fit_campaign(const std::string& dir, const FitOptions& o) {
   const fs::path d(dir);
-  if (!fs::exists(d / "manifest.json"))
-    throw Error(dir + " has no manifest.json (is it a campaign folder written by `mhbs campaign`?)");
+  const bool campaign = fs::exists(d / "manifest.json");
+  const fs::path fits_file = d / "fits.json";
+  if (!campaign && !fs::exists(fits_file))
+    throw Error(dir + " has neither manifest.json (a campaign folder written by `mhbs campaign`) nor fits.json "
+                      "(a published one, e.g. docs/table1)");
+  if (!campaign && o.output.empty())
+    throw Error(dir + " is a published folder (fits.json, no manifest.json): refit it into another folder with --output");
   const io::Json record = read_campaign_record(d);
-  const FitSettings settings = read_fit_settings(record);
+  const io::Json published = campaign ? io::Json::object() : io::read_json(fits_file.string());
+  FitSettings settings = campaign ? read_fit_settings(record) : published_fit_settings(published, fits_file.string());
+  if (!o.sr_normaliser.empty()) settings.sr_normaliser = o.sr_normaliser;
   int skipped = 0;
-  const std::vector<Peak> peaks = read_peaks(d, skipped);
+  const std::vector<Peak> peaks = campaign ? read_peaks(d, skipped) : published_peaks(published, fits_file.string());
+  if (!campaign) skipped = static_cast<int>(io::number_or(published, "unfinished_cases", 0));
   if (peaks.empty()) throw Error(dir + ": no finished cases to fit");
+  const fs::path out_dir = o.output.empty() ? d : fs::path(o.output);
+  fs::create_directories(out_dir);
   io::Json out = io::Json::object();
-  out["campaign"] = dir;
+  out["campaign"] = campaign ? dir : io::string_or(published, "campaign", dir);
+  if (!o.output.empty()) out["refitted_from"] = dir;
   out["finished_cases"] = static_cast<long>(peaks.size());
   out["unfinished_cases"] = skipped;
   std::map<int, int> samples;
@@ -431,13 +497,14 @@ io::Json fit_campaign(const std::string& dir) {
   out["samples"] = static_cast<long>(samples.size());
   // the seeds say which samples these are, so a published fits.json pairs with a variant
   // on the same samples (analysis/compare_campaigns.py) without the campaign folder
-  if (const io::Json* sd = io::find(record, "sample_seeds")) out["sample_seeds"] = *sd;
-  FitsCsv csv(d / "fits.csv");
+  if (const io::Json* sd = io::find(campaign ? record : published, "sample_seeds")) out["sample_seeds"] = *sd;
+  out["fit_settings"] = fit_settings_json(settings);
+  FitsCsv csv(out_dir / "fits.csv");
   out["peaks"] = peaks_json(peaks);
-  out["case_means"] = case_means_json(peaks, d);
+  out["case_means"] = case_means_json(peaks, out_dir);
   out["envelopes"] = envelopes_json(peaks, csv);
   out["santamarina_ruppel"] = santamarina_ruppel_json(peaks, settings, csv);
-  std::ofstream(d / "fits.json") << io::dump(out) << "\n";
+  std::ofstream(out_dir / "fits.json") << io::dump(out) << "\n";
   return out;
 }
 

@@ -72,9 +72,18 @@ std::vector<Job> campaign_jobs(const CampaignSpec& spec, const SampleSet& sample
 /// case finished, 1 when some failed, 130 when interrupted.
 int run_campaign(const std::string& campaign_file, const RunSetOptions& opt);
 
-/// Fits over the finished cases of a campaign folder; writes fits.json and fits.csv there and
-/// returns the fits.json content.
-io::Json fit_campaign(const std::string& dir);
+struct FitOptions {
+  std::string output;         ///< folder for the fits; empty: the campaign folder itself
+  std::string sr_normaliser;  ///< overrides the campaign's [fit] sr_normaliser; empty: keep it
+};
+
+/// Fits over the finished cases of a campaign folder, or over the peaks of a published folder
+/// (fits.json without manifest.json, e.g. docs/table1; needs o.output); writes fits.json,
+/// fits.csv, cases.csv and case_means.csv and returns the fits.json content.
+io::Json fit_campaign(const std::string& dir, const FitOptions& o = {});
+
+/// The [fit] settings as campaign.json and fits.json keep them.
+io::Json fit_settings_json(const FitSettings& f);
 
 /// analysis/report.py on a campaign folder, when a python3 with matplotlib exists.
 void run_report(const std::string& dir);
