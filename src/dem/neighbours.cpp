@@ -148,11 +148,14 @@ WallPairs candidate_wall_pairs(const Particles& p, const std::vector<Wall>& wall
 
 }  // namespace
 
-// `d2max`: the largest squared displacement of a particle since the last rebuild [m^2].
-bool DemSystem::needs_rebuild(double d2max) const {
-  if (!lists_valid_) return true;
-  const double lim2 = 0.25 * cutoff_skin_ * cutoff_skin_;
-  if (d2max > lim2) return true;
+// Half the skin, squared [m^2]: a particle that moved farther since the last rebuild may
+// have a partner outside the list.
+double DemSystem::rebuild_distance2() const { return 0.25 * cutoff_skin_ * cutoff_skin_; }
+
+// `moved`: a particle is farther than rebuild_distance2() from where the lists were built.
+bool DemSystem::needs_rebuild(bool moved) const {
+  if (!lists_valid_ || moved) return true;
+  const double lim2 = rebuild_distance2();
   for (size_t w = 0; w < walls.size(); ++w) {
     const double dx = walls[w].x0 - ref_wall_[2 * w], dy = walls[w].y0 - ref_wall_[2 * w + 1];
     if (dx * dx + dy * dy > lim2) return true;

@@ -500,15 +500,14 @@ void DemSystem::servo_walls() {
 }
 
 namespace {
-// Velocity Verlet on particles [b, e): half kick, drift; returns the largest squared
-// displacement from (rx, ry) [m^2], the neighbour lists' reference. restrict: no array
+// Velocity Verlet on particles [b, e): half kick, drift; returns 1 if a particle is now
+// farther than sqrt(lim2) [m] from (rx, ry), the neighbour lists' reference. restrict: no array
 // aliases another, so the loop vectorizes (each particle's arithmetic is unchanged).
-double kick_drift(long b, long e, double h, double dt, const double* __restrict fx, const double* __restrict fy,
+long kick_drift(long b, long e, double h, double dt, double lim2, const double* __restrict fx, const double* __restrict fy,
                   const double* __restrict tq, const double* __restrict mass, const double* __restrict inertia,
                   double* __restrict vx, double* __restrict vy, double* __restrict omega, double* __restrict x,
                   double* __restrict y, double* __restrict theta, const double* __restrict rx,
                   const double* __restrict ry) {
-  double d2max = 0.0;
   for (long k = b; k < e; ++k) {
     const double im = 1.0 / mass[k];
     vx[k] += h * fx[k] * im;
@@ -517,10 +516,12 @@ double kick_drift(long b, long e, double h, double dt, const double* __restrict 
     x[k] += dt * vx[k];
     y[k] += dt * vy[k];
     theta[k] += dt * omega[k];
-    const double dx = x[k] - rx[k], dy = y[k] - ry[k];
-    d2max = std::max(d2max, dx * dx + dy * dy);
   }
-  return d2max;
+  for (long k = b; k < e; ++k) {  // on the chunk just written, still in cache
+    const double dx = x[k] - rx[k], dy = y[k] - ry[k];
+    if (dx * dx + dy * dy > lim2) return 1;
+  }
+  return 0;
 }
 
 void kick(long b, long e, double h, const double* __restrict fx, const double* __restrict fy,
@@ -544,11 +545,12 @@ void DemSystem::step() {
   servo_walls();
   const double h = 0.5 * dt;
   const long nchunks = (n + kChunk - 1) / kChunk;
-  std::vector<double>& d2 = chunk_scratch_;
-  d2.assign(static_cast<size_t>(nchunks), 0.0);
+  const double lim2 = rebuild_distance2();
+  std::vector<int>& moved = chunk_scratch_;
+  moved.assign(static_cast<size_t>(nchunks), 0);
   parallel_for(nchunks, [&](long c) {
-    d2[static_cast<size_t>(c)] =
-        kick_drift(c * kChunk, std::min(n, (c + 1) * kChunk), h, dt, p.fx.data(), p.fy.data(),
+    moved[static_cast<size_t>(c)] =
+        kick_drift(c * kChunk, std::min(n, (c + 1) * kChunk), h, dt, lim2, p.fx.data(), p.fy.data(),
                    p.tq.data(), p.mass.data(), p.inertia.data(), p.vx.data(), p.vy.data(), p.omega.data(),
                    p.x.data(), p.y.data(), p.theta.data(), ref_x_.data(), ref_y_.data());
   });
@@ -558,9 +560,9 @@ void DemSystem::step() {
   }
   time += dt;
   ++steps;
-  double d2max = 0.0;
-  for (double v : d2) d2max = std::max(d2max, v);
-  if (needs_rebuild(d2max)) rebuild_lists();
+  bool any = false;
+  for (int v : moved) any |= v != 0;
+  if (needs_rebuild(any)) rebuild_lists();
   compute_forces();
   parallel_for(nchunks, [&](long c) {
     kick(c * kChunk, std::min(n, (c + 1) * kChunk), h, p.fx.data(), p.fy.data(), p.tq.data(),
@@ -619,10 +621,10 @@ double DemSystem::unbalanced_force_ratio() const {
 size_t DemSystem::memory_bytes() const {
   const Particles& p = particles;
   size_t b = p.size() * sizeof(double) * 18;
-  b += pairs_.size() * (2 * sizeof(uint32_t) + 7 * sizeof(double));
+  b += pairs_.size() * (2 * sizeof(uint32_t) + sizeof(int32_t) + 10 * sizeof(double));
   b += wpairs_.size() * (2 * sizeof(uint32_t) + 6 * sizeof(double));
   b += (adj_.size() + adj_start_.size() + cell_items_.size() + cell_start_.size()) * sizeof(uint32_t);
-  b += (ref_x_.size() + ref_y_.size()) * sizeof(double);
+  b += (ref_x_.size() + ref_y_.size()) * sizeof(double) + chunk_scratch_.size() * sizeof(int);
   return b;
 }
 

@@ -175,7 +175,8 @@ class DemSystem {
   void rebuild_lists();
   void pair_constants();  // PairList::meff, cn, B for the current contact parameters
   void build_gather_tables();
-  bool needs_rebuild(double d2max) const;
+  bool needs_rebuild(bool moved) const;
+  double rebuild_distance2() const;
   void servo_walls();
   void record_bond_events();
 
@@ -190,7 +191,7 @@ class DemSystem {
   bool lists_valid_ = false;
   double constants_kn_ = -1, constants_zeta_ = -1, constants_beta_ = -1;  // what pair_constants() used
   double cutoff_skin_ = 0;
-  std::vector<double> chunk_scratch_;  // per-chunk maxima of step()'s integration
+  std::vector<int> chunk_scratch_;  // per chunk of step()'s drift: a particle moved beyond the skin
 };
 
 }  // namespace mhbs::dem
