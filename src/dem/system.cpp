@@ -124,9 +124,10 @@ inline void store(const PairData& d, long k, uint32_t a, uint32_t b, const Kinem
   d.FN[k] = f.fn;
   d.FX[k] = fx;
   d.FY[k] = fy;
-  d.TI[k] = ti;
-  d.TJ[k] = tj;
-  if constexpr (Scatter) {  // serial only: the summation order of gather()
+  if constexpr (!Scatter) {  // the torques are read only by gather()'s threaded sum
+    d.TI[k] = ti;
+    d.TJ[k] = tj;
+  } else {  // serial only: the summation order of gather()
     d.PFX[a] -= fx; d.PFY[a] -= fy; d.PTQ[a] += ti;
     d.PFX[b] += fx; d.PFY[b] += fy; d.PTQ[b] += tj;
   }
