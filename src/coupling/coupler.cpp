@@ -148,13 +148,28 @@ struct Lattice {
            (1 - wx) * wy * f[idx(i0, j1)] + wx * wy * f[idx(i1, j1)];
   }
 };
-inline Lattice lattice(int ni, int nj, double ox, double oy, double hx, double hy, double x, double y) {
-  Lattice L{};
-  fluid::lattice_weights(x, ox, hx, ni, L.i0, L.wx);
-  fluid::lattice_weights(y, oy, hy, nj, L.j0, L.wy);
-  L.i1 = std::min(L.i0 + 1, ni - 1);
-  L.j1 = std::min(L.j0 + 1, nj - 1);
-  return L;
+// One axis of a lattice of n nodes at o + k h: the bracketing nodes and the weight of k1.
+struct Axis {
+  int k0, k1;
+  double w;
+};
+inline Axis axis(double s, double o, double h, int n) {
+  Axis a{};
+  fluid::lattice_weights(s, o, h, n, a.k0, a.w);
+  a.k1 = std::min(a.k0 + 1, n - 1);
+  return a;
+}
+inline Lattice lattice(const Axis& ax, const Axis& ay) { return Lattice{ax.k0, ax.k1, ay.k0, ay.k1, ax.w, ay.w}; }
+
+// The x-face, y-face and cell lattices at (x, y), from two axes each way (the x-faces' y axis
+// is the cells' y axis, the y-faces' x axis the cells' x axis).
+struct Lattices {
+  Lattice fx, fy, c;
+};
+inline Lattices lattices(const fluid::Grid& g, double x, double y) {
+  const Axis xf = axis(x, g.x0, g.dx, g.nx + 1), xc = axis(x, g.x0 + 0.5 * g.dx, g.dx, g.nx);
+  const Axis yf = axis(y, g.y0, g.dy, g.ny + 1), yc = axis(y, g.y0 + 0.5 * g.dy, g.dy, g.ny);
+  return Lattices{lattice(xf, yc), lattice(xc, yf), lattice(xc, yc)};
 }
 }  // namespace
 
@@ -173,9 +188,8 @@ void Coupler::interpolate_to_particles() {
   for (size_t k = 0; k < n; ++k) {
     const double x = p.x[k], y = p.y[k];
     // x-faces: nodes (x0 + i dx, yc(j)); y-faces: (xc(i), y0 + j dy); cells: (xc, yc).
-    const Lattice lx = lattice(g.nx + 1, g.ny, g.x0, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
-    const Lattice ly = lattice(g.nx, g.ny + 1, g.x0 + 0.5 * g.dx, g.y0, g.dx, g.dy, x, y);
-    const Lattice lc = lattice(g.nx, g.ny, g.x0 + 0.5 * g.dx, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
+    const Lattices L = lattices(g, x, y);
+    const Lattice &lx = L.fx, &ly = L.fy, &lc = L.c;
     at.ux[k] = lx(model_.ufx, ifx);
     at.uy[k] = ly(model_.ufy, ify);
     at.n[k] = lc(model_.n, ic);
@@ -202,6 +216,42 @@ void Coupler::interpolate_to_particles() {
   }
   if (on_fluid_update) on_fluid_update();
 }
+
+namespace {
+// The solid share of the faces: V_p spread with the weights that interpolate_to_particles
+// gives each face's pressure gradient (so sum_f S_f gradP_f = sum_i V_p gradP(x_i)).
+void deposit_solid(const fluid::Grid& g, const Lattices& L, bool cic, double x, double y, double V,
+                   std::array<std::vector<double>, 2>& S) {
+  auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
+  auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
+  if (cic) {
+    // The face between the bracketing centres, weighted along it (interpolate_to_particles);
+    // nothing outside the first and last centres, where the CIC force is zero. A band with
+    // more solid than its face volume (cells smaller than a grain) is floored: reported.
+    const Lattice& lc = L.c;
+    const double fx = (x - g.x0) / g.dx - 0.5, fy = (y - g.y0) / g.dy - 0.5;
+    if (g.nx > 1 && fx > 0 && fx < g.nx - 1) {
+      S[0][ifx(lc.i1, lc.j0)] += (1 - lc.wy) * V;
+      S[0][ifx(lc.i1, lc.j1)] += lc.wy * V;
+    }
+    if (g.ny > 1 && fy > 0 && fy < g.ny - 1) {
+      S[1][ify(lc.i0, lc.j1)] += (1 - lc.wx) * V;
+      S[1][ify(lc.i1, lc.j1)] += lc.wx * V;
+    }
+    return;
+  }
+  // Exact mapping: face lattices, bilinear. A wall face keeps its share: it has no momentum equation, so
+  // the wall carries that band's reaction (as for the drag); moved onto the interior
+  // neighbour it overfilled that face (S_f > V_f next to the base of a column).
+  const Lattice &lx = L.fx, &ly = L.fy;
+  for (int q = 0; q < 4; ++q) {
+    const double w = (q & 1 ? lx.wx : 1 - lx.wx) * (q & 2 ? lx.wy : 1 - lx.wy);
+    S[0][ifx(q & 1 ? lx.i1 : lx.i0, q & 2 ? lx.j1 : lx.j0)] += w * V;
+    const double v = (q & 1 ? ly.wx : 1 - ly.wx) * (q & 2 ? ly.wy : 1 - ly.wy);
+    S[1][ify(q & 1 ? ly.i1 : ly.i0, q & 2 ? ly.j1 : ly.j0)] += v * V;
+  }
+}
+}  // namespace
 
 void Coupler::build_exchange(const fluid::Grid& g) {
   const auto& p = dem_.particles;
@@ -236,45 +286,10 @@ void Coupler::build_exchange(const fluid::Grid& g) {
     const double c = drag_.beta(nd, 2.0 * p.r[k], at.rho[k], mu, slip) * p.volume[k] / (1.0 - n2);
     coef_[k] = c;
     // the weights of interpolate_to_particles (same lattices, same grid): equal and opposite
-    deposit(lattice(g.nx + 1, g.ny, g.x0, g.y0 + 0.5 * g.dy, g.dx, g.dy, p.x[k], p.y[k]), ifx, c, c * p.vx[k],
-            sf.drag_c[0], sf.drag_d[0]);
-    deposit(lattice(g.nx, g.ny + 1, g.x0 + 0.5 * g.dx, g.y0, g.dx, g.dy, p.x[k], p.y[k]), ify, c, c * p.vy[k],
-            sf.drag_c[1], sf.drag_d[1]);
-    deposit_solid(g, p.x[k], p.y[k], p.volume[k], sf.face_solid);
-  }
-}
-
-// The solid share of the faces: V_p spread with the weights that interpolate_to_particles
-// gives each face's pressure gradient (so sum_f S_f gradP_f = sum_i V_p gradP(x_i)).
-void Coupler::deposit_solid(const fluid::Grid& g, double x, double y, double V, std::array<std::vector<double>, 2>& S) const {
-  auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
-  auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
-  if (settings_.cic) {
-    // The face between the bracketing centres, weighted along it (interpolate_to_particles);
-    // nothing outside the first and last centres, where the CIC force is zero. A band with
-    // more solid than its face volume (cells smaller than a grain) is floored: reported.
-    const Lattice lc = lattice(g.nx, g.ny, g.x0 + 0.5 * g.dx, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
-    const double fx = (x - g.x0) / g.dx - 0.5, fy = (y - g.y0) / g.dy - 0.5;
-    if (g.nx > 1 && fx > 0 && fx < g.nx - 1) {
-      S[0][ifx(lc.i1, lc.j0)] += (1 - lc.wy) * V;
-      S[0][ifx(lc.i1, lc.j1)] += lc.wy * V;
-    }
-    if (g.ny > 1 && fy > 0 && fy < g.ny - 1) {
-      S[1][ify(lc.i0, lc.j1)] += (1 - lc.wx) * V;
-      S[1][ify(lc.i1, lc.j1)] += lc.wx * V;
-    }
-    return;
-  }
-  // Exact mapping: face lattices, bilinear. A wall face keeps its share: it has no momentum equation, so
-  // the wall carries that band's reaction (as for the drag); moved onto the interior
-  // neighbour it overfilled that face (S_f > V_f next to the base of a column).
-  const Lattice lx = lattice(g.nx + 1, g.ny, g.x0, g.y0 + 0.5 * g.dy, g.dx, g.dy, x, y);
-  const Lattice ly = lattice(g.nx, g.ny + 1, g.x0 + 0.5 * g.dx, g.y0, g.dx, g.dy, x, y);
-  for (int q = 0; q < 4; ++q) {
-    const double w = (q & 1 ? lx.wx : 1 - lx.wx) * (q & 2 ? lx.wy : 1 - lx.wy);
-    S[0][ifx(q & 1 ? lx.i1 : lx.i0, q & 2 ? lx.j1 : lx.j0)] += w * V;
-    const double v = (q & 1 ? ly.wx : 1 - ly.wx) * (q & 2 ? ly.wy : 1 - ly.wy);
-    S[1][ify(q & 1 ? ly.i1 : ly.i0, q & 2 ? ly.j1 : ly.j0)] += v * V;
+    const Lattices L = lattices(g, p.x[k], p.y[k]);
+    deposit(L.fx, ifx, c, c * p.vx[k], sf.drag_c[0], sf.drag_d[0]);
+    deposit(L.fy, ify, c, c * p.vy[k], sf.drag_c[1], sf.drag_d[1]);
+    deposit_solid(g, L, settings_.cic, p.x[k], p.y[k], p.volume[k], sf.face_solid);
   }
 }
 

@@ -99,7 +99,6 @@ class Coupler final : public dem::ForceField {
  private:
   void interpolate_to_particles();
   void build_exchange(const fluid::Grid& g);
-  void deposit_solid(const fluid::Grid& g, double x, double y, double V, std::array<std::vector<double>, 2>& S) const;
   void measure_exchange();
   void map(double dt_predict, const fluid::Grid& g);
   fluid::GridBox wall_box(double dt_ahead) const;

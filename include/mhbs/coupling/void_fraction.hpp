@@ -30,7 +30,7 @@ void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_pred
 /// overlap changes over one grain diameter, which in dense packings on small cells stiffens
 /// the grain-pore-water coupling until it blows up). The pressure force on the grains is
 /// the bilinear interpolation of the face gradients in both mappings, with its reaction on
-/// the faces' solid shares (Coupler::deposit_solid): action = reaction, not the derivative
+/// the faces' solid shares (deposit_solid in coupler.cpp): action = reaction, not the derivative
 /// of one energy (the CIC energy derivative is constant across a cell and would put a
 /// grain's whole reaction on one face).
 void map_particles_cic(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out);
