@@ -176,6 +176,37 @@ TEST_CASE("bonds: the cheap intact-bond screen never changes the failure verdict
   CHECK(screened > deep / 2);
 }
 
+TEST_CASE("bonds: the second screen never changes the verdict and takes most bonds the first leaves") {
+  // Bond thicknesses up to 0.4 mm (gaps below 5 % of the mean diameter) and normal forces up to
+  // the crushing strength: the compressed bonds (ln(L/x) < 1) are the ones the first screen leaves.
+  std::mt19937 r(12);
+  std::uniform_real_distribution<double> u(0, 1);
+  long mismatches = 0, wrong_intact = 0, left = 0, taken = 0, shear = 0;
+  for (long i = 0; i < 300000; ++i) {
+    const double Rtb = 1e4 * (0.1 + u(r)), Rcb = 8 * Rtb * (0.5 + u(r)), h = 4e-4 * u(r), len = 4e-3 * (0.5 + u(r));
+    const double Fn = -Rtb + (Rtb + Rcb) * (0.3 + 0.7 * u(r));
+    const auto e = bond_envelope(Fn, Rtb, Rcb, h, len, EnvelopeReading::A);
+    const double Fs = (u(r) - 0.5) * 2.4 * e.Rs, Mb = (u(r) - 0.5) * 2.4 * e.Rr;
+    const double a = Fs / e.Rs, c = Mb / e.Rr, use = a * a + c * c;
+    const auto full = use >= 1.0 ? BondFailure::Shear : BondFailure::None;
+    mismatches += bond_failure(Fn, Fs, Mb, Rtb, Rcb, h, len, EnvelopeReading::A) != full;
+    const bool second = bond_intact_by_tighter_bounds(Fn, Fs, Mb, Rtb, Rcb, h, len, EnvelopeReading::A);
+    wrong_intact += second && full != BondFailure::None;
+    shear += full == BondFailure::Shear;
+    if (use < 0.5 && !bond_surely_intact(Fn, Fs, Mb, Rtb, Rcb, h, len, EnvelopeReading::A)) {
+      ++left;
+      taken += second;
+    }
+  }
+  CHECK(mismatches == 0);
+  CHECK(wrong_intact == 0);
+  CHECK(shear > 10000);
+  CHECK(left > 10000);
+  MESSAGE("second screen took ", taken, " of ", left, " bonds at < 0.5 of the envelope that the first left");
+  CHECK(taken > left / 2);  // most, like the first screen's test
+  CHECK_FALSE(bond_intact_by_tighter_bounds(0, 1, 1, 1e4, 2e4, 1e-4, 2e-3, EnvelopeReading::B));
+}
+
 TEST_CASE("bonds: a bond whose stiffness changes mid-run (dissociation) gets its new dashpots") {
   // A system that softened its bonds on the way must match one restarted from the softened
   // state: nothing derived from a bond's stiffness (its dashpots) may go stale.

@@ -59,13 +59,31 @@ inline bool bond_surely_intact(double Fn, double Fs, double M, double Rtb, doubl
   const double a = Fs / (1.16 * ks * x * pl), b = M / (1.13 * kr * length * x * pl);
   return a * a + b * b < 1.0 - 1e-9;
 }
+/// The second screen, for the bonds the first leaves (mostly compressed ones, ln(L/x) < 1, where
+/// l^0.59 >= l is loose): tighter lower bounds of R_s and R_r at the cost of two square roots
+/// and a division — l^0.59 >= l^0.75 for l <= 1 (and >= l^0.5 above), and f_s, f_r from
+/// exp(-z^2) <= 1/(1+z^2). Still a lower bound, so it cannot change the answer.
+inline bool bond_intact_by_tighter_bounds(double Fn, double Fs, double M, double Rtb, double Rcb, double h,
+                                          double length, EnvelopeReading reading) {
+  if (reading != EnvelopeReading::A) return false;
+  const double x = Fn + Rtb, L = Rcb + Rtb, ks = bond_kappa_s(h), kr = bond_kappa_r(h);
+  const double lgl = 2.0 * (L - x) / (L + x);  // <= ln(L/x)
+  const double r = std::sqrt(lgl);
+  const double pl = lgl >= 1.0 ? r : r * std::sqrt(r);
+  const double z = 1000 * h - 1.15, e = 1.0 / (1.0 + z * z);  // physics.md §3.3: f = 2.05 - c exp(-z^2)
+  const double fs = 2.05 - 0.89 * e, fr = 2.05 - 0.92 * e;
+  if (!(ks > 0 && kr > 0 && pl > 0)) return false;
+  const double a = Fs / (fs * ks * x * pl), b = M / (fr * kr * length * x * pl);
+  return a * a + b * b < 1.0 - 1e-9;
+}
 /// Failure test of physics.md §3.6 (the corrected [M] eq. 12); inline for the DEM's
-/// every-step test: most bonds end at the screen, without the pow and log of the envelope.
+/// every-step test: most bonds end at the screens, without the pow and log of the envelope.
 inline BondFailure bond_failure(double Fn, double Fs, double M, double Rtb, double Rcb, double h_min, double length,
                                 EnvelopeReading reading) {
   if (Fn <= -Rtb) return BondFailure::Tension;
   if (Fn >= Rcb) return BondFailure::Compression;
   if (bond_surely_intact(Fn, Fs, M, Rtb, Rcb, h_min, length, reading)) return BondFailure::None;
+  if (bond_intact_by_tighter_bounds(Fn, Fs, M, Rtb, Rcb, h_min, length, reading)) return BondFailure::None;
   return bond_failure_by_envelope(Fn, Fs, M, Rtb, Rcb, h_min, length, reading);
 }
 const char* bond_failure_name(BondFailure f);
