@@ -341,6 +341,12 @@ void DemSystem::wall_forces() {
 namespace {
 constexpr long kChunk = 1024;  // particles per task of the per-particle loops
 
+// body(c, begin, end) on the chunks of [0, n), in parallel when worthwhile.
+template <class F>
+void per_chunk(long n, F&& body) {
+  parallel_for((n + kChunk - 1) / kChunk, [&](long c) { body(c, c * kChunk, std::min(n, (c + 1) * kChunk)); });
+}
+
 // PFC local damping: F -= alpha |F| sign(v), per component and for the torque; restrict lets
 // the loop vectorize (each particle's arithmetic is unchanged).
 void damp_locally(long b, long e, double alpha, const double* __restrict vx, const double* __restrict vy,
@@ -392,10 +398,8 @@ void DemSystem::gather(bool pairs_done) {
     }
   if (external) external->add_forces(p, time);
   if (local_damping > 0) {
-    const long nchunks = (n + kChunk - 1) / kChunk;
-    parallel_for(nchunks, [&](long c) {
-      damp_locally(c * kChunk, std::min(n, (c + 1) * kChunk), local_damping, p.vx.data(), p.vy.data(),
-                   p.omega.data(), p.fx.data(), p.fy.data(), p.tq.data());
+    per_chunk(n, [&](long, long b, long e) {
+      damp_locally(b, e, local_damping, p.vx.data(), p.vy.data(), p.omega.data(), p.fx.data(), p.fy.data(), p.tq.data());
     });
   }
 }
@@ -501,30 +505,8 @@ void DemSystem::servo_walls() {
 }
 
 namespace {
-// Velocity Verlet on particles [b, e): half kick, drift; returns 1 if a particle is now
-// farther than sqrt(lim2) [m] from (rx, ry), the neighbour lists' reference. restrict: no array
-// aliases another, so the loop vectorizes (each particle's arithmetic is unchanged).
-long kick_drift(long b, long e, double h, double dt, double lim2, const double* __restrict fx, const double* __restrict fy,
-                  const double* __restrict tq, const double* __restrict mass, const double* __restrict inertia,
-                  double* __restrict vx, double* __restrict vy, double* __restrict omega, double* __restrict x,
-                  double* __restrict y, double* __restrict theta, const double* __restrict rx,
-                  const double* __restrict ry) {
-  for (long k = b; k < e; ++k) {
-    const double im = 1.0 / mass[k];
-    vx[k] += h * fx[k] * im;
-    vy[k] += h * fy[k] * im;
-    omega[k] += h * tq[k] / inertia[k];
-    x[k] += dt * vx[k];
-    y[k] += dt * vy[k];
-    theta[k] += dt * omega[k];
-  }
-  for (long k = b; k < e; ++k) {  // on the chunk just written, still in cache
-    const double dx = x[k] - rx[k], dy = y[k] - ry[k];
-    if (dx * dx + dy * dy > lim2) return 1;
-  }
-  return 0;
-}
-
+// Half kick on particles [b, e); restrict: no array aliases another, so the loop vectorizes
+// (each particle's arithmetic is unchanged).
 void kick(long b, long e, double h, const double* __restrict fx, const double* __restrict fy,
           const double* __restrict tq, const double* __restrict mass, const double* __restrict inertia,
           double* __restrict vx, double* __restrict vy, double* __restrict omega) {
@@ -536,6 +518,26 @@ void kick(long b, long e, double h, const double* __restrict fx, const double* _
   }
 }
 
+// Velocity Verlet on particles [b, e): half kick, drift; returns 1 if a particle is now
+// farther than sqrt(lim2) [m] from (rx, ry), the neighbour lists' reference.
+long kick_drift(long b, long e, double h, double dt, double lim2, const double* __restrict fx, const double* __restrict fy,
+                const double* __restrict tq, const double* __restrict mass, const double* __restrict inertia,
+                double* __restrict vx, double* __restrict vy, double* __restrict omega, double* __restrict x,
+                double* __restrict y, double* __restrict theta, const double* __restrict rx,
+                const double* __restrict ry) {
+  kick(b, e, h, fx, fy, tq, mass, inertia, vx, vy, omega);
+  for (long k = b; k < e; ++k) {
+    x[k] += dt * vx[k];
+    y[k] += dt * vy[k];
+    theta[k] += dt * omega[k];
+  }
+  for (long k = b; k < e; ++k) {  // on the chunk just written, still in cache
+    const double dx = x[k] - rx[k], dy = y[k] - ry[k];
+    if (dx * dx + dy * dy > lim2) return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 void DemSystem::step() {
@@ -545,15 +547,14 @@ void DemSystem::step() {
   if (!forces_valid_) compute_forces();
   servo_walls();
   const double h = 0.5 * dt;
-  const long nchunks = (n + kChunk - 1) / kChunk;
   const double lim2 = rebuild_distance2();
   std::vector<int>& moved = chunk_scratch_;
-  moved.assign(static_cast<size_t>(nchunks), 0);
-  parallel_for(nchunks, [&](long c) {
+  moved.assign(static_cast<size_t>((n + kChunk - 1) / kChunk), 0);
+  per_chunk(n, [&](long c, long b, long e) {
     moved[static_cast<size_t>(c)] =
-        kick_drift(c * kChunk, std::min(n, (c + 1) * kChunk), h, dt, lim2, p.fx.data(), p.fy.data(),
-                   p.tq.data(), p.mass.data(), p.inertia.data(), p.vx.data(), p.vy.data(), p.omega.data(),
-                   p.x.data(), p.y.data(), p.theta.data(), ref_x_.data(), ref_y_.data());
+        kick_drift(b, e, h, dt, lim2, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(), p.inertia.data(),
+                   p.vx.data(), p.vy.data(), p.omega.data(), p.x.data(), p.y.data(), p.theta.data(), ref_x_.data(),
+                   ref_y_.data());
   });
   for (auto& w : walls) {
     w.x0 += dt * w.vx; w.y0 += dt * w.vy;
@@ -565,9 +566,9 @@ void DemSystem::step() {
   for (int v : moved) any |= v != 0;
   if (needs_rebuild(any)) rebuild_lists();
   compute_forces();
-  parallel_for(nchunks, [&](long c) {
-    kick(c * kChunk, std::min(n, (c + 1) * kChunk), h, p.fx.data(), p.fy.data(), p.tq.data(),
-         p.mass.data(), p.inertia.data(), p.vx.data(), p.vy.data(), p.omega.data());
+  per_chunk(n, [&](long, long b, long e) {
+    kick(b, e, h, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(), p.inertia.data(), p.vx.data(), p.vy.data(),
+         p.omega.data());
   });
 }
 
