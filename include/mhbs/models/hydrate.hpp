@@ -45,6 +45,14 @@ enum class BondFailure { None = 0, Tension = 1, Compression = 2, Shear = 3, Diss
 /// The shear/rolling part of the failure test for -R_tb < F_n < R_cb: the full envelope.
 BondFailure bond_failure_by_envelope(double Fn, double Fs, double M, double Rtb, double Rcb, double h_min,
                                      double length, EnvelopeReading reading);
+/// The screens' common test: intact if (F_s, M) lies inside the envelope whose strengths are
+/// bounded below by fs κ_s x pl and fr κ_r length x pl (pl a lower bound of ln(L/x)^0.59).
+inline bool bond_inside_lower_bounds(double Fs, double M, double x, double ks, double kr, double length, double pl,
+                                     double fs, double fr) {
+  if (!(ks > 0 && kr > 0 && pl > 0)) return false;
+  const double a = Fs / (fs * ks * x * pl), b = M / (fr * kr * length * x * pl);
+  return a * a + b * b < 1.0 - 1e-9;
+}
 /// The screen of bond_failure (reading A): true only for a bond that is intact by lower
 /// bounds of R_s and R_r (ln y >= 2(y-1)/(y+1) for y = L/x > 1, l^0.59 >= min(l, sqrt(l)),
 /// f_s >= 1.16, f_r >= 1.13), so it cannot change the answer; false: run the full test.
@@ -52,12 +60,10 @@ BondFailure bond_failure_by_envelope(double Fn, double Fs, double M, double Rtb,
 inline bool bond_surely_intact(double Fn, double Fs, double M, double Rtb, double Rcb, double h, double length,
                                EnvelopeReading reading) {
   if (reading != EnvelopeReading::A) return false;
-  const double x = Fn + Rtb, L = Rcb + Rtb, ks = bond_kappa_s(h), kr = bond_kappa_r(h);
+  const double x = Fn + Rtb, L = Rcb + Rtb;
   const double lgl = 2.0 * (L - x) / (L + x);
   const double pl = lgl >= 1.0 ? std::sqrt(lgl) : lgl;
-  if (!(ks > 0 && kr > 0 && pl > 0)) return false;
-  const double a = Fs / (1.16 * ks * x * pl), b = M / (1.13 * kr * length * x * pl);
-  return a * a + b * b < 1.0 - 1e-9;
+  return bond_inside_lower_bounds(Fs, M, x, bond_kappa_s(h), bond_kappa_r(h), length, pl, 1.16, 1.13);
 }
 /// The second screen, for the bonds the first leaves (mostly compressed ones, ln(L/x) < 1, where
 /// l^0.59 >= l is loose): tighter lower bounds of R_s and R_r at the cost of two square roots
@@ -66,15 +72,13 @@ inline bool bond_surely_intact(double Fn, double Fs, double M, double Rtb, doubl
 inline bool bond_intact_by_tighter_bounds(double Fn, double Fs, double M, double Rtb, double Rcb, double h,
                                           double length, EnvelopeReading reading) {
   if (reading != EnvelopeReading::A) return false;
-  const double x = Fn + Rtb, L = Rcb + Rtb, ks = bond_kappa_s(h), kr = bond_kappa_r(h);
+  const double x = Fn + Rtb, L = Rcb + Rtb;
   const double lgl = 2.0 * (L - x) / (L + x);  // <= ln(L/x)
   const double r = std::sqrt(lgl);
   const double pl = lgl >= 1.0 ? r : r * std::sqrt(r);
   const double z = 1000 * h - 1.15, e = 1.0 / (1.0 + z * z);  // physics.md §3.3: f = 2.05 - c exp(-z^2)
-  const double fs = 2.05 - 0.89 * e, fr = 2.05 - 0.92 * e;
-  if (!(ks > 0 && kr > 0 && pl > 0)) return false;
-  const double a = Fs / (fs * ks * x * pl), b = M / (fr * kr * length * x * pl);
-  return a * a + b * b < 1.0 - 1e-9;
+  return bond_inside_lower_bounds(Fs, M, x, bond_kappa_s(h), bond_kappa_r(h), length, pl, 2.05 - 0.89 * e,
+                                  2.05 - 0.92 * e);
 }
 /// Failure test of physics.md §3.6 (the corrected [M] eq. 12); inline for the DEM's
 /// every-step test: most bonds end at the screens, without the pow and log of the envelope.
