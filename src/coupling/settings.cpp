@@ -35,6 +35,7 @@ FluidConfig read_fluid(const Section& f, bool default_open_top, bool read_temper
   is.max_steps = in.integer("max_steps", 200000, 10, 100000000);
   is.lsetup_frequency = in.integer("lsetup_frequency", 20, 1, 100000);
   is.jacobian_frequency = in.integer("jacobian_frequency", 51, 1, 1000000);
+  is.max_nonlinear_iterations = static_cast<int>(in.integer("max_nonlinear_iterations", 3, 1, 50));
   is.compact_jacobian = in.choice("jacobian", {"compact", "full"}, "compact") == "compact";
   return c;
 }

@@ -176,6 +176,7 @@ class CvodeBdf final : public SundialsIntegrator {
     check(CVodeSetJacFn(mem_, jac_cb), "CVodeSetJacFn");
     check(CVodeSetLSetupFrequency(mem_, s.lsetup_frequency), "CVodeSetLSetupFrequency");
     check(CVodeSetJacEvalFrequency(mem_, s.jacobian_frequency), "CVodeSetJacEvalFrequency");
+    check(CVodeSetMaxNonlinIters(mem_, s.max_nonlinear_iterations), "CVodeSetMaxNonlinIters");
   }
   ~CvodeBdf() override { CVodeFree(&mem_); }
   void advance(double t_out) override {
@@ -214,11 +215,16 @@ class CvodeBdf final : public SundialsIntegrator {
 
 // ARKODE ARKStep: implicit DIRK on the whole right-hand side, or IMEX (an ARK pair) with the
 // momentum advection explicit and the stiff rest (pressure waves in near-incompressible Tait
-// water, drag, viscosity) implicit; the Jacobian then covers the implicit part only.
+// water, drag, viscosity) implicit; the Jacobian then covers the implicit part only. Or
+// TR-BDF2 in one fixed step per coupling interval: no error control (the coupling interval,
+// which the grain-water stability already bounds, is the step), L-stable, so the acoustic
+// modes it does not resolve are damped; an interval whose Newton iteration fails is redone
+// with adaptive steps from its start.
 class ArkodeStep final : public SundialsIntegrator {
  public:
-  ArkodeStep(const IntegratorSettings& s, FluidModel& model, double t0, const std::vector<double>& y0, bool imex)
-      : SundialsIntegrator(s, model, t0, y0), imex_(imex) {
+  enum class Kind { Dirk, Imex, EulerFixed };
+  ArkodeStep(const IntegratorSettings& s, FluidModel& model, double t0, const std::vector<double>& y0, Kind kind)
+      : SundialsIntegrator(s, model, t0, y0), imex_(kind == Kind::Imex), fixed_(kind == Kind::EulerFixed) {
     if (imex_) {
       rhs_fn_ = [this](double t, const double* y, double* f) { model_.rhs(t, y, f, FluidModel::Terms::Stiff); };
       mem_ = check_ptr(ARKStepCreate(rhs_explicit_cb, rhs_stiff_cb, t0, y_, ctx_), "ARKStepCreate");
@@ -229,17 +235,52 @@ class ArkodeStep final : public SundialsIntegrator {
     check(ARKStepSetUserData(mem_, this), "ARKStepSetUserData");
     check(ARKStepSetErrHandlerFn(mem_, err_cb, this), "ARKStepSetErrHandlerFn");
     check(ARKStepSetMaxNumSteps(mem_, s.max_steps), "ARKStepSetMaxNumSteps");
-    check(ARKStepSetOrder(mem_, std::clamp(s.max_order, 2, 5)), "ARKStepSetOrder");
+    if (fixed_) {
+      // TR-BDF2 (ESDIRK, L-stable, stiffly accurate, order 2 with a 3rd-order embedding): the
+      // embedding serves only the adaptive fallback.
+      check(ARKStepSetTableNum(mem_, ARKODE_TRBDF2_3_3_2, ARKODE_ERK_NONE), "ARKStepSetTableNum");
+      check(ARKStepSetFixedStep(mem_, 1.0), "ARKStepSetFixedStep");  // the interval's length is set per advance
+    } else {
+      check(ARKStepSetOrder(mem_, std::clamp(s.max_order, 2, 5)), "ARKStepSetOrder");
+    }
     check(ARKStepSetLinearSolver(mem_, LS_, A_), "ARKStepSetLinearSolver");
     check(ARKStepSetJacFn(mem_, jac_cb), "ARKStepSetJacFn");
     check(ARKStepSetLSetupFrequency(mem_, static_cast<int>(s.lsetup_frequency)), "ARKStepSetLSetupFrequency");
     check(ARKStepSetJacEvalFrequency(mem_, s.jacobian_frequency), "ARKStepSetJacEvalFrequency");
+    check(ARKStepSetMaxNonlinIters(mem_, s.max_nonlinear_iterations), "ARKStepSetMaxNonlinIters");
   }
   ~ArkodeStep() override { ARKStepFree(&mem_); }
   void advance(double t_out) override {
     if (t_out <= t_) return;
     check(ARKStepSetStopTime(mem_, t_out), "ARKStepSetStopTime");
     sunrealtype tret = t_;
+    if (fixed_) {
+      const double* y = N_VGetArrayPointer(y_);
+      saved_.assign(y, y + model_.size());
+      check(ARKStepSetFixedStep(mem_, t_out - t_), "ARKStepSetFixedStep");
+      if (ARKStepEvolve(mem_, t_out, y_, &tret, ARK_NORMAL) >= 0) {
+        t_ = tret;
+        return;
+      }
+      if (error_) fail(-1, "ARKStepEvolve", "RHS exception");
+      if (++fallbacks_ == 1)
+        log::warn(fmt::format("fluid: the fixed TR-BDF2 step failed at t = {:.9g} s ({}): the interval is redone "
+                              "with adaptive steps (counted as fluid integrator fallbacks; warned once)",
+                              t_, last_message_));
+      std::copy(saved_.begin(), saved_.end(), N_VGetArrayPointer(y_));
+      check(ARKStepReset(mem_, t_, y_), "ARKStepReset");
+      check(ARKStepSetFixedStep(mem_, 0.0), "ARKStepSetFixedStep");  // 0: adaptive
+      check(ARKStepSetStopTime(mem_, t_out), "ARKStepSetStopTime");
+      // the redo allows at least SUNDIALS' 3 Newton iterations (a lower limit is the fixed step's)
+      const int nli = settings_.max_nonlinear_iterations;
+      if (nli < 3) check(ARKStepSetMaxNonlinIters(mem_, 3), "ARKStepSetMaxNonlinIters");
+      tret = t_;
+      const int flag = ARKStepEvolve(mem_, t_out, y_, &tret, ARK_NORMAL);
+      if (nli < 3) check(ARKStepSetMaxNonlinIters(mem_, nli), "ARKStepSetMaxNonlinIters");
+      if (flag < 0) fail(flag, "ARKStepEvolve", ARKStepGetReturnFlagName(flag));
+      t_ = tret;
+      return;
+    }
     const int flag = ARKStepEvolve(mem_, t_out, y_, &tret, ARK_NORMAL);
     if (flag < 0) fail(flag, "ARKStepEvolve", ARKStepGetReturnFlagName(flag));
     t_ = tret;
@@ -261,10 +302,13 @@ class ArkodeStep final : public SundialsIntegrator {
     ARKStepGetNumLinSolvSetups(mem_, &v); s.linear_setups = v;
     sunrealtype h = 0;
     ARKStepGetLastStep(mem_, &h); s.last_step_s = h;
+    s.fallback_intervals = fallbacks_;
     fill_common(s);
     return s;
   }
-  std::string name() const override { return imex_ ? "arkode_imex" : "arkode_dirk"; }
+  std::string name() const override {
+    return fixed_ ? "arkode_trbdf2_interval" : imex_ ? "arkode_imex" : "arkode_dirk";
+  }
 
  private:
   static int rhs_stiff_cb(sunrealtype t, N_Vector y, N_Vector ydot, void* ud) {
@@ -274,7 +318,9 @@ class ArkodeStep final : public SundialsIntegrator {
     return terms_cb(t, y, ydot, ud, FluidModel::Terms::Advection);
   }
   void* mem_ = nullptr;
-  bool imex_ = false;
+  bool imex_ = false, fixed_ = false;
+  std::vector<double> saved_;  // the state at the interval's start (fixed step)
+  long fallbacks_ = 0;         // intervals redone with adaptive steps
 };
 
 }  // namespace
@@ -288,10 +334,13 @@ const IntegratorRegistry& fluid_integrators() {
           return std::make_unique<CvodeBdf>(s, m, t0, y0);
         }},
        {"arkode_dirk", [](S s, FluidModel& m, double t0, Y y0) -> std::unique_ptr<FluidIntegrator> {
-          return std::make_unique<ArkodeStep>(s, m, t0, y0, false);
+          return std::make_unique<ArkodeStep>(s, m, t0, y0, ArkodeStep::Kind::Dirk);
         }},
        {"arkode_imex", [](S s, FluidModel& m, double t0, Y y0) -> std::unique_ptr<FluidIntegrator> {
-          return std::make_unique<ArkodeStep>(s, m, t0, y0, true);
+          return std::make_unique<ArkodeStep>(s, m, t0, y0, ArkodeStep::Kind::Imex);
+        }},
+       {"arkode_trbdf2_interval", [](S s, FluidModel& m, double t0, Y y0) -> std::unique_ptr<FluidIntegrator> {
+          return std::make_unique<ArkodeStep>(s, m, t0, y0, ArkodeStep::Kind::EulerFixed);
         }}}};
   return r;
 }

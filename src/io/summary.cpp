@@ -21,6 +21,7 @@ Json integrator_stats_json(const fluid::IntegratorStats& s, const std::string& n
   j["error_test_failures"] = s.error_test_failures;
   j["linear_setups"] = s.linear_setups;
   j["recoverable_rhs_failures"] = s.recoverable_rhs_failures;
+  j["fallback_intervals"] = s.fallback_intervals;
   j["jacobian_colors"] = s.jacobian_colors;
   j["jacobian_nnz"] = s.jacobian_nnz;
   j["lu_factor_nnz"] = s.lu_nnz;

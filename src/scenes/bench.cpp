@@ -263,11 +263,13 @@ io::Json bench_cu(const BenchCuOptions& o) {
   const double intervals = shear_steps / num(s, "dem_substeps");
   j["coupling_intervals"] = intervals;
   const io::Json& fs = s["fluid_solver"];
+  j["fluid_integrator"] = fs["integrator"];  // the cvode_* keys count its steps, whichever it is
   j["cvode_steps"] = fs["steps"];
   j["cvode_steps_per_interval"] = num(fs, "steps") / intervals;
   j["cvode_error_test_failures"] = fs["error_test_failures"];
   j["cvode_linear_setups"] = fs["linear_setups"];
   j["cvode_rhs_evals"] = fs["rhs_evals"];
+  j["fluid_fallback_intervals"] = fs["fallback_intervals"];
   j["peak_q_Pa"] = s["peak_q_Pa"];
   j["axial_strain_at_peak"] = s["axial_strain_at_peak"];
   j["max_excess_pore_pressure_Pa"] = s["max_excess_pore_pressure_Pa"];

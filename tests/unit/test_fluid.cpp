@@ -69,7 +69,7 @@ double hydrostatic_exact(const TaitEos& eos, double P_top, double depth, double 
 }  // namespace
 
 TEST_CASE("fluid: water at rest under gravity with a fixed-pressure top stays at rest") {
-  for (const char* type : {"cvode_bdf", "arkode_dirk", "arkode_imex"}) {
+  for (const char* type : {"cvode_bdf", "arkode_dirk", "arkode_imex", "arkode_trbdf2_interval"}) {
     CAPTURE(type);
     Box box(14, 28, 0.42, 0.84, true);
     auto y0 = box.model->hydrostatic_state(101325.0);
@@ -217,4 +217,87 @@ TEST_CASE("fluid: water squeezed out of a compacting column leaves through the d
   CHECK(out > 0);
   CHECK(std::abs(mass0 - mass1 - out) / out < 1e-6);                 // conservation
   CHECK(out / (1000.0 * (pore0 - pore1)) == doctest::Approx(1.0).epsilon(1e-3));  // = rho dV_pore
+}
+
+namespace {
+// The CU test's pore space (a closed 0.4 x 0.8 m box of 5 x 10 cells, n = 0.2, Darcy drag of
+// 10 mm grains) compacted undrained in coupling-like intervals: each cell's porosity ramps at its own random rate, drawn again every
+// interval (the kinks of the coupler's source), and the pore water equalises between cells.
+// Returns the cells' pressures after `intervals` intervals of h seconds.
+std::vector<double> compact_in_intervals(const IntegratorSettings& s, int intervals, double h,
+                                         IntegratorStats* stats = nullptr) {
+  Box box(5, 10, 0.4, 0.8, false);
+  auto& sf = box.model->solid();
+  for (int c = 0; c < box.grid.ncells(); ++c) {
+    sf.n_start[c] = sf.n_end[c] = 0.2;
+    sf.diameter[c] = 1e-2;
+  }
+  box.model->set_uniform_drag(beta_ergun(0.2, 1e-2, 1000.0, 2e-3, 0.0));
+  auto integ = make_fluid_integrator(s, *box.model, 0.0, box.model->hydrostatic_state(1e6));
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int k = 0; k < intervals; ++k) {
+    sf.n_start = sf.n_end;
+    for (int c = 0; c < box.grid.ncells(); ++c) sf.n_end[c] -= 2e-2 * h * u(rng);  // dn/dt up to -0.02 /s
+    sf.t_start = k * h;
+    sf.t_end = (k + 1) * h;
+    integ->advance((k + 1) * h);
+  }
+  if (stats) *stats = integ->stats();
+
+  const double* y = integ->state();
+  box.model->evaluate(intervals * h, y);
+  return box.model->P;
+}
+}  // namespace
+
+// One fixed TR-BDF2 step per coupling interval (no error control) against the adaptive solution
+// of the same kinked source. The undrained response, the mean excess pressure, must agree; the
+// cell-scale acoustic modes the kinks excite (period ~ 5 intervals here, as in the CU test) are
+// not resolved by one step per interval: the L-stable step may damp them, never amplify them.
+// With a single Newton iteration allowed the fixed step fails and each interval is redone with
+// adaptive steps (at SUNDIALS' 3 iterations), giving the adaptive pressures.
+TEST_CASE("fluid: one fixed TR-BDF2 step per coupling interval keeps the undrained response of adaptive CVODE") {
+  const int intervals = 60;
+  const double h = 2e-5;  // [s], about the CU test's coupling interval
+  IntegratorSettings ref;
+  ref.rtol = 1e-9;
+  ref.atol_pressure = 1e-3;
+  ref.atol_velocity = 1e-10;
+  const auto P_ref = compact_in_intervals(ref, intervals, h);
+  IntegratorSettings fx;
+  fx.type = "arkode_trbdf2_interval";
+  fx.atol_velocity = 1e-5;
+  IntegratorStats st;
+  const auto P_fix = compact_in_intervals(fx, intervals, h, &st);
+  CHECK(st.steps == intervals);
+  CHECK(st.fallback_intervals == 0);
+  auto mean = [](const std::vector<double>& P) { double m = 0; for (double p : P) m += p; return m / P.size(); };
+  auto rms_dev = [&](const std::vector<double>& P) {
+    const double m = mean(P);
+    double s2 = 0;
+    for (double p : P) s2 += (p - m) * (p - m);
+    return std::sqrt(s2 / P.size());
+  };
+  const double du = mean(P_ref) - 1e6;
+  MESSAGE("mean excess: adaptive " << du << " Pa, fixed " << mean(P_fix) - 1e6 << " Pa; rms cell deviation: adaptive "
+                                   << rms_dev(P_ref) << " Pa, fixed " << rms_dev(P_fix) << " Pa");
+  CHECK(du > 1e4);  // the compaction did build pore pressure
+  CHECK(std::abs(mean(P_fix) - mean(P_ref)) < 1e-4 * du);
+  CHECK(rms_dev(P_fix) < 1.05 * rms_dev(P_ref));
+
+  auto max_err = [&](const std::vector<double>& P) {
+    double e = 0;
+    for (size_t c = 0; c < P_ref.size(); ++c) e = std::max(e, std::abs(P[c] - P_ref[c]));
+    return e;
+  };
+  fx.max_nonlinear_iterations = 1;
+  IntegratorStats sf;
+  const auto P_fb = compact_in_intervals(fx, intervals, h, &sf);
+  CHECK(sf.fallback_intervals == intervals);
+  CHECK(sf.steps > 2 * intervals);
+  MESSAGE("largest cell error: fixed " << max_err(P_fix) << " Pa, redone adaptively (" << sf.steps << " steps) "
+                                       << max_err(P_fb) << " Pa");
+  CHECK(max_err(P_fb) < 0.2 * max_err(P_fix));  // the adaptive redo resolves the waves
+  CHECK(max_err(P_fb) < 5e-3 * du);
 }

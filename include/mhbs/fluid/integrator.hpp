@@ -14,7 +14,7 @@
 namespace mhbs::fluid {
 
 struct IntegratorSettings {
-  std::string type = "cvode_bdf";  ///< "cvode_bdf" | "arkode_dirk" | "arkode_imex"
+  std::string type = "cvode_bdf";  ///< "cvode_bdf" | "arkode_dirk" | "arkode_imex" | "arkode_trbdf2_interval"
   double rtol = 1e-6;              ///< relative tolerance
   double atol_pressure = 1.0;      ///< [Pa] absolute tolerance on cell pressure
   double atol_velocity = 1e-6;     ///< [m/s] absolute tolerance on face velocity
@@ -22,6 +22,7 @@ struct IntegratorSettings {
   long max_steps = 200000;         ///< internal steps allowed per coupling interval
   long lsetup_frequency = 20;      ///< steps between linear-solver setups (KLU refactor)
   long jacobian_frequency = 51;    ///< steps between Jacobian evaluations
+  int max_nonlinear_iterations = 3;  ///< Newton iterations per implicit solve (SUNDIALS' default 3)
   bool compact_jacobian = true;    ///< factor only the stiff couplings (see jacobian_pattern)
 };
 
@@ -29,6 +30,7 @@ struct IntegratorStats {
   long steps = 0, rhs_evals = 0, rhs_evals_jacobian = 0, jacobian_evals = 0;
   long nonlinear_iterations = 0, nonlinear_failures = 0, error_test_failures = 0;
   long linear_setups = 0, recoverable_rhs_failures = 0;
+  long fallback_intervals = 0;  ///< arkode_trbdf2_interval: intervals redone with adaptive steps
   int jacobian_colors = 0;
   long jacobian_nnz = 0;
   long lu_nnz = 0;  ///< nonzeros of the KLU factors (fill)
@@ -39,7 +41,7 @@ struct IntegratorStats {
     for (auto [dst, src] : {std::pair{&steps, o.steps}, {&rhs_evals, o.rhs_evals}, {&rhs_evals_jacobian, o.rhs_evals_jacobian},
                             {&jacobian_evals, o.jacobian_evals}, {&nonlinear_iterations, o.nonlinear_iterations},
                             {&nonlinear_failures, o.nonlinear_failures}, {&error_test_failures, o.error_test_failures},
-                            {&linear_setups, o.linear_setups}})
+                            {&linear_setups, o.linear_setups}, {&fallback_intervals, o.fallback_intervals}})
       *dst += src;
     jacobian_colors = o.jacobian_colors;
     jacobian_nnz = o.jacobian_nnz;
@@ -63,7 +65,8 @@ class FluidIntegrator {
   virtual std::string name() const = 0;
 };
 
-/// `fluid.integrator.type`: "cvode_bdf" (default) | "arkode_dirk" | "arkode_imex".
+/// `fluid.integrator.type`: "cvode_bdf" (default) | "arkode_dirk" | "arkode_imex" |
+/// "arkode_trbdf2_interval" (one fixed TR-BDF2 step per coupling interval).
 using IntegratorRegistry = Registry<std::unique_ptr<FluidIntegrator>, const IntegratorSettings&, FluidModel&,
                                     double, const std::vector<double>&>;
 const IntegratorRegistry& fluid_integrators();
