@@ -10,9 +10,13 @@ finished cases' timeseries.csv. Figures (PNG, also embedded in the HTML):
   stress_paths.png    total and effective stress paths with the envelopes ([M] Fig. 10c)
 
     python3 analysis/report.py runs/table1 [-o runs/table1/report.html] [--variant runs/table1_bonds_after]
+    python3 analysis/report.py docs/table1 --splice-variants docs/table1/report.html --variant DIR ...
 
 A --variant folder (a switch variant on the programme's samples) adds its paired comparison
-(analysis/compare_campaigns.py) to report.html and to the Markdown tables.
+(analysis/compare_campaigns.py) to report.html and to the Markdown tables. --splice-variants puts
+the variants into an existing report.html instead (the base may then be a published folder such as
+docs/table1, whose fits.json pairs by sample seed): each replaces the block of its folder name,
+the others stay.
 """
 import argparse
 import base64
@@ -317,19 +321,59 @@ def variant_label(folder):
     return f"{name} ({src})" if src else name
 
 
-def variants_html(variants):
+VARIANTS_BEGIN, VARIANTS_END = "<!-- variants:begin -->", "<!-- variants:end -->"
+VARIANTS_HEAD = ("<h2>Switch variants beside the programme</h2>"
+                 "<p>Each variant reruns some conditions with one setting changed on the programme's samples (same "
+                 "seeds): differences are paired, variant − programme, mean ± standard error over the samples both "
+                 "ran; <i>differs</i> = |mean| ≥ 2 standard errors.</p>")
+
+
+def variant_block(folder, tabs):
+    """One variant's HTML, between markers named after its folder (so --splice-variants can replace it)."""
     e = html.escape
+    name = os.path.basename(os.path.normpath(folder))
+    parts = [f"<!-- variant:{name}:begin -->", f"<h3>{e(variant_label(folder))}</h3>"]
+    for title, headers, rows in tabs:
+        parts.append(f"<p>{e(title)}:</p>" + table(headers, [[e(c) for c in r] for r in rows]))
+    parts.append(f"<!-- variant:{name}:end -->")
+    return "\n".join(parts)
+
+
+def variants_html(variants):
     if not variants:
         return []
-    parts = ["<h2>Switch variants beside the programme</h2>",
-             "<p>Each variant reruns some conditions with one setting changed on the programme's samples (same "
-             "seeds): differences are paired, variant − programme, mean ± standard error over the samples both ran; "
-             "<i>differs</i> = |mean| ≥ 2 standard errors.</p>"]
+    return [VARIANTS_BEGIN, VARIANTS_HEAD] + [variant_block(f, t) for f, t in variants] + [VARIANTS_END]
+
+
+def splice_variants(path, variants):
+    """Put the variants into an existing report.html: each replaces the block of the same folder name
+    or is added at the end of the variants section (made before the figures if there is none); the
+    other blocks stay, so variants run after the programme's folder is gone can still be shown."""
+    if not os.path.exists(path):
+        fail(f"{path} not found (--splice-variants needs a report.html written by analysis/report.py)")
+    with open(path, encoding="utf-8") as f:
+        doc = f.read()
+    if VARIANTS_BEGIN not in doc:
+        if "<h2>Switch variants beside the programme</h2>" in doc:
+            fail(f"{path}: its variants section has no {VARIANTS_BEGIN} / {VARIANTS_END} markers (an older report): "
+                 "regenerate it with analysis/report.py, or add the markers around that section")
+        anchor = "<h2>Figures</h2>" if "<h2>Figures</h2>" in doc else "</body>"
+        if anchor not in doc:
+            fail(f"{path}: no <h2>Figures</h2> nor </body> to put the variants before: not a report.html")
+        doc = doc.replace(anchor, f"{VARIANTS_BEGIN}\n{VARIANTS_HEAD}\n{VARIANTS_END}\n{anchor}", 1)
     for folder, tabs in variants:
-        parts.append(f"<h3>{e(variant_label(folder))}</h3>")
-        for title, headers, rows in tabs:
-            parts.append(f"<p>{e(title)}:</p>" + table(headers, [[e(c) for c in r] for r in rows]))
-    return parts
+        name = os.path.basename(os.path.normpath(folder))
+        b, e = f"<!-- variant:{name}:begin -->", f"<!-- variant:{name}:end -->"
+        block = variant_block(folder, tabs)
+        if b in doc and e in doc:
+            doc = doc[:doc.index(b)] + block + doc[doc.index(e) + len(e):]
+        else:
+            doc = doc.replace(VARIANTS_END, block + "\n" + VARIANTS_END, 1)
+    tmp = path + ".tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(doc)
+    os.replace(tmp, path)
+    return path
 
 
 def variants_markdown(variants):
@@ -501,7 +545,14 @@ def main():
     ap.add_argument("--variant", metavar="DIR", action="append", default=[],
                     help="a switch-variant campaign on the same samples (analysis/compare_campaigns.py), shown beside "
                     "the programme in the report and the Markdown tables; repeatable")
+    ap.add_argument("--splice-variants", metavar="HTML", help="only put the --variant comparisons into the existing "
+                    "report HTML (the campaign may be a published folder, e.g. docs/table1)")
     args = ap.parse_args()
+    if args.splice_variants:
+        if not args.variant:
+            fail("--splice-variants needs at least one --variant DIR")
+        print(splice_variants(args.splice_variants, [(d, cc.compare(args.campaign, d)[0]) for d in args.variant]))
+        return
     plt = mr.pyplot()
     man, fits, cases = load(args.campaign)
     variants = [(d, cc.compare(args.campaign, d)[0]) for d in args.variant]

@@ -74,6 +74,9 @@ add_test(NAME "analysis: plot_study.py on a tiny settling study"
 add_test(NAME "analysis: a switch variant paired with its base by sample seed (compare script)"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/compare_campaigns.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_compare_campaigns)
+add_test(NAME "analysis: report.py puts switch variants into an existing report.html"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/report_splice.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_report_splice)
 add_test(NAME "analysis: mhbs fit refits the published Table 1 folder (and with porosity in eq. 30)"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/fit_published.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_fit_published)
