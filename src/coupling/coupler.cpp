@@ -138,16 +138,8 @@ void Coupler::step() {
 
 
 namespace {
-// Bilinear weights on a lattice of ni x nj nodes at (ox + i hx, oy + j hy), clamped.
-struct Lattice {
-  int i0, i1, j0, j1;
-  double wx, wy;
-  template <class F, class Index>
-  double operator()(const F& f, Index idx) const {
-    return (1 - wx) * (1 - wy) * f[idx(i0, j0)] + wx * (1 - wy) * f[idx(i1, j0)] +
-           (1 - wx) * wy * f[idx(i0, j1)] + wx * wy * f[idx(i1, j1)];
-  }
-};
+using detail::Lattice;
+using detail::Lattices;
 // One axis of a lattice of n nodes at o + k h: the bracketing nodes and the weight of k1.
 struct Axis {
   int k0, k1;
@@ -162,14 +154,17 @@ inline Axis axis(double s, double o, double h, int n) {
 inline Lattice lattice(const Axis& ax, const Axis& ay) { return Lattice{ax.k0, ax.k1, ay.k0, ay.k1, ax.w, ay.w}; }
 
 // The x-face, y-face and cell lattices at (x, y), from two axes each way (the x-faces' y axis
-// is the cells' y axis, the y-faces' x axis the cells' x axis).
-struct Lattices {
-  Lattice fx, fy, c;
-};
+// is the cells' y axis, the y-faces' x axis the cells' x axis), and the cloud-in-cell flags.
 inline Lattices lattices(const fluid::Grid& g, double x, double y) {
   const Axis xf = axis(x, g.x0, g.dx, g.nx + 1), xc = axis(x, g.x0 + 0.5 * g.dx, g.dx, g.nx);
   const Axis yf = axis(y, g.y0, g.dy, g.ny + 1), yc = axis(y, g.y0 + 0.5 * g.dy, g.dy, g.ny);
-  return Lattices{lattice(xf, yc), lattice(xc, yf), lattice(xc, yc)};
+  const double fx = (x - g.x0) / g.dx - 0.5, fy = (y - g.y0) / g.dy - 0.5;
+  return Lattices{lattice(xf, yc), lattice(xc, yf), lattice(xc, yc), g.nx > 1 && fx > 0 && fx < g.nx - 1,
+                  g.ny > 1 && fy > 0 && fy < g.ny - 1};
+}
+
+bool same_grid(const fluid::Grid& a, const fluid::Grid& b) {
+  return a.nx == b.nx && a.ny == b.ny && a.x0 == b.x0 && a.y0 == b.y0 && a.dx == b.dx && a.dy == b.dy;
 }
 }  // namespace
 
@@ -185,10 +180,12 @@ void Coupler::interpolate_to_particles() {
   auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
   auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
   auto ic = [&](int i, int j) { return static_cast<size_t>(g.cell(i, j)); };
+  // the lattices build_exchange computed this interval, if the grains and the grid are the same
+  const bool cached = lat_valid_ && lat_.size() == n && same_grid(lat_grid_, g);
+  lat_valid_ = false;
   for (size_t k = 0; k < n; ++k) {
-    const double x = p.x[k], y = p.y[k];
     // x-faces: nodes (x0 + i dx, yc(j)); y-faces: (xc(i), y0 + j dy); cells: (xc, yc).
-    const Lattices L = lattices(g, x, y);
+    const Lattices L = cached ? lat_[k] : lattices(g, p.x[k], p.y[k]);
     const Lattice &lx = L.fx, &ly = L.fy, &lc = L.c;
     at.ux[k] = lx(model_.ufx, ifx);
     at.uy[k] = ly(model_.ufy, ify);
@@ -202,10 +199,8 @@ void Coupler::interpolate_to_particles() {
       // the grain-pore-water exchange is conservative (a bilinear interpolation of the face
       // gradients is not: the 6000-disk CU test blew up at 14 % strain). It is the gradient
       // of the face between the bracketing cell centres, weighted along the face.
-      const double fx = (x - g.x0) / g.dx - 0.5, fy = (y - g.y0) / g.dy - 0.5;
-      const bool free_x = g.nx > 1 && fx > 0 && fx < g.nx - 1, free_y = g.ny > 1 && fy > 0 && fy < g.ny - 1;
-      at.gpx[k] = free_x ? (1 - lc.wy) * model_.gpx[ifx(lc.i1, lc.j0)] + lc.wy * model_.gpx[ifx(lc.i1, lc.j1)] : 0.0;
-      at.gpy[k] = free_y ? (1 - lc.wx) * model_.gpy[ify(lc.i0, lc.j1)] + lc.wx * model_.gpy[ify(lc.i1, lc.j1)] : 0.0;
+      at.gpx[k] = L.free_x ? (1 - lc.wy) * model_.gpx[ifx(lc.i1, lc.j0)] + lc.wy * model_.gpx[ifx(lc.i1, lc.j1)] : 0.0;
+      at.gpy[k] = L.free_y ? (1 - lc.wx) * model_.gpy[ify(lc.i0, lc.j1)] + lc.wx * model_.gpy[ify(lc.i1, lc.j1)] : 0.0;
     } else {
       at.gpx[k] = lx(model_.gpx, ifx);
       at.gpy[k] = ly(model_.gpy, ify);
@@ -220,8 +215,7 @@ void Coupler::interpolate_to_particles() {
 namespace {
 // The solid share of the faces: V_p spread with the weights that interpolate_to_particles
 // gives each face's pressure gradient (so sum_f S_f gradP_f = sum_i V_p gradP(x_i)).
-void deposit_solid(const fluid::Grid& g, const Lattices& L, bool cic, double x, double y, double V,
-                   std::array<std::vector<double>, 2>& S) {
+void deposit_solid(const fluid::Grid& g, const Lattices& L, bool cic, double V, std::array<std::vector<double>, 2>& S) {
   auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
   auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
   if (cic) {
@@ -229,12 +223,11 @@ void deposit_solid(const fluid::Grid& g, const Lattices& L, bool cic, double x, 
     // nothing outside the first and last centres, where the CIC force is zero. A band with
     // more solid than its face volume (cells smaller than a grain) is floored: reported.
     const Lattice& lc = L.c;
-    const double fx = (x - g.x0) / g.dx - 0.5, fy = (y - g.y0) / g.dy - 0.5;
-    if (g.nx > 1 && fx > 0 && fx < g.nx - 1) {
+    if (L.free_x) {
       S[0][ifx(lc.i1, lc.j0)] += (1 - lc.wy) * V;
       S[0][ifx(lc.i1, lc.j1)] += lc.wy * V;
     }
-    if (g.ny > 1 && fy > 0 && fy < g.ny - 1) {
+    if (L.free_y) {
       S[1][ify(lc.i0, lc.j1)] += (1 - lc.wx) * V;
       S[1][ify(lc.i1, lc.j1)] += lc.wx * V;
     }
@@ -258,6 +251,7 @@ void Coupler::build_exchange(const fluid::Grid& g) {
   const size_t n = p.size();
   const double mu = model_.params().viscosity;
   coef_.resize(n);
+  lat_.resize(n);
   v0x_ = p.vx;
   v0y_ = p.vy;
   auto& sf = model_.solid();
@@ -286,11 +280,13 @@ void Coupler::build_exchange(const fluid::Grid& g) {
     const double c = drag_.beta(nd, 2.0 * p.r[k], at.rho[k], mu, slip) * p.volume[k] / (1.0 - n2);
     coef_[k] = c;
     // the weights of interpolate_to_particles (same lattices, same grid): equal and opposite
-    const Lattices L = lattices(g, p.x[k], p.y[k]);
+    const Lattices& L = lat_[k] = lattices(g, p.x[k], p.y[k]);
     deposit(L.fx, ifx, c, c * p.vx[k], sf.drag_c[0], sf.drag_d[0]);
     deposit(L.fy, ify, c, c * p.vy[k], sf.drag_c[1], sf.drag_d[1]);
-    deposit_solid(g, L, settings_.cic, p.x[k], p.y[k], p.volume[k], sf.face_solid);
+    deposit_solid(g, L, settings_.cic, p.volume[k], sf.face_solid);
   }
+  lat_grid_ = g;
+  lat_valid_ = true;
 }
 
 void Coupler::measure_exchange() {

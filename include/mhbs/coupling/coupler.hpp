@@ -40,6 +40,25 @@ struct CouplingTimers {
   Stopwatch dem, fluid, coupling;
 };
 
+namespace detail {
+// Bilinear weights on a lattice of nodes (i0..i1 x j0..j1, weights of i1 and j1), clamped.
+struct Lattice {
+  int i0, i1, j0, j1;
+  double wx, wy;
+  template <class F, class Index>
+  double operator()(const F& f, Index idx) const {
+    return (1 - wx) * (1 - wy) * f[idx(i0, j0)] + wx * (1 - wy) * f[idx(i1, j0)] +
+           (1 - wx) * wy * f[idx(i0, j1)] + wx * wy * f[idx(i1, j1)];
+  }
+};
+// A grain's x-face, y-face and cell lattices, and whether it lies between the first and last
+// cell centres in x and y (where the cloud-in-cell pressure force acts).
+struct Lattices {
+  Lattice fx, fy, c;
+  bool free_x, free_y;
+};
+}  // namespace detail
+
 class Coupler final : public dem::ForceField {
  public:
   Coupler(fluid::FluidModel& model, dem::DemSystem& dem, const models::DragLaw& drag,
@@ -112,6 +131,11 @@ class Coupler final : public dem::ForceField {
   bool floor_warned_ = false;
   std::vector<double> coef_;            // c_i of the interval [kg/s]
   std::vector<double> v0x_, v0y_;       // grain velocities the fluid's D_f was built with
+  // The grains' lattices on lat_grid_, from build_exchange to the interpolation after the fluid
+  // step (the grains have not moved in between): computed once per interval.
+  std::vector<detail::Lattices> lat_;
+  fluid::Grid lat_grid_;
+  bool lat_valid_ = false;
   double exch_diff_ = 0, exch_abs_ = 0, pres_diff_ = 0, pres_abs_ = 0;
   bool pres_warned_ = false;
   void warn_porosity_floor();
