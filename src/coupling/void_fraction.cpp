@@ -69,22 +69,6 @@ double disk_rect_overlap(double cx, double cy, double r, double x0, double x1, d
   return std::max(0.0, A);
 }
 
-CicWeights cic_weights(const fluid::Grid& g, double x, double y) {
-  CicWeights w{};
-  const double fx = (x - g.x0) / g.dx - 0.5, fy = (y - g.y0) / g.dy - 0.5;
-  auto axis = [](double f, int n, int& k0, int& k1, double& wt, bool& free) {
-    if (n == 1 || f <= 0.0) { k0 = 0; k1 = std::min(1, n - 1); wt = 0.0; free = false; return; }
-    if (f >= n - 1) { k0 = n - 2; k1 = n - 1; wt = 1.0; free = false; return; }
-    k0 = static_cast<int>(std::floor(f));
-    k1 = k0 + 1;
-    wt = f - k0;
-    free = true;
-  };
-  axis(fx, g.nx, w.i0, w.i1, w.wx, w.free_x);
-  axis(fy, g.ny, w.j0, w.j1, w.wy, w.free_y);
-  return w;
-}
-
 void map_particles_cic(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out) {
   const auto nc = static_cast<size_t>(g.ncells());
   std::vector<double> solid(nc, 0.0), mx(nc, 0.0), my(nc, 0.0), md(nc, 0.0);

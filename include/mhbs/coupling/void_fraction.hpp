@@ -1,6 +1,8 @@
 // DEM -> grid mapping: porosity, mean particle velocity and diameter per cell, from the
 // exact area of overlap of each disk with each cell (physics.md §4.3; 2D area fraction).
 #pragma once
+#include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "mhbs/dem/particles.hpp"
@@ -43,6 +45,20 @@ struct CicWeights {
   double wx, wy;
   bool free_x, free_y;
 };
-CicWeights cic_weights(const fluid::Grid& g, double x, double y);
+inline CicWeights cic_weights(const fluid::Grid& g, double x, double y) {
+  CicWeights w{};
+  const double fx = (x - g.x0) / g.dx - 0.5, fy = (y - g.y0) / g.dy - 0.5;
+  auto axis = [](double f, int n, int& k0, int& k1, double& wt, bool& free) {
+    if (n == 1 || f <= 0.0) { k0 = 0; k1 = std::min(1, n - 1); wt = 0.0; free = false; return; }
+    if (f >= n - 1) { k0 = n - 2; k1 = n - 1; wt = 1.0; free = false; return; }
+    k0 = static_cast<int>(std::floor(f));
+    k1 = k0 + 1;
+    wt = f - k0;
+    free = true;
+  };
+  axis(fx, g.nx, w.i0, w.i1, w.wx, w.free_x);
+  axis(fy, g.ny, w.j0, w.j1, w.wy, w.free_y);
+  return w;
+}
 
 }  // namespace mhbs::coupling
