@@ -222,9 +222,9 @@ class CvodeBdf final : public SundialsIntegrator {
 // with adaptive steps from its start.
 class ArkodeStep final : public SundialsIntegrator {
  public:
-  enum class Kind { Dirk, Imex, EulerFixed };
+  enum class Kind { Dirk, Imex, Trbdf2Interval };
   ArkodeStep(const IntegratorSettings& s, FluidModel& model, double t0, const std::vector<double>& y0, Kind kind)
-      : SundialsIntegrator(s, model, t0, y0), imex_(kind == Kind::Imex), fixed_(kind == Kind::EulerFixed) {
+      : SundialsIntegrator(s, model, t0, y0), imex_(kind == Kind::Imex), fixed_(kind == Kind::Trbdf2Interval) {
     if (imex_) {
       rhs_fn_ = [this](double t, const double* y, double* f) { model_.rhs(t, y, f, FluidModel::Terms::Stiff); };
       mem_ = check_ptr(ARKStepCreate(rhs_explicit_cb, rhs_stiff_cb, t0, y_, ctx_), "ARKStepCreate");
@@ -340,7 +340,7 @@ const IntegratorRegistry& fluid_integrators() {
           return std::make_unique<ArkodeStep>(s, m, t0, y0, ArkodeStep::Kind::Imex);
         }},
        {"arkode_trbdf2_interval", [](S s, FluidModel& m, double t0, Y y0) -> std::unique_ptr<FluidIntegrator> {
-          return std::make_unique<ArkodeStep>(s, m, t0, y0, ArkodeStep::Kind::EulerFixed);
+          return std::make_unique<ArkodeStep>(s, m, t0, y0, ArkodeStep::Kind::Trbdf2Interval);
         }}}};
   return r;
 }
