@@ -269,19 +269,16 @@ class ArkodeStep final : public SundialsIntegrator {
                               t_, last_message_));
       std::copy(saved_.begin(), saved_.end(), N_VGetArrayPointer(y_));
       check(ARKStepReset(mem_, t_, y_), "ARKStepReset");
-      check(ARKStepSetFixedStep(mem_, 0.0), "ARKStepSetFixedStep");  // 0: adaptive
+      check(ARKStepSetFixedStep(mem_, 0.0), "ARKStepSetFixedStep");  // 0: adaptive, below
       check(ARKStepSetStopTime(mem_, t_out), "ARKStepSetStopTime");
-      // the redo allows at least SUNDIALS' 3 Newton iterations (a lower limit is the fixed step's)
-      const int nli = settings_.max_nonlinear_iterations;
-      if (nli < 3) check(ARKStepSetMaxNonlinIters(mem_, 3), "ARKStepSetMaxNonlinIters");
       tret = t_;
-      const int flag = ARKStepEvolve(mem_, t_out, y_, &tret, ARK_NORMAL);
-      if (nli < 3) check(ARKStepSetMaxNonlinIters(mem_, nli), "ARKStepSetMaxNonlinIters");
-      if (flag < 0) fail(flag, "ARKStepEvolve", ARKStepGetReturnFlagName(flag));
-      t_ = tret;
-      return;
     }
+    // the redo allows at least SUNDIALS' 3 Newton iterations (a lower limit is the fixed step's)
+    const int nli = settings_.max_nonlinear_iterations;
+    const bool raise = fixed_ && nli < 3;
+    if (raise) check(ARKStepSetMaxNonlinIters(mem_, 3), "ARKStepSetMaxNonlinIters");
     const int flag = ARKStepEvolve(mem_, t_out, y_, &tret, ARK_NORMAL);
+    if (raise) check(ARKStepSetMaxNonlinIters(mem_, nli), "ARKStepSetMaxNonlinIters");
     if (flag < 0) fail(flag, "ARKStepEvolve", ARKStepGetReturnFlagName(flag));
     t_ = tret;
   }
