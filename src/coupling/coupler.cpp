@@ -271,16 +271,28 @@ void Coupler::build_exchange(const fluid::Grid& g) {
   };
   auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
   auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
+  // Three passes, each over all grains: the drag inputs and c_i, then the lattices (both free
+  // of cross-grain dependences, so successive grains' divisions and square roots overlap), then
+  // the deposits, in grain order as before (the same sums, bit for bit).
+  nd_.resize(n);
+  d_.resize(n);
+  slip_.resize(n);
   for (size_t k = 0; k < n; ++k) {
     const double sx = at.ux[k] - p.vx[k], sy = at.uy[k] - p.vy[k];
-    const double slip = std::sqrt(sx * sx + sy * sy);
-    const double n2 = std::min(at.n[k], 1.0 - 1e-9);
-    const double nd = settings_.xu_yu ? models::xu_yu_porosity(n2) : n2;
-    // c_i = beta V_p / (1 - n): the 2D solid fraction, so the sum over a cell is beta V_cell.
-    const double c = drag_.beta(nd, 2.0 * p.r[k], at.rho[k], mu, slip) * p.volume[k] / (1.0 - n2);
-    coef_[k] = c;
+    slip_[k] = std::sqrt(sx * sx + sy * sy);
+    d_[k] = 2.0 * p.r[k];
+    nd_[k] = std::min(at.n[k], 1.0 - 1e-9);
+  }
+  if (settings_.xu_yu)
+    for (size_t k = 0; k < n; ++k) nd_[k] = models::xu_yu_porosity(nd_[k]);
+  drag_.beta_all(n, nd_.data(), d_.data(), at.rho.data(), mu, slip_.data(), coef_.data());
+  // c_i = beta V_p / (1 - n): the 2D solid fraction, so the sum over a cell is beta V_cell.
+  for (size_t k = 0; k < n; ++k) coef_[k] = coef_[k] * p.volume[k] / (1.0 - std::min(at.n[k], 1.0 - 1e-9));
+  for (size_t k = 0; k < n; ++k) lat_[k] = lattices(g, p.x[k], p.y[k]);
+  for (size_t k = 0; k < n; ++k) {
     // the weights of interpolate_to_particles (same lattices, same grid): equal and opposite
-    const Lattices& L = lat_[k] = lattices(g, p.x[k], p.y[k]);
+    const Lattices& L = lat_[k];
+    const double c = coef_[k];
     deposit(L.fx, ifx, c, c * p.vx[k], sf.drag_c[0], sf.drag_d[0]);
     deposit(L.fy, ify, c, c * p.vy[k], sf.drag_c[1], sf.drag_d[1]);
     deposit_solid(g, L, settings_.cic, p.volume[k], sf.face_solid);

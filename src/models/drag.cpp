@@ -32,6 +32,11 @@ double beta_gidaspow(double n, double d, double rho_f, double mu, double slip) {
   return n < 0.8 ? beta_ergun(n, d, rho_f, mu, slip) : beta_wen_yu(n, d, rho_f, mu, slip);
 }
 
+void DragLaw::beta_all(size_t m, const double* n, const double* d, const double* rho_f, double mu,
+                       const double* slip, double* out) const {
+  for (size_t k = 0; k < m; ++k) out[k] = beta(n[k], d[k], rho_f[k], mu, slip[k]);
+}
+
 namespace {
 
 template <double (*F)(double, double, double, double, double)>
@@ -40,6 +45,10 @@ class FunctionDrag final : public DragLaw {
   explicit FunctionDrag(std::string name) : name_(std::move(name)) {}
   double beta(double n, double d, double rho_f, double mu, double slip) const override {
     return F(n, d, rho_f, mu, slip);
+  }
+  void beta_all(size_t m, const double* n, const double* d, const double* rho_f, double mu, const double* slip,
+                double* out) const override {
+    for (size_t k = 0; k < m; ++k) out[k] = F(n[k], d[k], rho_f[k], mu, slip[k]);
   }
   std::string name() const override { return name_; }
 

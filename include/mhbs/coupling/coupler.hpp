@@ -130,6 +130,7 @@ class Coupler final : public dem::ForceField {
   CellMap cells_;
   bool floor_warned_ = false;
   std::vector<double> coef_;            // c_i of the interval [kg/s]
+  std::vector<double> nd_, d_, slip_;   // build_exchange's per-grain drag inputs (scratch)
   std::vector<double> v0x_, v0y_;       // grain velocities the fluid's D_f was built with
   // The grains' lattices on lat_grid_, from build_exchange to the interpolation after the fluid
   // step (the grains have not moved in between): computed once per interval.

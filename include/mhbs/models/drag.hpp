@@ -2,6 +2,7 @@
 // beta [kg/(m^3 s)] is the interphase momentum coefficient per unit mixture volume:
 // force density on the fluid -beta (U - v); force on particle i beta V_p (U - v_i)/(1 - n).
 #pragma once
+#include <cstddef>
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,6 +33,10 @@ class DragLaw {
   virtual ~DragLaw() = default;
   /// n: porosity seen by the closure; d: particle diameter [m]; slip: |U - v| [m/s].
   virtual double beta(double n, double d, double rho_f, double mu, double slip) const = 0;
+  /// out[k] = beta(n[k], d[k], rho_f[k], mu, slip[k]) for k < m: one call per coupling
+  /// interval, so the closure's divisions for successive grains overlap (same values).
+  virtual void beta_all(size_t m, const double* n, const double* d, const double* rho_f, double mu,
+                        const double* slip, double* out) const;
   virtual std::string name() const = 0;
 };
 
