@@ -1,6 +1,8 @@
 // Drag closures against the table of physics.md §4.4 and the Xu-Yu check of §4.3.
 #include <doctest/doctest.h>
 
+#include <string>
+
 #include "mhbs/models/drag.hpp"
 #include "mhbs/models/porosity.hpp"
 
@@ -34,4 +36,23 @@ TEST_CASE("drag: registry") {
   CHECK(drag_laws().make("gidaspow")->beta(0.5, 7.6e-3, 1000, 2e-3, 1e-2) ==
         doctest::Approx(3748.27).epsilon(1e-4));
   CHECK_THROWS(drag_laws().make("nope"));
+}
+
+TEST_CASE("drag: beta_all gives each law's beta, bit for bit") {
+  // The coupler takes a whole interval's coefficients from beta_all; it must be the same
+  // arithmetic as beta (either side of Gidaspow's n = 0.8 switch, at zero slip too).
+  const double n[] = {0.2, 0.36, 0.5, 0.79999, 0.8, 0.9, 0.99, 0.999999999};
+  const double d[] = {7.6e-3, 2e-3, 1e-3, 5e-4, 2e-3, 2e-3, 1e-3, 3e-4};
+  const double rho[] = {1000, 1020, 1030, 998, 1000, 1027, 1000, 1010};
+  const double slip[] = {0.0, 1e-3, 1e-2, 0.05, 0.05, 0.05, 0.1, 2.0};
+  for (const std::string& name : drag_laws().names()) {
+    CAPTURE(name);
+    const auto law = drag_laws().make(name);
+    double out[8];
+    law->beta_all(8, n, d, rho, 1.3e-3, slip, out);
+    for (int k = 0; k < 8; ++k) {
+      CAPTURE(k);
+      CHECK(out[k] == law->beta(n[k], d[k], rho[k], 1.3e-3, slip[k]));
+    }
+  }
 }
