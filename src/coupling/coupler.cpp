@@ -246,6 +246,25 @@ void deposit_solid(const fluid::Grid& g, const Lattices& L, bool cic, double V, 
 }
 }  // namespace
 
+namespace {
+// The drag law's inputs per grain: |U - v| [m/s], d = 2 r [m], n below 1; restrict lets the
+// loop vectorize (each grain's arithmetic is unchanged).
+void drag_inputs(size_t n, const double* __restrict ux, const double* __restrict uy, const double* __restrict vx,
+                 const double* __restrict vy, const double* __restrict r, const double* __restrict nf,
+                 double* __restrict slip, double* __restrict d, double* __restrict nd) {
+  for (size_t k = 0; k < n; ++k) {
+    const double sx = ux[k] - vx[k], sy = uy[k] - vy[k];
+    slip[k] = std::sqrt(sx * sx + sy * sy);
+    d[k] = 2.0 * r[k];
+    nd[k] = std::min(nf[k], 1.0 - 1e-9);
+  }
+}
+// c_i = beta V_p / (1 - n) [kg/s]: the 2D solid fraction, so the sum over a cell is beta V_cell.
+void grain_coefficients(size_t n, const double* __restrict V, const double* __restrict nf, double* __restrict c) {
+  for (size_t k = 0; k < n; ++k) c[k] = c[k] * V[k] / (1.0 - std::min(nf[k], 1.0 - 1e-9));
+}
+}  // namespace
+
 void Coupler::build_exchange(const fluid::Grid& g) {
   const auto& p = dem_.particles;
   const size_t n = p.size();
@@ -277,17 +296,12 @@ void Coupler::build_exchange(const fluid::Grid& g) {
   nd_.resize(n);
   d_.resize(n);
   slip_.resize(n);
-  for (size_t k = 0; k < n; ++k) {
-    const double sx = at.ux[k] - p.vx[k], sy = at.uy[k] - p.vy[k];
-    slip_[k] = std::sqrt(sx * sx + sy * sy);
-    d_[k] = 2.0 * p.r[k];
-    nd_[k] = std::min(at.n[k], 1.0 - 1e-9);
-  }
+  drag_inputs(n, at.ux.data(), at.uy.data(), p.vx.data(), p.vy.data(), p.r.data(), at.n.data(), slip_.data(),
+              d_.data(), nd_.data());
   if (settings_.xu_yu)
     for (size_t k = 0; k < n; ++k) nd_[k] = models::xu_yu_porosity(nd_[k]);
   drag_.beta_all(n, nd_.data(), d_.data(), at.rho.data(), mu, slip_.data(), coef_.data());
-  // c_i = beta V_p / (1 - n): the 2D solid fraction, so the sum over a cell is beta V_cell.
-  for (size_t k = 0; k < n; ++k) coef_[k] = coef_[k] * p.volume[k] / (1.0 - std::min(at.n[k], 1.0 - 1e-9));
+  grain_coefficients(n, p.volume.data(), at.n.data(), coef_.data());
   for (size_t k = 0; k < n; ++k) lat_[k] = lattices(g, p.x[k], p.y[k]);
   for (size_t k = 0; k < n; ++k) {
     // the weights of interpolate_to_particles (same lattices, same grid): equal and opposite

@@ -51,7 +51,7 @@ inline CicWeights cic_weights(const fluid::Grid& g, double x, double y) {
   auto axis = [](double f, int n, int& k0, int& k1, double& wt, bool& free) {
     if (n == 1 || f <= 0.0) { k0 = 0; k1 = std::min(1, n - 1); wt = 0.0; free = false; return; }
     if (f >= n - 1) { k0 = n - 2; k1 = n - 1; wt = 1.0; free = false; return; }
-    k0 = static_cast<int>(std::floor(f));
+    k0 = static_cast<int>(f);  // f in (0, n - 1): truncation is the floor
     k1 = k0 + 1;
     wt = f - k0;
     free = true;
