@@ -136,8 +136,9 @@ void Coupler::step() {
   timers.dem.stop();
 }
 
-
 namespace {
+// The porosity a grain's drag and frequency see stays below 1, so 1/(1 - n) is finite.
+constexpr double kBelowOne = 1.0 - 1e-9;
 using detail::Lattice;
 using detail::Lattices;
 // One axis of a lattice of n nodes at o + k h: the bracketing nodes and the weight of k1.
@@ -244,9 +245,7 @@ void deposit_solid(const fluid::Grid& g, const Lattices& L, bool cic, double V, 
     S[1][ify(q & 1 ? ly.i1 : ly.i0, q & 2 ? ly.j1 : ly.j0)] += v * V;
   }
 }
-}  // namespace
 
-namespace {
 // The drag law's inputs per grain: |U - v| [m/s], d = 2 r [m], n below 1; restrict lets the
 // loop vectorize (each grain's arithmetic is unchanged).
 void drag_inputs(size_t n, const double* __restrict ux, const double* __restrict uy, const double* __restrict vx,
@@ -256,12 +255,12 @@ void drag_inputs(size_t n, const double* __restrict ux, const double* __restrict
     const double sx = ux[k] - vx[k], sy = uy[k] - vy[k];
     slip[k] = std::sqrt(sx * sx + sy * sy);
     d[k] = 2.0 * r[k];
-    nd[k] = std::min(nf[k], 1.0 - 1e-9);
+    nd[k] = std::min(nf[k], kBelowOne);
   }
 }
 // c_i = beta V_p / (1 - n) [kg/s]: the 2D solid fraction, so the sum over a cell is beta V_cell.
 void grain_coefficients(size_t n, const double* __restrict V, const double* __restrict nf, double* __restrict c) {
-  for (size_t k = 0; k < n; ++k) c[k] = c[k] * V[k] / (1.0 - std::min(nf[k], 1.0 - 1e-9));
+  for (size_t k = 0; k < n; ++k) c[k] = c[k] * V[k] / (1.0 - std::min(nf[k], kBelowOne));
 }
 }  // namespace
 
@@ -404,7 +403,7 @@ double Coupler::grain_fluid_frequency() const {
   double wmax = 0;
   const double K = model_.eos().bulk_modulus(model_.P.empty() ? model_.eos().P0() : model_.P[0]);
   for (size_t k = 0; k < p.size(); ++k) {
-    const double n = std::clamp(at.n.empty() ? 1.0 : at.n[k], model_.params().porosity_floor, 1.0 - 1e-9);
+    const double n = std::clamp(at.n.empty() ? 1.0 : at.n[k], model_.params().porosity_floor, kBelowOne);
     double ell = std::min(g.dx, g.dy);
     if (!settings_.cic) ell = std::min(ell, 2.0 * std::max(p.r[k], settings_.smoothing_radius));
     const double rho_p = p.mass[k] / p.volume[k];
@@ -423,7 +422,7 @@ void Coupler::report_rules_of_thumb() const {
   for (size_t k = 0; k < p.size(); ++k) {
     const double d = 2 * p.r[k];
     dmax = std::max(dmax, d);
-    const double n2 = std::min(at.n.empty() ? 1.0 : at.n[k], 1.0 - 1e-9);
+    const double n2 = std::min(at.n.empty() ? 1.0 : at.n[k], kBelowOne);
     const double rho = at.rho.empty() ? model_.eos().rho0() : at.rho[k];
     // Viscous-limit relaxation time m / (beta V_p/(1-n)) at zero slip.
     const double c = drag_.beta(settings_.xu_yu ? models::xu_yu_porosity(n2) : n2, d, rho, mu, 0.0) / (1 - n2);

@@ -72,13 +72,8 @@ double disk_rect_overlap(double cx, double cy, double r, double x0, double x1, d
 void map_particles_cic(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out) {
   const auto nc = static_cast<size_t>(g.ncells());
   std::vector<double> solid(nc, 0.0), mx(nc, 0.0), my(nc, 0.0), md(nc, 0.0);
-  // The weights first, for all grains (independent, so their divisions overlap), then the
-  // sums in grain order.
-  std::vector<CicWeights> ws(p.size());
-  for (size_t k = 0; k < p.size(); ++k)
-    ws[k] = cic_weights(g, p.x[k] + dt_predict * p.vx[k], p.y[k] + dt_predict * p.vy[k]);
   for (size_t k = 0; k < p.size(); ++k) {
-    const CicWeights& w = ws[k];
+    const CicWeights w = cic_weights(g, p.x[k] + dt_predict * p.vx[k], p.y[k] + dt_predict * p.vy[k]);
     const int is[2] = {w.i0, w.i1}, js[2] = {w.j0, w.j1};
     const double wxs[2] = {1 - w.wx, w.wx}, wys[2] = {1 - w.wy, w.wy};
     for (int a = 0; a < 2; ++a)

@@ -2,7 +2,6 @@
 // exact area of overlap of each disk with each cell (physics.md §4.3; 2D area fraction).
 #pragma once
 #include <algorithm>
-#include <cmath>
 #include <vector>
 
 #include "mhbs/dem/particles.hpp"
