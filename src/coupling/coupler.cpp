@@ -140,34 +140,79 @@ namespace {
 // The porosity a grain's drag and frequency see stays below 1, so 1/(1 - n) is finite.
 constexpr double kBelowOne = 1.0 - 1e-9;
 using detail::Lattice;
-using detail::Lattices;
-// One axis of a lattice of n nodes at o + k h: the bracketing nodes and the weight of k1.
-struct Axis {
-  int k0, k1;
-  double w;
-};
-inline Axis axis(double s, double o, double h, int n) {
-  Axis a{};
-  fluid::lattice_weights(s, o, h, n, a.k0, a.w);
-  a.k1 = std::min(a.k0 + 1, n - 1);
-  return a;
-}
-inline Lattice lattice(const Axis& ax, const Axis& ay) { return Lattice{ax.k0, ax.k1, ay.k0, ay.k1, ax.w, ay.w}; }
 
-// The x-face, y-face and cell lattices at (x, y), from two axes each way (the x-faces' y axis
-// is the cells' y axis, the y-faces' x axis the cells' x axis), and the cloud-in-cell flags.
-inline Lattices lattices(const fluid::Grid& g, double x, double y) {
-  const Axis xf = axis(x, g.x0, g.dx, g.nx + 1), xc = axis(x, g.x0 + 0.5 * g.dx, g.dx, g.nx);
-  const Axis yf = axis(y, g.y0, g.dy, g.ny + 1), yc = axis(y, g.y0 + 0.5 * g.dy, g.dy, g.ny);
-  const double fx = (x - g.x0) / g.dx - 0.5, fy = (y - g.y0) / g.dy - 0.5;
-  return Lattices{lattice(xf, yc), lattice(xc, yf), lattice(xc, yc), g.nx > 1 && fx > 0 && fx < g.nx - 1,
-                  g.ny > 1 && fy > 0 && fy < g.ny - 1};
+// fluid::lattice_weights for every grain at once (the same arithmetic per grain, so the same
+// bits; a NaN position takes node 0): branch-free, and restrict lets the loop vectorize.
+void axis_weights(size_t n, const double* __restrict s, double origin, double h, int nodes, int* __restrict k0,
+                  double* __restrict w) {
+  if (nodes <= 1) {
+    std::fill(k0, k0 + n, 0);
+    std::fill(w, w + n, 0.0);
+    return;
+  }
+  // f <= 0 (or NaN): node 0, w = 0; f >= nodes - 1: node nodes - 2, w = 1; else floor(f), f - k0.
+  const double last = nodes - 1;
+  for (size_t k = 0; k < n; ++k) {
+    const double f = (s[k] - origin) / h;
+    const double above = f > 0.0 ? f : 0.0;
+    const double c = above < last ? above : last;
+    const int i = static_cast<int>(c < last - 1.0 ? c : last - 1.0);
+    k0[k] = i;
+    w[k] = c - i;
+  }
+}
+// Whether (s - origin)/h - 0.5 lies strictly between the first and last of `cells` centres.
+void between_centres(size_t n, const double* __restrict s, double origin, double h, int cells,
+                     int* __restrict free) {
+  if (cells <= 1) {
+    std::fill(free, free + n, 0);
+    return;
+  }
+  const double last = cells - 1;
+  for (size_t k = 0; k < n; ++k) {
+    const double f = (s[k] - origin) / h - 0.5;
+    free[k] = (f > 0) & (f < last);
+  }
+}
+// Grain k's lattice on axes a (nodes na) and b (nodes nb).
+inline Lattice lattice(const detail::Axis& a, int na, const detail::Axis& b, int nb, size_t k) {
+  const int i0 = a.k0[k], j0 = b.k0[k];
+  return Lattice{i0, std::min(i0 + 1, na - 1), j0, std::min(j0 + 1, nb - 1), a.w[k], b.w[k]};
+}
+// The x-face, y-face and cell lattices of grain k (the x-faces' y axis is the cells' y axis,
+// the y-faces' x axis the cells' x axis).
+inline Lattice face_x_lattice(const detail::GrainAxes& A, const fluid::Grid& g, size_t k) {
+  return lattice(A.xf, g.nx + 1, A.yc, g.ny, k);
+}
+inline Lattice face_y_lattice(const detail::GrainAxes& A, const fluid::Grid& g, size_t k) {
+  return lattice(A.xc, g.nx, A.yf, g.ny + 1, k);
+}
+inline Lattice cell_lattice(const detail::GrainAxes& A, const fluid::Grid& g, size_t k) {
+  return lattice(A.xc, g.nx, A.yc, g.ny, k);
 }
 
 bool same_grid(const fluid::Grid& a, const fluid::Grid& b) {
   return a.nx == b.nx && a.ny == b.ny && a.x0 == b.x0 && a.y0 == b.y0 && a.dx == b.dx && a.dy == b.dy;
 }
 }  // namespace
+
+void Coupler::compute_axes(const fluid::Grid& g) {
+  const auto& p = dem_.particles;
+  const size_t n = p.size();
+  for (auto* a : {&ax_.xf, &ax_.xc, &ax_.yf, &ax_.yc}) {
+    a->k0.resize(n);
+    a->w.resize(n);
+  }
+  ax_.free_x.resize(n);
+  ax_.free_y.resize(n);
+  axis_weights(n, p.x.data(), g.x0, g.dx, g.nx + 1, ax_.xf.k0.data(), ax_.xf.w.data());
+  axis_weights(n, p.x.data(), g.x0 + 0.5 * g.dx, g.dx, g.nx, ax_.xc.k0.data(), ax_.xc.w.data());
+  axis_weights(n, p.y.data(), g.y0, g.dy, g.ny + 1, ax_.yf.k0.data(), ax_.yf.w.data());
+  axis_weights(n, p.y.data(), g.y0 + 0.5 * g.dy, g.dy, g.ny, ax_.yc.k0.data(), ax_.yc.w.data());
+  between_centres(n, p.x.data(), g.x0, g.dx, g.nx, ax_.free_x.data());
+  between_centres(n, p.y.data(), g.y0, g.dy, g.ny, ax_.free_y.data());
+  lat_grid_ = g;
+}
 
 void Coupler::interpolate_to_particles() {
   const auto& g = model_.grid();
@@ -182,12 +227,11 @@ void Coupler::interpolate_to_particles() {
   auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
   auto ic = [&](int i, int j) { return static_cast<size_t>(g.cell(i, j)); };
   // the lattices build_exchange computed this interval, if the grains and the grid are the same
-  const bool cached = lat_valid_ && lat_.size() == n && same_grid(lat_grid_, g);
+  if (!(lat_valid_ && ax_.size() == n && same_grid(lat_grid_, g))) compute_axes(g);
   lat_valid_ = false;
   for (size_t k = 0; k < n; ++k) {
     // x-faces: nodes (x0 + i dx, yc(j)); y-faces: (xc(i), y0 + j dy); cells: (xc, yc).
-    const Lattices L = cached ? lat_[k] : lattices(g, p.x[k], p.y[k]);
-    const Lattice &lx = L.fx, &ly = L.fy, &lc = L.c;
+    const Lattice lx = face_x_lattice(ax_, g, k), ly = face_y_lattice(ax_, g, k), lc = cell_lattice(ax_, g, k);
     at.ux[k] = lx(model_.ufx, ifx);
     at.uy[k] = ly(model_.ufy, ify);
     at.n[k] = lc(model_.n, ic);
@@ -200,8 +244,8 @@ void Coupler::interpolate_to_particles() {
       // the grain-pore-water exchange is conservative (a bilinear interpolation of the face
       // gradients is not: the 6000-disk CU test blew up at 14 % strain). It is the gradient
       // of the face between the bracketing cell centres, weighted along the face.
-      at.gpx[k] = L.free_x ? (1 - lc.wy) * model_.gpx[ifx(lc.i1, lc.j0)] + lc.wy * model_.gpx[ifx(lc.i1, lc.j1)] : 0.0;
-      at.gpy[k] = L.free_y ? (1 - lc.wx) * model_.gpy[ify(lc.i0, lc.j1)] + lc.wx * model_.gpy[ify(lc.i1, lc.j1)] : 0.0;
+      at.gpx[k] = ax_.free_x[k] ? (1 - lc.wy) * model_.gpx[ifx(lc.i1, lc.j0)] + lc.wy * model_.gpx[ifx(lc.i1, lc.j1)] : 0.0;
+      at.gpy[k] = ax_.free_y[k] ? (1 - lc.wx) * model_.gpy[ify(lc.i0, lc.j1)] + lc.wx * model_.gpy[ify(lc.i1, lc.j1)] : 0.0;
     } else {
       at.gpx[k] = lx(model_.gpx, ifx);
       at.gpy[k] = ly(model_.gpy, ify);
@@ -216,19 +260,20 @@ void Coupler::interpolate_to_particles() {
 namespace {
 // The solid share of the faces: V_p spread with the weights that interpolate_to_particles
 // gives each face's pressure gradient (so sum_f S_f gradP_f = sum_i V_p gradP(x_i)).
-void deposit_solid(const fluid::Grid& g, const Lattices& L, bool cic, double V, std::array<std::vector<double>, 2>& S) {
+void deposit_solid(const fluid::Grid& g, const detail::GrainAxes& A, size_t k, bool cic, double V,
+                   std::array<std::vector<double>, 2>& S) {
   auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
   auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
   if (cic) {
     // The face between the bracketing centres, weighted along it (interpolate_to_particles);
     // nothing outside the first and last centres, where the CIC force is zero. A band with
     // more solid than its face volume (cells smaller than a grain) is floored: reported.
-    const Lattice& lc = L.c;
-    if (L.free_x) {
+    const Lattice lc = cell_lattice(A, g, k);
+    if (A.free_x[k]) {
       S[0][ifx(lc.i1, lc.j0)] += (1 - lc.wy) * V;
       S[0][ifx(lc.i1, lc.j1)] += lc.wy * V;
     }
-    if (L.free_y) {
+    if (A.free_y[k]) {
       S[1][ify(lc.i0, lc.j1)] += (1 - lc.wx) * V;
       S[1][ify(lc.i1, lc.j1)] += lc.wx * V;
     }
@@ -237,7 +282,7 @@ void deposit_solid(const fluid::Grid& g, const Lattices& L, bool cic, double V, 
   // Exact mapping: face lattices, bilinear. A wall face keeps its share: it has no momentum equation, so
   // the wall carries that band's reaction (as for the drag); moved onto the interior
   // neighbour it overfilled that face (S_f > V_f next to the base of a column).
-  const Lattice &lx = L.fx, &ly = L.fy;
+  const Lattice lx = face_x_lattice(A, g, k), ly = face_y_lattice(A, g, k);
   for (int q = 0; q < 4; ++q) {
     const double w = (q & 1 ? lx.wx : 1 - lx.wx) * (q & 2 ? lx.wy : 1 - lx.wy);
     S[0][ifx(q & 1 ? lx.i1 : lx.i0, q & 2 ? lx.j1 : lx.j0)] += w * V;
@@ -269,7 +314,6 @@ void Coupler::build_exchange(const fluid::Grid& g) {
   const size_t n = p.size();
   const double mu = model_.params().viscosity;
   coef_.resize(n);
-  lat_.resize(n);
   v0x_ = p.vx;
   v0y_ = p.vy;
   auto& sf = model_.solid();
@@ -301,16 +345,14 @@ void Coupler::build_exchange(const fluid::Grid& g) {
     for (size_t k = 0; k < n; ++k) nd_[k] = models::xu_yu_porosity(nd_[k]);
   drag_.beta_all(n, nd_.data(), d_.data(), at.rho.data(), mu, slip_.data(), coef_.data());
   grain_coefficients(n, p.volume.data(), at.n.data(), coef_.data());
-  for (size_t k = 0; k < n; ++k) lat_[k] = lattices(g, p.x[k], p.y[k]);
+  compute_axes(g);
   for (size_t k = 0; k < n; ++k) {
     // the weights of interpolate_to_particles (same lattices, same grid): equal and opposite
-    const Lattices& L = lat_[k];
     const double c = coef_[k];
-    deposit(L.fx, ifx, c, c * p.vx[k], sf.drag_c[0], sf.drag_d[0]);
-    deposit(L.fy, ify, c, c * p.vy[k], sf.drag_c[1], sf.drag_d[1]);
-    deposit_solid(g, L, settings_.cic, p.volume[k], sf.face_solid);
+    deposit(face_x_lattice(ax_, g, k), ifx, c, c * p.vx[k], sf.drag_c[0], sf.drag_d[0]);
+    deposit(face_y_lattice(ax_, g, k), ify, c, c * p.vy[k], sf.drag_c[1], sf.drag_d[1]);
+    deposit_solid(g, ax_, k, settings_.cic, p.volume[k], sf.face_solid);
   }
-  lat_grid_ = g;
   lat_valid_ = true;
 }
 

@@ -51,11 +51,16 @@ struct Lattice {
            (1 - wx) * wy * f[idx(i0, j1)] + wx * wy * f[idx(i1, j1)];
   }
 };
-// A grain's x-face, y-face and cell lattices, and whether it lies between the first and last
-// cell centres in x and y (where the cloud-in-cell pressure force acts).
-struct Lattices {
-  Lattice fx, fy, c;
-  bool free_x, free_y;
+// Every grain's bracketing node k0 and the weight w of node k0 + 1 on one lattice axis
+// (fluid::lattice_weights), in arrays: the x-face, y-face and cell lattices share four axes.
+struct Axis {
+  std::vector<int> k0;
+  std::vector<double> w;
+};
+struct GrainAxes {
+  Axis xf, xc, yf, yc;                    // x on the faces (x0 + i dx) and centres, y likewise
+  std::vector<int> free_x, free_y;  // between the first and last cell centres (cloud-in-cell)
+  size_t size() const { return xf.k0.size(); }
 };
 }  // namespace detail
 
@@ -132,9 +137,10 @@ class Coupler final : public dem::ForceField {
   std::vector<double> coef_;            // c_i of the interval [kg/s]
   std::vector<double> nd_, d_, slip_;   // build_exchange's per-grain drag inputs (scratch)
   std::vector<double> v0x_, v0y_;       // grain velocities the fluid's D_f was built with
-  // The grains' lattices on lat_grid_, from build_exchange to the interpolation after the fluid
-  // step (the grains have not moved in between): computed once per interval.
-  std::vector<detail::Lattices> lat_;
+  // The grains' lattice axes on lat_grid_, from build_exchange to the interpolation after the
+  // fluid step (the grains have not moved in between): computed once per interval.
+  void compute_axes(const fluid::Grid& g);
+  detail::GrainAxes ax_;
   fluid::Grid lat_grid_;
   bool lat_valid_ = false;
   double exch_diff_ = 0, exch_abs_ = 0, pres_diff_ = 0, pres_abs_ = 0;
