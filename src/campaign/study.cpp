@@ -290,18 +290,23 @@ std::vector<Job> study_jobs(Config& cfg, const std::string& out, StudySamples& s
     const std::string key = k.string("key", std::nullopt);
     const auto values = k.raw_list("values", 1);
     const double scale = k.number("cost_scale", 1.0, Range::positive());
+    // overrides of this knob's variants only, after the knob's own (e.g. another model's integrator)
+    const auto kset = k.strings("set", std::vector<std::string>{});
+    for (const auto& v : kset)
+      if (v.find('=') == std::string::npos) k.fail("set", "each entry is key=value, got '" + v + "'");
     for (const auto& [lit, label] : values) {
       Job j;
       j.name = sanitize(n) + "_" + sanitize(label);
       j.config = base;
       j.overrides = ref.overrides;
       j.overrides.push_back(key + "=" + lit);
+      j.overrides.insert(j.overrides.end(), kset.begin(), kset.end());
       j.meta["knob"] = n;
       j.meta["key"] = key;
       j.meta["value"] = label;
       j.estimate_s = est * scale;
       auto it = ref_value.find(key);
-      if (it != ref_value.end() && canonical(it->second) == canonical(lit)) j.meta["same_as"] = "reference";
+      if (kset.empty() && it != ref_value.end() && canonical(it->second) == canonical(lit)) j.meta["same_as"] = "reference";
       jobs.push_back(j);
     }
   }

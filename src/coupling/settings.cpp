@@ -14,6 +14,7 @@ FluidConfig read_fluid(const Section& f, bool default_open_top, bool read_temper
   if (read_temperature) c.temperature = f.quantity("temperature", Dim::Temperature, 293.15, Range::closed(243.15, 313.15));
   c.salinity = f.quantity("salinity", Dim::Salinity, 35.0, Range::closed(0.0, 50.0));
   c.cells = f.int2("cells", std::nullopt, 1, 4096);
+  c.model = f.choice("model", {"navier_stokes", "darcy"}, "navier_stokes");
   c.advection = f.boolean("advection", true);
   c.porosity_floor = f.number("porosity_floor", 0.05, Range::closed(1e-3, 0.5));
   const Section b = f.sub("boundary");
@@ -68,6 +69,7 @@ fluid::FluidParams fluid_params(const FluidConfig& f, std::array<double, 2> grav
   fp.viscosity = f.viscosity;
   fp.gravity = gravity;
   fp.advection = f.advection;
+  fp.darcy = f.model == "darcy";
   fp.porosity_floor = f.porosity_floor;
   return fp;
 }

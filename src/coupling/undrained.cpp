@@ -290,7 +290,7 @@ void UndrainedFluid::load(const std::string& blob, const std::string& what) {
   const auto y = r.get_vec<double>();
   auto mref = r.get_vec<double>();
   if (y.size() != fluid_.model->size() || mref.size() != static_cast<size_t>(fluid_.model->ncells()))
-    throw Error(what + ": the fluid state does not match the grid (other fluid.cells?)");
+    throw Error(what + ": the fluid state does not match the grid (other fluid.cells or fluid.model?)");
   fluid_.model->set_m_ref(std::move(mref));
   auto& sf = fluid_.model->solid();
   for (auto* v : {&sf.n_start, &sf.n_end, &sf.vx, &sf.vy, &sf.diameter}) *v = r.get_vec<double>();

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "mhbs/core/error.hpp"
 
 namespace mhbs::fluid {
@@ -111,7 +113,7 @@ void FluidModel::face_fields(double t, const double* y) const {
     const int na = D == 0 ? g.nx : g.ny, nb = D == 0 ? g.ny : g.nx;
     const Boundary& lo = bc_[D == 0 ? kLeft : kBottom];
     const Boundary& hi = bc_[D == 0 ? kRight : kTop];
-    const double* J = y + (D == 0 ? offset_fx() : offset_fy());
+    const double* J = params_.darcy ? nullptr : y + (D == 0 ? offset_fx() : offset_fy());
     for (int b = 0; b < nb; ++b)
       for (int a = 0; a <= na; ++a) {
         const int f = D == 0 ? g.fx(a, b) : g.fy(b, a);
@@ -136,6 +138,16 @@ void FluidModel::face_fields(double t, const double* y) const {
         const double ug = D == 0 ? gvx0_ + gvlx_ * a / na : gvy0_ + gvly_ * a / na;
         mf_[D][fk] = mf;
         nf_[D][fk] = nf;
+        if (params_.darcy && !wall) {
+          double gradP;  // as in momentum_rhs: one-sided over half a cell at a pressure face
+          if (a == 0) gradP = (P_[C(0)] - lo.pressure) / (0.5 * (D == 0 ? g.dx : g.dy));
+          else if (a == na) gradP = (hi.pressure - P_[C(na - 1)]) / (0.5 * (D == 0 ? g.dx : g.dy));
+          else gradP = (P_[C(a)] - P_[C(a - 1)]) / (D == 0 ? g.dx : g.dy);
+          const double U = darcy_velocity(D, a, fk, gradP, mf, nf, ug);
+          jf_[D][fk] = mf * (U - ug);
+          uf_[D][fk] = U;
+          continue;
+        }
         jf_[D][fk] = wall ? 0.0 : J[fk];
         uf_[D][fk] = (wall ? 0.0 : J[fk] / mf) + ug;
       }
@@ -146,6 +158,19 @@ void FluidModel::face_fields(double t, const double* y) const {
       ucx_[c] = 0.5 * (uf_[0][static_cast<size_t>(g.fx(i, j))] + uf_[0][static_cast<size_t>(g.fx(i + 1, j))]);
       ucy_[c] = 0.5 * (uf_[1][static_cast<size_t>(g.fy(i, j))] + uf_[1][static_cast<size_t>(g.fy(i, j + 1))]);
     }
+}
+
+// fluid.model = "darcy": U of the quasi-static face balance 0 = -n_f grad P + m_f g - (C_f U - D_f)/V_f
+// (eq. 2 without inertia, advection and viscosity), absolute (the drag sees U - v_s).
+// Before the first exchange (drag_c empty; evaluate only, rhs refuses it) the water moves with the grid.
+double FluidModel::darcy_velocity(int D, int a, size_t f, double gradP, double mf, double nf, double ug) const {
+  const auto& C = solid_.drag_c[D];
+  if (C.empty()) return ug;
+  if (!(C[f] > 0.0))
+    throw SolverError(fmt::format("fluid.model = \"darcy\": {}-face {} has no grains' drag (C_f = 0), so Darcy's law "
+                                  "gives it no velocity; use fluid.model = \"navier_stokes\" for water without grains",
+                                  D == 0 ? "x" : "y", f));
+  return (solid_.drag_d[D][f] + face_volume(D, a) * (mf * params_.gravity[D] - nf * gradP)) / C[f];
 }
 
 // Momentum balance of the D-faces (D = 0: x, 1: y) in local axes: a along the face normal,
@@ -252,6 +277,9 @@ double FluidModel::advection(int a, int b) const {
 
 void FluidModel::rhs(double t, const double* y, double* ydot, Terms terms) const {
   ++counters.evals;
+  if (params_.darcy && solid_.drag_c[0].empty())
+    throw SolverError("fluid.model = \"darcy\" needs the grains' drag on the faces (a coupled scene); "
+                      "use fluid.model = \"navier_stokes\"");
   face_fields(t, y);
   const Grid& g = grid_;
   if (terms == Terms::Advection) {
@@ -267,8 +295,10 @@ void FluidModel::rhs(double t, const double* y, double* ydot, Terms terms) const
       }
     if (params_.track_outflow) ydot[offset_outflow()] = boundary_outflow(y);
   }
-  momentum_rhs<0>(ydot + offset_fx(), terms);
-  momentum_rhs<1>(ydot + offset_fy(), terms);
+  if (!params_.darcy) {
+    momentum_rhs<0>(ydot + offset_fx(), terms);
+    momentum_rhs<1>(ydot + offset_fy(), terms);
+  }
   for (size_t k = 0; k < size(); ++k)
     if (!std::isfinite(ydot[k])) throw RecoverableRhsError{"non-finite rate", static_cast<long>(k)};
 }
@@ -336,6 +366,29 @@ CscPattern FluidModel::jacobian_pattern(bool compact) const {
     return -1;
   };
   std::vector<std::vector<int64_t>> rows(size());
+  if (params_.darcy) {
+    // Darcy: a cell's continuity sees its own P and its four neighbours' through the faces.
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        auto& row = rows[static_cast<size_t>(g.cell(i, j))];
+        for (const auto& [di, dj] : {std::pair{0, -1}, {-1, 0}, {0, 0}, {1, 0}, {0, 1}}) {
+          const int ii = i + di, jj = j + dj;
+          if (ii >= 0 && jj >= 0 && ii < g.nx && jj < g.ny) row.push_back(g.cell(ii, jj));
+        }
+      }
+    if (params_.track_outflow) {
+      auto& row = rows[offset_outflow()];
+      for (int j = 0; j < g.ny; ++j) {
+        if (bc_[kLeft].type == BoundaryType::Pressure) row.push_back(g.cell(0, j));
+        if (bc_[kRight].type == BoundaryType::Pressure) row.push_back(g.cell(g.nx - 1, j));
+      }
+      for (int i = 0; i < g.nx; ++i) {
+        if (bc_[kBottom].type == BoundaryType::Pressure) row.push_back(g.cell(i, 0));
+        if (bc_[kTop].type == BoundaryType::Pressure) row.push_back(g.cell(i, g.ny - 1));
+      }
+    }
+    return CscPattern::from_rows(static_cast<int64_t>(size()), std::move(rows));
+  }
   auto fill = [&](int64_t row, int hx, int hy, int wx, int wy) {
     const bool xface = hx % 2 == 0;
     for (int dy = -wy; dy <= wy; ++dy)
@@ -444,10 +497,12 @@ double FluidModel::fluid_mass(const double* y) const {
   return s * ref_.cell_volume();
 }
 
-double FluidModel::boundary_outflow(const double* y) const {
+double FluidModel::boundary_outflow(const double*) const {
+  // the fluxes of the last face_fields (rhs, evaluate): a pressure face's J is its unknown
+  // (Navier-Stokes) or its Darcy flux
   const Grid& g = grid_;
-  const double* Jx = y + offset_fx();
-  const double* Jy = y + offset_fy();
+  const double* Jx = jf_[0].data();
+  const double* Jy = jf_[1].data();
   double q = 0;
   const double ax = g.dy * g.thickness, ay = g.dx * g.thickness;
   for (int j = 0; j < g.ny; ++j) {

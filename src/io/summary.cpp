@@ -8,8 +8,9 @@
 
 namespace mhbs::io {
 
-Json integrator_stats_json(const fluid::IntegratorStats& s, const std::string& name) {
+Json integrator_stats_json(const fluid::IntegratorStats& s, const std::string& name, const std::string& model) {
   Json j = Json::object();
+  j["model"] = model;  // fluid.model
   j["integrator"] = name;
   j["linear_solver"] = "KLU (coloured finite-difference Jacobian)";
   j["steps"] = s.steps;

@@ -263,6 +263,7 @@ io::Json bench_cu(const BenchCuOptions& o) {
   const double intervals = shear_steps / num(s, "dem_substeps");
   j["coupling_intervals"] = intervals;
   const io::Json& fs = s["fluid_solver"];
+  j["fluid_model"] = fs["model"];
   j["fluid_integrator"] = fs["integrator"];  // the cvode_* keys count its steps, whichever it is
   j["cvode_steps"] = fs["steps"];
   j["cvode_steps_per_interval"] = num(fs, "steps") / intervals;

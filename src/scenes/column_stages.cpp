@@ -356,9 +356,9 @@ double PermeabilityStage::seepage_k(const dem::DemSystem& s) const {
   for (int k = 0; k < 100000 && time < max_time_; ++k) {
     time += dt;
     integ->advance(time);
-    const double* y = integ->state();
+    model->evaluate(time, integ->state());
     q = 0;
-    for (int i = 0; i < grid.nx; ++i) q += y[model->offset_fy() + static_cast<size_t>(grid.fy(i, grid.ny))] * grid.dx;
+    for (int i = 0; i < grid.nx; ++i) q += model->face_mass_flux(1)[static_cast<size_t>(grid.fy(i, grid.ny))] * grid.dx;
     q /= W * t.fluid.reference_density;  // Darcy velocity [m/s]
     if (k > 10 && std::abs(q - q_prev) <= 1e-6 * std::abs(q)) break;
     q_prev = q;
@@ -472,7 +472,7 @@ void ColumnConsolidateStage::run(sim::Simulation& sim) {
   result_["fluid_mass_balance_rel"] = out != 0 ? (mass0 - mass1 - out) / out : NAN;
   result_["pore_volume_loss_m3"] = dpore;
   result_["mass_out_over_rho_pore_loss"] = dpore != 0 ? out / (t.fluid.reference_density * dpore) : NAN;
-  result_["fluid_solver"] = io::integrator_stats_json(c.coupler->integrator().stats(), c.coupler->integrator().name());
+  result_["fluid_solver"] = io::integrator_stats_json(c.coupler->integrator().stats(), c.coupler->integrator().name(), c.model->model_name());
   result_["momentum_exchange_imbalance_rel"] = c.coupler->exchange_imbalance_rel();
   result_["pressure_force_imbalance_rel"] = c.coupler->pressure_imbalance_rel();
   grid_ = c.model->grid();

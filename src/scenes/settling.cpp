@@ -182,7 +182,7 @@ void SettleStage::run(sim::Simulation& sim) {
   }
   progress.finish(dem.time);
   sim.timers.add(cpl.timers);
-  solver_ = io::integrator_stats_json(cpl.integrator().stats(), cpl.integrator().name());
+  solver_ = io::integrator_stats_json(cpl.integrator().stats(), cpl.integrator().name(), cf.model->model_name());
   solver_["rhs_evals_total"] = cf.model->counters.evals;
   exchange_imbalance_ = cpl.exchange_imbalance_rel();
   pressure_imbalance_ = cpl.pressure_imbalance_rel();

@@ -114,7 +114,7 @@ void ShearStage::run(sim::Simulation& sim) {
   }
   loop(sim);
   if (fluid_) {
-    fluid_stats_ = io::integrator_stats_json(fluid_->stats(), fluid_->coupler().integrator().name()).dump();
+    fluid_stats_ = io::integrator_stats_json(fluid_->stats(), fluid_->coupler().integrator().name(), fluid_->model().model_name()).dump();
     sim.timers.add(fluid_->coupler().timers);
     equalisation_time_ = fluid_->equalisation_time();
     exchange_imbalance_ = fluid_->coupler().exchange_imbalance_rel();

@@ -218,6 +218,7 @@ TEST_CASE("biaxial_drained_clean_linear") { run_case("biaxial_drained_clean_line
 TEST_CASE("biaxial_drained_bonded") { run_case("biaxial_drained_bonded"); }
 TEST_CASE("biaxial_undrained_wall") { run_case("biaxial_undrained_wall"); }
 TEST_CASE("biaxial_undrained_membrane") { run_case("biaxial_undrained_membrane"); }
+TEST_CASE("biaxial_undrained_darcy") { run_case("biaxial_undrained_darcy"); }
 TEST_CASE("consolidation_1d") { run_case("consolidation_1d"); }
 TEST_CASE("fits") { run_case("fits"); }
 

@@ -21,11 +21,12 @@ struct Box {
   TaitEos eos{1000.0, 101325.0, 293.15, 35.0};
   FluidParams params;
   std::unique_ptr<FluidModel> model;
-  Box(int nx, int ny, double lx, double ly, bool open_top) {
+  Box(int nx, int ny, double lx, double ly, bool open_top, bool darcy = false) {
     grid = Grid(nx, ny, 0.0, 0.0, lx, ly, 1.0);
     if (open_top) bc[kTop] = Boundary{BoundaryType::Pressure, 101325.0};
     params.viscosity = 2e-3;
     params.gravity = {0.0, -9.81};
+    params.darcy = darcy;
     model = std::make_unique<FluidModel>(grid, bc, eos, params);
   }
 };
@@ -94,9 +95,10 @@ TEST_CASE("fluid: water at rest under gravity with a fixed-pressure top stays at
 }
 
 TEST_CASE("fluid: coloured FD Jacobian equals a dense FD Jacobian, and the pattern is complete") {
-  for (bool open_top : {false, true}) {
+  for (const auto& [open_top, darcy] : {std::pair{false, false}, {true, false}, {false, true}, {true, true}}) {
     CAPTURE(open_top);
-    Box box(4, 5, 0.04, 0.05, open_top);
+    CAPTURE(darcy);
+    Box box(4, 5, 0.04, 0.05, open_top, darcy);
     // Particles moving, fluid moving: every term of the RHS is active.
     std::mt19937 rng(7);
     random_solids(box, rng);
@@ -182,41 +184,45 @@ TEST_CASE("fluid: a closed box conserves fluid mass while a pressure pulse rings
 }
 
 TEST_CASE("fluid: water squeezed out of a compacting column leaves through the drained face") {
-  // Porosity falls by 1e-4 in every cell over 1 ms (a compacting skeleton); the fluid mass
-  // that leaves through the top equals the loss of pore volume times the density.
-  Grid grid(1, 20, 0.0, 0.0, 0.01, 0.1, 1.0);
-  std::array<Boundary, 4> bc;
-  bc[kTop] = Boundary{BoundaryType::Pressure, 101325.0};
-  TaitEos eos(1000.0, 101325.0, 293.15, 0.0);
-  FluidParams fp;
-  fp.viscosity = 2e-3;
-  fp.gravity = {0.0, -9.81};
-  fp.track_outflow = true;
-  FluidModel m(grid, bc, eos, fp);
-  auto& sf = m.solid();
-  for (int c = 0; c < grid.ncells(); ++c) {
-    sf.n_start[c] = sf.n_end[c] = 0.35;
-    sf.diameter[c] = 2e-3;
+  for (bool darcy : {false, true}) {
+    CAPTURE(darcy);
+    // Porosity falls by 1e-4 in every cell over 1 ms (a compacting skeleton); the fluid mass
+    // that leaves through the top equals the loss of pore volume times the density.
+    Grid grid(1, 20, 0.0, 0.0, 0.01, 0.1, 1.0);
+    std::array<Boundary, 4> bc;
+    bc[kTop] = Boundary{BoundaryType::Pressure, 101325.0};
+    TaitEos eos(1000.0, 101325.0, 293.15, 0.0);
+    FluidParams fp;
+    fp.viscosity = 2e-3;
+    fp.gravity = {0.0, -9.81};
+    fp.track_outflow = true;
+    fp.darcy = darcy;
+    FluidModel m(grid, bc, eos, fp);
+    auto& sf = m.solid();
+    for (int c = 0; c < grid.ncells(); ++c) {
+      sf.n_start[c] = sf.n_end[c] = 0.35;
+      sf.diameter[c] = 2e-3;
+    }
+    m.set_uniform_drag(beta_ergun(0.35, 2e-3, 1000.0, 2e-3, 0.0));  // Darcy drag of 2 mm grains at rest
+    auto y = m.hydrostatic_state(101325.0);
+    const double mass0 = m.fluid_mass(y.data());
+    double pore0 = 0;
+    for (int c = 0; c < grid.ncells(); ++c) pore0 += m.porosity(c, 0.0) * grid.cell_volume();
+    for (int c = 0; c < grid.ncells(); ++c) sf.n_end[c] = 0.35 - 1e-4;
+    sf.t_start = 0.0;
+    sf.t_end = 1e-3;
+    IntegratorSettings s;
+    auto integ = make_fluid_integrator(s, m, 0.0, y);
+    for (int k = 1; k <= 50; ++k) integ->advance(1e-3 * k);  // compaction, then drainage to rest
+    const double* yy = integ->state();
+    const double out = yy[m.offset_outflow()];
+    double pore1 = 0;
+    for (int c = 0; c < grid.ncells(); ++c) pore1 += m.porosity(c, 0.05) * grid.cell_volume();
+    const double mass1 = m.fluid_mass(yy);
+    CHECK(out > 0);
+    CHECK(std::abs(mass0 - mass1 - out) / out < 1e-6);                 // conservation
+    CHECK(out / (1000.0 * (pore0 - pore1)) == doctest::Approx(1.0).epsilon(1e-3));  // = rho dV_pore
   }
-  m.set_uniform_drag(beta_ergun(0.35, 2e-3, 1000.0, 2e-3, 0.0));  // Darcy drag of 2 mm grains at rest
-  auto y = m.hydrostatic_state(101325.0);
-  const double mass0 = m.fluid_mass(y.data());
-  double pore0 = 0;
-  for (int c = 0; c < grid.ncells(); ++c) pore0 += m.porosity(c, 0.0) * grid.cell_volume();
-  for (int c = 0; c < grid.ncells(); ++c) sf.n_end[c] = 0.35 - 1e-4;
-  sf.t_start = 0.0;
-  sf.t_end = 1e-3;
-  IntegratorSettings s;
-  auto integ = make_fluid_integrator(s, m, 0.0, y);
-  for (int k = 1; k <= 50; ++k) integ->advance(1e-3 * k);  // compaction, then drainage to rest
-  const double* yy = integ->state();
-  const double out = yy[m.offset_outflow()];
-  double pore1 = 0;
-  for (int c = 0; c < grid.ncells(); ++c) pore1 += m.porosity(c, 0.05) * grid.cell_volume();
-  const double mass1 = m.fluid_mass(yy);
-  CHECK(out > 0);
-  CHECK(std::abs(mass0 - mass1 - out) / out < 1e-6);                 // conservation
-  CHECK(out / (1000.0 * (pore0 - pore1)) == doctest::Approx(1.0).epsilon(1e-3));  // = rho dV_pore
 }
 
 namespace {
@@ -225,8 +231,8 @@ namespace {
 // interval (the kinks of the coupler's source), and the pore water equalises between cells.
 // Returns the cells' pressures after `intervals` intervals of h seconds.
 std::vector<double> compact_in_intervals(const IntegratorSettings& s, int intervals, double h,
-                                         IntegratorStats* stats = nullptr) {
-  Box box(5, 10, 0.4, 0.8, false);
+                                         IntegratorStats* stats = nullptr, bool darcy = false) {
+  Box box(5, 10, 0.4, 0.8, false, darcy);
   auto& sf = box.model->solid();
   for (int c = 0; c < box.grid.ncells(); ++c) {
     sf.n_start[c] = sf.n_end[c] = 0.2;
@@ -300,4 +306,115 @@ TEST_CASE("fluid: one fixed TR-BDF2 step per coupling interval keeps the undrain
                                        << max_err(P_fb) << " Pa");
   CHECK(max_err(P_fb) < 0.2 * max_err(P_fix));  // the adaptive redo resolves the waves
   CHECK(max_err(P_fb) < 5e-3 * du);
+}
+
+namespace {
+double mean_of(const std::vector<double>& P) {
+  double m = 0;
+  for (double p : P) m += p;
+  return m / static_cast<double>(P.size());
+}
+double rms_deviation(const std::vector<double>& P) {
+  const double m = mean_of(P);
+  double s2 = 0;
+  for (double p : P) s2 += (p - m) * (p - m);
+  return std::sqrt(s2 / static_cast<double>(P.size()));
+}
+}  // namespace
+
+// fluid.model = "darcy": a 1 x 8 column between two pressure faces (dp = 10 kPa over 0.4 m,
+// no gravity), uniform drag beta on grains at rest. Steady Darcy flow: U = n dp / (beta L) on
+// every face, and the Navier-Stokes water (viscosity 1e-9 Pa s, no advection) reaches the same.
+TEST_CASE("fluid: the Darcy model's steady flux through a column is Darcy's law, as the Navier-Stokes water's") {
+  const double L = 0.4, dp = 1e4, n0 = 0.3, beta = 1e7;  // beta [kg/(m^3 s)]
+  double U[2] = {0, 0};
+  for (int darcy = 0; darcy < 2; ++darcy) {
+    CAPTURE(darcy);
+    Grid grid(1, 8, 0.0, 0.0, 0.05, L, 1.0);
+    std::array<Boundary, 4> bc;
+    bc[kBottom] = Boundary{BoundaryType::Pressure, 1e6 + dp};
+    bc[kTop] = Boundary{BoundaryType::Pressure, 1e6};
+    TaitEos eos(1000.0, 101325.0, 293.15, 35.0);
+    FluidParams fp;
+    fp.viscosity = 1e-9;
+    fp.advection = false;
+    fp.darcy = darcy == 1;
+    FluidModel m(grid, bc, eos, fp);
+    auto& sf = m.solid();
+    for (int c = 0; c < grid.ncells(); ++c) sf.n_start[c] = sf.n_end[c] = n0;
+    m.set_uniform_drag(beta);
+    IntegratorSettings s;
+    s.rtol = 1e-10;
+    auto integ = make_fluid_integrator(s, m, 0.0, m.hydrostatic_state(1e6));
+    for (int k = 1; k <= 200; ++k) integ->advance(1e-3 * k);
+    m.evaluate(0.2, integ->state());
+    // Steady: the mass flux is the same through every face, and each face obeys Darcy's law,
+    // U = -n grad P / beta. The water's compressibility lets U differ from the incompressible
+    // n dp / (beta L) by up to dp / K along the column.
+    const auto& J = m.face_mass_flux(1);
+    const double U_exact = n0 * dp / (beta * L);
+    double j_spread = 0, law = 0, incompressible = 0;
+    for (int j = 0; j <= grid.ny; ++j) {
+      const auto f = static_cast<size_t>(grid.fy(0, j));
+      j_spread = std::max(j_spread, std::abs(J[f] / J[0] - 1));
+      law = std::max(law, std::abs(m.ufy[f] / (-n0 * m.gpy[f] / beta) - 1));
+      incompressible = std::max(incompressible, std::abs(m.ufy[f] / U_exact - 1));
+    }
+    MESSAGE("U exact " << U_exact << " m/s; flux spread " << j_spread << ", Darcy's law " << law << ", against n dp/(beta L) "
+                       << incompressible << " (dp/K = " << dp / eos.bulk_modulus(1e6) << ")");
+    CHECK(j_spread < 1e-8);
+    CHECK(law < 1e-8);
+    CHECK(incompressible < dp / eos.bulk_modulus(1e6));
+    U[darcy] = m.ufy[static_cast<size_t>(grid.fy(0, grid.ny / 2))];
+  }
+  CHECK(U[1] == doctest::Approx(U[0]).epsilon(1e-6));
+}
+
+// The CU test's pore space compacted undrained in kinked intervals (compact_in_intervals): the
+// Darcy water keeps the Navier-Stokes mean excess pressure (the compressibility sets it), has
+// no cell-scale waves (the cells are closer to their mean), and one TR-BDF2 step per interval
+// gives its adaptive solution, because nothing faster than an interval is left to resolve but
+// the decaying equalisation.
+TEST_CASE("fluid: the Darcy water compacted undrained keeps the mean pressure, without the waves, in one step per interval") {
+  const int intervals = 60;
+  const double h = 2e-5;
+  IntegratorSettings ref;
+  ref.rtol = 1e-9;
+  ref.atol_pressure = 1e-3;
+  ref.atol_velocity = 1e-10;
+  const auto P_ns = compact_in_intervals(ref, intervals, h);
+  IntegratorStats st_d;
+  const auto P_d = compact_in_intervals(ref, intervals, h, &st_d, true);
+  IntegratorSettings fx = ref;  // the same tolerances: they set the Newton iteration's convergence
+  fx.type = "arkode_trbdf2_interval";
+  IntegratorStats st_f;
+  const auto P_f = compact_in_intervals(fx, intervals, h, &st_f, true);
+  const double du = mean_of(P_ns) - 1e6;
+  double err = 0;
+  for (size_t c = 0; c < P_d.size(); ++c) err = std::max(err, std::abs(P_f[c] - P_d[c]));
+  MESSAGE("mean excess: Navier-Stokes " << du << " Pa, Darcy " << mean_of(P_d) - 1e6 << " Pa; rms cell deviation "
+                                        << rms_deviation(P_ns) << " against " << rms_deviation(P_d)
+                                        << " Pa; Darcy adaptive steps " << st_d.steps << ", one step per interval: largest cell error "
+                                        << err << " Pa");
+  CHECK(du > 1e4);
+  CHECK(std::abs(mean_of(P_d) - mean_of(P_ns)) < 1e-5 * du);
+  // the hydrostatic spread of 10 rows over 0.8 m alone is rho g H / sqrt(12) = 2.27 kPa
+  CHECK(rms_deviation(P_d) < 0.5 * rms_deviation(P_ns));
+  CHECK(st_f.steps == intervals);
+  CHECK(st_f.fallback_intervals == 0);
+  CHECK(err < 1e-4 * du);
+}
+
+TEST_CASE("fluid: the Darcy model refuses to run without the grains' drag, saying so") {
+  Box box(3, 3, 0.03, 0.03, true, true);
+  IntegratorSettings s;
+  auto integ = make_fluid_integrator(s, *box.model, 0.0, box.model->hydrostatic_state(101325.0));
+  CHECK(box.model->size() == static_cast<size_t>(box.grid.ncells()));
+  std::string msg;
+  try {
+    integ->advance(1e-3);
+  } catch (const std::exception& e) {
+    msg = e.what();
+  }
+  CHECK(msg.find("fluid.model = \"darcy\" needs the grains' drag") != std::string::npos);
 }

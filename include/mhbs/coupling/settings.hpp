@@ -19,6 +19,9 @@ struct FluidConfig {
   double temperature = 293.15;         ///< [K] (fluid.temperature; a CU test takes conditions.temperature)
   double salinity = 35.0;              ///< [g/kg]
   std::array<long, 2> cells{1, 1};
+  /// "navier_stokes": the averaged Navier-Stokes water (the reference); "darcy": the cells'
+  /// compressibility with quasi-static Darcy exchange through the faces (fluid_model.hpp).
+  std::string model = "navier_stokes";
   bool advection = true;
   double porosity_floor = 0.05;
   std::array<fluid::Boundary, 4> bc;

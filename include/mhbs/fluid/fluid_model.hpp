@@ -10,6 +10,12 @@
 //
 // The ODE state is y = [m - m_ref | J_x | J_y]: storing m relative to a constant reference
 // keeps CVODE's relative error test from swamping the pressure (1e-6 of m is 2 kPa of P).
+//
+// fluid.model = "darcy" (FluidParams::darcy) drops the momentum balance's inertia, advection
+// and viscosity: each face's U follows from the quasi-static balance of pressure, gravity and
+// the grains' drag, 0 = -n_f grad P + m_f g - (C_f U - D_f) / V_f, so the state is y = [m - m_ref]
+// and the cells' compressibility with this Darcy exchange is all that is left (no pressure
+// waves). It needs the grains' drag on every face with an equation (C_f > 0).
 #pragma once
 #include <array>
 #include <vector>
@@ -26,6 +32,7 @@ struct FluidParams {
   bool advection = true;                  ///< include div(J U) (first-order upwind)
   double porosity_floor = 0.05;           ///< n used by the fluid is at least this
   bool track_outflow = false;             ///< one more unknown: mass out through pressure faces [kg]
+  bool darcy = false;                     ///< fluid.model = "darcy": quasi-static face momentum (above)
 };
 
 /// Particle-derived cell fields (set by the coupler).
@@ -84,13 +91,15 @@ class FluidModel {
   Motion motion() const { return {box0_, box1_, mt0_, mt1_}; }
   const models::TaitEos& eos() const { return eos_; }
   const FluidParams& params() const { return params_; }
+  /// fluid.model: "navier_stokes" or "darcy".
+  const char* model_name() const { return params_.darcy ? "darcy" : "navier_stokes"; }
   const std::array<Boundary, 4>& boundaries() const { return bc_; }
   SolidFields& solid() { return solid_; }
   const SolidFields& solid() const { return solid_; }
 
-  size_t size() const { return static_cast<size_t>(nc_ + nfx_ + nfy_) + (params_.track_outflow ? 1 : 0); }
+  size_t size() const { return offset_outflow() + (params_.track_outflow ? 1 : 0); }
   /// Index of the cumulative outflow [kg] (track_outflow only).
-  size_t offset_outflow() const { return static_cast<size_t>(nc_ + nfx_ + nfy_); }
+  size_t offset_outflow() const { return static_cast<size_t>(params_.darcy ? nc_ : nc_ + nfx_ + nfy_); }
   int ncells() const { return nc_; }
   size_t offset_fx() const { return static_cast<size_t>(nc_); }
   size_t offset_fy() const { return static_cast<size_t>(nc_ + nfx_); }
@@ -125,6 +134,8 @@ class FluidModel {
   std::vector<double> gpx, gpy;    ///< pressure gradient at faces [Pa/m]
   /// Porosity n_f of the D-faces (0: x, 1: y) the momentum balance uses.
   const std::vector<double>& face_porosity(int D) const { return nf_[static_cast<size_t>(D)]; }
+  /// Mass flux J of the D-faces relative to the grid [kg/(m^2 s)] (0 at walls), either model.
+  const std::vector<double>& face_mass_flux(int D) const { return jf_[static_cast<size_t>(D)]; }
   /// Total fluid mass in the grid [kg] (sum of m V_cell).
   double fluid_mass(const double* y) const;
   /// Mass flux out through the Pressure boundaries [kg/s] for state y.
@@ -146,6 +157,8 @@ class FluidModel {
   template <int D>
   double advection(int a, int b) const;
   void face_fields(double t, const double* y) const;
+  // fluid.model = "darcy": the face velocity of the quasi-static balance, from the cells' P.
+  double darcy_velocity(int D, int a, size_t f, double gradP, double mf, double nf, double ug) const;
 
   void set_geometry(double t) const;
   mutable Grid grid_;  // current geometry
