@@ -1,6 +1,7 @@
 #include "mhbs/coupling/void_fraction.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace mhbs::coupling {
@@ -40,23 +41,31 @@ double quadrant_area(double X, double Y, double r) {
   return Y * lin(-xc, b) + (chord_integral(b, r) - chord_integral(-xc, r));
 }
 
-// Porosity and solid-volume-weighted velocity and diameter per cell from the sums of the
-// grains' solid volume `solid` [m^3] and of its products with vx, vy, d.
-void finish_cells(const std::vector<double>& solid, const std::vector<double>& mx, const std::vector<double>& my,
-                  const std::vector<double>& md, double Vcell, CellMap& out) {
-  const size_t nc = solid.size();
+// Porosity and solid-volume-weighted velocity and diameter per cell from the sums, per cell,
+// of the grains' solid volume [m^3] and of its products with vx, vy, d (one record per cell).
+void finish_cells(const std::vector<std::array<double, 4>>& sums, double Vcell, CellMap& out) {
+  const size_t nc = sums.size();
   out.porosity.resize(nc);
   out.vx.resize(nc);
   out.vy.resize(nc);
   out.diameter.resize(nc);
   out.min_porosity = 1.0;
   for (size_t c = 0; c < nc; ++c) {
-    out.porosity[c] = 1.0 - solid[c] / Vcell;
+    const double solid = sums[c][0];
+    out.porosity[c] = 1.0 - solid / Vcell;
     out.min_porosity = std::min(out.min_porosity, out.porosity[c]);
-    out.vx[c] = solid[c] > 0 ? mx[c] / solid[c] : 0.0;
-    out.vy[c] = solid[c] > 0 ? my[c] / solid[c] : 0.0;
-    out.diameter[c] = solid[c] > 0 ? md[c] / solid[c] : 0.0;
+    out.vx[c] = solid > 0 ? sums[c][1] / solid : 0.0;
+    out.vy[c] = solid > 0 ? sums[c][2] / solid : 0.0;
+    out.diameter[c] = solid > 0 ? sums[c][3] / solid : 0.0;
   }
+}
+
+// Adds V_s (1, vx, vy, d) to a cell's sums: four independent sums, so they may go in pairs.
+inline void add_to(std::array<double, 4>& s, double vs, double vx, double vy, double d) {
+  s[0] += vs;
+  s[1] += vs * vx;
+  s[2] += vs * vy;
+  s[3] += vs * d;
 }
 
 }  // namespace
@@ -70,8 +79,7 @@ double disk_rect_overlap(double cx, double cy, double r, double x0, double x1, d
 }
 
 void map_particles_cic(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out) {
-  const auto nc = static_cast<size_t>(g.ncells());
-  std::vector<double> solid(nc, 0.0), mx(nc, 0.0), my(nc, 0.0), md(nc, 0.0);
+  std::vector<std::array<double, 4>> sums(static_cast<size_t>(g.ncells()), {0.0, 0.0, 0.0, 0.0});
   for (size_t k = 0; k < p.size(); ++k) {
     const CicWeights w = cic_weights(g, p.x[k] + dt_predict * p.vx[k], p.y[k] + dt_predict * p.vy[k]);
     const int is[2] = {w.i0, w.i1}, js[2] = {w.j0, w.j1};
@@ -80,21 +88,16 @@ void map_particles_cic(const dem::Particles& p, const fluid::Grid& g, double dt_
       for (int b = 0; b < 2; ++b) {
         const double wt = wxs[a] * wys[b];
         if (wt == 0.0) continue;
-        const auto c = static_cast<size_t>(g.cell(is[a], js[b]));
         const double vs = p.volume[k] * wt;
-        solid[c] += vs;
-        mx[c] += vs * p.vx[k];
-        my[c] += vs * p.vy[k];
-        md[c] += vs * 2.0 * p.r[k];
+        add_to(sums[static_cast<size_t>(g.cell(is[a], js[b]))], vs, p.vx[k], p.vy[k], 2.0 * p.r[k]);
       }
   }
-  finish_cells(solid, mx, my, md, g.cell_volume(), out);
+  finish_cells(sums, g.cell_volume(), out);
 }
 
 void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out,
                    double smoothing_radius) {
-  const auto nc = static_cast<size_t>(g.ncells());
-  std::vector<double> solid(nc, 0.0), mx(nc, 0.0), my(nc, 0.0), md(nc, 0.0);
+  std::vector<std::array<double, 4>> sums(static_cast<size_t>(g.ncells()), {0.0, 0.0, 0.0, 0.0});
   const double Vcell = g.cell_volume();
   for (size_t k = 0; k < p.size(); ++k) {
     const double cx = p.x[k] + dt_predict * p.vx[k];
@@ -113,14 +116,11 @@ void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_pred
         if (a <= 0) continue;
         // Solid volume in the cell: the overlapping fraction of V_p.
         const double vs = p.volume[k] * a / area;
-        const auto c = static_cast<size_t>(g.cell(i, j));
-        solid[c] += vs;
-        mx[c] += vs * p.vx[k];
-        my[c] += vs * p.vy[k];
-        md[c] += vs * 2.0 * p.r[k];  // the grain's diameter, not the smoothing kernel's
+        // the grain's diameter, not the smoothing kernel's
+        add_to(sums[static_cast<size_t>(g.cell(i, j))], vs, p.vx[k], p.vy[k], 2.0 * p.r[k]);
       }
   }
-  finish_cells(solid, mx, my, md, Vcell, out);
+  finish_cells(sums, Vcell, out);
 }
 
 }  // namespace mhbs::coupling

@@ -29,11 +29,9 @@ void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_pred
 /// Cloud-in-cell mapping: each grain's volume goes to the four nearest cell centres with
 /// bilinear weights: the porosity varies smoothly as a grain crosses a cell (the exact
 /// overlap changes over one grain diameter, which in dense packings on small cells stiffens
-/// the grain-pore-water coupling until it blows up). The pressure force on the grains is
-/// the bilinear interpolation of the face gradients in both mappings, with its reaction on
-/// the faces' solid shares (deposit_solid in coupler.cpp): action = reaction, not the derivative
-/// of one energy (the CIC energy derivative is constant across a cell and would put a
-/// grain's whole reaction on one face).
+/// the grain-pore-water coupling until it blows up). With it the pressure force on a grain is
+/// the gradient of the bilinear interpolant of the cell pressures, with its reaction on the
+/// faces' solid shares (interpolate_to_particles and deposit_solid in coupler.cpp).
 void map_particles_cic(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out);
 
 /// Bilinear weights of (x, y) on the cell-centre lattice: lower-left cell (i0, j0), weights
