@@ -281,6 +281,10 @@ std::string UndrainedFluid::save() const {
   w.put(fluid_.coupler->exchange_sums());
   w.put_vec(sf.face_solid[0]);  // the faces' n_f, m_f: U = J / m_f at the restart point
   w.put_vec(sf.face_solid[1]);
+  for (int D = 0; D < 2; ++D) {  // the interval's drag exchange: fluid.model = "darcy" takes U from it
+    w.put_vec(sf.drag_c[D]);
+    w.put_vec(sf.drag_d[D]);
+  }
   return w.data();
 }
 
@@ -314,6 +318,15 @@ void UndrainedFluid::load(const std::string& blob, const std::string& what) {
   if (sf.face_solid[0].size() != static_cast<size_t>(fluid_.model->grid().nfx()) ||
       sf.face_solid[1].size() != static_cast<size_t>(fluid_.model->grid().nfy()))
     throw Error(what + ": the faces' solid shares do not match the grid");
+  if (!r.done()) {  // checkpoints written before the drag exchange was saved end here
+    for (int D = 0; D < 2; ++D) {
+      sf.drag_c[D] = r.get_vec<double>();
+      sf.drag_d[D] = r.get_vec<double>();
+    }
+  } else if (fluid_.model->params().darcy) {
+    throw Error(what + ": this checkpoint does not hold the drag exchange fluid.model = \"darcy\" needs: "
+                       "restart it with fluid.model = \"navier_stokes\" or run the test again");
+  }
   // A fresh integrator: its finite-difference scales come from the restored reference mass,
   // as those of the original run did (which was restarted at this very point).
   fluid_.coupler->start_fluid(settings_.fluid.integrator, dem_.time, y);

@@ -106,6 +106,39 @@ TEST_CASE("undrained: a CU run stopped mid-shear and restarted continues identic
   for (size_t k = 0; k < a.size(); ++k) CHECK(testing::same_row(a[k], e[k]));
 }
 
+// fluid.model = "darcy" with one TR-BDF2 step per coupling interval: a run stopped mid-shear
+// continues identically (the state is the cell masses alone), it takes exactly one fluid step
+// per interval, and it keeps the Navier-Stokes water's undrained response on the small sample:
+// the maximum excess pore pressure, which the water's compressibility sets, within 1 %.
+TEST_CASE("undrained: the Darcy pore water restarts identically and keeps the Navier-Stokes excess pore pressure") {
+  const std::string sample = small_sample("darcy");
+  const std::vector<std::string> darcy = {"fluid.model=\"darcy\"", "fluid.integrator.type=\"arkode_trbdf2_interval\""};
+  const std::string full = cu("darcy_full", darcy, sample);
+  const io::Json s = testing::summary(full);
+  CHECK(s["fluid_solver"]["model"] == "darcy");
+  CHECK(testing::num(s["fluid_solver"], "fallback_intervals") == 0);
+  CHECK(std::abs(testing::num(s, "fluid_mass_drift_rel")) < 1e-9);
+  const double intervals = testing::num(s, "shear_dem_steps") / testing::num(s, "dem_substeps");
+  CHECK(testing::num(s["fluid_solver"], "steps") == doctest::Approx(intervals).epsilon(0.01));
+  const io::Json ns = testing::summary(cu("darcy_ns", {}, sample));
+  CHECK(ns["fluid_solver"]["model"] == "navier_stokes");
+  const double u_d = testing::num(s, "max_excess_pore_pressure_Pa"), u_ns = testing::num(ns, "max_excess_pore_pressure_Pa");
+  MESSAGE("max excess u: Darcy " << u_d << " Pa, Navier-Stokes " << u_ns << " Pa; peak q " << testing::num(s, "peak_q_Pa")
+                                 << " against " << testing::num(ns, "peak_q_Pa") << " Pa");
+  CHECK(u_ns > 1e5);
+  CHECK(std::abs(u_d / u_ns - 1) < 0.01);
+
+  std::vector<std::string> stop = darcy;
+  stop.push_back("scene.stop_after_steps=2500");
+  const std::string part = cu("darcy_part", stop, sample);
+  CHECK(testing::summary(part)["status"] == "stopped");
+  cu("darcy_part", darcy, sample, true);
+  const auto a = csv_rows(fs::path(full) / "timeseries.csv"), b = csv_rows(fs::path(part) / "timeseries.csv");
+  REQUIRE(a.size() > 5);
+  REQUIRE(a.size() == b.size());
+  for (size_t k = 0; k < a.size(); ++k) CHECK(testing::same_row(a[k], b[k]));
+}
+
 // [M] eq. 28: with stages.shear.pressure_transfer = "membrane" the excess pore pressure acts on
 // the grains touching the lateral walls instead of on the walls. In equilibrium both transfers
 // put the same total on the walls and the same effective stress on the skeleton, so on clean
