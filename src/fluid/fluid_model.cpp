@@ -293,7 +293,7 @@ void FluidModel::rhs(double t, const double* y, double* ydot, Terms terms) const
         ydot[c] = -(jf_[0][static_cast<size_t>(g.fx(i + 1, j))] - jf_[0][static_cast<size_t>(g.fx(i, j))]) * ax -
                   (jf_[1][static_cast<size_t>(g.fy(i, j + 1))] - jf_[1][static_cast<size_t>(g.fy(i, j))]) * ay;
       }
-    if (params_.track_outflow) ydot[offset_outflow()] = boundary_outflow(y);
+    if (params_.track_outflow) ydot[offset_outflow()] = boundary_outflow();
   }
   if (!params_.darcy) {
     momentum_rhs<0>(ydot + offset_fx(), terms);
@@ -497,9 +497,7 @@ double FluidModel::fluid_mass(const double* y) const {
   return s * ref_.cell_volume();
 }
 
-double FluidModel::boundary_outflow(const double*) const {
-  // the fluxes of the last face_fields (rhs, evaluate): a pressure face's J is its unknown
-  // (Navier-Stokes) or its Darcy flux
+double FluidModel::boundary_outflow() const {
   const Grid& g = grid_;
   const double* Jx = jf_[0].data();
   const double* Jy = jf_[1].data();

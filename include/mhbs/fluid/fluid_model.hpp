@@ -101,6 +101,7 @@ class FluidModel {
   /// Index of the cumulative outflow [kg] (track_outflow only).
   size_t offset_outflow() const { return static_cast<size_t>(params_.darcy ? nc_ : nc_ + nfx_ + nfy_); }
   int ncells() const { return nc_; }
+  /// Where J_x and J_y start in the state (navier_stokes only: the Darcy state is the cells').
   size_t offset_fx() const { return static_cast<size_t>(nc_); }
   size_t offset_fy() const { return static_cast<size_t>(nc_ + nfx_); }
 
@@ -138,8 +139,9 @@ class FluidModel {
   const std::vector<double>& face_mass_flux(int D) const { return jf_[static_cast<size_t>(D)]; }
   /// Total fluid mass in the grid [kg] (sum of m V_cell).
   double fluid_mass(const double* y) const;
-  /// Mass flux out through the Pressure boundaries [kg/s] for state y.
-  double boundary_outflow(const double* y) const;
+  /// Mass flux out through the Pressure boundaries [kg/s] at the last rhs() or evaluate():
+  /// a pressure face's J is its unknown (navier_stokes) or its Darcy flux.
+  double boundary_outflow() const;
 
   /// A uniform drag beta [kg/(m^3 s)] on every face against solid at rest (tests, drained
   /// columns without a coupler): drag_c = beta V_f, drag_d = 0.
