@@ -139,6 +139,7 @@ void Coupler::step() {
 namespace {
 // The porosity a grain's drag and frequency see stays below 1, so 1/(1 - n) is finite.
 constexpr double kBelowOne = 1.0 - 1e-9;
+using detail::Lattice;
 
 // fluid::lattice_weights for every grain at once (the same arithmetic per grain, so the same
 // bits; a NaN position takes node 0): branch-free, and restrict lets the loop vectorize.
@@ -173,28 +174,21 @@ void between_centres(size_t n, const double* __restrict s, double origin, double
     free[k] = (f > 0) & (f < last);
   }
 }
-// The corners of every grain's lattice on axes i0 (na nodes) and j0 (nb nodes), field index
-// i + stride j (exact integers); restrict lets the loop vectorize.
-void corner_indices(size_t n, const int* __restrict i0, int na, const int* __restrict j0, int nb, int stride,
-                    int* __restrict f00, int* __restrict f10, int* __restrict f01, int* __restrict f11) {
-  for (size_t k = 0; k < n; ++k) {
-    const int a = i0[k], b = j0[k];
-    const int a1 = a + 1 < na ? a + 1 : na - 1, b1 = b + 1 < nb ? b + 1 : nb - 1;
-    f00[k] = a + stride * b;
-    f10[k] = a1 + stride * b;
-    f01[k] = a + stride * b1;
-    f11[k] = a1 + stride * b1;
-  }
+// Grain k's lattice on axes a (nodes na) and b (nodes nb).
+inline Lattice lattice(const detail::Axis& a, int na, const detail::Axis& b, int nb, size_t k) {
+  const int i0 = a.k0[k], j0 = b.k0[k];
+  return Lattice{i0, std::min(i0 + 1, na - 1), j0, std::min(j0 + 1, nb - 1), a.w[k], b.w[k]};
 }
-void corner_indices(const detail::Axis& a, int na, const detail::Axis& b, int nb, int stride, detail::Corners& c) {
-  const size_t n = a.k0.size();
-  for (auto* v : {&c.f00, &c.f10, &c.f01, &c.f11}) v->resize(n);
-  corner_indices(n, a.k0.data(), na, b.k0.data(), nb, stride, c.f00.data(), c.f10.data(), c.f01.data(), c.f11.data());
+// The x-face, y-face and cell lattices of grain k (the x-faces' y axis is the cells' y axis,
+// the y-faces' x axis the cells' x axis).
+inline Lattice face_x_lattice(const detail::GrainAxes& A, const fluid::Grid& g, size_t k) {
+  return lattice(A.xf, g.nx + 1, A.yc, g.ny, k);
 }
-// Bilinear interpolation of f at grain k of lattice c, weights (wx, wy) of the i1 and j1 nodes.
-inline double bilinear(const std::vector<double>& f, const detail::Corners& c, size_t k, double wx, double wy) {
-  auto at = [&](const std::vector<int>& i) { return f[static_cast<size_t>(i[k])]; };
-  return (1 - wx) * (1 - wy) * at(c.f00) + wx * (1 - wy) * at(c.f10) + (1 - wx) * wy * at(c.f01) + wx * wy * at(c.f11);
+inline Lattice face_y_lattice(const detail::GrainAxes& A, const fluid::Grid& g, size_t k) {
+  return lattice(A.xc, g.nx, A.yf, g.ny + 1, k);
+}
+inline Lattice cell_lattice(const detail::GrainAxes& A, const fluid::Grid& g, size_t k) {
+  return lattice(A.xc, g.nx, A.yc, g.ny, k);
 }
 
 bool same_grid(const fluid::Grid& a, const fluid::Grid& b) {
@@ -217,11 +211,6 @@ void Coupler::compute_axes(const fluid::Grid& g) {
   axis_weights(n, p.y.data(), g.y0 + 0.5 * g.dy, g.dy, g.ny, ax_.yc.k0.data(), ax_.yc.w.data());
   between_centres(n, p.x.data(), g.x0, g.dx, g.nx, ax_.free_x.data());
   between_centres(n, p.y.data(), g.y0, g.dy, g.ny, ax_.free_y.data());
-  // x-faces: nodes (x0 + i dx, yc(j)), index fx(i, j); y-faces: (xc(i), y0 + j dy), fy(i, j); cells: (xc, yc)
-  corner_indices(ax_.xf, g.nx + 1, ax_.yc, g.ny, g.nx + 1, ax_.fx);
-  corner_indices(ax_.xc, g.nx, ax_.yf, g.ny + 1, g.nx, ax_.fy);
-  corner_indices(ax_.xc, g.nx, ax_.yc, g.ny, g.nx, ax_.c);
-  corner_indices(ax_.xc, g.nx, ax_.yc, g.ny, g.nx + 1, ax_.cx);
   lat_grid_ = g;
 }
 
@@ -234,15 +223,19 @@ void Coupler::interpolate_to_particles() {
   drag_y.assign(n, 0.0);
   pgrad_x.resize(n);
   pgrad_y.resize(n);
+  auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
+  auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
+  auto ic = [&](int i, int j) { return static_cast<size_t>(g.cell(i, j)); };
   // the lattices build_exchange computed this interval, if the grains and the grid are the same
   if (!(lat_valid_ && ax_.size() == n && same_grid(lat_grid_, g))) compute_axes(g);
   lat_valid_ = false;
   for (size_t k = 0; k < n; ++k) {
-    const double wxf = ax_.xf.w[k], wxc = ax_.xc.w[k], wyf = ax_.yf.w[k], wyc = ax_.yc.w[k];
-    at.ux[k] = bilinear(model_.ufx, ax_.fx, k, wxf, wyc);
-    at.uy[k] = bilinear(model_.ufy, ax_.fy, k, wxc, wyf);
-    at.n[k] = bilinear(model_.n, ax_.c, k, wxc, wyc);
-    at.rho[k] = bilinear(model_.rho, ax_.c, k, wxc, wyc);
+    // x-faces: nodes (x0 + i dx, yc(j)); y-faces: (xc(i), y0 + j dy); cells: (xc, yc).
+    const Lattice lx = face_x_lattice(ax_, g, k), ly = face_y_lattice(ax_, g, k), lc = cell_lattice(ax_, g, k);
+    at.ux[k] = lx(model_.ufx, ifx);
+    at.uy[k] = ly(model_.ufy, ify);
+    at.n[k] = lc(model_.n, ic);
+    at.rho[k] = lc(model_.rho, ic);
     // deposit_solid gives each face the solid share these weights take, so the grains'
     // V_p gradP and the water's -n_f gradP add up to -gradP exactly.
     if (settings_.cic) {
@@ -251,16 +244,11 @@ void Coupler::interpolate_to_particles() {
       // the grain-pore-water exchange is conservative (a bilinear interpolation of the face
       // gradients is not: the 6000-disk CU test blew up at 14 % strain). It is the gradient
       // of the face between the bracketing cell centres, weighted along the face.
-      // x-faces (i1, j0), (i1, j1) of the cell lattice; y-faces (i0, j1), (i1, j1) (y-faces and
-      // cells share their numbering)
-      const auto& gx = model_.gpx;
-      const auto& gy = model_.gpy;
-      const auto i = [k](const std::vector<int>& f) { return static_cast<size_t>(f[k]); };
-      at.gpx[k] = ax_.free_x[k] ? (1 - wyc) * gx[i(ax_.cx.f10)] + wyc * gx[i(ax_.cx.f11)] : 0.0;
-      at.gpy[k] = ax_.free_y[k] ? (1 - wxc) * gy[i(ax_.c.f01)] + wxc * gy[i(ax_.c.f11)] : 0.0;
+      at.gpx[k] = ax_.free_x[k] ? (1 - lc.wy) * model_.gpx[ifx(lc.i1, lc.j0)] + lc.wy * model_.gpx[ifx(lc.i1, lc.j1)] : 0.0;
+      at.gpy[k] = ax_.free_y[k] ? (1 - lc.wx) * model_.gpy[ify(lc.i0, lc.j1)] + lc.wx * model_.gpy[ify(lc.i1, lc.j1)] : 0.0;
     } else {
-      at.gpx[k] = bilinear(model_.gpx, ax_.fx, k, wxf, wyc);
-      at.gpy[k] = bilinear(model_.gpy, ax_.fy, k, wxc, wyf);
+      at.gpx[k] = lx(model_.gpx, ifx);
+      at.gpy[k] = ly(model_.gpy, ify);
     }
     // -V_p grad P [N], frozen over the interval with grad P: once here, not every substep
     pgrad_x[k] = -p.volume[k] * at.gpx[k];
@@ -272,33 +260,34 @@ void Coupler::interpolate_to_particles() {
 namespace {
 // The solid share of the faces: V_p spread with the weights that interpolate_to_particles
 // gives each face's pressure gradient (so sum_f S_f gradP_f = sum_i V_p gradP(x_i)).
-void deposit_solid(const detail::GrainAxes& A, size_t k, bool cic, double V, std::array<std::vector<double>, 2>& S) {
-  auto at = [k](std::vector<double>& v, const std::vector<int>& f) -> double& { return v[static_cast<size_t>(f[k])]; };
-  const double wxf = A.xf.w[k], wxc = A.xc.w[k], wyf = A.yf.w[k], wyc = A.yc.w[k];
+void deposit_solid(const fluid::Grid& g, const detail::GrainAxes& A, size_t k, bool cic, double V,
+                   std::array<std::vector<double>, 2>& S) {
+  auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
+  auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
   if (cic) {
     // The face between the bracketing centres, weighted along it (interpolate_to_particles);
     // nothing outside the first and last centres, where the CIC force is zero. A band with
     // more solid than its face volume (cells smaller than a grain) is floored: reported.
+    const Lattice lc = cell_lattice(A, g, k);
     if (A.free_x[k]) {
-      at(S[0], A.cx.f10) += (1 - wyc) * V;
-      at(S[0], A.cx.f11) += wyc * V;
+      S[0][ifx(lc.i1, lc.j0)] += (1 - lc.wy) * V;
+      S[0][ifx(lc.i1, lc.j1)] += lc.wy * V;
     }
     if (A.free_y[k]) {
-      at(S[1], A.c.f01) += (1 - wxc) * V;
-      at(S[1], A.c.f11) += wxc * V;
+      S[1][ify(lc.i0, lc.j1)] += (1 - lc.wx) * V;
+      S[1][ify(lc.i1, lc.j1)] += lc.wx * V;
     }
     return;
   }
   // Exact mapping: face lattices, bilinear. A wall face keeps its share: it has no momentum equation, so
   // the wall carries that band's reaction (as for the drag); moved onto the interior
   // neighbour it overfilled that face (S_f > V_f next to the base of a column).
-  const std::vector<int>* fx[4] = {&A.fx.f00, &A.fx.f10, &A.fx.f01, &A.fx.f11};
-  const std::vector<int>* fy[4] = {&A.fy.f00, &A.fy.f10, &A.fy.f01, &A.fy.f11};
+  const Lattice lx = face_x_lattice(A, g, k), ly = face_y_lattice(A, g, k);
   for (int q = 0; q < 4; ++q) {
-    const double w = (q & 1 ? wxf : 1 - wxf) * (q & 2 ? wyc : 1 - wyc);
-    at(S[0], *fx[q]) += w * V;
-    const double v = (q & 1 ? wxc : 1 - wxc) * (q & 2 ? wyf : 1 - wyf);
-    at(S[1], *fy[q]) += v * V;
+    const double w = (q & 1 ? lx.wx : 1 - lx.wx) * (q & 2 ? lx.wy : 1 - lx.wy);
+    S[0][ifx(q & 1 ? lx.i1 : lx.i0, q & 2 ? lx.j1 : lx.j0)] += w * V;
+    const double v = (q & 1 ? ly.wx : 1 - ly.wx) * (q & 2 ? ly.wy : 1 - ly.wy);
+    S[1][ify(q & 1 ? ly.i1 : ly.i0, q & 2 ? ly.j1 : ly.j0)] += v * V;
   }
 }
 
@@ -334,16 +323,16 @@ void Coupler::build_exchange(const fluid::Grid& g) {
   sf.drag_d[1].assign(static_cast<size_t>(g.nfy()), 0.0);
   sf.face_solid[0].assign(static_cast<size_t>(g.nfx()), 0.0);
   sf.face_solid[1].assign(static_cast<size_t>(g.nfy()), 0.0);
-  auto deposit = [](const detail::Corners& L, size_t k, double wx, double wy, double c, double cv,
-                    std::vector<double>& C, std::vector<double>& D) {
-    const double w[4] = {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy};
-    const size_t f[4] = {static_cast<size_t>(L.f00[k]), static_cast<size_t>(L.f10[k]), static_cast<size_t>(L.f01[k]),
-                         static_cast<size_t>(L.f11[k])};
+  auto deposit = [](const Lattice& L, auto idx, double c, double cv, std::vector<double>& C, std::vector<double>& D) {
+    const double w[4] = {(1 - L.wx) * (1 - L.wy), L.wx * (1 - L.wy), (1 - L.wx) * L.wy, L.wx * L.wy};
+    const size_t f[4] = {idx(L.i0, L.j0), idx(L.i1, L.j0), idx(L.i0, L.j1), idx(L.i1, L.j1)};
     for (int q = 0; q < 4; ++q) {
       C[f[q]] += w[q] * c;
       D[f[q]] += w[q] * cv;
     }
   };
+  auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
+  auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
   // Three passes, each over all grains: the drag inputs and c_i, then the lattices (both free
   // of cross-grain dependences, so successive grains' divisions and square roots overlap), then
   // the deposits, in grain order as before (the same sums, bit for bit).
@@ -360,9 +349,9 @@ void Coupler::build_exchange(const fluid::Grid& g) {
   for (size_t k = 0; k < n; ++k) {
     // the weights of interpolate_to_particles (same lattices, same grid): equal and opposite
     const double c = coef_[k];
-    deposit(ax_.fx, k, ax_.xf.w[k], ax_.yc.w[k], c, c * p.vx[k], sf.drag_c[0], sf.drag_d[0]);
-    deposit(ax_.fy, k, ax_.xc.w[k], ax_.yf.w[k], c, c * p.vy[k], sf.drag_c[1], sf.drag_d[1]);
-    deposit_solid(ax_, k, settings_.cic, p.volume[k], sf.face_solid);
+    deposit(face_x_lattice(ax_, g, k), ifx, c, c * p.vx[k], sf.drag_c[0], sf.drag_d[0]);
+    deposit(face_y_lattice(ax_, g, k), ify, c, c * p.vy[k], sf.drag_c[1], sf.drag_d[1]);
+    deposit_solid(g, ax_, k, settings_.cic, p.volume[k], sf.face_solid);
   }
   lat_valid_ = true;
 }

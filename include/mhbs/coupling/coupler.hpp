@@ -41,22 +41,25 @@ struct CouplingTimers {
 };
 
 namespace detail {
+// Bilinear weights on a lattice of nodes (i0..i1 x j0..j1, weights of i1 and j1), clamped.
+struct Lattice {
+  int i0, i1, j0, j1;
+  double wx, wy;
+  template <class F, class Index>
+  double operator()(const F& f, Index idx) const {
+    return (1 - wx) * (1 - wy) * f[idx(i0, j0)] + wx * (1 - wy) * f[idx(i1, j0)] +
+           (1 - wx) * wy * f[idx(i0, j1)] + wx * wy * f[idx(i1, j1)];
+  }
+};
 // Every grain's bracketing node k0 and the weight w of node k0 + 1 on one lattice axis
 // (fluid::lattice_weights), in arrays: the x-face, y-face and cell lattices share four axes.
 struct Axis {
   std::vector<int> k0;
   std::vector<double> w;
 };
-// Every grain's four nodes on one lattice as flat field indices: (i0, j0), (i1, j0), (i0, j1), (i1, j1).
-struct Corners {
-  std::vector<int> f00, f10, f01, f11;
-};
 struct GrainAxes {
-  Axis xf, xc, yf, yc;              // x on the faces (x0 + i dx) and centres, y likewise
+  Axis xf, xc, yf, yc;                    // x on the faces (x0 + i dx) and centres, y likewise
   std::vector<int> free_x, free_y;  // between the first and last cell centres (cloud-in-cell)
-  // the x-face (xf, yc), y-face (xc, yf) and cell (xc, yc) lattices; cx: the cell lattice's nodes
-  // numbered as x-faces (the cloud-in-cell pressure faces (i1, j0), (i1, j1))
-  Corners fx, fy, c, cx;
   size_t size() const { return xf.k0.size(); }
 };
 }  // namespace detail
