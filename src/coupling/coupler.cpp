@@ -141,8 +141,9 @@ namespace {
 constexpr double kBelowOne = 1.0 - 1e-9;
 using detail::Lattice;
 
-// fluid::lattice_weights for every grain at once (the same arithmetic per grain, so the same
-// bits; a NaN position takes node 0): branch-free, and restrict lets the loop vectorize.
+// Bilinear weights of every grain on a lattice of `nodes` nodes at origin + k h, clamped at the
+// ends: the lower node k0 and the weight w of k0 + 1 (a NaN position takes node 0). Branch-free,
+// and restrict lets the loop vectorize.
 void axis_weights(size_t n, const double* __restrict s, double origin, double h, int nodes, int* __restrict k0,
                   double* __restrict w) {
   if (nodes <= 1) {

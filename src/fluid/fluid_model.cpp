@@ -139,11 +139,7 @@ void FluidModel::face_fields(double t, const double* y) const {
         mf_[D][fk] = mf;
         nf_[D][fk] = nf;
         if (params_.darcy && !wall) {
-          double gradP;  // as in momentum_rhs: one-sided over half a cell at a pressure face
-          if (a == 0) gradP = (P_[C(0)] - lo.pressure) / (0.5 * (D == 0 ? g.dx : g.dy));
-          else if (a == na) gradP = (hi.pressure - P_[C(na - 1)]) / (0.5 * (D == 0 ? g.dx : g.dy));
-          else gradP = (P_[C(a)] - P_[C(a - 1)]) / (D == 0 ? g.dx : g.dy);
-          const double U = darcy_velocity(D, a, fk, gradP, mf, nf, ug);
+          const double U = darcy_velocity(D, a, fk, face_pressure_gradient(D, a, b), mf, nf, ug);
           jf_[D][fk] = mf * (U - ug);
           uf_[D][fk] = U;
           continue;
@@ -158,6 +154,18 @@ void FluidModel::face_fields(double t, const double* y) const {
       ucx_[c] = 0.5 * (uf_[0][static_cast<size_t>(g.fx(i, j))] + uf_[0][static_cast<size_t>(g.fx(i + 1, j))]);
       ucy_[c] = 0.5 * (uf_[1][static_cast<size_t>(g.fy(i, j))] + uf_[1][static_cast<size_t>(g.fy(i, j + 1))]);
     }
+}
+
+// grad P across the D-face (a, b) from its cells' pressures [Pa/m]: one-sided over half a cell at
+// a pressure face (a wall face has no pressure equation: not called for it).
+double FluidModel::face_pressure_gradient(int D, int a, int b) const {
+  const Grid& g = grid_;
+  const int na = D == 0 ? g.nx : g.ny;
+  const double da = D == 0 ? g.dx : g.dy;
+  auto C = [&](int aa) { return static_cast<size_t>(D == 0 ? g.cell(aa, b) : g.cell(b, aa)); };
+  if (a == 0) return (P_[C(0)] - bc_[D == 0 ? kLeft : kBottom].pressure) / (0.5 * da);
+  if (a == na) return (bc_[D == 0 ? kRight : kTop].pressure - P_[C(na - 1)]) / (0.5 * da);
+  return (P_[C(a)] - P_[C(a - 1)]) / da;
 }
 
 // fluid.model = "darcy": U of the quasi-static face balance 0 = -n_f grad P + m_f g - (C_f U - D_f)/V_f
@@ -188,7 +196,6 @@ void FluidModel::momentum_rhs(double* dJ, Terms terms) const {
   const double mu = params_.viscosity;
   const auto& uf = uf_[D];
   auto F = [&](int a, int b) { return static_cast<size_t>(D == 0 ? g.fx(a, b) : g.fy(b, a)); };
-  auto C = [&](int a, int b) { return static_cast<size_t>(D == 0 ? g.cell(a, b) : g.cell(b, a)); };
   const bool slip_lo_b = lo_b.type == BoundaryType::Pressure;
   const bool slip_hi_b = hi_b.type == BoundaryType::Pressure;
 
@@ -203,12 +210,8 @@ void FluidModel::momentum_rhs(double* dJ, Terms terms) const {
       const double U = uf[f], mf = mf_[D][f], nf = nf_[D][f];
       double r = 0.0;
       if (terms != Terms::Advection) {  // the stiff terms (all but advection)
-        // -n grad P (eq. 2): one-sided over half a cell at a pressure face.
-        double gradP;
-        if (lo) gradP = (P_[C(0, b)] - lo_a.pressure) / (0.5 * da);
-        else if (hi) gradP = (hi_a.pressure - P_[C(na - 1, b)]) / (0.5 * da);
-        else gradP = (P_[C(a, b)] - P_[C(a - 1, b)]) / da;
-        r = -nf * gradP + mf * g_a;
+        // -n grad P (eq. 2)
+        r = -nf * face_pressure_gradient(D, a, b) + mf * g_a;
 
         // Drag (eq. 14-16): the reaction of the grains' drag, -(C_f U - D_f) / V_f, from the
         // coefficients the coupler built from the grains of this face (SolidFields).
@@ -455,22 +458,15 @@ void FluidModel::evaluate(double t, const double* y) {
   ufy = uf_[1];
   gpx.assign(static_cast<size_t>(nfx_), 0.0);
   gpy.assign(static_cast<size_t>(nfy_), 0.0);
+  auto wall = [&](int lo, int hi, int a, int na) {
+    return (a == 0 && bc_[lo].type == BoundaryType::Wall) || (a == na && bc_[hi].type == BoundaryType::Wall);
+  };
   for (int j = 0; j < g.ny; ++j)
-    for (int i = 0; i <= g.nx; ++i) {
-      double gp;
-      if (i == 0) gp = bc_[kLeft].type == BoundaryType::Pressure ? (P_[static_cast<size_t>(g.cell(0, j))] - bc_[kLeft].pressure) / (0.5 * g.dx) : NAN;
-      else if (i == g.nx) gp = bc_[kRight].type == BoundaryType::Pressure ? (bc_[kRight].pressure - P_[static_cast<size_t>(g.cell(g.nx - 1, j))]) / (0.5 * g.dx) : NAN;
-      else gp = (P_[static_cast<size_t>(g.cell(i, j))] - P_[static_cast<size_t>(g.cell(i - 1, j))]) / g.dx;
-      gpx[static_cast<size_t>(g.fx(i, j))] = gp;
-    }
+    for (int i = 0; i <= g.nx; ++i)
+      gpx[static_cast<size_t>(g.fx(i, j))] = wall(kLeft, kRight, i, g.nx) ? NAN : face_pressure_gradient(0, i, j);
   for (int j = 0; j <= g.ny; ++j)
-    for (int i = 0; i < g.nx; ++i) {
-      double gp;
-      if (j == 0) gp = bc_[kBottom].type == BoundaryType::Pressure ? (P_[static_cast<size_t>(g.cell(i, 0))] - bc_[kBottom].pressure) / (0.5 * g.dy) : NAN;
-      else if (j == g.ny) gp = bc_[kTop].type == BoundaryType::Pressure ? (bc_[kTop].pressure - P_[static_cast<size_t>(g.cell(i, g.ny - 1))]) / (0.5 * g.dy) : NAN;
-      else gp = (P_[static_cast<size_t>(g.cell(i, j))] - P_[static_cast<size_t>(g.cell(i, j - 1))]) / g.dy;
-      gpy[static_cast<size_t>(g.fy(i, j))] = gp;
-    }
+    for (int i = 0; i < g.nx; ++i)
+      gpy[static_cast<size_t>(g.fy(i, j))] = wall(kBottom, kTop, j, g.ny) ? NAN : face_pressure_gradient(1, j, i);
   // Wall faces carry no pressure equation: take the gradient of the nearest interior face
   // (or zero on a one-cell axis), so interpolation to particles near a wall stays smooth.
   for (int j = 0; j < g.ny; ++j) {

@@ -255,6 +255,26 @@ std::vector<double> compact_in_intervals(const IntegratorSettings& s, int interv
   box.model->evaluate(intervals * h, y);
   return box.model->P;
 }
+
+// The adaptive reference of the interval tests: tight enough to resolve the cell-scale waves.
+IntegratorSettings tight_settings() {
+  IntegratorSettings s;
+  s.rtol = 1e-9;
+  s.atol_pressure = 1e-3;
+  s.atol_velocity = 1e-10;
+  return s;
+}
+double mean_of(const std::vector<double>& P) {
+  double m = 0;
+  for (double p : P) m += p;
+  return m / static_cast<double>(P.size());
+}
+double rms_deviation(const std::vector<double>& P) {
+  const double m = mean_of(P);
+  double s2 = 0;
+  for (double p : P) s2 += (p - m) * (p - m);
+  return std::sqrt(s2 / static_cast<double>(P.size()));
+}
 }  // namespace
 
 // One fixed TR-BDF2 step per coupling interval (no error control) against the adaptive solution
@@ -266,10 +286,7 @@ std::vector<double> compact_in_intervals(const IntegratorSettings& s, int interv
 TEST_CASE("fluid: one fixed TR-BDF2 step per coupling interval keeps the undrained response of adaptive CVODE") {
   const int intervals = 60;
   const double h = 2e-5;  // [s], about the CU test's coupling interval
-  IntegratorSettings ref;
-  ref.rtol = 1e-9;
-  ref.atol_pressure = 1e-3;
-  ref.atol_velocity = 1e-10;
+  const IntegratorSettings ref = tight_settings();
   const auto P_ref = compact_in_intervals(ref, intervals, h);
   IntegratorSettings fx;
   fx.type = "arkode_trbdf2_interval";
@@ -278,19 +295,12 @@ TEST_CASE("fluid: one fixed TR-BDF2 step per coupling interval keeps the undrain
   const auto P_fix = compact_in_intervals(fx, intervals, h, &st);
   CHECK(st.steps == intervals);
   CHECK(st.fallback_intervals == 0);
-  auto mean = [](const std::vector<double>& P) { double m = 0; for (double p : P) m += p; return m / P.size(); };
-  auto rms_dev = [&](const std::vector<double>& P) {
-    const double m = mean(P);
-    double s2 = 0;
-    for (double p : P) s2 += (p - m) * (p - m);
-    return std::sqrt(s2 / P.size());
-  };
-  const double du = mean(P_ref) - 1e6;
-  MESSAGE("mean excess: adaptive " << du << " Pa, fixed " << mean(P_fix) - 1e6 << " Pa; rms cell deviation: adaptive "
-                                   << rms_dev(P_ref) << " Pa, fixed " << rms_dev(P_fix) << " Pa");
+  const double du = mean_of(P_ref) - 1e6;
+  MESSAGE("mean excess: adaptive " << du << " Pa, fixed " << mean_of(P_fix) - 1e6 << " Pa; rms cell deviation: adaptive "
+                                   << rms_deviation(P_ref) << " Pa, fixed " << rms_deviation(P_fix) << " Pa");
   CHECK(du > 1e4);  // the compaction did build pore pressure
-  CHECK(std::abs(mean(P_fix) - mean(P_ref)) < 1e-4 * du);
-  CHECK(rms_dev(P_fix) < 1.05 * rms_dev(P_ref));
+  CHECK(std::abs(mean_of(P_fix) - mean_of(P_ref)) < 1e-4 * du);
+  CHECK(rms_deviation(P_fix) < 1.05 * rms_deviation(P_ref));
 
   auto max_err = [&](const std::vector<double>& P) {
     double e = 0;
@@ -307,20 +317,6 @@ TEST_CASE("fluid: one fixed TR-BDF2 step per coupling interval keeps the undrain
   CHECK(max_err(P_fb) < 0.2 * max_err(P_fix));  // the adaptive redo resolves the waves
   CHECK(max_err(P_fb) < 5e-3 * du);
 }
-
-namespace {
-double mean_of(const std::vector<double>& P) {
-  double m = 0;
-  for (double p : P) m += p;
-  return m / static_cast<double>(P.size());
-}
-double rms_deviation(const std::vector<double>& P) {
-  const double m = mean_of(P);
-  double s2 = 0;
-  for (double p : P) s2 += (p - m) * (p - m);
-  return std::sqrt(s2 / static_cast<double>(P.size()));
-}
-}  // namespace
 
 // fluid.model = "darcy": a 1 x 8 column between two pressure faces (dp = 10 kPa over 0.4 m,
 // no gravity), uniform drag beta on grains at rest. Steady Darcy flow: U = n dp / (beta L) on
@@ -378,10 +374,7 @@ TEST_CASE("fluid: the Darcy model's steady flux through a column is Darcy's law,
 TEST_CASE("fluid: the Darcy water compacted undrained keeps the mean pressure, without the waves, in one step per interval") {
   const int intervals = 60;
   const double h = 2e-5;
-  IntegratorSettings ref;
-  ref.rtol = 1e-9;
-  ref.atol_pressure = 1e-3;
-  ref.atol_velocity = 1e-10;
+  const IntegratorSettings ref = tight_settings();
   const auto P_ns = compact_in_intervals(ref, intervals, h);
   IntegratorStats st_d;
   const auto P_d = compact_in_intervals(ref, intervals, h, &st_d, true);

@@ -52,7 +52,7 @@ struct Lattice {
   }
 };
 // Every grain's bracketing node k0 and the weight w of node k0 + 1 on one lattice axis
-// (fluid::lattice_weights), in arrays: the x-face, y-face and cell lattices share four axes.
+// (clamped at the ends), in arrays: the x-face, y-face and cell lattices share four axes.
 struct Axis {
   std::vector<int> k0;
   std::vector<double> w;

@@ -159,6 +159,7 @@ class FluidModel {
   template <int D>
   double advection(int a, int b) const;
   void face_fields(double t, const double* y) const;
+  double face_pressure_gradient(int D, int a, int b) const;
   // fluid.model = "darcy": the face velocity of the quasi-static balance, from the cells' P.
   double darcy_velocity(int D, int a, size_t f, double gradP, double mf, double nf, double ug) const;
 

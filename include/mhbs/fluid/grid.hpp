@@ -47,14 +47,4 @@ struct Grid {
   int cell_at(double x, double y) const;
 };
 
-/// Bilinear interpolation weights of a point on a lattice with `n` nodes at
-/// origin + k*h (k = 0..n-1), clamped at the ends: node index k0 and weight w of k0+1.
-inline void lattice_weights(double s, double origin, double h, int n, int& k0, double& w) {
-  if (n <= 1) { k0 = 0; w = 0.0; return; }
-  const double f = (s - origin) / h;
-  if (f <= 0.0) { k0 = 0; w = 0.0; }
-  else if (f >= n - 1) { k0 = n - 2; w = 1.0; }
-  else { k0 = static_cast<int>(f); w = f - k0; }
-}
-
 }  // namespace mhbs::fluid
