@@ -1,13 +1,18 @@
 # Unit tests: one doctest binary, each test case registered with CTest under its name so
 # the slow ones (validation*, slow*) can be left out with -E.
 include(doctest)
+# The doctest cases write scratch files under temp_directory_path(): one TMPDIR per build tree,
+# so two checkouts (or a CI clone) testing at once do not share /tmp/mhbs_test.ckpt and the like.
+set(MHBS_TEST_TMPDIR ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+file(MAKE_DIRECTORY ${MHBS_TEST_TMPDIR})
 file(GLOB MHBS_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(mhbs_unit_tests ${MHBS_UNIT_TESTS})
 target_link_libraries(mhbs_unit_tests PRIVATE mhbs_campaign doctest::doctest)
 target_include_directories(mhbs_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(mhbs_unit_tests PRIVATE
   MHBS_BINARY="$<TARGET_FILE:mhbs>" MHBS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
-doctest_discover_tests(mhbs_unit_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+doctest_discover_tests(mhbs_unit_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}")
 
 file(GLOB MHBS_VALIDATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/*.cpp)
 if(MHBS_VALIDATION_TESTS)
@@ -17,7 +22,8 @@ if(MHBS_VALIDATION_TESTS)
   target_compile_definitions(mhbs_validation_tests PRIVATE
     MHBS_BINARY="$<TARGET_FILE:mhbs>" MHBS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
   doctest_discover_tests(mhbs_validation_tests TEST_PREFIX "validation: "
-                         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+                         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                         PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}")
 endif()
 
 # Analysis scripts, run with the interpreter that has matplotlib.
@@ -96,4 +102,5 @@ target_compile_definitions(mhbs_regression_tests PRIVATE
   MHBS_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 add_dependencies(mhbs_regression_tests mhbs)
 doctest_discover_tests(mhbs_regression_tests TEST_PREFIX "regression: "
-                       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+                       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}")
