@@ -20,6 +20,9 @@ include(MhbsModules)
 add_compile_options(-Wall -Wextra)
 # sqrt without the errno branch (results unchanged: the same correctly rounded instruction)
 add_compile_options(-fno-math-errno)
+# No fused multiply-add, also where a function is compiled for AVX2/AVX-512 (the DEM's contact
+# lanes): every target gives the same bits.
+add_compile_options(-ffp-contract=off)
 if(MHBS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)

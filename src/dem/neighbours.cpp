@@ -58,20 +58,24 @@ PairList candidate_pairs(const Particles& p, const Bounds& bb, double skin, size
   for (size_t a = 0; a < n; ++a) {
     const int cx = static_cast<int>(cidx[a] % static_cast<uint32_t>(nx));
     const int cy = static_cast<int>(cidx[a] / static_cast<uint32_t>(nx));
-    cand.clear();
+    // Every grain of the 3 x 3 cells is written, and kept (nc advances) only if it is a
+    // partner: no branch on the test.
+    size_t nc = 0;
     for (int yy = std::max(0, cy - 1); yy <= std::min(ny - 1, cy + 1); ++yy)
       for (int xx = std::max(0, cx - 1); xx <= std::min(nx - 1, cx + 1); ++xx) {
         const size_t c = static_cast<size_t>(xx + nx * yy);
+        if (cand.size() < nc + (cell_start[c + 1] - cell_start[c])) cand.resize(2 * (nc + cell_start[c + 1] - cell_start[c]));
         for (uint32_t q = cell_start[c]; q < cell_start[c + 1]; ++q) {
           const uint32_t b = cell_items[q];
-          if (b <= a) continue;
           const double dx = p.x[b] - p.x[a], dy = p.y[b] - p.y[a];
           const double rc = p.r[a] + p.r[b] + skin;
-          if (dx * dx + dy * dy < rc * rc) cand.push_back(b);
+          cand[nc] = b;
+          nc += (b > a) & (dx * dx + dy * dy < rc * rc);
         }
       }
-    std::sort(cand.begin(), cand.end());
-    for (uint32_t b : cand) {
+    std::sort(cand.begin(), cand.begin() + static_cast<long>(nc));
+    for (size_t q = 0; q < nc; ++q) {
+      const uint32_t b = cand[q];
       np.i.push_back(static_cast<uint32_t>(a));
       np.j.push_back(b);
     }

@@ -1,6 +1,7 @@
 #include "mhbs/dem/system.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -210,6 +211,177 @@ long pair_range(const PairData& d, long begin, long end) {
   return flags;
 }
 
+// The unbonded grain contact of physics.md §1 on pairs [begin, end), written without branches
+// so that it vectorizes, one pair per lane: the operations of kinematics(), grain_contact() and
+// store(), in the same order and without contraction (-ffp-contract=off), so the forces are
+// bitwise those of pair_range. Pairs with a bond index are only read here; their lanes are
+// finished by pair_block's scalar loop. A pair out of touch gets zero springs and forces.
+// touch[k - begin] = 1 if the pair touches. Returns touching + (sliding << 32) over the
+// unbonded pairs.
+// x where the mask's bits are set, else +0.0; x where set, else y (bit operations, exact).
+inline double masked(uint64_t mask, double x) { return std::bit_cast<double>(std::bit_cast<uint64_t>(x) & mask); }
+inline double blend(uint64_t mask, double x, double y) {
+  return std::bit_cast<double>((std::bit_cast<uint64_t>(x) & mask) | (std::bit_cast<uint64_t>(y) & ~mask));
+}
+
+template <bool Rolling>
+__attribute__((always_inline)) inline long contact_lanes(const PairData& d, long begin, long end,
+                                                         int64_t* __restrict touch, long* with_bond) {
+  const uint32_t* __restrict I = d.I;
+  const uint32_t* __restrict J = d.J;
+  const int32_t* __restrict BI = d.BI;
+  const double* __restrict X = d.X;
+  const double* __restrict Y = d.Y;
+  const double* __restrict VX = d.VX;
+  const double* __restrict VY = d.VY;
+  const double* __restrict W = d.W;
+  const double* __restrict R = d.R;
+  const double* __restrict CN = d.CN;
+  const double* __restrict BR = d.BR;
+  double* __restrict FS = d.FS;
+  double* __restrict MR = d.MR;
+  double* __restrict FX = d.FX;
+  double* __restrict FY = d.FY;
+  double* __restrict TI = d.TI;
+  double* __restrict TJ = d.TJ;
+  double* __restrict FN = d.FN;
+  const double kn = d.c.kn, ks = d.c.ks, mu = d.c.friction, h = d.h, sdf = d.shear_damping_factor;
+  long contacts = 0, sliding = 0, bonded = 0;
+  // Each lane reads the grains and writes only pair k: no dependence between iterations
+  // (GCC cannot prove the gathers distinct from the pair arrays).
+#pragma GCC ivdep
+  for (long k = begin; k < end; ++k) {
+    const uint32_t a = I[k], b = J[k];
+    const double dx = X[b] - X[a], dy = Y[b] - Y[a];
+    const double rs = R[a] + R[b];
+    const double d2 = dx * dx + dy * dy;
+    const bool on = !(d2 >= rs * rs);
+    const bool mine = BI[k] < 0;
+    // kinematics()
+    const double dist = std::sqrt(d2);
+    const double inv = 1.0 / dist;
+    const double nx = dx * inv, ny = dy * inv;
+    const double overlap = rs - dist;
+    const double dvx = VX[b] - VX[a], dvy = VY[b] - VY[a];
+    const double vn = dvx * nx + dvy * ny;
+    const double vt = -dvx * ny + dvy * nx - (W[a] * R[a] + W[b] * R[b]);
+    // grain_contact(): normal_force, tangential_force, rolling_moment
+    const double cn = CN[k];
+    const double cs = cn * sdf;
+    double fn = kn * overlap - cn * vn;
+    fn = fn < 0 ? 0.0 : fn;
+    const double fmax = mu * fn;
+    const double fs_old = FS[k], mr_old = MR[k];
+    double fs = fs_old - ks * vt * h;
+    double fst = fs - cs * vt;
+    const bool slid = std::abs(fst) > fmax;
+    fst = slid ? std::copysign(fmax, fst) : fst;
+    fs = slid ? fst : fs;
+    double m = 0.0, mt = 0.0;
+    if constexpr (Rolling) {
+      const double wr = W[a] - W[b];
+      const double B = BR[k];
+      const double kr = kn * (B * B * (1.0 / 12.0)), cr = cn * (B * B * (1.0 / 12.0));
+      const double mmax = fn * B * (1.0 / 6.0);
+      m = mr_old - kr * wr * h;
+      mt = m - cr * wr;
+      const bool capped = std::abs(mt) > mmax;
+      mt = capped ? std::copysign(mmax, mt) : mt;
+      m = capped ? mt : m;
+    }
+    // store()
+    const double fx = fn * nx - fst * ny, fy = fn * ny + fst * nx;
+    const double ti = -fst * R[a] + mt, tj = -fst * R[b] - mt;
+    // Out of touch: +0.0 (the bits masked off). A bonded lane keeps its springs for the scalar
+    // loop, which rewrites its forces. Masks, not ?:, so the stores stay unconditional.
+    const uint64_t keep = on ? ~uint64_t{0} : 0, own = mine ? ~uint64_t{0} : 0;
+    FS[k] = blend(own, masked(keep, fs), fs_old);
+    MR[k] = blend(own, masked(keep, m), mr_old);
+    FN[k] = masked(keep, fn);
+    FX[k] = masked(keep, fx);
+    FY[k] = masked(keep, fy);
+    TI[k] = masked(keep, ti);
+    TJ[k] = masked(keep, tj);
+    touch[k - begin] = on;
+    contacts += mine & on;
+    sliding += mine & on & slid;
+    bonded += !mine;
+  }
+  *with_bond = bonded;
+  return contacts + (sliding << 32);
+}
+
+// contact_lanes compiled for AVX-512, AVX2 and the SSE2 baseline, chosen at load time; the
+// three give the same bits (no FMA, IEEE sqrt and division in every lane).
+#define MHBS_SIMD_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+MHBS_SIMD_CLONES long contact_lanes_rolling(const PairData& d, long begin, long end, int64_t* touch, long* with_bond) {
+  return contact_lanes<true>(d, begin, end, touch, with_bond);
+}
+MHBS_SIMD_CLONES long contact_lanes_plain(const PairData& d, long begin, long end, int64_t* touch, long* with_bond) {
+  return contact_lanes<false>(d, begin, end, touch, with_bond);
+}
+
+constexpr long kPairBlock = 1024;  // pairs per block (and per task of the threaded pass)
+
+// Pairs [begin, end), at most kPairBlock: the unbonded contacts in lanes, then the pairs with a
+// bond index one by one, then (serial) the scatter in pair order, the order gather() sums in.
+// Returns what pair_range returns.
+template <bool Rolling, bool Scatter>
+long pair_block(const PairData& d, long begin, long end) {
+  int64_t touch[kPairBlock];
+  long with_bond = 0;
+  long flags = Rolling ? contact_lanes_rolling(d, begin, end, touch, &with_bond)
+                       : contact_lanes_plain(d, begin, end, touch, &with_bond);
+  for (long k = begin; k < end && with_bond > 0; ++k) {  // stops after the block's last bonded pair
+    if (d.BI[k] < 0) continue;
+    --with_bond;
+    const uint32_t a = d.I[k], b = d.J[k];
+    const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
+    const double rs = d.R[a] + d.R[b];
+    const double d2 = dx * dx + dy * dy;
+    touch[k - begin] = 1;
+    if (d.bonds[d.BI[k]].state == 0) {
+      flags += bonded_pair<Rolling, false>(d, k, a, b, dx, dy, rs, d2);
+    } else {  // a bond that failed outside this pass (dissociation): a plain contact
+      const long f = pair_range<Rolling, false>(d, k, k + 1);
+      flags += f;
+      touch[k - begin] = (f & 0xffffffffL) != 0;
+    }
+  }
+  if constexpr (Scatter) {
+    uint32_t list[kPairBlock];
+    long n = 0;
+    for (long k = begin; k < end; ++k) {
+      list[n] = static_cast<uint32_t>(k);
+      n += touch[k - begin];
+    }
+    // i's sums run in registers while i repeats (j > i, so no pair of the run writes grain i
+    // as j): the same additions in the same order as one pair at a time.
+    const uint32_t* __restrict I = d.I;
+    const uint32_t* __restrict J = d.J;
+    const double* __restrict FX = d.FX;
+    const double* __restrict FY = d.FY;
+    const double* __restrict TI = d.TI;
+    const double* __restrict TJ = d.TJ;
+    double* __restrict PFX = d.PFX;
+    double* __restrict PFY = d.PFY;
+    double* __restrict PTQ = d.PTQ;
+    long q = 0;
+    while (q < n) {
+      const uint32_t a = I[list[q]];
+      double fxa = PFX[a], fya = PFY[a], tqa = PTQ[a];
+      for (; q < n && I[list[q]] == a; ++q) {
+        const long k = list[q];
+        const uint32_t b = J[k];
+        fxa -= FX[k]; fya -= FY[k]; tqa += TI[k];
+        PFX[b] += FX[k]; PFY[b] += FY[k]; PTQ[b] += TJ[k];
+      }
+      PFX[a] = fxa; PFY[a] = fya; PTQ[a] = tqa;
+    }
+  }
+  return flags;
+}
+
 }  // namespace
 
 template <bool Rolling, bool Scatter>
@@ -227,14 +399,13 @@ void DemSystem::pair_forces() {
                    p.tq.data(), contact, dt, std::sqrt(contact.ks / contact.kn)};
   const long np = static_cast<long>(pairs_.size());
   long counts = 0;
+  const long nblocks = (np + kPairBlock - 1) / kPairBlock;
   if (Scatter) {
-    counts = pair_range<Rolling, Scatter>(d, 0, np);
+    for (long c = 0; c < nblocks; ++c) counts += pair_block<Rolling, true>(d, c * kPairBlock, std::min(np, (c + 1) * kPairBlock));
   } else {
-    // Fixed chunks: the result of each pair does not depend on how pairs are split.
-    const long chunk = 1024;
-    const long nchunks = (np + chunk - 1) / chunk;
-    counts = parallel_count(nchunks, [&](long c) {
-      return pair_range<Rolling, false>(d, c * chunk, std::min(np, (c + 1) * chunk));
+    // Fixed blocks: the result of each pair does not depend on how pairs are split.
+    counts = parallel_count(nblocks, [&](long c) {
+      return pair_block<Rolling, false>(d, c * kPairBlock, std::min(np, (c + 1) * kPairBlock));
     }, 1);
   }
   stats.contacts = counts & 0xffffffffL;
@@ -507,9 +678,12 @@ void DemSystem::servo_walls() {
 namespace {
 // Half kick on particles [b, e); restrict: no array aliases another, so the loop vectorizes
 // (each particle's arithmetic is unchanged).
-void kick(long b, long e, double h, const double* __restrict fx, const double* __restrict fy,
-          const double* __restrict tq, const double* __restrict mass, const double* __restrict inertia,
-          double* __restrict vx, double* __restrict vy, double* __restrict omega) {
+// Compiled for AVX-512/AVX2/SSE2 like contact_lanes (same bits): the divisions set its speed.
+__attribute__((always_inline)) inline void kick_body(long b, long e, double h, const double* __restrict fx,
+                                                     const double* __restrict fy, const double* __restrict tq,
+                                                     const double* __restrict mass, const double* __restrict inertia,
+                                                     double* __restrict vx, double* __restrict vy,
+                                                     double* __restrict omega) {
   for (long k = b; k < e; ++k) {
     const double im = 1.0 / mass[k];
     vx[k] += h * fx[k] * im;
@@ -518,24 +692,32 @@ void kick(long b, long e, double h, const double* __restrict fx, const double* _
   }
 }
 
+MHBS_SIMD_CLONES void kick(long b, long e, double h, const double* __restrict fx, const double* __restrict fy,
+                           const double* __restrict tq, const double* __restrict mass,
+                           const double* __restrict inertia, double* __restrict vx, double* __restrict vy,
+                           double* __restrict omega) {
+  kick_body(b, e, h, fx, fy, tq, mass, inertia, vx, vy, omega);
+}
+
 // Velocity Verlet on particles [b, e): half kick, drift; returns 1 if a particle is now
 // farther than sqrt(lim2) [m] from (rx, ry), the neighbour lists' reference.
-long kick_drift(long b, long e, double h, double dt, double lim2, const double* __restrict fx, const double* __restrict fy,
+MHBS_SIMD_CLONES long kick_drift(long b, long e, double h, double dt, double lim2, const double* __restrict fx, const double* __restrict fy,
                 const double* __restrict tq, const double* __restrict mass, const double* __restrict inertia,
                 double* __restrict vx, double* __restrict vy, double* __restrict omega, double* __restrict x,
                 double* __restrict y, double* __restrict theta, const double* __restrict rx,
                 const double* __restrict ry) {
-  kick(b, e, h, fx, fy, tq, mass, inertia, vx, vy, omega);
+  kick_body(b, e, h, fx, fy, tq, mass, inertia, vx, vy, omega);
   for (long k = b; k < e; ++k) {
     x[k] += dt * vx[k];
     y[k] += dt * vy[k];
     theta[k] += dt * omega[k];
   }
+  long far = 0;
   for (long k = b; k < e; ++k) {  // on the chunk just written, still in cache
     const double dx = x[k] - rx[k], dy = y[k] - ry[k];
-    if (dx * dx + dy * dy > lim2) return 1;
+    far |= dx * dx + dy * dy > lim2;
   }
-  return 0;
+  return far;
 }
 
 }  // namespace
