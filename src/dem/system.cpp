@@ -9,6 +9,7 @@
 
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/parallel.hpp"
+#include "mhbs/dem/simd.hpp"
 
 namespace mhbs::dem {
 
@@ -71,6 +72,7 @@ struct PairData {
   models::ContactParams c;
   double h;
   double shear_damping_factor;  // sqrt(K_s / K_n): C_s = C_n sqrt(K_s / K_n), the same for every pair
+  VectorIsa isa = VectorIsa::Baseline;  // of contact_lanes (dem::vector_isa())
 };
 
 constexpr long kBondBroke = 1L << 52;  // summed over chunks: up to 2^10 chunks report it
@@ -311,27 +313,42 @@ __attribute__((always_inline)) inline long contact_lanes(const PairData& d, long
   return contacts + (sliding << 32);
 }
 
-// contact_lanes compiled for AVX-512, AVX2 and the SSE2 baseline, chosen at load time; the
-// three give the same bits (no FMA, IEEE sqrt and division in every lane).
-#define MHBS_SIMD_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-MHBS_SIMD_CLONES long contact_lanes_rolling(const PairData& d, long begin, long end, int64_t* touch, long* with_bond) {
-  return contact_lanes<true>(d, begin, end, touch, with_bond);
+// contact_lanes compiled for AVX2 (4 lanes, gathers emulated by GCC) and for the SSE2
+// baseline (one pair at a time); the same bits (no FMA, IEEE sqrt and division in every lane).
+template <bool Rolling>
+__attribute__((target("avx2"))) long contact_lanes_avx2(const PairData& d, long begin, long end, int64_t* touch,
+                                                        long* with_bond) {
+  return contact_lanes<Rolling>(d, begin, end, touch, with_bond);
 }
-MHBS_SIMD_CLONES long contact_lanes_plain(const PairData& d, long begin, long end, int64_t* touch, long* with_bond) {
-  return contact_lanes<false>(d, begin, end, touch, with_bond);
+template <bool Rolling>
+__attribute__((target("avx512f"))) long contact_lanes_avx512(const PairData& d, long begin, long end, int64_t* touch,
+                                                             long* with_bond) {
+  return contact_lanes<Rolling>(d, begin, end, touch, with_bond);
+}
+template <bool Rolling>
+long contact_lanes_base(const PairData& d, long begin, long end, int64_t* touch, long* with_bond) {
+  return contact_lanes<Rolling>(d, begin, end, touch, with_bond);
 }
 
 constexpr long kPairBlock = 1024;  // pairs per block (and per task of the threaded pass)
 
+// A block with more bonded pairs than this share runs pair_range: the lanes would compute the
+// bonded pairs for nothing (bench dem --bonded 0.25: 89 % of the pairs are bonded).
+constexpr long kLanesMaxBondedPercent = 40;
+
 // Pairs [begin, end), at most kPairBlock: the unbonded contacts in lanes, then the pairs with a
 // bond index one by one, then (serial) the scatter in pair order, the order gather() sums in.
-// Returns what pair_range returns.
+// Returns what pair_range returns (and the same bits).
 template <bool Rolling, bool Scatter>
 long pair_block(const PairData& d, long begin, long end) {
+  long listed_bonds = 0;
+  for (long k = begin; k < end; ++k) listed_bonds += d.BI[k] >= 0;
+  if (100 * listed_bonds > kLanesMaxBondedPercent * (end - begin)) return pair_range<Rolling, Scatter>(d, begin, end);
   int64_t touch[kPairBlock];
   long with_bond = 0;
-  long flags = Rolling ? contact_lanes_rolling(d, begin, end, touch, &with_bond)
-                       : contact_lanes_plain(d, begin, end, touch, &with_bond);
+  long flags = d.isa == VectorIsa::Avx512 ? contact_lanes_avx512<Rolling>(d, begin, end, touch, &with_bond)
+               : d.isa == VectorIsa::Avx2 ? contact_lanes_avx2<Rolling>(d, begin, end, touch, &with_bond)
+                                          : contact_lanes_base<Rolling>(d, begin, end, touch, &with_bond);
   for (long k = begin; k < end && with_bond > 0; ++k) {  // stops after the block's last bonded pair
     if (d.BI[k] < 0) continue;
     --with_bond;
@@ -396,7 +413,8 @@ void DemSystem::pair_forces() {
                    pairs_.fn.data(), pairs_.meff.data(), pairs_.cn.data(), pairs_.B.data(),
                    p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
                    p.omega.data(), p.r.data(), p.fx.data(), p.fy.data(),
-                   p.tq.data(), contact, dt, std::sqrt(contact.ks / contact.kn)};
+                   p.tq.data(), contact, dt, std::sqrt(contact.ks / contact.kn),
+                   vector_isa()};
   const long np = static_cast<long>(pairs_.size());
   long counts = 0;
   const long nblocks = (np + kPairBlock - 1) / kPairBlock;
@@ -677,13 +695,14 @@ void DemSystem::servo_walls() {
 
 namespace {
 // Half kick on particles [b, e); restrict: no array aliases another, so the loop vectorizes
-// (each particle's arithmetic is unchanged).
-// Compiled for AVX-512/AVX2/SSE2 like contact_lanes (same bits): the divisions set its speed.
-__attribute__((always_inline)) inline void kick_body(long b, long e, double h, const double* __restrict fx,
-                                                     const double* __restrict fy, const double* __restrict tq,
-                                                     const double* __restrict mass, const double* __restrict inertia,
-                                                     double* __restrict vx, double* __restrict vy,
-                                                     double* __restrict omega) {
+// (each particle's arithmetic is unchanged). The divisions set its speed, so it is also
+// compiled for AVX2 (4 lanes instead of 2; the same bits).
+#define MHBS_KICK_PARAMS                                                                                    \
+  long b, long e, double h, const double *__restrict fx, const double *__restrict fy,                      \
+      const double *__restrict tq, const double *__restrict mass, const double *__restrict inertia,         \
+      double *__restrict vx, double *__restrict vy, double *__restrict omega
+#define MHBS_KICK_ARGS b, e, h, fx, fy, tq, mass, inertia, vx, vy, omega
+__attribute__((always_inline)) inline void kick_body(MHBS_KICK_PARAMS) {
   for (long k = b; k < e; ++k) {
     const double im = 1.0 / mass[k];
     vx[k] += h * fx[k] * im;
@@ -692,21 +711,14 @@ __attribute__((always_inline)) inline void kick_body(long b, long e, double h, c
   }
 }
 
-MHBS_SIMD_CLONES void kick(long b, long e, double h, const double* __restrict fx, const double* __restrict fy,
-                           const double* __restrict tq, const double* __restrict mass,
-                           const double* __restrict inertia, double* __restrict vx, double* __restrict vy,
-                           double* __restrict omega) {
-  kick_body(b, e, h, fx, fy, tq, mass, inertia, vx, vy, omega);
-}
-
 // Velocity Verlet on particles [b, e): half kick, drift; returns 1 if a particle is now
 // farther than sqrt(lim2) [m] from (rx, ry), the neighbour lists' reference.
-MHBS_SIMD_CLONES long kick_drift(long b, long e, double h, double dt, double lim2, const double* __restrict fx, const double* __restrict fy,
-                const double* __restrict tq, const double* __restrict mass, const double* __restrict inertia,
-                double* __restrict vx, double* __restrict vy, double* __restrict omega, double* __restrict x,
-                double* __restrict y, double* __restrict theta, const double* __restrict rx,
-                const double* __restrict ry) {
-  kick_body(b, e, h, fx, fy, tq, mass, inertia, vx, vy, omega);
+#define MHBS_DRIFT_PARAMS                                                                                   \
+  double dt, double lim2, double *__restrict x, double *__restrict y, double *__restrict theta,            \
+      const double *__restrict rx, const double *__restrict ry
+#define MHBS_DRIFT_ARGS dt, lim2, x, y, theta, rx, ry
+__attribute__((always_inline)) inline long kick_drift_body(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
+  kick_body(MHBS_KICK_ARGS);
   for (long k = b; k < e; ++k) {
     x[k] += dt * vx[k];
     y[k] += dt * vy[k];
@@ -718,6 +730,17 @@ MHBS_SIMD_CLONES long kick_drift(long b, long e, double h, double dt, double lim
     far |= dx * dx + dy * dy > lim2;
   }
   return far;
+}
+
+void kick_base(MHBS_KICK_PARAMS) { kick_body(MHBS_KICK_ARGS); }
+__attribute__((target("avx2"))) void kick_avx2(MHBS_KICK_PARAMS) { kick_body(MHBS_KICK_ARGS); }
+__attribute__((target("avx512f"))) void kick_avx512(MHBS_KICK_PARAMS) { kick_body(MHBS_KICK_ARGS); }
+long kick_drift_base(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) { return kick_drift_body(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS); }
+__attribute__((target("avx2"))) long kick_drift_avx2(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
+  return kick_drift_body(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS);
+}
+__attribute__((target("avx512f"))) long kick_drift_avx512(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
+  return kick_drift_body(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS);
 }
 
 }  // namespace
@@ -732,11 +755,15 @@ void DemSystem::step() {
   const double lim2 = rebuild_distance2();
   std::vector<int>& moved = chunk_scratch_;
   moved.assign(static_cast<size_t>((n + kChunk - 1) / kChunk), 0);
+  const VectorIsa isa = vector_isa();
+  const auto kick_drift = isa == VectorIsa::Avx512 ? kick_drift_avx512 : isa == VectorIsa::Avx2 ? kick_drift_avx2 : kick_drift_base;
+  const auto kick = isa == VectorIsa::Avx512 ? kick_avx512 : isa == VectorIsa::Avx2 ? kick_avx2 : kick_base;
   per_chunk(n, [&](long c, long b, long e) {
     moved[static_cast<size_t>(c)] =
-        kick_drift(b, e, h, dt, lim2, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(), p.inertia.data(),
-                   p.vx.data(), p.vy.data(), p.omega.data(), p.x.data(), p.y.data(), p.theta.data(), ref_x_.data(),
-                   ref_y_.data());
+        kick_drift(b, e, h, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(),
+                                                   p.inertia.data(), p.vx.data(), p.vy.data(), p.omega.data(), dt,
+                                                   lim2, p.x.data(), p.y.data(), p.theta.data(), ref_x_.data(),
+                                                   ref_y_.data());
   });
   for (auto& w : walls) {
     w.x0 += dt * w.vx; w.y0 += dt * w.vy;
@@ -749,8 +776,8 @@ void DemSystem::step() {
   if (needs_rebuild(any)) rebuild_lists();
   compute_forces();
   per_chunk(n, [&](long, long b, long e) {
-    kick(b, e, h, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(), p.inertia.data(), p.vx.data(), p.vy.data(),
-         p.omega.data());
+    kick(b, e, h, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(), p.inertia.data(),
+                                   p.vx.data(), p.vy.data(), p.omega.data());
   });
 }
 

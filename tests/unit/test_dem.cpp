@@ -7,12 +7,15 @@
 #include <fstream>
 
 #include "mhbs/core/parallel.hpp"
+#include "mhbs/dem/bonds.hpp"
 #include "mhbs/dem/psd.hpp"
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/dem/serialize.hpp"
+#include "mhbs/dem/simd.hpp"
 #include "mhbs/dem/stress.hpp"
 #include "mhbs/scenes/biaxial_stages.hpp"
 #include "mhbs/core/checkpoint.hpp"
+#include "mhbs/models/hydrate.hpp"
 
 using namespace mhbs;
 using namespace mhbs::dem;
@@ -278,4 +281,88 @@ TEST_CASE("biaxial: the effective stress is the contact stress when the walls ca
   const auto m = mhbs::scenes::box_stresses(contact, load, u);
   CHECK(m.s3e == doctest::Approx(1.0e6 - 0.3e6).epsilon(1e-12));
   CHECK(m.s3 == doctest::Approx(1.0e6 + 10.4e6).epsilon(1e-12));
+}
+
+TEST_CASE("dem: the contact pass gives the same bits on every vector instruction set and thread count") {
+  // 1600 frictional rolling disks in a hexagonal packing, bonded in the lower rows only, so that
+  // the pair list has blocks of unbonded lanes, mixed blocks and bond-heavy blocks; the top wall
+  // pushes down hard enough for sliding, rolling caps and broken bonds.
+  auto scene = [](ContactModel model) {
+    DemSystem s;
+    s.rng.seed(11);
+    s.model = model;
+    s.contact.friction = 0.4;
+    s.contact.damping_ratio = 0.2;
+    Wall proto;
+    proto.friction = 0.3;
+    const int nx = 40, ny = 40;
+    const double d = 8e-3, a = 0.995 * d;
+    add_box(s, 0, 0, nx * a + 0.5 * a, ny * a * std::sqrt(0.75) + a, proto, 0.05);
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const double r = 0.5 * d * (1.0 - 0.02 * uniform01(s.rng));
+        s.particles.add(0.5 * a + i * a + (j % 2) * 0.5 * a, 0.5 * a + j * a * std::sqrt(0.75), r, 2600, 1.0, VolumeModel::Disk);
+      }
+    s.gy = -9.81;
+    s.dt = 0.1 * s.critical_timestep();
+    for (int k = 0; k < 300; ++k) s.step();
+    BondSettings bs;
+    bs.saturation = 0.1;
+    bs.props = hydrate_properties(10e6, 268.15, 0.8);
+    activate_bonds(s, bs);
+    const double y_cut = 0.4 * ny * a;
+    std::erase_if(s.bonds, [&](const Bond& b) { return s.particles.y[b.i] > y_cut; });
+    s.request_rebuild();
+    auto& top = s.walls[static_cast<size_t>(s.box[3])].servo;
+    top.active = true;
+    top.target_stress = 4e6;
+    top.max_speed = 0.5;
+    return s;
+  };
+  auto run = [](DemSystem s, VectorIsa isa, int threads, long& sliding, long& events) {
+    set_vector_isa(isa);
+    parallel::set_threads(threads);
+    sliding = 0;
+    for (int k = 0; k < 1500; ++k) {
+      s.step();
+      sliding += s.stats.sliding;
+    }
+    events = static_cast<long>(s.bond_events.size());
+    parallel::set_threads(1);
+    return s;
+  };
+  const VectorIsa best = vector_isa();
+  for (ContactModel model : {ContactModel::JiangRolling, ContactModel::Linear}) {
+    const DemSystem s0 = scene(model);
+    REQUIRE(s0.bonds.size() > 200);
+    long slid_ref = 0, broke_ref = 0;
+    const DemSystem ref = run(s0, VectorIsa::Baseline, 1, slid_ref, broke_ref);
+    CHECK(slid_ref > 0);
+    CHECK(broke_ref > 0);
+    for (VectorIsa isa : {VectorIsa::Baseline, VectorIsa::Avx2, VectorIsa::Avx512}) {
+      if (!cpu_has(isa)) {
+        MESSAGE("this CPU has no " << isa_name(isa) << ": not compared");
+        continue;
+      }
+      for (int threads : {1, 2}) {
+        CAPTURE(isa_name(isa));
+        CAPTURE(threads);
+        long slid = 0, broke = 0;
+        const DemSystem s = run(s0, isa, threads, slid, broke);
+        CHECK(s.particles.x == ref.particles.x);
+        CHECK(s.particles.y == ref.particles.y);
+        CHECK(s.particles.vx == ref.particles.vx);
+        CHECK(s.particles.omega == ref.particles.omega);
+        CHECK(slid == slid_ref);
+        CHECK(broke == broke_ref);
+      }
+    }
+  }
+  set_vector_isa(best);
+}
+
+TEST_CASE("dem: an unknown or unavailable vector instruction set is refused") {
+  if (!cpu_has(VectorIsa::Avx512)) CHECK_THROWS_WITH_AS(set_vector_isa(VectorIsa::Avx512), doctest::Contains("avx512"), ConfigError);
+  CHECK(isa_name(VectorIsa::Baseline) == "baseline");
+  CHECK(cpu_has(VectorIsa::Baseline));
 }
