@@ -35,7 +35,8 @@ bool cpu_has(VectorIsa isa) {
   switch (isa) {
     case VectorIsa::Baseline: return true;
     case VectorIsa::Avx2: return __builtin_cpu_supports("avx2");
-    case VectorIsa::Avx512: return __builtin_cpu_supports("avx512f");
+    case VectorIsa::Avx512:  // the lane kernels' target: avx512f, avx512vl, avx512dq
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
   }
   return false;
 }

@@ -213,145 +213,232 @@ long pair_range(const PairData& d, long begin, long end) {
   return flags;
 }
 
-// The unbonded grain contact of physics.md §1 on pairs [begin, end), written without branches
-// so that it vectorizes, one pair per lane: the operations of kinematics(), grain_contact() and
-// store(), in the same order and without contraction (-ffp-contract=off), so the forces are
-// bitwise those of pair_range. Pairs with a bond index are only read here; their lanes are
-// finished by pair_block's scalar loop. A pair out of touch gets zero springs and forces.
-// touch[k - begin] = 1 if the pair touches. Returns touching + (sliding << 32) over the
-// unbonded pairs.
 // x where the mask's bits are set, else +0.0; x where set, else y (bit operations, exact).
+// The lanes choose with these, not ?: on doubles, which GCC may turn back into branches.
+inline uint64_t mask_of(bool c) { return c ? ~uint64_t{0} : 0; }
 inline double masked(uint64_t mask, double x) { return std::bit_cast<double>(std::bit_cast<uint64_t>(x) & mask); }
 inline double blend(uint64_t mask, double x, double y) {
   return std::bit_cast<double>((std::bit_cast<uint64_t>(x) & mask) | (std::bit_cast<uint64_t>(y) & ~mask));
 }
 
+// One lane of the vectorized pair pass: kinematics() and grain_contact() of pair k, written
+// without branches (the same operations in the same order, without contraction:
+// -ffp-contract=off, so the same bits as the scalar functions). The springs are not stored.
+struct Lane {
+  double nx, ny, overlap, vn, vt, wr;
+  double fn, fs, fst, m, mt;  // grain_contact: normal force, new spring, total tangential, rolling spring, moment
+  double fs_old, mr_old, ra, rb;
+  bool on, slid;  // touching by !(d^2 >= (r_a + r_b)^2), as pair_range tests it; at the Coulomb limit
+};
 template <bool Rolling>
-__attribute__((always_inline)) inline long contact_lanes(const PairData& d, long begin, long end,
+__attribute__((always_inline)) inline Lane lane_contact(const PairData& d, long k) {
+  Lane q;
+  const uint32_t a = d.I[k], b = d.J[k];
+  const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
+  q.ra = d.R[a];
+  q.rb = d.R[b];
+  const double rs = q.ra + q.rb;
+  const double d2 = dx * dx + dy * dy;
+  q.on = !(d2 >= rs * rs);
+  const double dist = std::sqrt(d2);
+  const double inv = 1.0 / dist;
+  q.nx = dx * inv;
+  q.ny = dy * inv;
+  q.overlap = rs - dist;
+  const double dvx = d.VX[b] - d.VX[a], dvy = d.VY[b] - d.VY[a];
+  q.vn = dvx * q.nx + dvy * q.ny;
+  q.vt = -dvx * q.ny + dvy * q.nx - (d.W[a] * q.ra + d.W[b] * q.rb);
+  q.wr = d.W[a] - d.W[b];
+  const double kn = d.c.kn, h = d.h;
+  const double cn = d.CN[k];
+  const double cs = cn * d.shear_damping_factor;
+  double fn = kn * q.overlap - cn * q.vn;
+  q.fn = masked(mask_of(!(fn < 0)), fn);
+  const double fmax = d.c.friction * q.fn;
+  q.fs_old = d.FS[k];
+  q.mr_old = d.MR[k];
+  double fs = q.fs_old - d.c.ks * q.vt * h;
+  double fst = fs - cs * q.vt;
+  q.slid = std::abs(fst) > fmax;
+  q.fst = blend(mask_of(q.slid), std::copysign(fmax, fst), fst);
+  q.fs = blend(mask_of(q.slid), q.fst, fs);
+  q.m = 0.0;
+  q.mt = 0.0;
+  if constexpr (Rolling) {
+    const double B = d.BR[k];
+    const double kr = kn * (B * B * (1.0 / 12.0)), cr = cn * (B * B * (1.0 / 12.0));
+    const double mmax = q.fn * B * (1.0 / 6.0);
+    double m = q.mr_old - kr * q.wr * h;
+    double mt = m - cr * q.wr;
+    const bool capped = std::abs(mt) > mmax;
+    q.mt = blend(mask_of(capped), std::copysign(mmax, mt), mt);
+    q.m = blend(mask_of(capped), q.mt, m);
+  }
+  return q;
+}
+
+
+// The unbonded grain contact of physics.md §1 on pairs [begin, end), in vector lanes, one pair
+// per lane. Pairs with a bond index are only read here; their lanes are finished by
+// pair_block's scalar loop. A pair out of touch gets zero springs and forces (+0.0).
+// touch[k - begin] = 1 if the pair touches. Returns touching + (sliding << 32) over the
+// unbonded pairs; *with_bond: the pairs left to the scalar loop.
+template <bool Rolling>
+__attribute__((always_inline)) inline long contact_lanes(const PairData& pd, long begin, long end,
                                                          int64_t* __restrict touch, long* with_bond) {
-  const uint32_t* __restrict I = d.I;
-  const uint32_t* __restrict J = d.J;
-  const int32_t* __restrict BI = d.BI;
-  const double* __restrict X = d.X;
-  const double* __restrict Y = d.Y;
-  const double* __restrict VX = d.VX;
-  const double* __restrict VY = d.VY;
-  const double* __restrict W = d.W;
-  const double* __restrict R = d.R;
-  const double* __restrict CN = d.CN;
-  const double* __restrict BR = d.BR;
-  double* __restrict FS = d.FS;
-  double* __restrict MR = d.MR;
-  double* __restrict FX = d.FX;
-  double* __restrict FY = d.FY;
-  double* __restrict TI = d.TI;
-  double* __restrict TJ = d.TJ;
-  double* __restrict FN = d.FN;
-  const double kn = d.c.kn, ks = d.c.ks, mu = d.c.friction, h = d.h, sdf = d.shear_damping_factor;
+  const PairData d = pd;  // a local copy: the stores below cannot alias its constants
   long contacts = 0, sliding = 0, bonded = 0;
   // Each lane reads the grains and writes only pair k: no dependence between iterations
   // (GCC cannot prove the gathers distinct from the pair arrays).
 #pragma GCC ivdep
   for (long k = begin; k < end; ++k) {
-    const uint32_t a = I[k], b = J[k];
-    const double dx = X[b] - X[a], dy = Y[b] - Y[a];
-    const double rs = R[a] + R[b];
-    const double d2 = dx * dx + dy * dy;
-    const bool on = !(d2 >= rs * rs);
-    const bool mine = BI[k] < 0;
-    // kinematics()
-    const double dist = std::sqrt(d2);
-    const double inv = 1.0 / dist;
-    const double nx = dx * inv, ny = dy * inv;
-    const double overlap = rs - dist;
-    const double dvx = VX[b] - VX[a], dvy = VY[b] - VY[a];
-    const double vn = dvx * nx + dvy * ny;
-    const double vt = -dvx * ny + dvy * nx - (W[a] * R[a] + W[b] * R[b]);
-    // grain_contact(): normal_force, tangential_force, rolling_moment
-    const double cn = CN[k];
-    const double cs = cn * sdf;
-    double fn = kn * overlap - cn * vn;
-    fn = fn < 0 ? 0.0 : fn;
-    const double fmax = mu * fn;
-    const double fs_old = FS[k], mr_old = MR[k];
-    double fs = fs_old - ks * vt * h;
-    double fst = fs - cs * vt;
-    const bool slid = std::abs(fst) > fmax;
-    fst = slid ? std::copysign(fmax, fst) : fst;
-    fs = slid ? fst : fs;
-    double m = 0.0, mt = 0.0;
-    if constexpr (Rolling) {
-      const double wr = W[a] - W[b];
-      const double B = BR[k];
-      const double kr = kn * (B * B * (1.0 / 12.0)), cr = cn * (B * B * (1.0 / 12.0));
-      const double mmax = fn * B * (1.0 / 6.0);
-      m = mr_old - kr * wr * h;
-      mt = m - cr * wr;
-      const bool capped = std::abs(mt) > mmax;
-      mt = capped ? std::copysign(mmax, mt) : mt;
-      m = capped ? mt : m;
-    }
-    // store()
-    const double fx = fn * nx - fst * ny, fy = fn * ny + fst * nx;
-    const double ti = -fst * R[a] + mt, tj = -fst * R[b] - mt;
-    // Out of touch: +0.0 (the bits masked off). A bonded lane keeps its springs for the scalar
-    // loop, which rewrites its forces. Masks, not ?:, so the stores stay unconditional.
-    const uint64_t keep = on ? ~uint64_t{0} : 0, own = mine ? ~uint64_t{0} : 0;
-    FS[k] = blend(own, masked(keep, fs), fs_old);
-    MR[k] = blend(own, masked(keep, m), mr_old);
-    FN[k] = masked(keep, fn);
-    FX[k] = masked(keep, fx);
-    FY[k] = masked(keep, fy);
-    TI[k] = masked(keep, ti);
-    TJ[k] = masked(keep, tj);
-    touch[k - begin] = on;
-    contacts += mine & on;
-    sliding += mine & on & slid;
+    const Lane q = lane_contact<Rolling>(d, k);
+    const bool mine = d.BI[k] < 0;
+    const double fx = q.fn * q.nx - q.fst * q.ny, fy = q.fn * q.ny + q.fst * q.nx;  // store()
+    const double ti = -q.fst * q.ra + q.mt, tj = -q.fst * q.rb - q.mt;
+    // Masks, not ?:, so the stores stay unconditional. A bonded lane keeps its springs.
+    const uint64_t keep = mask_of(q.on), own = mask_of(mine);
+    d.FS[k] = blend(own, masked(keep, q.fs), q.fs_old);
+    d.MR[k] = blend(own, masked(keep, q.m), q.mr_old);
+    d.FN[k] = masked(keep, q.fn);
+    d.FX[k] = masked(keep, fx);
+    d.FY[k] = masked(keep, fy);
+    d.TI[k] = masked(keep, ti);
+    d.TJ[k] = masked(keep, tj);
+    touch[k - begin] = q.on;
+    contacts += mine & q.on;
+    sliding += mine & q.on & q.slid;
     bonded += !mine;
   }
   *with_bond = bonded;
   return contacts + (sliding << 32);
 }
 
-// contact_lanes compiled for AVX2 (4 lanes, gathers emulated by GCC) and for the SSE2
-// baseline (one pair at a time); the same bits (no FMA, IEEE sqrt and division in every lane).
+// Per block of a bond-heavy pass: the state of the block's bonds for bonded_lanes.
+struct BondLanes {
+  int64_t intact[1024];   // 1: the pair has an intact bond (bonded_pair's case)
+  int64_t decided[1024];  // 1: bonded_lanes settled it (the bond holds by the first screen)
+  double fs[1024], m[1024], fn[1024];  // the bond's new springs and force, for pair_block to store
+};
+
+// bonded_pair() in lanes for the pairs with an intact bond, and contact_lanes' contact for the
+// others, on a bond-heavy block. A bonded lane is settled here when bond_failure's first tests
+// decide "intact" (not tension, not crushing, inside the first screen's lower bounds, reading A);
+// the rest keep their springs and are redone one by one. The same bits as bonded_pair.
 template <bool Rolling>
-__attribute__((target("avx2"))) long contact_lanes_avx2(const PairData& d, long begin, long end, int64_t* touch,
-                                                        long* with_bond) {
-  return contact_lanes<Rolling>(d, begin, end, touch, with_bond);
+__attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long begin, long end, BondLanes& bl,
+                                                        int64_t* __restrict touch) {
+  const PairData d = pd;  // a local copy: the stores below cannot alias its constants
+  long contacts = 0, sliding = 0;
+  const double zeta2 = 2.0 * d.c.damping_ratio, kn = d.c.kn, h = d.h, rlf = d.rolling_length_factor;
+  const bool springs = d.failure_on_springs, reading_a = d.reading == models::EnvelopeReading::A;
+#pragma GCC ivdep
+  for (long k = begin; k < end; ++k) {
+    const long kk = k - begin;
+    const Lane q = lane_contact<Rolling>(d, k);
+    const int32_t bi = d.BI[k];
+    const bool mine = bi < 0, intact = bl.intact[kk] != 0;
+    const Bond& bd = d.bonds[bi & -static_cast<int32_t>(intact)];  // bond 0 stands in for no bond
+    // bonded_pair(): the grain contact where the overlap is positive, the bond's springs and dashpots
+    const bool onb = q.overlap > 0;
+    const double meff = d.MEFF[k];
+    const double cbn = zeta2 * std::sqrt(meff * bd.kn);
+    const double cbs = zeta2 * std::sqrt(meff * bd.ks);
+    const double fnb_spring = bd.kn * (q.overlap - bd.un0);
+    const double bfs = bd.fs - bd.ks * q.vt * h;
+    const double bm = bd.m - bd.kr * q.wr * h;
+    const double fnb = fnb_spring - cbn * q.vn;
+    const double fsb = bfs - cbs * q.vt;
+    const double mb = bm - models::rolling_stiffness(cbn, bd.B) * q.wr;
+    const uint64_t touching = mask_of(onb);
+    const double fn_c = masked(touching, q.fn), fs_c = masked(touching, q.fst), m_c = masked(touching, q.mt);
+    // Every value computed, then chosen: a floating-point operation under a condition is a
+    // branch (it could trap), and the loop would not vectorize.
+    const double fn_grain_spring = masked(touching, kn * q.overlap);
+    const double fn_sum = fn_c + fnb, fs_sum = fs_c + fsb, m_sum = m_c + mb, fn_springs = fn_grain_spring + fnb_spring;
+    const uint64_t on_springs = mask_of(springs);
+    const double Fn = blend(on_springs, fn_springs, fn_sum);
+    const double Fs = blend(on_springs, bfs, fsb);
+    const double Mb = blend(on_springs, bm, mb);
+    // bond_failure(): Fn <= -R_tb, Fn >= R_cb, then bond_surely_intact's bounds, branch-free
+    const double x = Fn + bd.Rtb, L = bd.Rcb + bd.Rtb;
+    const double lgl = 2.0 * (L - x) / (L + x);
+    const double root = std::sqrt(lgl);  // taken always: a sqrt under a condition is a branch
+    const double pl = blend(mask_of(lgl >= 1.0), root, lgl);
+    const double kas = models::bond_kappa_s(bd.h_min), kar = models::bond_kappa_r(bd.h_min);
+    const double sa = Fs / (1.16 * kas * x * pl), sb = Mb / (1.13 * kar * (rlf * bd.B) * x * pl);
+    const bool inside = (kas > 0) & (kar > 0) & (pl > 0) & (sa * sa + sb * sb < 1.0 - 1e-9);
+    const bool decided = intact & reading_a & !(Fn <= -bd.Rtb) & !(Fn >= bd.Rcb) & inside;
+    // The forces: the grain contact plus the bond (bonded lanes), or the grain contact alone.
+    const uint64_t own = mask_of(mine);
+    const double fn_t = blend(own, q.fn, fn_sum);
+    const double fs_t = blend(own, q.fst, fs_sum);
+    const double m_t = blend(own, q.mt, m_sum);
+    const double fx = fn_t * q.nx - fs_t * q.ny, fy = fn_t * q.ny + fs_t * q.nx;
+    const double ti = -fs_t * q.ra + m_t, tj = -fs_t * q.rb - m_t;
+    const uint64_t keep = mask_of(!mine | q.on), done = mask_of(decided);
+    const double mr_bonded = masked(touching, Rolling ? q.m : q.mr_old);
+    d.FS[k] = blend(own, masked(keep, q.fs), blend(done, masked(touching, q.fs), q.fs_old));
+    d.MR[k] = blend(own, masked(keep, q.m), blend(done, mr_bonded, q.mr_old));
+    d.FN[k] = masked(keep, fn_t);
+    d.FX[k] = masked(keep, fx);
+    d.FY[k] = masked(keep, fy);
+    d.TI[k] = masked(keep, ti);
+    d.TJ[k] = masked(keep, tj);
+    bl.fs[kk] = bfs;
+    bl.m[kk] = bm;
+    bl.fn[kk] = fnb;
+    bl.decided[kk] = decided;
+    touch[kk] = !mine | q.on;
+    contacts += (mine & q.on) | (decided & onb);
+    sliding += mine & q.on & q.slid;
+  }
+  return contacts + (sliding << 32);
 }
-template <bool Rolling>
-__attribute__((target("avx512f"))) long contact_lanes_avx512(const PairData& d, long begin, long end, int64_t* touch,
-                                                             long* with_bond) {
-  return contact_lanes<Rolling>(d, begin, end, touch, with_bond);
-}
-template <bool Rolling>
-long contact_lanes_base(const PairData& d, long begin, long end, int64_t* touch, long* with_bond) {
-  return contact_lanes<Rolling>(d, begin, end, touch, with_bond);
-}
+
+// A lane kernel compiled for AVX-512 (8 lanes), AVX2 (4 lanes; GCC emulates the gathers) and the
+// SSE2 baseline (one pair at a time), and KERNEL_isa calling the one PairData::isa names. All
+// give the same bits (no FMA, IEEE sqrt and division in every lane).
+#define MHBS_LANE_KERNEL_ISAS(KERNEL, PARAMS, ARGS)                                                 \
+  template <bool Rolling>                                                                          \
+  __attribute__((target("avx512f,avx512vl,avx512dq"))) long KERNEL##_avx512 PARAMS {               \
+    return KERNEL<Rolling> ARGS;                                                                   \
+  }                                                                                                \
+  template <bool Rolling>                                                                          \
+  __attribute__((target("avx2"))) long KERNEL##_avx2 PARAMS {                                      \
+    return KERNEL<Rolling> ARGS;                                                                   \
+  }                                                                                                \
+  template <bool Rolling>                                                                          \
+  long KERNEL##_base PARAMS {                                                                      \
+    return KERNEL<Rolling> ARGS;                                                                   \
+  }                                                                                                \
+  template <bool Rolling>                                                                          \
+  long KERNEL##_isa PARAMS {                                                                       \
+    return d.isa == VectorIsa::Avx512 ? KERNEL##_avx512<Rolling> ARGS                             \
+           : d.isa == VectorIsa::Avx2 ? KERNEL##_avx2<Rolling> ARGS                               \
+                                      : KERNEL##_base<Rolling> ARGS;                              \
+  }
+MHBS_LANE_KERNEL_ISAS(contact_lanes, (const PairData& d, long begin, long end, int64_t* touch, long* with_bond),
+                      (d, begin, end, touch, with_bond))
+MHBS_LANE_KERNEL_ISAS(bonded_lanes, (const PairData& d, long begin, long end, BondLanes& bl, int64_t* touch),
+                      (d, begin, end, bl, touch))
 
 constexpr long kPairBlock = 1024;  // pairs per block (and per task of the threaded pass)
 
-// A block with more bonded pairs than this share runs pair_range: the lanes would compute the
-// bonded pairs for nothing (bench dem --bonded 0.25: 89 % of the pairs are bonded).
+// A block with more bonded pairs than this share runs bonded_lanes, which computes the bond of
+// every lane; below it, contact_lanes, and the bonded pairs one by one.
 constexpr long kLanesMaxBondedPercent = 40;
 
-// Pairs [begin, end), at most kPairBlock: the unbonded contacts in lanes, then the pairs with a
-// bond index one by one, then (serial) the scatter in pair order, the order gather() sums in.
-// Returns what pair_range returns (and the same bits).
+// Pairs [begin, end), at most kPairBlock: the lanes, then the pairs with a bond index that the
+// lanes did not settle, one by one, then (serial) the scatter in pair order, the order gather()
+// sums in. Returns what pair_range returns (and the same bits).
 template <bool Rolling, bool Scatter>
 long pair_block(const PairData& d, long begin, long end) {
+  int64_t touch[kPairBlock];
   long listed_bonds = 0;
   for (long k = begin; k < end; ++k) listed_bonds += d.BI[k] >= 0;
-  if (100 * listed_bonds > kLanesMaxBondedPercent * (end - begin)) return pair_range<Rolling, Scatter>(d, begin, end);
-  int64_t touch[kPairBlock];
-  long with_bond = 0;
-  long flags = d.isa == VectorIsa::Avx512 ? contact_lanes_avx512<Rolling>(d, begin, end, touch, &with_bond)
-               : d.isa == VectorIsa::Avx2 ? contact_lanes_avx2<Rolling>(d, begin, end, touch, &with_bond)
-                                          : contact_lanes_base<Rolling>(d, begin, end, touch, &with_bond);
-  for (long k = begin; k < end && with_bond > 0; ++k) {  // stops after the block's last bonded pair
-    if (d.BI[k] < 0) continue;
-    --with_bond;
+  long flags = 0;
+  auto one_by_one = [&](long k) {  // pair k has a bond index
     const uint32_t a = d.I[k], b = d.J[k];
     const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
     const double rs = d.R[a] + d.R[b];
@@ -363,6 +450,31 @@ long pair_block(const PairData& d, long begin, long end) {
       const long f = pair_range<Rolling, false>(d, k, k + 1);
       flags += f;
       touch[k - begin] = (f & 0xffffffffL) != 0;
+    }
+  };
+  if (100 * listed_bonds > kLanesMaxBondedPercent * (end - begin)) {
+    BondLanes bl;
+    for (long k = begin; k < end; ++k) bl.intact[k - begin] = d.BI[k] >= 0 && d.bonds[d.BI[k]].state == 0;
+    flags += bonded_lanes_isa<Rolling>(d, begin, end, bl, touch);
+    for (long k = begin; k < end; ++k) {
+      if (d.BI[k] < 0) continue;
+      const long kk = k - begin;
+      if (bl.decided[kk]) {  // the bond holds: its new springs and force
+        Bond& bd = d.bonds[d.BI[k]];
+        bd.fs = bl.fs[kk];
+        bd.m = bl.m[kk];
+        bd.fn = bl.fn[kk];
+      } else {
+        one_by_one(k);
+      }
+    }
+  } else {
+    long with_bond = 0;
+    flags += contact_lanes_isa<Rolling>(d, begin, end, touch, &with_bond);
+    for (long k = begin; k < end && with_bond > 0; ++k) {  // stops after the block's last bonded pair
+      if (d.BI[k] < 0) continue;
+      --with_bond;
+      one_by_one(k);
     }
   }
   if constexpr (Scatter) {
