@@ -426,8 +426,9 @@ MHBS_LANE_KERNEL_ISAS(bonded_lanes, (const PairData& d, long begin, long end, Bo
 constexpr long kPairBlock = 1024;  // pairs per block (and per task of the threaded pass)
 
 // A block with more bonded pairs than this share runs bonded_lanes, which computes the bond of
-// every lane; below it, contact_lanes, and the bonded pairs one by one.
-constexpr long kLanesMaxBondedPercent = 40;
+// every lane (≈ 1.26× a contact lane); below it, contact_lanes, and the bonded pairs one by one
+// (≈ 2.3× a contact lane each). bench cu --strain 0.05: 0, 10, 20 and 40 % within 1.6 %.
+constexpr long kLanesMaxBondedPercent = 20;
 
 // Pairs [begin, end), at most kPairBlock: the lanes, then the pairs with a bond index that the
 // lanes did not settle, one by one, then (serial) the scatter in pair order, the order gather()
