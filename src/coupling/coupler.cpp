@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
+#include "mhbs/dem/simd.hpp"
 #include "mhbs/models/porosity.hpp"
 
 namespace mhbs::coupling {
@@ -144,8 +145,9 @@ using detail::Lattice;
 // Bilinear weights of every grain on a lattice of `nodes` nodes at origin + k h, clamped at the
 // ends: the lower node k0 and the weight w of k0 + 1 (a NaN position takes node 0). Branch-free,
 // and restrict lets the loop vectorize.
-void axis_weights(size_t n, const double* __restrict s, double origin, double h, int nodes, int* __restrict k0,
-                  double* __restrict w) {
+__attribute__((always_inline)) inline void axis_weights_body(size_t n, const double* __restrict s, double origin,
+                                                             double h, int nodes, int* __restrict k0,
+                                                             double* __restrict w) {
   if (nodes <= 1) {
     std::fill(k0, k0 + n, 0);
     std::fill(w, w + n, 0.0);
@@ -163,8 +165,8 @@ void axis_weights(size_t n, const double* __restrict s, double origin, double h,
   }
 }
 // Whether (s - origin)/h - 0.5 lies strictly between the first and last of `cells` centres.
-void between_centres(size_t n, const double* __restrict s, double origin, double h, int cells,
-                     int* __restrict free) {
+__attribute__((always_inline)) inline void between_centres_body(size_t n, const double* __restrict s, double origin,
+                                                                double h, int cells, int* __restrict free) {
   if (cells <= 1) {
     std::fill(free, free + n, 0);
     return;
@@ -175,6 +177,13 @@ void between_centres(size_t n, const double* __restrict s, double origin, double
     free[k] = (f > 0) & (f < last);
   }
 }
+MHBS_ISA_DISPATCH(void, axis_weights,
+                  (size_t n, const double* __restrict s, double origin, double h, int nodes, int* __restrict k0,
+                   double* __restrict w),
+                  (n, s, origin, h, nodes, k0, w))
+MHBS_ISA_DISPATCH(void, between_centres,
+                  (size_t n, const double* __restrict s, double origin, double h, int cells, int* __restrict free),
+                  (n, s, origin, h, cells, free))
 // Grain k's lattice on axes a (nodes na) and b (nodes nb).
 inline Lattice lattice(const detail::Axis& a, int na, const detail::Axis& b, int nb, size_t k) {
   const int i0 = a.k0[k], j0 = b.k0[k];
@@ -294,9 +303,11 @@ void deposit_solid(const fluid::Grid& g, const detail::GrainAxes& A, size_t k, b
 
 // The drag law's inputs per grain: |U - v| [m/s], d = 2 r [m], n below 1; restrict lets the
 // loop vectorize (each grain's arithmetic is unchanged).
-void drag_inputs(size_t n, const double* __restrict ux, const double* __restrict uy, const double* __restrict vx,
-                 const double* __restrict vy, const double* __restrict r, const double* __restrict nf,
-                 double* __restrict slip, double* __restrict d, double* __restrict nd) {
+__attribute__((always_inline)) inline void drag_inputs_body(size_t n, const double* __restrict ux,
+                                                            const double* __restrict uy, const double* __restrict vx,
+                                                            const double* __restrict vy, const double* __restrict r,
+                                                            const double* __restrict nf, double* __restrict slip,
+                                                            double* __restrict d, double* __restrict nd) {
   for (size_t k = 0; k < n; ++k) {
     const double sx = ux[k] - vx[k], sy = uy[k] - vy[k];
     slip[k] = std::sqrt(sx * sx + sy * sy);
@@ -305,9 +316,18 @@ void drag_inputs(size_t n, const double* __restrict ux, const double* __restrict
   }
 }
 // c_i = beta V_p / (1 - n) [kg/s]: the 2D solid fraction, so the sum over a cell is beta V_cell.
-void grain_coefficients(size_t n, const double* __restrict V, const double* __restrict nf, double* __restrict c) {
+__attribute__((always_inline)) inline void grain_coefficients_body(size_t n, const double* __restrict V,
+                                                                   const double* __restrict nf, double* __restrict c) {
   for (size_t k = 0; k < n; ++k) c[k] = c[k] * V[k] / (1.0 - std::min(nf[k], kBelowOne));
 }
+MHBS_ISA_DISPATCH(void, drag_inputs,
+                  (size_t n, const double* __restrict ux, const double* __restrict uy, const double* __restrict vx,
+                   const double* __restrict vy, const double* __restrict r, const double* __restrict nf,
+                   double* __restrict slip, double* __restrict d, double* __restrict nd),
+                  (n, ux, uy, vx, vy, r, nf, slip, d, nd))
+MHBS_ISA_DISPATCH(void, grain_coefficients,
+                  (size_t n, const double* __restrict V, const double* __restrict nf, double* __restrict c),
+                  (n, V, nf, c))
 }  // namespace
 
 void Coupler::build_exchange(const fluid::Grid& g) {
@@ -357,18 +377,36 @@ void Coupler::build_exchange(const fluid::Grid& g) {
   lat_valid_ = true;
 }
 
+namespace {
+// The grains' drag summed in grain order: sum c (u - v) and sum |c (u - v)| [N].
+__attribute__((always_inline)) inline void drag_sums_body(size_t n, const double* __restrict c,
+                                                          const double* __restrict ux, const double* __restrict uy,
+                                                          const double* __restrict vx, const double* __restrict vy,
+                                                          double& gx_out, double& gy_out, double& ga_out) {
+  double gx = gx_out, gy = gy_out, ga = ga_out;  // in registers: the references could alias the arrays
+  for (size_t k = 0; k < n; ++k) {
+    const double dx = c[k] * (ux[k] - vx[k]), dy = c[k] * (uy[k] - vy[k]);
+    gx += dx;
+    gy += dy;
+    ga += std::sqrt(dx * dx + dy * dy);  // not hypot: per grain per interval, and a norm of N-sized forces cannot overflow
+  }
+  gx_out = gx;
+  gy_out = gy;
+  ga_out = ga;
+}
+MHBS_ISA_DISPATCH(void, drag_sums,
+                  (size_t n, const double* __restrict c, const double* __restrict ux, const double* __restrict uy,
+                   const double* __restrict vx, const double* __restrict vy, double& gx, double& gy, double& ga),
+                  (n, c, ux, uy, vx, vy, gx, gy, ga))
+}  // namespace
+
 void Coupler::measure_exchange() {
   // At this interval's state (U at its end, the grains where the fluid saw them): the
   // grains' drag plus the fluid's reaction, over all faces (a no-flux wall face's share is
   // carried by the wall, its fluid velocity being the wall's).
   const auto& sf = model_.solid();
   double gx = 0, gy = 0, ga = 0, fx = 0, fy = 0;
-  for (size_t k = 0; k < coef_.size(); ++k) {
-    const double dx = coef_[k] * (at.ux[k] - v0x_[k]), dy = coef_[k] * (at.uy[k] - v0y_[k]);
-    gx += dx;
-    gy += dy;
-    ga += std::sqrt(dx * dx + dy * dy);  // not hypot: per grain per interval, and a norm of N-sized forces cannot overflow
-  }
+  drag_sums(coef_.size(), coef_.data(), at.ux.data(), at.uy.data(), v0x_.data(), v0y_.data(), gx, gy, ga);
   for (size_t f = 0; f < sf.drag_c[0].size(); ++f) fx -= sf.drag_c[0][f] * model_.ufx[f] - sf.drag_d[0][f];
   for (size_t f = 0; f < sf.drag_c[1].size(); ++f) fy -= sf.drag_c[1][f] * model_.ufy[f] - sf.drag_d[1][f];
   exch_diff_ += std::hypot(gx + fx, gy + fy);

@@ -809,7 +809,7 @@ void DemSystem::servo_walls() {
 namespace {
 // Half kick on particles [b, e); restrict: no array aliases another, so the loop vectorizes
 // (each particle's arithmetic is unchanged). The divisions set its speed, so it is also
-// compiled for AVX2 (4 lanes instead of 2; the same bits).
+// compiled for AVX2 and AVX-512 (MHBS_ISA_DISPATCH; the same bits).
 #define MHBS_KICK_PARAMS                                                                                    \
   long b, long e, double h, const double *__restrict fx, const double *__restrict fy,                      \
       const double *__restrict tq, const double *__restrict mass, const double *__restrict inertia,         \
@@ -845,16 +845,8 @@ __attribute__((always_inline)) inline long kick_drift_body(MHBS_KICK_PARAMS, MHB
   return far;
 }
 
-void kick_base(MHBS_KICK_PARAMS) { kick_body(MHBS_KICK_ARGS); }
-__attribute__((target("avx2"))) void kick_avx2(MHBS_KICK_PARAMS) { kick_body(MHBS_KICK_ARGS); }
-__attribute__((target("avx512f"))) void kick_avx512(MHBS_KICK_PARAMS) { kick_body(MHBS_KICK_ARGS); }
-long kick_drift_base(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) { return kick_drift_body(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS); }
-__attribute__((target("avx2"))) long kick_drift_avx2(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
-  return kick_drift_body(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS);
-}
-__attribute__((target("avx512f"))) long kick_drift_avx512(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
-  return kick_drift_body(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS);
-}
+MHBS_ISA_DISPATCH(void, kick, (MHBS_KICK_PARAMS), (MHBS_KICK_ARGS))
+MHBS_ISA_DISPATCH(long, kick_drift, (MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS), (MHBS_KICK_ARGS, MHBS_DRIFT_ARGS))
 
 }  // namespace
 
@@ -868,9 +860,6 @@ void DemSystem::step() {
   const double lim2 = rebuild_distance2();
   std::vector<int>& moved = chunk_scratch_;
   moved.assign(static_cast<size_t>((n + kChunk - 1) / kChunk), 0);
-  const VectorIsa isa = vector_isa();
-  const auto kick_drift = isa == VectorIsa::Avx512 ? kick_drift_avx512 : isa == VectorIsa::Avx2 ? kick_drift_avx2 : kick_drift_base;
-  const auto kick = isa == VectorIsa::Avx512 ? kick_avx512 : isa == VectorIsa::Avx2 ? kick_avx2 : kick_base;
   per_chunk(n, [&](long c, long b, long e) {
     moved[static_cast<size_t>(c)] =
         kick_drift(b, e, h, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(),

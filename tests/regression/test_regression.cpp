@@ -6,7 +6,9 @@
 //  - the listed CSV files column by column: same rows, same values (new columns are allowed).
 // Values are compared exactly (DEM runs are chaotic: one reordered sum changes everything
 // downstream, which is what these tests are for). With MHBS_REGENERATE=1 the tests write the
-// reference files instead (tests/regression/regenerate.sh); a commit doing so says why.
+// reference files instead (tests/regression/regenerate.sh); a commit doing so says why. A case
+// with `env` runs with that environment (MHBS_DEM_SIMD=baseline: the DEM and coupling without
+// vector lanes) and may compare with another case's reference (`golden`).
 #include <doctest/doctest.h>
 
 #include <charconv>
@@ -175,7 +177,9 @@ void run_case(const std::string& name) {
   const fs::path out = kWork / name;
   fs::remove_all(out);
   fs::create_directories(out);
-  std::string cmd = "cd " + shell_quote(kSource.string()) + " && " + shell_quote(MHBS_BINARY) + " -q ";
+  std::string cmd = "cd " + shell_quote(kSource.string()) + " && ";
+  if (const auto* env = (*c)["env"].as_string()) cmd += "env " + shell_quote(env->get()) + " ";
+  cmd += shell_quote(MHBS_BINARY) + " -q ";
   if (const auto* camp = (*c)["campaign"].as_string()) {
     cmd += "campaign " + shell_quote(camp->get()) + " --output " + shell_quote((out / "run").string()) + " --jobs 1";
   } else {
@@ -194,7 +198,12 @@ void run_case(const std::string& name) {
   std::vector<std::string> files;
   if (const auto* fl = (*c)["files"].as_array())
     for (const auto& f : *fl) files.push_back(f.value<std::string>().value());
-  const fs::path gdir = kGolden / name;
+  // `golden`: another case's reference (the same run by another path, e.g. another instruction set)
+  const fs::path gdir = kGolden / (*c)["golden"].value_or<std::string>(std::string(name));
+  if (regenerate() && (*c)["golden"]) {
+    MESSAGE(name << " shares " << gdir.string() << ": not regenerated");
+    return;
+  }
   if (regenerate()) {
     fs::create_directories(gdir);
     ordered_json flat;
@@ -219,6 +228,8 @@ TEST_CASE("biaxial_drained_bonded") { run_case("biaxial_drained_bonded"); }
 TEST_CASE("biaxial_undrained_wall") { run_case("biaxial_undrained_wall"); }
 TEST_CASE("biaxial_undrained_membrane") { run_case("biaxial_undrained_membrane"); }
 TEST_CASE("biaxial_undrained_darcy") { run_case("biaxial_undrained_darcy"); }
+TEST_CASE("biaxial_drained_bonded on the baseline instruction set") { run_case("biaxial_drained_bonded_baseline_isa"); }
+TEST_CASE("biaxial_undrained_wall on the baseline instruction set") { run_case("biaxial_undrained_wall_baseline_isa"); }
 TEST_CASE("consolidation_1d") { run_case("consolidation_1d"); }
 TEST_CASE("fits") { run_case("fits"); }
 

@@ -18,3 +18,20 @@ void set_vector_isa(VectorIsa isa);
 std::string isa_name(VectorIsa isa);
 
 }  // namespace mhbs::dem
+
+/// NAME PARAMS compiled three times from the always_inline NAME##_body: for AVX-512 (avx512f,
+/// avx512vl, avx512dq; what cpu_has(Avx512) checks), AVX2 and the SSE2 baseline; NAME calls the
+/// build vector_isa() names. Loops that vectorize get the wider vectors; the bits are the same.
+#define MHBS_ISA_DISPATCH(RET, NAME, PARAMS, ARGS)                                                  \
+  __attribute__((target("avx512f,avx512vl,avx512dq"))) inline RET NAME##_avx512 PARAMS {          \
+    return NAME##_body ARGS;                                                                       \
+  }                                                                                                \
+  __attribute__((target("avx2"))) inline RET NAME##_avx2 PARAMS { return NAME##_body ARGS; }       \
+  inline RET NAME##_base PARAMS { return NAME##_body ARGS; }                                       \
+  inline RET NAME PARAMS {                                                                         \
+    switch (::mhbs::dem::vector_isa()) {                                                           \
+      case ::mhbs::dem::VectorIsa::Avx512: return NAME##_avx512 ARGS;                              \
+      case ::mhbs::dem::VectorIsa::Avx2: return NAME##_avx2 ARGS;                                  \
+      default: return NAME##_base ARGS;                                                            \
+    }                                                                                              \
+  }
