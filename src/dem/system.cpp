@@ -75,7 +75,7 @@ struct PairData {
   VectorIsa isa = VectorIsa::Baseline;  // of contact_lanes (dem::vector_isa())
 };
 
-constexpr long kBondBroke = 1L << 52;  // summed over chunks: up to 2^10 chunks report it
+constexpr long kBondBroke = 1L << 52;  // once per block of pairs: up to 2^10 blocks report it
 
 // Relative motion of pair (a, b): normal n from a to b, overlap (< 0 across a gap), normal
 // velocity vn (> 0 separating), tangential velocity at the contact vt, relative rotation rate.
@@ -439,6 +439,7 @@ long pair_block(const PairData& d, long begin, long end) {
   long listed_bonds = 0;
   for (long k = begin; k < end; ++k) listed_bonds += d.BI[k] >= 0;
   long flags = 0;
+  bool failed_outside = false;
   auto one_by_one = [&](long k) {  // pair k has a bond index
     const uint32_t a = d.I[k], b = d.J[k];
     const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
@@ -447,10 +448,12 @@ long pair_block(const PairData& d, long begin, long end) {
     touch[k - begin] = 1;
     if (d.bonds[d.BI[k]].state == 0) {
       flags += bonded_pair<Rolling, false>(d, k, a, b, dx, dy, rs, d2);
-    } else {  // a bond that failed outside this pass (dissociation): a plain contact
+    } else {  // a bond that failed outside this pass (dissociation): a plain contact, and
+      // its event is recorded after this pass (before a list rebuild drops its bond index)
       const long f = pair_range<Rolling, false>(d, k, k + 1);
       flags += f;
       touch[k - begin] = (f & 0xffffffffL) != 0;
+      failed_outside = true;
     }
   };
   if (100 * listed_bonds > kLanesMaxBondedPercent * (end - begin)) {
@@ -509,6 +512,9 @@ long pair_block(const PairData& d, long begin, long end) {
       PFX[a] = fxa; PFY[a] = fya; PTQ[a] = tqa;
     }
   }
+  // At most one kBondBroke per block, however many bonds broke, so the sum over blocks
+  // cannot overflow into the sign bit.
+  if (flags >= kBondBroke || failed_outside) flags = (flags & (kBondBroke - 1)) + kBondBroke;
   return flags;
 }
 

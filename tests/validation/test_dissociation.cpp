@@ -40,6 +40,12 @@ TEST_CASE("dissociation: held below the clean sand's strength the sample survive
   CHECK(eps < 0.05);   // ... but a finite amount
   CHECK(testing::num(low, "hydrate_stability_margin_Pa") > 0);        // stable at the start
   CHECK(testing::num(low, "hydrate_stability_margin_final_Pa") < 0);  // outside the field at the end
+  // every dissociated bond is in bonds_broken.csv with mode 4 (it was lost when the neighbour
+  // lists were rebuilt before any bond failed mechanically)
+  long dissociated_rows = 0;
+  for (const auto& r : testing::csv_rows(kWork / "low" / "bonds_broken.csv")) dissociated_rows += r[4] == 4.0;
+  CHECK(testing::num(low, "bonds_dissociated") > 0);
+  CHECK(dissociated_rows == testing::num(low, "bonds_dissociated"));
   // the bonds weaken as the margin shrinks (q_t follows the falling back pressure), before any dissociation
   const auto rows = testing::csv_rows(kWork / "low" / "timeseries.csv");
   REQUIRE(rows.size() > 50);
