@@ -199,8 +199,12 @@ void DemSystem::pair_constants() {
   pairs_.meff.resize(np);
   pairs_.cn.resize(np);
   pairs_.B.resize(np);
+  pairs_.ri.resize(np);
+  pairs_.rj.resize(np);
   for (size_t k = 0; k < np; ++k) {
     const uint32_t a = pairs_.i[k], b = pairs_.j[k];
+    pairs_.ri[k] = p.r[a];
+    pairs_.rj[k] = p.r[b];
     const double meff = p.mass[a] * p.mass[b] / (p.mass[a] + p.mass[b]);
     pairs_.meff[k] = meff;
     pairs_.cn[k] = 2.0 * contact.damping_ratio * std::sqrt(meff * contact.kn);

@@ -67,6 +67,7 @@ struct PairData {
   bool failure_on_springs;
   double *FS, *MR, *FX, *FY, *TI, *TJ, *FN;
   const double *MEFF, *CN, *BR;  // per-pair constants (PairList::meff, cn, B)
+  const double *RI, *RJ;         // the pairs' radii (PairList::ri, rj)
   const double *X, *Y, *VX, *VY, *W, *R;
   double *PFX, *PFY, *PTQ;
   models::ContactParams c;
@@ -235,8 +236,8 @@ __attribute__((always_inline)) inline Lane lane_contact(const PairData& d, long 
   Lane q;
   const uint32_t a = d.I[k], b = d.J[k];
   const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
-  q.ra = d.R[a];
-  q.rb = d.R[b];
+  q.ra = d.RI[k];  // = R[a], R[b]: read in order, not gathered
+  q.rb = d.RJ[k];
   const double rs = q.ra + q.rb;
   const double d2 = dx * dx + dy * dy;
   q.on = !(d2 >= rs * rs);
@@ -530,6 +531,7 @@ void DemSystem::pair_forces() {
                    rolling_length_factor, bond_failure_on_springs, pairs_.fs.data(), pairs_.mr.data(),
                    pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(),
                    pairs_.fn.data(), pairs_.meff.data(), pairs_.cn.data(), pairs_.B.data(),
+                   pairs_.ri.data(), pairs_.rj.data(),
                    p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
                    p.omega.data(), p.r.data(), p.fx.data(), p.fy.data(),
                    p.tq.data(), contact, dt, std::sqrt(contact.ks / contact.kn),
@@ -940,7 +942,7 @@ double DemSystem::unbalanced_force_ratio() const {
 size_t DemSystem::memory_bytes() const {
   const Particles& p = particles;
   size_t b = p.size() * sizeof(double) * 18;
-  b += pairs_.size() * (2 * sizeof(uint32_t) + sizeof(int32_t) + 10 * sizeof(double));
+  b += pairs_.size() * (2 * sizeof(uint32_t) + sizeof(int32_t) + 12 * sizeof(double));
   b += wpairs_.size() * (2 * sizeof(uint32_t) + 6 * sizeof(double));
   b += (adj_.size() + adj_start_.size() + cell_items_.size() + cell_start_.size()) * sizeof(uint32_t);
   b += (ref_x_.size() + ref_y_.size()) * sizeof(double) + chunk_scratch_.size() * sizeof(int);

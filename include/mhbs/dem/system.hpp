@@ -60,6 +60,7 @@ struct PairList {
   std::vector<double> meff;    ///< reduced mass m_i m_j / (m_i + m_j) [kg]
   std::vector<double> cn;      ///< normal dashpot C_n = 2 zeta sqrt(m_eff K_n) [N s/m]
   std::vector<double> B;       ///< rolling contact width beta 2 r_i r_j / (r_i + r_j) [m]
+  std::vector<double> ri, rj;  ///< the radii r_i, r_j [m] (contiguous for the vector lanes)
   size_t size() const { return i.size(); }
   void resize(size_t n);
 };
