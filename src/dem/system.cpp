@@ -316,10 +316,12 @@ __attribute__((always_inline)) inline long contact_lanes(const PairData& pd, lon
 }
 
 // Per block of a bond-heavy pass: the state of the block's bonds for bonded_lanes.
+constexpr long kPairBlock = 1024;  // pairs per block (and per task of the threaded pass)
+
 struct BondLanes {
-  int64_t intact[1024];   // 1: the pair has an intact bond (bonded_pair's case)
-  int64_t decided[1024];  // 1: bonded_lanes settled it (the bond holds by the first screen)
-  double fs[1024], m[1024], fn[1024];  // the bond's new springs and force, for pair_block to store
+  int64_t intact[kPairBlock];   // 1: the pair has an intact bond (bonded_pair's case)
+  int64_t decided[kPairBlock];  // 1: bonded_lanes settled it (the bond holds by the first screen)
+  double fs[kPairBlock], m[kPairBlock], fn[kPairBlock];  // the bond's new springs and force, for pair_block to store
 };
 
 // bonded_pair() in lanes for the pairs with an intact bond, and contact_lanes' contact for the
@@ -423,8 +425,6 @@ MHBS_LANE_KERNEL_ISAS(contact_lanes, (const PairData& d, long begin, long end, i
                       (d, begin, end, touch, with_bond))
 MHBS_LANE_KERNEL_ISAS(bonded_lanes, (const PairData& d, long begin, long end, BondLanes& bl, int64_t* touch),
                       (d, begin, end, bl, touch))
-
-constexpr long kPairBlock = 1024;  // pairs per block (and per task of the threaded pass)
 
 // A block with more bonded pairs than this share runs bonded_lanes, which computes the bond of
 // every lane (≈ 1.26× a contact lane); below it, contact_lanes, and the bonded pairs one by one
