@@ -73,27 +73,32 @@ struct PairData {
   models::ContactParams c;
   double h;
   double shear_damping_factor;  // sqrt(K_s / K_n): C_s = C_n sqrt(K_s / K_n), the same for every pair
-  VectorIsa isa = VectorIsa::Baseline;  // of contact_lanes (dem::vector_isa())
 };
 
 constexpr long kBondBroke = 1L << 52;  // once per block of pairs: up to 2^10 blocks report it
 
-// Relative motion of pair (a, b): normal n from a to b, overlap (< 0 across a gap), normal
-// velocity vn (> 0 separating), tangential velocity at the contact vt, relative rotation rate.
+// Relative motion of pair (a, b) of radii ra, rb: squared centre distance d2 and r_a + r_b,
+// normal n from a to b, overlap (< 0 across a gap), normal velocity vn (> 0 separating),
+// tangential velocity at the contact vt, relative rotation rate. No branch: the vector lanes
+// use it too.
 struct Kinematics {
-  double nx, ny, overlap, vn, vt, wr;
+  double d2, rs, nx, ny, overlap, vn, vt, wr;
 };
 
-inline Kinematics kinematics(const PairData& d, uint32_t a, uint32_t b, double dx, double dy, double rs, double d2) {
+__attribute__((always_inline)) inline Kinematics kinematics(const PairData& d, uint32_t a, uint32_t b, double ra,
+                                                            double rb) {
   Kinematics q;
-  const double dist = std::sqrt(d2);
+  const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
+  q.rs = ra + rb;
+  q.d2 = dx * dx + dy * dy;
+  const double dist = std::sqrt(q.d2);
   const double inv = 1.0 / dist;
   q.nx = dx * inv;
   q.ny = dy * inv;
-  q.overlap = rs - dist;
+  q.overlap = q.rs - dist;
   const double dvx = d.VX[b] - d.VX[a], dvy = d.VY[b] - d.VY[a];
   q.vn = dvx * q.nx + dvy * q.ny;
-  q.vt = -dvx * q.ny + dvy * q.nx - (d.W[a] * d.R[a] + d.W[b] * d.R[b]);
+  q.vt = -dvx * q.ny + dvy * q.nx - (d.W[a] * ra + d.W[b] * rb);
   q.wr = d.W[a] - d.W[b];
   return q;
 }
@@ -120,29 +125,20 @@ inline ContactForce grain_contact(const PairData& d, long k, const Kinematics& q
   return f;
 }
 
-// Pair k's force on b (on a: minus) and torques, stored and, serially, scattered in pair order.
-template <bool Scatter>
+// Pair k's force on b (on a: minus) and torques; pair_block scatters them in pair order.
 inline void store(const PairData& d, long k, uint32_t a, uint32_t b, const Kinematics& q, const ContactForce& f) {
-  const double fx = f.fn * q.nx - f.fs * q.ny, fy = f.fn * q.ny + f.fs * q.nx;
-  const double ti = -f.fs * d.R[a] + f.m, tj = -f.fs * d.R[b] - f.m;
   d.FN[k] = f.fn;
-  d.FX[k] = fx;
-  d.FY[k] = fy;
-  if constexpr (!Scatter) {  // the torques are read only by gather()'s threaded sum
-    d.TI[k] = ti;
-    d.TJ[k] = tj;
-  } else {  // serial only: the summation order of gather()
-    d.PFX[a] -= fx; d.PFY[a] -= fy; d.PTQ[a] += ti;
-    d.PFX[b] += fx; d.PFY[b] += fy; d.PTQ[b] += tj;
-  }
+  d.FX[k] = f.fn * q.nx - f.fs * q.ny;
+  d.FY[k] = f.fn * q.ny + f.fs * q.nx;
+  d.TI[k] = -f.fs * d.R[a] + f.m;
+  d.TJ[k] = -f.fs * d.R[b] - f.m;
 }
 
 // A bonded pair: the grain contact (if touching) in parallel with the bond (physics.md §3.6).
-// Returns the same flags as pair_range, plus kBondBroke when the bond fails now.
-template <bool Rolling, bool Scatter>
-inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, double dx, double dy, double rs, double d2) {
+// Returns the same flags as one_pair, plus kBondBroke when the bond fails now.
+template <bool Rolling>
+inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, const Kinematics& q) {
   Bond& bd = d.bonds[d.BI[k]];
-  const Kinematics q = kinematics(d, a, b, dx, dy, rs, d2);
   long flags = 0;
   ContactForce f;
   if (q.overlap > 0) {
@@ -183,35 +179,26 @@ inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, doubl
     f.fs += fsb;
     f.m += mb;
   }
-  store<Scatter>(d, k, a, b, q, f);
+  store(d, k, a, b, q, f);
   return flags;
 }
 
-// Pairs [begin, end). Returns touching + (sliding << 32) (+ kBondBroke).
-template <bool Rolling, bool Scatter>
-long pair_range(const PairData& d, long begin, long end) {
-  long flags = 0;
-  for (long k = begin; k < end; ++k) {
-    const uint32_t a = d.I[k], b = d.J[k];
-    const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
-    const double rs = d.R[a] + d.R[b];
-    const double d2 = dx * dx + dy * dy;
-    if (d.BI[k] >= 0 && d.bonds[d.BI[k]].state == 0) {
-      flags += bonded_pair<Rolling, Scatter>(d, k, a, b, dx, dy, rs, d2);
-      continue;
-    }
-    if (d2 >= rs * rs) {
-      if (d.FN[k] != 0.0 || d.FS[k] != 0.0 || d.MR[k] != 0.0)
-        d.FS[k] = d.MR[k] = d.FX[k] = d.FY[k] = d.TI[k] = d.TJ[k] = d.FN[k] = 0.0;
-      continue;
-    }
-    flags += 1;
-    const Kinematics q = kinematics(d, a, b, dx, dy, rs, d2);
-    const ContactForce f = grain_contact<Rolling>(d, k, q);
-    if (f.slid) flags += 1L << 32;
-    store<Scatter>(d, k, a, b, q, f);
+// Pair k alone, the scalar path of a pair with a bond index: bonded_pair for an intact bond,
+// else (a bond that failed outside the pass) the plain contact. Returns touching +
+// (sliding << 32) (+ kBondBroke).
+template <bool Rolling>
+long one_pair(const PairData& d, long k) {
+  const uint32_t a = d.I[k], b = d.J[k];
+  const Kinematics q = kinematics(d, a, b, d.R[a], d.R[b]);
+  if (d.BI[k] >= 0 && d.bonds[d.BI[k]].state == 0) return bonded_pair<Rolling>(d, k, a, b, q);
+  if (q.d2 >= q.rs * q.rs) {
+    if (d.FN[k] != 0.0 || d.FS[k] != 0.0 || d.MR[k] != 0.0)
+      d.FS[k] = d.MR[k] = d.FX[k] = d.FY[k] = d.TI[k] = d.TJ[k] = d.FN[k] = 0.0;
+    return 0;
   }
-  return flags;
+  const ContactForce f = grain_contact<Rolling>(d, k, q);
+  store(d, k, a, b, q, f);
+  return 1 + (f.slid ? 1L << 32 : 0);
 }
 
 // x where the mask's bits are set, else +0.0; x where set, else y (bit operations, exact).
@@ -225,31 +212,18 @@ inline double blend(uint64_t mask, double x, double y) {
 // One lane of the vectorized pair pass: kinematics() and grain_contact() of pair k, written
 // without branches (the same operations in the same order, without contraction:
 // -ffp-contract=off, so the same bits as the scalar functions). The springs are not stored.
-struct Lane {
-  double nx, ny, overlap, vn, vt, wr;
+struct Lane : Kinematics {
   double fn, fs, fst, m, mt;  // grain_contact: normal force, new spring, total tangential, rolling spring, moment
   double fs_old, mr_old, ra, rb;
-  bool on, slid;  // touching by !(d^2 >= (r_a + r_b)^2), as pair_range tests it; at the Coulomb limit
+  bool on, slid;  // touching by !(d^2 >= (r_a + r_b)^2), as one_pair tests it; at the Coulomb limit
 };
 template <bool Rolling>
 __attribute__((always_inline)) inline Lane lane_contact(const PairData& d, long k) {
   Lane q;
-  const uint32_t a = d.I[k], b = d.J[k];
-  const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
   q.ra = d.RI[k];  // = R[a], R[b]: read in order, not gathered
   q.rb = d.RJ[k];
-  const double rs = q.ra + q.rb;
-  const double d2 = dx * dx + dy * dy;
-  q.on = !(d2 >= rs * rs);
-  const double dist = std::sqrt(d2);
-  const double inv = 1.0 / dist;
-  q.nx = dx * inv;
-  q.ny = dy * inv;
-  q.overlap = rs - dist;
-  const double dvx = d.VX[b] - d.VX[a], dvy = d.VY[b] - d.VY[a];
-  q.vn = dvx * q.nx + dvy * q.ny;
-  q.vt = -dvx * q.ny + dvy * q.nx - (d.W[a] * q.ra + d.W[b] * q.rb);
-  q.wr = d.W[a] - d.W[b];
+  static_cast<Kinematics&>(q) = kinematics(d, d.I[k], d.J[k], q.ra, q.rb);
+  q.on = !(q.d2 >= q.rs * q.rs);
   const double kn = d.c.kn, h = d.h;
   const double cn = d.CN[k];
   const double cs = cn * d.shear_damping_factor;
@@ -400,7 +374,7 @@ __attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long
 }
 
 // A lane kernel compiled for AVX-512 (8 lanes), AVX2 (4 lanes; GCC emulates the gathers) and the
-// SSE2 baseline (one pair at a time), and KERNEL_isa calling the one PairData::isa names. All
+// SSE2 baseline (one pair at a time), and KERNEL_isa calling the one vector_isa() names. All
 // give the same bits (no FMA, IEEE sqrt and division in every lane).
 #define MHBS_LANE_KERNEL_ISAS(KERNEL, PARAMS, ARGS)                                                 \
   template <bool Rolling>                                                                          \
@@ -417,9 +391,10 @@ __attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long
   }                                                                                                \
   template <bool Rolling>                                                                          \
   long KERNEL##_isa PARAMS {                                                                       \
-    return d.isa == VectorIsa::Avx512 ? KERNEL##_avx512<Rolling> ARGS                             \
-           : d.isa == VectorIsa::Avx2 ? KERNEL##_avx2<Rolling> ARGS                               \
-                                      : KERNEL##_base<Rolling> ARGS;                              \
+    const VectorIsa isa = vector_isa();                                                          \
+    return isa == VectorIsa::Avx512 ? KERNEL##_avx512<Rolling> ARGS                               \
+           : isa == VectorIsa::Avx2 ? KERNEL##_avx2<Rolling> ARGS                                 \
+                                    : KERNEL##_base<Rolling> ARGS;                                \
   }
 MHBS_LANE_KERNEL_ISAS(contact_lanes, (const PairData& d, long begin, long end, int64_t* touch, long* with_bond),
                       (d, begin, end, touch, with_bond))
@@ -433,7 +408,8 @@ constexpr long kLanesMaxBondedPercent = 20;
 
 // Pairs [begin, end), at most kPairBlock: the lanes, then the pairs with a bond index that the
 // lanes did not settle, one by one, then (serial) the scatter in pair order, the order gather()
-// sums in. Returns what pair_range returns (and the same bits).
+// sums in. Returns touching + (sliding << 32) (+ kBondBroke once), the same bits as one_pair on
+// every pair.
 template <bool Rolling, bool Scatter>
 long pair_block(const PairData& d, long begin, long end) {
   int64_t touch[kPairBlock];
@@ -442,20 +418,13 @@ long pair_block(const PairData& d, long begin, long end) {
   long flags = 0;
   bool failed_outside = false;
   auto one_by_one = [&](long k) {  // pair k has a bond index
-    const uint32_t a = d.I[k], b = d.J[k];
-    const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
-    const double rs = d.R[a] + d.R[b];
-    const double d2 = dx * dx + dy * dy;
-    touch[k - begin] = 1;
-    if (d.bonds[d.BI[k]].state == 0) {
-      flags += bonded_pair<Rolling, false>(d, k, a, b, dx, dy, rs, d2);
-    } else {  // a bond that failed outside this pass (dissociation): a plain contact, and
-      // its event is recorded after this pass (before a list rebuild drops its bond index)
-      const long f = pair_range<Rolling, false>(d, k, k + 1);
-      flags += f;
-      touch[k - begin] = (f & 0xffffffffL) != 0;
-      failed_outside = true;
-    }
+    // A bond that failed outside this pass (dissociation) leaves a plain contact; its event is
+    // recorded after this pass (before a list rebuild drops its bond index).
+    const bool intact = d.bonds[d.BI[k]].state == 0;
+    const long f = one_pair<Rolling>(d, k);
+    flags += f;
+    touch[k - begin] = intact || (f & 0xffffffffL) != 0;  // a bonded pair always carries its bond
+    failed_outside |= !intact;
   };
   if (100 * listed_bonds > kLanesMaxBondedPercent * (end - begin)) {
     BondLanes bl;
@@ -534,8 +503,7 @@ void DemSystem::pair_forces() {
                    pairs_.ri.data(), pairs_.rj.data(),
                    p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
                    p.omega.data(), p.r.data(), p.fx.data(), p.fy.data(),
-                   p.tq.data(), contact, dt, std::sqrt(contact.ks / contact.kn),
-                   vector_isa()};
+                   p.tq.data(), contact, dt, std::sqrt(contact.ks / contact.kn)};
   const long np = static_cast<long>(pairs_.size());
   long counts = 0;
   const long nblocks = (np + kPairBlock - 1) / kPairBlock;

@@ -46,6 +46,21 @@ DemSystem small_sample(int n, uint64_t seed, double stress) {
   return s;
 }
 
+// 40 x 40 disks of diameter 8 mm (less up to `spread` of it, from s.rng) in a hexagonal packing
+// of spacing `spacing` diameters, pre-compressed below 1, in a box of `proto` walls. Returns the
+// rows' height, 40 spacings [m].
+double add_hex_packing(DemSystem& s, const Wall& proto, double spacing, double spread) {
+  const int nx = 40, ny = 40;
+  const double d = 8e-3, a = spacing * d;
+  add_box(s, 0, 0, nx * a + 0.5 * a, ny * a * std::sqrt(0.75) + a, proto, 0.05);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double r = 0.5 * d * (1.0 - spread * uniform01(s.rng));
+      s.particles.add(0.5 * a + i * a + (j % 2) * 0.5 * a, 0.5 * a + j * a * std::sqrt(0.75), r, 2600, 1.0, VolumeModel::Disk);
+    }
+  return ny * a;
+}
+
 }  // namespace
 
 TEST_CASE("dem: binary collision restitution follows the damping ratio") {
@@ -209,15 +224,7 @@ TEST_CASE("dem: the same seed gives the same sample, 1 and 2 threads give the sa
   auto big = [] {
     DemSystem s;
     s.rng.seed(5);
-    Wall proto;
-    const int nx = 40, ny = 40;
-    const double d = 8e-3, a = 0.99 * d;
-    add_box(s, 0, 0, nx * a + 0.5 * a, ny * a * std::sqrt(0.75) + a, proto, 0.05);
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) {
-        const double r = 0.5 * d * (1.0 - 0.005 * uniform01(s.rng));
-        s.particles.add(0.5 * a + i * a + (j % 2) * 0.5 * a, 0.5 * a + j * a * std::sqrt(0.75), r, 2600, 1.0, VolumeModel::Disk);
-      }
+    add_hex_packing(s, Wall{}, 0.99, 0.005);
     s.gy = -9.81;
     s.dt = 0.1 * s.critical_timestep();
     return s;
@@ -295,14 +302,7 @@ TEST_CASE("dem: the contact pass gives the same bits on every vector instruction
     s.contact.damping_ratio = 0.2;
     Wall proto;
     proto.friction = 0.3;
-    const int nx = 40, ny = 40;
-    const double d = 8e-3, a = 0.995 * d;
-    add_box(s, 0, 0, nx * a + 0.5 * a, ny * a * std::sqrt(0.75) + a, proto, 0.05);
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) {
-        const double r = 0.5 * d * (1.0 - 0.02 * uniform01(s.rng));
-        s.particles.add(0.5 * a + i * a + (j % 2) * 0.5 * a, 0.5 * a + j * a * std::sqrt(0.75), r, 2600, 1.0, VolumeModel::Disk);
-      }
+    const double rows = add_hex_packing(s, proto, 0.995, 0.02);
     s.gy = -9.81;
     s.dt = 0.1 * s.critical_timestep();
     for (int k = 0; k < 300; ++k) s.step();
@@ -310,7 +310,7 @@ TEST_CASE("dem: the contact pass gives the same bits on every vector instruction
     bs.saturation = 0.1;
     bs.props = hydrate_properties(10e6, 268.15, 0.8);
     activate_bonds(s, bs);
-    const double y_cut = 0.4 * ny * a;
+    const double y_cut = 0.4 * rows;
     std::erase_if(s.bonds, [&](const Bond& b) { return s.particles.y[b.i] > y_cut; });
     s.request_rebuild();
     auto& top = s.walls[static_cast<size_t>(s.box[3])].servo;
