@@ -32,6 +32,7 @@ std::atomic<int>& current() {
 }  // namespace
 
 bool cpu_has(VectorIsa isa) {
+  __builtin_cpu_init();  // needed if the first call runs before the constructors (GCC manual)
   switch (isa) {
     case VectorIsa::Baseline: return true;
     case VectorIsa::Avx2: return __builtin_cpu_supports("avx2");

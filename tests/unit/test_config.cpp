@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <sys/wait.h>
@@ -191,6 +192,20 @@ TEST_CASE("cli: bad configs exit non-zero with a message naming the key") {
   std::ofstream(out_dir + "/keep.txt") << "x";
   CHECK(run_mhbs("run " + base + " --output " + out_dir + " --set scene.duration=1e-4", out) != 0);
   CHECK(out.find("--force") != std::string::npos);
+}
+
+TEST_CASE("cli: a bad MHBS_DEM_SIMD stops the run before any work, naming the accepted values") {
+  const std::string base = std::string(MHBS_CONFIG_DIR) + "/settling.toml";
+  const auto out_dir = std::filesystem::temp_directory_path() / "mhbs_cli_bad_simd";
+  std::filesystem::remove_all(out_dir);
+  setenv("MHBS_DEM_SIMD", "sse9", 1);  // inherited by the child only: this process never reads it here
+  std::string out;
+  const int code = run_mhbs("run " + base + " --output " + out_dir.string() + " --force", out);
+  unsetenv("MHBS_DEM_SIMD");
+  CHECK(code == 2);
+  CHECK(out.find("MHBS_DEM_SIMD = \"sse9\"") != std::string::npos);
+  CHECK(out.find("\"baseline\", \"avx2\" or \"avx512\"") != std::string::npos);
+  CHECK(!std::filesystem::exists(out_dir));  // nothing was started
 }
 
 TEST_CASE("cli: props prints the Tait density and bulk modulus as JSON") {
