@@ -3,8 +3,11 @@
 include(doctest)
 # The doctest cases write scratch files under temp_directory_path(): one TMPDIR per build tree,
 # so two checkouts (or a CI clone) testing at once do not share /tmp/mhbs_test.ckpt and the like.
+# The folder is (re)made by a CTest fixture that every doctest case requires, so a cleaned build
+# tree does not make temp_directory_path() throw.
 set(MHBS_TEST_TMPDIR ${CMAKE_CURRENT_BINARY_DIR}/tmp)
-file(MAKE_DIRECTORY ${MHBS_TEST_TMPDIR})
+add_test(NAME "setup: the doctest cases' scratch folder" COMMAND ${CMAKE_COMMAND} -E make_directory ${MHBS_TEST_TMPDIR})
+set_tests_properties("setup: the doctest cases' scratch folder" PROPERTIES FIXTURES_SETUP test_tmpdir)
 file(GLOB MHBS_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(mhbs_unit_tests ${MHBS_UNIT_TESTS})
 target_link_libraries(mhbs_unit_tests PRIVATE mhbs_campaign doctest::doctest)
@@ -12,7 +15,7 @@ target_include_directories(mhbs_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/include
 target_compile_definitions(mhbs_unit_tests PRIVATE
   MHBS_BINARY="$<TARGET_FILE:mhbs>" MHBS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 doctest_discover_tests(mhbs_unit_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                       PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}")
+                       PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}" FIXTURES_REQUIRED test_tmpdir)
 
 file(GLOB MHBS_VALIDATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/*.cpp)
 if(MHBS_VALIDATION_TESTS)
@@ -23,7 +26,7 @@ if(MHBS_VALIDATION_TESTS)
     MHBS_BINARY="$<TARGET_FILE:mhbs>" MHBS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
   doctest_discover_tests(mhbs_validation_tests TEST_PREFIX "validation: "
                          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                         PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}")
+                         PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}" FIXTURES_REQUIRED test_tmpdir)
 endif()
 
 # Analysis scripts, run with the interpreter that has matplotlib.
@@ -103,4 +106,4 @@ target_compile_definitions(mhbs_regression_tests PRIVATE
 add_dependencies(mhbs_regression_tests mhbs)
 doctest_discover_tests(mhbs_regression_tests TEST_PREFIX "regression: "
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                       PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}")
+                       PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}" FIXTURES_REQUIRED test_tmpdir)
