@@ -683,8 +683,8 @@ void DemSystem::gather(bool pairs_done) {
 }
 
 void DemSystem::compute_forces() {
-  // One thread: scatter pair forces as they are computed, in ascending pair order, which is
-  // the order gather() sums them in, so both paths give bitwise the same forces.
+  // One thread: scatter the pair forces block by block (pair_block), in ascending pair order,
+  // which is the order gather() sums them in, so both paths give bitwise the same forces.
   const bool scatter = parallel::threads() == 1 || static_cast<long>(pairs_.size()) <= parallel::kMinItems;
   if (scatter) {
     Particles& p = particles;
