@@ -153,16 +153,8 @@ __attribute__((always_inline)) inline void axis_weights_body(size_t n, const dou
     std::fill(w, w + n, 0.0);
     return;
   }
-  // f <= 0 (or NaN): node 0, w = 0; f >= nodes - 1: node nodes - 2, w = 1; else floor(f), f - k0.
   const double last = nodes - 1;
-  for (size_t k = 0; k < n; ++k) {
-    const double f = (s[k] - origin) / h;
-    const double above = f > 0.0 ? f : 0.0;
-    const double c = above < last ? above : last;
-    const int i = static_cast<int>(c < last - 1.0 ? c : last - 1.0);
-    k0[k] = i;
-    w[k] = c - i;
-  }
+  for (size_t k = 0; k < n; ++k) clamped_node((s[k] - origin) / h, last, k0[k], w[k]);
 }
 // Whether (s - origin)/h - 0.5 lies strictly between the first and last of `cells` centres.
 __attribute__((always_inline)) inline void between_centres_body(size_t n, const double* __restrict s, double origin,
@@ -201,6 +193,71 @@ inline Lattice cell_lattice(const detail::GrainAxes& A, const fluid::Grid& g, si
   return lattice(A.xc, g.nx, A.yc, g.ny, k);
 }
 
+// U, n, rho_f and grad P at every grain (interpolate_to_particles), one grain per vector lane:
+// the node indices are clamped as in lattice(), so every load is inside its array, and each
+// value is the scalar expression (bilinear()), so the bits do not depend on the lane width.
+// Axes: x-faces (xf, yc), y-faces (xc, yf), cells (xc, yc).
+struct FieldsAtGrains {
+  const double *ufx, *ufy, *n, *rho, *gpx, *gpy;
+};
+struct GrainFields {
+  double *ux, *uy, *n, *rho, *gpx, *gpy, *px, *py;
+};
+template <bool Cic>
+__attribute__((always_inline)) inline void interpolate_loop(
+    size_t m, const int* __restrict xf0, const double* __restrict xfw, const int* __restrict xc0,
+    const double* __restrict xcw, const int* __restrict yf0, const double* __restrict yfw, const int* __restrict yc0,
+    const double* __restrict ycw, const int* __restrict freex, const int* __restrict freey, int nx, int ny,
+    const double* __restrict ufx, const double* __restrict ufy, const double* __restrict nc,
+    const double* __restrict rho, const double* __restrict gpx, const double* __restrict gpy,
+    const double* __restrict V, double* __restrict oux, double* __restrict ouy, double* __restrict on,
+    double* __restrict orho, double* __restrict ogx, double* __restrict ogy, double* __restrict opx,
+    double* __restrict opy) {
+  const int sx = nx + 1;  // x-face row length (Grid::fx); y-faces and cells: nx
+  for (size_t k = 0; k < m; ++k) {
+    const int xi0 = xf0[k], xi1 = std::min(xi0 + 1, nx), ci0 = xc0[k], ci1 = std::min(ci0 + 1, nx - 1);
+    const int yj0 = yf0[k], yj1 = std::min(yj0 + 1, ny), cj0 = yc0[k], cj1 = std::min(cj0 + 1, ny - 1);
+    const double wxf = xfw[k], wxc = xcw[k], wyf = yfw[k], wyc = ycw[k];
+    const int a00 = xi0 + sx * cj0, a10 = xi1 + sx * cj0, a01 = xi0 + sx * cj1, a11 = xi1 + sx * cj1;
+    const int b00 = ci0 + nx * yj0, b10 = ci1 + nx * yj0, b01 = ci0 + nx * yj1, b11 = ci1 + nx * yj1;
+    const int c00 = ci0 + nx * cj0, c10 = ci1 + nx * cj0, c01 = ci0 + nx * cj1, c11 = ci1 + nx * cj1;
+    oux[k] = detail::bilinear(wxf, wyc, ufx[a00], ufx[a10], ufx[a01], ufx[a11]);
+    ouy[k] = detail::bilinear(wxc, wyf, ufy[b00], ufy[b10], ufy[b01], ufy[b11]);
+    on[k] = detail::bilinear(wxc, wyc, nc[c00], nc[c10], nc[c01], nc[c11]);
+    orho[k] = detail::bilinear(wxc, wyc, rho[c00], rho[c10], rho[c01], rho[c11]);
+    double gx, gy;
+    if constexpr (Cic) {
+      // the face between the bracketing centres, weighted along it (interpolate_to_particles)
+      const double fx = (1 - wyc) * gpx[ci1 + sx * cj0] + wyc * gpx[ci1 + sx * cj1];
+      const double fy = (1 - wxc) * gpy[ci0 + nx * cj1] + wxc * gpy[ci1 + nx * cj1];
+      gx = freex[k] ? fx : 0.0;
+      gy = freey[k] ? fy : 0.0;
+    } else {
+      gx = detail::bilinear(wxf, wyc, gpx[a00], gpx[a10], gpx[a01], gpx[a11]);
+      gy = detail::bilinear(wxc, wyf, gpy[b00], gpy[b10], gpy[b01], gpy[b11]);
+    }
+    ogx[k] = gx;
+    ogy[k] = gy;
+    opx[k] = -V[k] * gx;  // -V_p grad P [N]
+    opy[k] = -V[k] * gy;
+  }
+}
+__attribute__((always_inline)) inline void interpolate_grains_body(size_t m, const detail::GrainAxes* A, int nx,
+                                                                   int ny, bool cic, FieldsAtGrains f,
+                                                                   const double* V, GrainFields o) {
+#define MHBS_INTERPOLATE_ARGS                                                                                  \
+  m, A->xf.k0.data(), A->xf.w.data(), A->xc.k0.data(), A->xc.w.data(), A->yf.k0.data(), A->yf.w.data(),           \
+      A->yc.k0.data(), A->yc.w.data(), A->free_x.data(), A->free_y.data(), nx, ny, f.ufx, f.ufy, f.n, f.rho, f.gpx, \
+      f.gpy, V, o.ux, o.uy, o.n, o.rho, o.gpx, o.gpy, o.px, o.py
+  if (cic) interpolate_loop<true>(MHBS_INTERPOLATE_ARGS);
+  else interpolate_loop<false>(MHBS_INTERPOLATE_ARGS);
+#undef MHBS_INTERPOLATE_ARGS
+}
+MHBS_ISA_DISPATCH(void, interpolate_grains,
+                  (size_t m, const detail::GrainAxes* A, int nx, int ny, bool cic, FieldsAtGrains f, const double* V,
+                   GrainFields o),
+                  (m, A, nx, ny, cic, f, V, o))
+
 bool same_grid(const fluid::Grid& a, const fluid::Grid& b) {
   return a.nx == b.nx && a.ny == b.ny && a.x0 == b.x0 && a.y0 == b.y0 && a.dx == b.dx && a.dy == b.dy;
 }
@@ -233,37 +290,22 @@ void Coupler::interpolate_to_particles() {
   drag_y.assign(n, 0.0);
   pgrad_x.resize(n);
   pgrad_y.resize(n);
-  auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
-  auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
-  auto ic = [&](int i, int j) { return static_cast<size_t>(g.cell(i, j)); };
   // the lattices build_exchange computed this interval, if the grains and the grid are the same
   if (!(lat_valid_ && ax_.size() == n && same_grid(lat_grid_, g))) compute_axes(g);
   lat_valid_ = false;
-  for (size_t k = 0; k < n; ++k) {
-    // x-faces: nodes (x0 + i dx, yc(j)); y-faces: (xc(i), y0 + j dy); cells: (xc, yc).
-    const Lattice lx = face_x_lattice(ax_, g, k), ly = face_y_lattice(ax_, g, k), lc = cell_lattice(ax_, g, k);
-    at.ux[k] = lx(model_.ufx, ifx);
-    at.uy[k] = ly(model_.ufy, ify);
-    at.n[k] = lc(model_.n, ic);
-    at.rho[k] = lc(model_.rho, ic);
-    // deposit_solid gives each face the solid share these weights take, so the grains'
-    // V_p gradP and the water's -n_f gradP add up to -gradP exactly.
-    if (settings_.cic) {
-      // Gradient of the bilinear interpolant of the cell pressures: the exact derivative of
-      // the fluid energy with respect to the grain position under cloud-in-cell mapping, so
-      // the grain-pore-water exchange is conservative (a bilinear interpolation of the face
-      // gradients is not: the 6000-disk CU test blew up at 14 % strain). It is the gradient
-      // of the face between the bracketing cell centres, weighted along the face.
-      at.gpx[k] = ax_.free_x[k] ? (1 - lc.wy) * model_.gpx[ifx(lc.i1, lc.j0)] + lc.wy * model_.gpx[ifx(lc.i1, lc.j1)] : 0.0;
-      at.gpy[k] = ax_.free_y[k] ? (1 - lc.wx) * model_.gpy[ify(lc.i0, lc.j1)] + lc.wx * model_.gpy[ify(lc.i1, lc.j1)] : 0.0;
-    } else {
-      at.gpx[k] = lx(model_.gpx, ifx);
-      at.gpy[k] = ly(model_.gpy, ify);
-    }
-    // -V_p grad P [N], frozen over the interval with grad P: once here, not every substep
-    pgrad_x[k] = -p.volume[k] * at.gpx[k];
-    pgrad_y[k] = -p.volume[k] * at.gpy[k];
-  }
+  // x-faces: nodes (x0 + i dx, yc(j)); y-faces: (xc(i), y0 + j dy); cells: (xc, yc).
+  // deposit_solid gives each face the solid share these weights take, so the grains'
+  // V_p gradP and the water's -n_f gradP add up to -gradP exactly.
+  // Cloud-in-cell: the gradient of the bilinear interpolant of the cell pressures, the exact
+  // derivative of the fluid energy with respect to the grain position, so the grain-pore-water
+  // exchange is conservative (a bilinear interpolation of the face gradients is not: the
+  // 6000-disk CU test blew up at 14 % strain). -V_p grad P [N] is frozen over the interval.
+  interpolate_grains(n, &ax_, g.nx, g.ny, settings_.cic,
+                     {model_.ufx.data(), model_.ufy.data(), model_.n.data(), model_.rho.data(), model_.gpx.data(),
+                      model_.gpy.data()},
+                     p.volume.data(),
+                     {at.ux.data(), at.uy.data(), at.n.data(), at.rho.data(), at.gpx.data(), at.gpy.data(),
+                      pgrad_x.data(), pgrad_y.data()});
   if (on_fluid_update) on_fluid_update();
 }
 

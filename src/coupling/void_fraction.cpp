@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 
+#include "mhbs/dem/simd.hpp"
+
 namespace mhbs::coupling {
 namespace {
 
@@ -68,6 +70,20 @@ inline void add_to(std::array<double, 4>& s, double vs, double vx, double vy, do
   s[3] += vs * d;
 }
 
+// The cloud-in-cell lattice of every grain on one axis: the cell-centre coordinate of the
+// predicted position s + dt v, f = (s + dt v - origin) / h - 0.5, clamped (`cells` >= 2).
+__attribute__((always_inline)) inline void cic_axis_body(size_t n, const double* __restrict s,
+                                                         const double* __restrict v, double dt, double origin,
+                                                         double h, int cells, int* __restrict k0,
+                                                         double* __restrict w) {
+  const double last = cells - 1;
+  for (size_t k = 0; k < n; ++k) clamped_node((s[k] + dt * v[k] - origin) / h - 0.5, last, k0[k], w[k]);
+}
+MHBS_ISA_DISPATCH(void, cic_axis,
+                  (size_t n, const double* __restrict s, const double* __restrict v, double dt, double origin,
+                   double h, int cells, int* __restrict k0, double* __restrict w),
+                  (n, s, v, dt, origin, h, cells, k0, w))
+
 }  // namespace
 
 double disk_rect_overlap(double cx, double cy, double r, double x0, double x1, double y0,
@@ -80,10 +96,25 @@ double disk_rect_overlap(double cx, double cy, double r, double x0, double x1, d
 
 void map_particles_cic(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out) {
   std::vector<std::array<double, 4>> sums(static_cast<size_t>(g.ncells()), {0.0, 0.0, 0.0, 0.0});
-  for (size_t k = 0; k < p.size(); ++k) {
-    const CicWeights w = cic_weights(g, p.x[k] + dt_predict * p.vx[k], p.y[k] + dt_predict * p.vy[k]);
-    const int is[2] = {w.i0, w.i1}, js[2] = {w.j0, w.j1};
-    const double wxs[2] = {1 - w.wx, w.wx}, wys[2] = {1 - w.wy, w.wy};
+  const size_t n = p.size();
+  // the lattices first (in vector lanes), then the deposits in grain order
+  for (auto* v : {&out.cic_i0, &out.cic_j0}) v->resize(n);
+  for (auto* v : {&out.cic_wx, &out.cic_wy}) v->resize(n);
+  auto axis = [&](const std::vector<double>& s, const std::vector<double>& v, double origin, double h, int cells,
+                  std::vector<int>& k0, std::vector<double>& w) {
+    if (cells == 1) {
+      std::fill(k0.begin(), k0.end(), 0);
+      std::fill(w.begin(), w.end(), 0.0);
+    } else {
+      cic_axis(n, s.data(), v.data(), dt_predict, origin, h, cells, k0.data(), w.data());
+    }
+  };
+  axis(p.x, p.vx, g.x0, g.dx, g.nx, out.cic_i0, out.cic_wx);
+  axis(p.y, p.vy, g.y0, g.dy, g.ny, out.cic_j0, out.cic_wy);
+  for (size_t k = 0; k < n; ++k) {
+    const int i0 = out.cic_i0[k], j0 = out.cic_j0[k];
+    const int is[2] = {i0, std::min(i0 + 1, g.nx - 1)}, js[2] = {j0, std::min(j0 + 1, g.ny - 1)};
+    const double wxs[2] = {1 - out.cic_wx[k], out.cic_wx[k]}, wys[2] = {1 - out.cic_wy[k], out.cic_wy[k]};
     for (int a = 0; a < 2; ++a)
       for (int b = 0; b < 2; ++b) {
         const double wt = wxs[a] * wys[b];

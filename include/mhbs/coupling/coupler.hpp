@@ -41,14 +41,18 @@ struct CouplingTimers {
 };
 
 namespace detail {
+// The bilinear blend of four node values (weights wx of i1, wy of j1), in one fixed order:
+// every interpolation of the coupling uses it, so a vector loop gives the scalar loop's bits.
+inline double bilinear(double wx, double wy, double f00, double f10, double f01, double f11) {
+  return (1 - wx) * (1 - wy) * f00 + wx * (1 - wy) * f10 + (1 - wx) * wy * f01 + wx * wy * f11;
+}
 // Bilinear weights on a lattice of nodes (i0..i1 x j0..j1, weights of i1 and j1), clamped.
 struct Lattice {
   int i0, i1, j0, j1;
   double wx, wy;
   template <class F, class Index>
   double operator()(const F& f, Index idx) const {
-    return (1 - wx) * (1 - wy) * f[idx(i0, j0)] + wx * (1 - wy) * f[idx(i1, j0)] +
-           (1 - wx) * wy * f[idx(i0, j1)] + wx * wy * f[idx(i1, j1)];
+    return bilinear(wx, wy, f[idx(i0, j0)], f[idx(i1, j0)], f[idx(i0, j1)], f[idx(i1, j1)]);
   }
 };
 // Every grain's bracketing node k0 and the weight w of node k0 + 1 on one lattice axis

@@ -22,6 +22,9 @@ struct CellMap {
   std::vector<double> vx, vy;     ///< solid-volume-weighted particle velocity [m/s]
   std::vector<double> diameter;   ///< solid-volume-weighted diameter [m]
   double min_porosity = 1.0;
+  // map_particles_cic's per-grain lattice nodes and weights (scratch, kept between calls)
+  std::vector<int> cic_i0, cic_j0;
+  std::vector<double> cic_wx, cic_wy;
 };
 void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out,
                    double smoothing_radius = 0.0);
@@ -34,28 +37,14 @@ void map_particles(const dem::Particles& p, const fluid::Grid& g, double dt_pred
 /// faces' solid shares (interpolate_to_particles and deposit_solid in coupler.cpp).
 void map_particles_cic(const dem::Particles& p, const fluid::Grid& g, double dt_predict, CellMap& out);
 
-/// Bilinear weights of (x, y) on the cell-centre lattice: lower-left cell (i0, j0), weights
-/// wx, wy of the upper neighbours, and whether each direction is clamped (outside the
-/// centres, where the weights, and so the pressure force, do not vary).
-struct CicWeights {
-  int i0, j0, i1, j1;
-  double wx, wy;
-  bool free_x, free_y;
-};
-inline CicWeights cic_weights(const fluid::Grid& g, double x, double y) {
-  CicWeights w{};
-  const double fx = (x - g.x0) / g.dx - 0.5, fy = (y - g.y0) / g.dy - 0.5;
-  auto axis = [](double f, int n, int& k0, int& k1, double& wt, bool& free) {
-    if (n == 1 || f <= 0.0) { k0 = 0; k1 = std::min(1, n - 1); wt = 0.0; free = false; return; }
-    if (f >= n - 1) { k0 = n - 2; k1 = n - 1; wt = 1.0; free = false; return; }
-    k0 = static_cast<int>(f);  // f in (0, n - 1): truncation is the floor
-    k1 = k0 + 1;
-    wt = f - k0;
-    free = true;
-  };
-  axis(fx, g.nx, w.i0, w.i1, w.wx, w.free_x);
-  axis(fy, g.ny, w.j0, w.j1, w.wy, w.free_y);
-  return w;
+/// The lower node k0 and the weight w of node k0 + 1 of lattice coordinate f on nodes
+/// 0..last (last >= 1), clamped: f <= 0 (or NaN) gives node 0 with w = 0, f >= last gives
+/// node last - 1 with w = 1. Branch-free, so the loops that call it vectorize.
+inline void clamped_node(double f, double last, int& k0, double& w) {
+  const double above = f > 0.0 ? f : 0.0;
+  const double c = above < last ? above : last;
+  k0 = static_cast<int>(c < last - 1.0 ? c : last - 1.0);
+  w = c - k0;
 }
 
 }  // namespace mhbs::coupling
