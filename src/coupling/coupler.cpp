@@ -310,38 +310,131 @@ void Coupler::interpolate_to_particles() {
 }
 
 namespace {
-// The solid share of the faces: V_p spread with the weights that interpolate_to_particles
-// gives each face's pressure gradient (so sum_f S_f gradP_f = sum_i V_p gradP(x_i)).
-void deposit_solid(const fluid::Grid& g, const detail::GrainAxes& A, size_t k, bool cic, double V,
-                   std::array<std::vector<double>, 2>& S) {
-  auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
-  auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
-  if (cic) {
-    // The face between the bracketing centres, weighted along it (interpolate_to_particles);
-    // nothing outside the first and last centres, where the CIC force is zero. A band with
-    // more solid than its face volume (cells smaller than a grain) is floored: reported.
-    const Lattice lc = cell_lattice(A, g, k);
-    if (A.free_x[k]) {
-      S[0][ifx(lc.i1, lc.j0)] += (1 - lc.wy) * V;
-      S[0][ifx(lc.i1, lc.j1)] += lc.wy * V;
-    }
-    if (A.free_y[k]) {
-      S[1][ify(lc.i0, lc.j1)] += (1 - lc.wx) * V;
-      S[1][ify(lc.i1, lc.j1)] += lc.wx * V;
-    }
-    return;
+// A grain's four lattice corners (i0,j0), (i1,j0), (i0,j1), (i1,j1) as one value: GCC's
+// vector extension, lane-wise IEEE arithmetic (the scalar products and sums, bit for bit).
+typedef double Corners __attribute__((vector_size(32)));
+typedef double CornerPair __attribute__((vector_size(16)));  // two corners (cloud-in-cell solid)
+
+// Sums onto the four corner faces of A arrays kept in registers while successive grains
+// deposit on the same faces (most do: a lattice spans a cell of ~8 grain diameters), stored
+// when the faces change: the same additions in the same order as adding to memory, without each
+// face's chain of store-to-load forwarding. The N corners are f[0] + off[q]; on a grid one
+// cell wide some coincide (clamped), and every grain adds to memory at once (`distinct` false).
+template <int A, int N, class Vec>
+struct FaceRun {
+  std::array<double*, A> arr;
+  std::array<int, N> off;
+  bool distinct;
+  int base = -1;
+  Vec s[A];
+  __attribute__((always_inline)) void flush() {
+    if (base < 0) return;
+    for (int a = 0; a < A; ++a)
+      for (int q = 0; q < N; ++q) arr[a][base + off[q]] = s[a][q];
+    base = -1;
   }
-  // Exact mapping: face lattices, bilinear. A wall face keeps its share: it has no momentum equation, so
-  // the wall carries that band's reaction (as for the drag); moved onto the interior
-  // neighbour it overfilled that face (S_f > V_f next to the base of a column).
-  const Lattice lx = face_x_lattice(A, g, k), ly = face_y_lattice(A, g, k);
-  for (int q = 0; q < 4; ++q) {
-    const double w = (q & 1 ? lx.wx : 1 - lx.wx) * (q & 2 ? lx.wy : 1 - lx.wy);
-    S[0][ifx(q & 1 ? lx.i1 : lx.i0, q & 2 ? lx.j1 : lx.j0)] += w * V;
-    const double v = (q & 1 ? ly.wx : 1 - ly.wx) * (q & 2 ? ly.wy : 1 - ly.wy);
-    S[1][ify(q & 1 ? ly.i1 : ly.i0, q & 2 ? ly.j1 : ly.j0)] += v * V;
+  // f: the corner faces (f[q] = f[0] + off[q] when distinct); v: each array's terms
+  __attribute__((always_inline)) void add(const int (&f)[N], const Vec (&v)[A]) {
+    if (!distinct) {
+      for (int q = 0; q < N; ++q)
+        for (int a = 0; a < A; ++a) arr[a][f[q]] += v[a][q];
+      return;
+    }
+    if (f[0] != base) {
+      flush();
+      base = f[0];
+      for (int a = 0; a < A; ++a)
+        for (int q = 0; q < N; ++q) s[a][q] = arr[a][base + off[q]];
+    }
+    for (int a = 0; a < A; ++a) s[a] += v[a];
   }
+};
+
+// The grains' exchange coefficients c w and c v w on the face lattices (the weights that
+// interpolate U to them: equal and opposite), and the solid share of the faces: V_p spread
+// with the weights that interpolate_to_particles gives each face's pressure gradient (so
+// sum_f S_f gradP_f = sum_i V_p gradP(x_i)). In grain order, corners in lattice order.
+template <bool Cic>
+__attribute__((always_inline)) inline void deposit_grains(const fluid::Grid& g, const detail::GrainAxes& A,
+                                                          const double* coef, const double* vx, const double* vy,
+                                                          const double* V, fluid::SolidFields& sf) {
+  // nx, ny >= 2: no corner is clamped onto another, and f[q] = f[0] + off[q]
+  const bool distinct = g.nx >= 2 && g.ny >= 2;
+  auto ifx = [&](int i, int j) { return g.fx(i, j); };
+  auto ify = [&](int i, int j) { return g.fy(i, j); };
+  // corner faces and bilinear weights w_q = (1 - wx or wx) (1 - wy or wy), as Lattice does
+  auto corners = [](const Lattice& L, auto idx, int (&f)[4], Corners& w) {
+    f[0] = idx(L.i0, L.j0), f[1] = idx(L.i1, L.j0), f[2] = idx(L.i0, L.j1), f[3] = idx(L.i1, L.j1);
+    const Corners ax = {1 - L.wx, L.wx, 1 - L.wx, L.wx}, ay = {1 - L.wy, 1 - L.wy, L.wy, L.wy};
+    w = ax * ay;
+  };
+  // Exact mapping: the solid share on the face lattices too. A wall face keeps its share: it has
+  // no momentum equation, so the wall carries that band's reaction (as for the drag); moved onto
+  // the interior neighbour it overfilled that face (S_f > V_f next to the base of a column).
+  constexpr int NA = Cic ? 2 : 3;
+  FaceRun<NA, 4, Corners> xr{}, yr{};
+  if constexpr (Cic) {
+    xr.arr = {sf.drag_c[0].data(), sf.drag_d[0].data()};
+    yr.arr = {sf.drag_c[1].data(), sf.drag_d[1].data()};
+  } else {
+    xr.arr = {sf.drag_c[0].data(), sf.drag_d[0].data(), sf.face_solid[0].data()};
+    yr.arr = {sf.drag_c[1].data(), sf.drag_d[1].data(), sf.face_solid[1].data()};
+  }
+  xr.off = {0, 1, g.nx + 1, g.nx + 2};
+  yr.off = {0, 1, g.nx, g.nx + 1};
+  // Cloud-in-cell: the x-faces (i1, j0), (i1, j1) and the y-faces (i0, j1), (i1, j1) of the cell
+  // lattice, weighted along the face; nothing outside the first and last centres, where the
+  // force is zero. A band with more solid than its face volume (cells smaller than a grain) is
+  // floored: reported.
+  FaceRun<1, 2, CornerPair> sxr{}, syr{};
+  sxr.arr = {sf.face_solid[0].data()};
+  syr.arr = {sf.face_solid[1].data()};
+  sxr.off = {0, g.nx + 1};
+  syr.off = {0, 1};
+  xr.distinct = yr.distinct = sxr.distinct = syr.distinct = distinct;
+  const size_t n = A.size();
+  for (size_t k = 0; k < n; ++k) {
+    const double c = coef[k];
+    int f[4];
+    Corners w, v[NA];
+    corners(face_x_lattice(A, g, k), ifx, f, w);
+    v[0] = w * c;
+    v[1] = w * (c * vx[k]);
+    if constexpr (!Cic) v[2] = w * V[k];
+    xr.add(f, v);
+    corners(face_y_lattice(A, g, k), ify, f, w);
+    v[0] = w * c;
+    v[1] = w * (c * vy[k]);
+    if constexpr (!Cic) v[2] = w * V[k];
+    yr.add(f, v);
+    if constexpr (Cic) {
+      const Lattice lc = cell_lattice(A, g, k);
+      if (A.free_x[k]) {
+        const int fs[2] = {ifx(lc.i1, lc.j0), ifx(lc.i1, lc.j1)};
+        sxr.add(fs, {CornerPair{(1 - lc.wy) * V[k], lc.wy * V[k]}});
+      }
+      if (A.free_y[k]) {
+        const int fs[2] = {ify(lc.i0, lc.j1), ify(lc.i1, lc.j1)};
+        syr.add(fs, {CornerPair{(1 - lc.wx) * V[k], lc.wx * V[k]}});
+      }
+    }
+  }
+  xr.flush();
+  yr.flush();
+  sxr.flush();
+  syr.flush();
 }
+// Built for each instruction set: scalar code, but AVX-512 has 32 registers for the runs' sums.
+__attribute__((always_inline)) inline void deposits_body(const fluid::Grid* g, const detail::GrainAxes* A, bool cic,
+                                                         const double* coef, const double* vx, const double* vy,
+                                                         const double* V, fluid::SolidFields* sf) {
+  if (cic) deposit_grains<true>(*g, *A, coef, vx, vy, V, *sf);
+  else deposit_grains<false>(*g, *A, coef, vx, vy, V, *sf);
+}
+MHBS_ISA_DISPATCH(void, deposits,
+                  (const fluid::Grid* g, const detail::GrainAxes* A, bool cic, const double* coef, const double* vx,
+                   const double* vy, const double* V, fluid::SolidFields* sf),
+                  (g, A, cic, coef, vx, vy, V, sf))
 
 // The drag law's inputs per grain: |U - v| [m/s], d = 2 r [m], n below 1; restrict lets the
 // loop vectorize (each grain's arithmetic is unchanged).
@@ -386,16 +479,6 @@ void Coupler::build_exchange(const fluid::Grid& g) {
   sf.drag_d[1].assign(static_cast<size_t>(g.nfy()), 0.0);
   sf.face_solid[0].assign(static_cast<size_t>(g.nfx()), 0.0);
   sf.face_solid[1].assign(static_cast<size_t>(g.nfy()), 0.0);
-  auto deposit = [](const Lattice& L, auto idx, double c, double cv, std::vector<double>& C, std::vector<double>& D) {
-    const double w[4] = {(1 - L.wx) * (1 - L.wy), L.wx * (1 - L.wy), (1 - L.wx) * L.wy, L.wx * L.wy};
-    const size_t f[4] = {idx(L.i0, L.j0), idx(L.i1, L.j0), idx(L.i0, L.j1), idx(L.i1, L.j1)};
-    for (int q = 0; q < 4; ++q) {
-      C[f[q]] += w[q] * c;
-      D[f[q]] += w[q] * cv;
-    }
-  };
-  auto ifx = [&](int i, int j) { return static_cast<size_t>(g.fx(i, j)); };
-  auto ify = [&](int i, int j) { return static_cast<size_t>(g.fy(i, j)); };
   // Three passes, each over all grains: the drag inputs and c_i, then the lattices (both free
   // of cross-grain dependences, so successive grains' divisions and square roots overlap), then
   // the deposits, in grain order as before (the same sums, bit for bit).
@@ -409,13 +492,7 @@ void Coupler::build_exchange(const fluid::Grid& g) {
   drag_.beta_all(n, nd_.data(), d_.data(), at.rho.data(), mu, slip_.data(), coef_.data());
   grain_coefficients(n, p.volume.data(), at.n.data(), coef_.data());
   compute_axes(g);
-  for (size_t k = 0; k < n; ++k) {
-    // the weights of interpolate_to_particles (same lattices, same grid): equal and opposite
-    const double c = coef_[k];
-    deposit(face_x_lattice(ax_, g, k), ifx, c, c * p.vx[k], sf.drag_c[0], sf.drag_d[0]);
-    deposit(face_y_lattice(ax_, g, k), ify, c, c * p.vy[k], sf.drag_c[1], sf.drag_d[1]);
-    deposit_solid(g, ax_, k, settings_.cic, p.volume[k], sf.face_solid);
-  }
+  deposits(&g, &ax_, settings_.cic, coef_.data(), p.vx.data(), p.vy.data(), p.volume.data(), &sf);
   lat_valid_ = true;
 }
 
