@@ -216,16 +216,23 @@ void DemSystem::pair_constants() {
 }
 
 void DemSystem::build_gather_tables() {
-  const size_t n = particles.size();
-  adj_start_.assign(n + 1, 0);
-  for (size_t k = 0; k < pairs_.size(); ++k) { ++adj_start_[pairs_.i[k] + 1]; ++adj_start_[pairs_.j[k] + 1]; }
-  for (size_t k = 0; k < n; ++k) adj_start_[k + 1] += adj_start_[k];
-  adj_.resize(2 * pairs_.size());
-  std::vector<uint32_t> fill(adj_start_.begin(), adj_start_.end() - 1);
-  for (size_t k = 0; k < pairs_.size(); ++k) {
-    adj_[fill[pairs_.i[k]]++] = static_cast<uint32_t>(2 * k);
-    adj_[fill[pairs_.j[k]]++] = static_cast<uint32_t>(2 * k + 1);
+  const size_t n = particles.size(), np = pairs_.size();
+  i_start_.assign(n + 1, 0);
+  j_start_.assign(n + 1, 0);
+  for (size_t k = 0; k < np; ++k) {
+    // gather() sums in pair order only if the list is sorted by (i, j) with i < j.
+    if (pairs_.i[k] >= pairs_.j[k] || (k > 0 && pair_key(pairs_.i[k - 1], pairs_.j[k - 1]) >= pair_key(pairs_.i[k], pairs_.j[k])))
+      throw std::logic_error("DEM pair list not sorted by (i, j) with i < j at pair " + std::to_string(k));
+    ++i_start_[pairs_.i[k] + 1];
+    ++j_start_[pairs_.j[k] + 1];
   }
+  for (size_t k = 0; k < n; ++k) {
+    i_start_[k + 1] += i_start_[k];
+    j_start_[k + 1] += j_start_[k];
+  }
+  jadj_.resize(np);
+  std::vector<uint32_t> fill(j_start_.begin(), j_start_.end() - 1);
+  for (size_t k = 0; k < np; ++k) jadj_[fill[pairs_.j[k]]++] = static_cast<uint32_t>(k);
 }
 
 std::vector<uint32_t> DemSystem::spatial_sort() {

@@ -69,7 +69,6 @@ struct PairData {
   const double *MEFF, *CN, *BR;  // per-pair constants (PairList::meff, cn, B)
   const double *RI, *RJ;         // the pairs' radii (PairList::ri, rj)
   const double *X, *Y, *VX, *VY, *W, *R;
-  double *PFX, *PFY, *PTQ;
   models::ContactParams c;
   double h;
   double shear_damping_factor;  // sqrt(K_s / K_n): C_s = C_n sqrt(K_s / K_n), the same for every pair
@@ -125,7 +124,7 @@ inline ContactForce grain_contact(const PairData& d, long k, const Kinematics& q
   return f;
 }
 
-// Pair k's force on b (on a: minus) and torques; pair_block scatters them in pair order.
+// Pair k's force on b (on a: minus) and torques; GatherView sums them per particle in pair order.
 inline void store(const PairData& d, long k, uint32_t a, uint32_t b, const Kinematics& q, const ContactForce& f) {
   d.FN[k] = f.fn;
   d.FX[k] = f.fn * q.nx - f.fs * q.ny;
@@ -256,11 +255,11 @@ __attribute__((always_inline)) inline Lane lane_contact(const PairData& d, long 
 // The unbonded grain contact of physics.md §1 on pairs [begin, end), in vector lanes, one pair
 // per lane. Pairs with a bond index are only read here; their lanes are finished by
 // pair_block's scalar loop. A pair out of touch gets zero springs and forces (+0.0).
-// touch[k - begin] = 1 if the pair touches. Returns touching + (sliding << 32) over the
+// Returns touching + (sliding << 32) over the
 // unbonded pairs; *with_bond: the pairs left to the scalar loop.
 template <bool Rolling>
 __attribute__((always_inline)) inline long contact_lanes(const PairData& pd, long begin, long end,
-                                                         int64_t* __restrict touch, long* with_bond) {
+                                                         long* with_bond) {
   const PairData d = pd;  // a local copy: the stores below cannot alias its constants
   long contacts = 0, sliding = 0, bonded = 0;
   // Each lane reads the grains and writes only pair k: no dependence between iterations
@@ -280,7 +279,6 @@ __attribute__((always_inline)) inline long contact_lanes(const PairData& pd, lon
     d.FY[k] = masked(keep, fy);
     d.TI[k] = masked(keep, ti);
     d.TJ[k] = masked(keep, tj);
-    touch[k - begin] = q.on;
     contacts += mine & q.on;
     sliding += mine & q.on & q.slid;
     bonded += !mine;
@@ -303,8 +301,7 @@ struct BondLanes {
 // decide "intact" (not tension, not crushing, inside the first screen's lower bounds, reading A);
 // the rest keep their springs and are redone one by one. The same bits as bonded_pair.
 template <bool Rolling>
-__attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long begin, long end, BondLanes& bl,
-                                                        int64_t* __restrict touch) {
+__attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long begin, long end, BondLanes& bl) {
   const PairData d = pd;  // a local copy: the stores below cannot alias its constants
   long contacts = 0, sliding = 0;
   const double zeta2 = 2.0 * d.c.damping_ratio, kn = d.c.kn, h = d.h, rlf = d.rolling_length_factor;
@@ -366,7 +363,6 @@ __attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long
     bl.m[kk] = bm;
     bl.fn[kk] = fnb;
     bl.decided[kk] = decided;
-    touch[kk] = !mine | q.on;
     contacts += (mine & q.on) | (decided & onb);
     sliding += mine & q.on & q.slid;
   }
@@ -396,10 +392,9 @@ __attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long
            : isa == VectorIsa::Avx2 ? KERNEL##_avx2<Rolling> ARGS                                 \
                                     : KERNEL##_base<Rolling> ARGS;                                \
   }
-MHBS_LANE_KERNEL_ISAS(contact_lanes, (const PairData& d, long begin, long end, int64_t* touch, long* with_bond),
-                      (d, begin, end, touch, with_bond))
-MHBS_LANE_KERNEL_ISAS(bonded_lanes, (const PairData& d, long begin, long end, BondLanes& bl, int64_t* touch),
-                      (d, begin, end, bl, touch))
+MHBS_LANE_KERNEL_ISAS(contact_lanes, (const PairData& d, long begin, long end, long* with_bond),
+                      (d, begin, end, with_bond))
+MHBS_LANE_KERNEL_ISAS(bonded_lanes, (const PairData& d, long begin, long end, BondLanes& bl), (d, begin, end, bl))
 
 // A block with more bonded pairs than this share runs bonded_lanes, which computes the bond of
 // every lane (≈ 1.26× a contact lane); below it, contact_lanes, and the bonded pairs one by one
@@ -407,12 +402,10 @@ MHBS_LANE_KERNEL_ISAS(bonded_lanes, (const PairData& d, long begin, long end, Bo
 constexpr long kLanesMaxBondedPercent = 20;
 
 // Pairs [begin, end), at most kPairBlock: the lanes, then the pairs with a bond index that the
-// lanes did not settle, one by one, then (serial) the scatter in pair order, the order gather()
-// sums in. Returns touching + (sliding << 32) (+ kBondBroke once), the same bits as one_pair on
-// every pair.
-template <bool Rolling, bool Scatter>
+// lanes did not settle, one by one. Returns touching + (sliding << 32) (+ kBondBroke once), the
+// same bits as one_pair on every pair.
+template <bool Rolling>
 long pair_block(const PairData& d, long begin, long end) {
-  int64_t touch[kPairBlock];
   long listed_bonds = 0;
   for (long k = begin; k < end; ++k) listed_bonds += d.BI[k] >= 0;
   long flags = 0;
@@ -423,13 +416,12 @@ long pair_block(const PairData& d, long begin, long end) {
     const bool intact = d.bonds[d.BI[k]].state == 0;
     const long f = one_pair<Rolling>(d, k);
     flags += f;
-    touch[k - begin] = intact || (f & 0xffffffffL) != 0;  // a bonded pair always carries its bond
     failed_outside |= !intact;
   };
   if (100 * listed_bonds > kLanesMaxBondedPercent * (end - begin)) {
     BondLanes bl;
     for (long k = begin; k < end; ++k) bl.intact[k - begin] = d.BI[k] >= 0 && d.bonds[d.BI[k]].state == 0;
-    flags += bonded_lanes_isa<Rolling>(d, begin, end, bl, touch);
+    flags += bonded_lanes_isa<Rolling>(d, begin, end, bl);
     for (long k = begin; k < end; ++k) {
       if (d.BI[k] < 0) continue;
       const long kk = k - begin;
@@ -444,42 +436,11 @@ long pair_block(const PairData& d, long begin, long end) {
     }
   } else {
     long with_bond = 0;
-    flags += contact_lanes_isa<Rolling>(d, begin, end, touch, &with_bond);
+    flags += contact_lanes_isa<Rolling>(d, begin, end, &with_bond);
     for (long k = begin; k < end && with_bond > 0; ++k) {  // stops after the block's last bonded pair
       if (d.BI[k] < 0) continue;
       --with_bond;
       one_by_one(k);
-    }
-  }
-  if constexpr (Scatter) {
-    uint32_t list[kPairBlock];
-    long n = 0;
-    for (long k = begin; k < end; ++k) {
-      list[n] = static_cast<uint32_t>(k);
-      n += touch[k - begin];
-    }
-    // i's sums run in registers while i repeats (j > i, so no pair of the run writes grain i
-    // as j): the same additions in the same order as one pair at a time.
-    const uint32_t* __restrict I = d.I;
-    const uint32_t* __restrict J = d.J;
-    const double* __restrict FX = d.FX;
-    const double* __restrict FY = d.FY;
-    const double* __restrict TI = d.TI;
-    const double* __restrict TJ = d.TJ;
-    double* __restrict PFX = d.PFX;
-    double* __restrict PFY = d.PFY;
-    double* __restrict PTQ = d.PTQ;
-    long q = 0;
-    while (q < n) {
-      const uint32_t a = I[list[q]];
-      double fxa = PFX[a], fya = PFY[a], tqa = PTQ[a];
-      for (; q < n && I[list[q]] == a; ++q) {
-        const long k = list[q];
-        const uint32_t b = J[k];
-        fxa -= FX[k]; fya -= FY[k]; tqa += TI[k];
-        PFX[b] += FX[k]; PFY[b] += FY[k]; PTQ[b] += TJ[k];
-      }
-      PFX[a] = fxa; PFY[a] = fya; PTQ[a] = tqa;
     }
   }
   // At most one kBondBroke per block, however many bonds broke, so the sum over blocks
@@ -488,9 +449,36 @@ long pair_block(const PairData& d, long begin, long end) {
   return flags;
 }
 
+// The pair forces on particles, summed per particle in pair order (the order the threaded and
+// the serial pass share): starting from m g, + the force of each pair where the particle is j,
+// then - the force of each pair of its own run as i (pairs sorted by (i, j), i < j).
+struct GatherView {
+  const double *FX, *FY, *TI, *TJ, *mass;
+  const uint32_t *jadj, *js, *is;
+  double *PFX, *PFY, *PTQ;
+  double gx, gy;
+  __attribute__((always_inline)) inline void particle(long k) const {
+    double fx = mass[k] * gx, fy = mass[k] * gy, tq = 0;
+    for (uint32_t q = js[k]; q < js[k + 1]; ++q) {
+      const uint32_t e = jadj[q];
+      fx += FX[e];
+      fy += FY[e];
+      tq += TJ[e];
+    }
+    for (uint32_t e = is[k]; e < is[k + 1]; ++e) {
+      fx -= FX[e];
+      fy -= FY[e];
+      tq += TI[e];
+    }
+    PFX[k] = fx;
+    PFY[k] = fy;
+    PTQ[k] = tq;
+  }
+};
+
 }  // namespace
 
-template <bool Rolling, bool Scatter>
+template <bool Rolling, bool Serial>
 void DemSystem::pair_forces() {
   Particles& p = particles;
   if (pairs_.cn.size() != pairs_.size() || constants_kn_ != contact.kn || constants_zeta_ != contact.damping_ratio ||
@@ -502,17 +490,28 @@ void DemSystem::pair_forces() {
                    pairs_.fn.data(), pairs_.meff.data(), pairs_.cn.data(), pairs_.B.data(),
                    pairs_.ri.data(), pairs_.rj.data(),
                    p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
-                   p.omega.data(), p.r.data(), p.fx.data(), p.fy.data(),
-                   p.tq.data(), contact, dt, std::sqrt(contact.ks / contact.kn)};
+                   p.omega.data(), p.r.data(), contact, dt, std::sqrt(contact.ks / contact.kn)};
   const long np = static_cast<long>(pairs_.size());
   long counts = 0;
   const long nblocks = (np + kPairBlock - 1) / kPairBlock;
-  if (Scatter) {
-    for (long c = 0; c < nblocks; ++c) counts += pair_block<Rolling, true>(d, c * kPairBlock, std::min(np, (c + 1) * kPairBlock));
+  if (Serial) {
+    // After each block, the sums of the particles whose pairs all lie before its end
+    // (i_start_[k + 1] <= end: a particle's pairs as j precede its run as i), while the block's
+    // forces are still in cache.
+    const GatherView gv{pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(), p.mass.data(),
+                        jadj_.data(), j_start_.data(), i_start_.data(), p.fx.data(), p.fy.data(), p.tq.data(), gx, gy};
+    const long n = static_cast<long>(p.size());
+    long g = 0;
+    for (long c = 0; c < nblocks; ++c) {
+      const long end = std::min(np, (c + 1) * kPairBlock);
+      counts += pair_block<Rolling>(d, c * kPairBlock, end);
+      for (; g < n && gv.is[g + 1] <= end; ++g) gv.particle(g);
+    }
+    for (; g < n; ++g) gv.particle(g);  // no pairs
   } else {
     // Fixed blocks: the result of each pair does not depend on how pairs are split.
     counts = parallel_count(nblocks, [&](long c) {
-      return pair_block<Rolling, false>(d, c * kPairBlock, std::min(np, (c + 1) * kPairBlock));
+      return pair_block<Rolling>(d, c * kPairBlock, std::min(np, (c + 1) * kPairBlock));
     }, 1);
   }
   stats.contacts = counts & 0xffffffffL;
@@ -642,25 +641,9 @@ void DemSystem::gather(bool pairs_done) {
   Particles& p = particles;
   const long n = static_cast<long>(p.size());
   if (!pairs_done) {
-    parallel_for(n, [&](long k) {
-      double fx = p.mass[k] * gx, fy = p.mass[k] * gy, tq = 0;
-      for (uint32_t q = adj_start_[k]; q < adj_start_[k + 1]; ++q) {
-        const uint32_t e = adj_[q];
-        const uint32_t pi = e >> 1;
-        if (e & 1u) {  // particle is j
-          fx += pairs_.fx[pi];
-          fy += pairs_.fy[pi];
-          tq += pairs_.tj[pi];
-        } else {
-          fx -= pairs_.fx[pi];
-          fy -= pairs_.fy[pi];
-          tq += pairs_.ti[pi];
-        }
-      }
-      p.fx[k] = fx;
-      p.fy[k] = fy;
-      p.tq[k] = tq;
-    });
+    const GatherView gv{pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(), p.mass.data(),
+                        jadj_.data(), j_start_.data(), i_start_.data(), p.fx.data(), p.fy.data(), p.tq.data(), gx, gy};
+    parallel_for(n, [&](long k) { gv.particle(k); });
   }
   // Wall contributions after all pairs, in wall order (the same for both paths).
   for (size_t q = 0; q < wpairs_.size(); ++q) {
@@ -683,16 +666,10 @@ void DemSystem::gather(bool pairs_done) {
 }
 
 void DemSystem::compute_forces() {
-  // One thread: scatter the pair forces block by block (pair_block), in ascending pair order,
-  // which is the order gather() sums them in, so both paths give bitwise the same forces.
-  const bool scatter = parallel::threads() == 1 || static_cast<long>(pairs_.size()) <= parallel::kMinItems;
-  if (scatter) {
-    Particles& p = particles;
-    for (size_t k = 0; k < p.size(); ++k) {
-      p.fx[k] = p.mass[k] * gx;
-      p.fy[k] = p.mass[k] * gy;
-      p.tq[k] = 0.0;
-    }
+  // One thread: each particle's sum right after the block of its last pair; threads: all pairs,
+  // then the sums (gather). The same sums in the same order, so bitwise the same forces.
+  const bool serial = parallel::threads() == 1 || static_cast<long>(pairs_.size()) <= parallel::kMinItems;
+  if (serial) {
     if (model == models::ContactModel::JiangRolling) pair_forces<true, true>();
     else pair_forces<false, true>();
   } else {
@@ -700,7 +677,7 @@ void DemSystem::compute_forces() {
     else pair_forces<false, false>();
   }
   wall_forces();
-  gather(scatter);
+  gather(serial);
   forces_valid_ = true;
 }
 
@@ -912,7 +889,7 @@ size_t DemSystem::memory_bytes() const {
   size_t b = p.size() * sizeof(double) * 18;
   b += pairs_.size() * (2 * sizeof(uint32_t) + sizeof(int32_t) + 12 * sizeof(double));
   b += wpairs_.size() * (2 * sizeof(uint32_t) + 6 * sizeof(double));
-  b += (adj_.size() + adj_start_.size() + cell_items_.size() + cell_start_.size()) * sizeof(uint32_t);
+  b += (jadj_.size() + i_start_.size() + j_start_.size() + cell_items_.size() + cell_start_.size()) * sizeof(uint32_t);
   b += (ref_x_.size() + ref_y_.size()) * sizeof(double) + chunk_scratch_.size() * sizeof(int);
   return b;
 }

@@ -169,7 +169,7 @@ class DemSystem {
 
  private:
   void compute_forces();
-  template <bool Rolling, bool Scatter>
+  template <bool Rolling, bool Serial>
   void pair_forces();
   void wall_forces();
   void gather(bool pairs_done);
@@ -183,8 +183,10 @@ class DemSystem {
 
   PairList pairs_;
   WallPairs wpairs_;
-  // Gather tables (CSR over particles): entries of pairs_ as 2*index (+1 when the particle is j).
-  std::vector<uint32_t> adj_start_, adj_;
+  // Gather tables (CSR over particles). pairs_ is sorted by (i, j) with i < j, so particle k's
+  // pairs in pair order are first those where it is j (jadj_[j_start_[k] .. j_start_[k+1]),
+  // pair indices), then its own run as i (pairs i_start_[k] .. i_start_[k+1]).
+  std::vector<uint32_t> i_start_, j_start_, jadj_;
   // Cell grid scratch
   std::vector<uint32_t> cell_start_, cell_items_;
   std::vector<double> ref_x_, ref_y_, ref_wall_;
