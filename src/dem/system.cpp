@@ -406,7 +406,7 @@ constexpr long kLanesMaxBondedPercent = 20;
 // same bits as one_pair on every pair.
 template <bool Rolling>
 long pair_block(const PairData& d, long begin, long end) {
-  long listed_bonds = 0;
+  int32_t listed_bonds = 0;  // 32-bit lanes: four (SSE2) to sixteen per instruction
   for (long k = begin; k < end; ++k) listed_bonds += d.BI[k] >= 0;
   long flags = 0;
   bool failed_outside = false;
