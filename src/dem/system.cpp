@@ -84,7 +84,7 @@ struct Kinematics {
   double d2, rs, nx, ny, overlap, vn, vt, wr;
 };
 
-__attribute__((always_inline)) inline Kinematics kinematics(const PairData& d, uint32_t a, uint32_t b, double ra,
+__attribute__((always_inline)) inline Kinematics kinematics(const PairData& d, uint64_t a, uint64_t b, double ra,
                                                             double rb) {
   Kinematics q;
   const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
@@ -217,11 +217,11 @@ struct Lane : Kinematics {
   bool on, slid;  // touching by !(d^2 >= (r_a + r_b)^2), as one_pair tests it; at the Coulomb limit
 };
 template <bool Rolling>
-__attribute__((always_inline)) inline Lane lane_contact(const PairData& d, long k) {
+__attribute__((always_inline)) inline Lane lane_contact(const PairData& d, long k, uint64_t a, uint64_t b) {
   Lane q;
   q.ra = d.RI[k];  // = R[a], R[b]: read in order, not gathered
   q.rb = d.RJ[k];
-  static_cast<Kinematics&>(q) = kinematics(d, d.I[k], d.J[k], q.ra, q.rb);
+  static_cast<Kinematics&>(q) = kinematics(d, a, b, q.ra, q.rb);
   q.on = !(q.d2 >= q.rs * q.rs);
   const double kn = d.c.kn, h = d.h;
   const double cn = d.CN[k];
@@ -252,6 +252,23 @@ __attribute__((always_inline)) inline Lane lane_contact(const PairData& d, long 
 }
 
 
+// A block's pair indices widened to 64 bits, so that a lane loop has no 32-bit type: GCC then
+// runs it eight pairs per 512-bit vector, not sixteen in two (which spills registers).
+// bench dem: 38.5 instead of 47 instructions per pair in contact_lanes.
+constexpr long kPairBlock = 1024;  // pairs per block (and per task of the threaded pass)
+
+struct WideIndices {
+  uint64_t a[kPairBlock], b[kPairBlock];
+  int64_t bond[kPairBlock];
+  WideIndices(const PairData& d, long begin, long end) {
+    for (long k = begin; k < end; ++k) {
+      a[k - begin] = d.I[k];
+      b[k - begin] = d.J[k];
+      bond[k - begin] = d.BI[k];
+    }
+  }
+};
+
 // The unbonded grain contact of physics.md §1 on pairs [begin, end), in vector lanes, one pair
 // per lane. Pairs with a bond index are only read here; their lanes are finished by
 // pair_block's scalar loop. A pair out of touch gets zero springs and forces (+0.0).
@@ -262,12 +279,14 @@ __attribute__((always_inline)) inline long contact_lanes(const PairData& pd, lon
                                                          long* with_bond) {
   const PairData d = pd;  // a local copy: the stores below cannot alias its constants
   long contacts = 0, sliding = 0, bonded = 0;
+  const WideIndices w(d, begin, end);
   // Each lane reads the grains and writes only pair k: no dependence between iterations
   // (GCC cannot prove the gathers distinct from the pair arrays).
 #pragma GCC ivdep
   for (long k = begin; k < end; ++k) {
-    const Lane q = lane_contact<Rolling>(d, k);
-    const bool mine = d.BI[k] < 0;
+    const long kk = k - begin;
+    const Lane q = lane_contact<Rolling>(d, k, w.a[kk], w.b[kk]);
+    const bool mine = w.bond[kk] < 0;
     const double fx = q.fn * q.nx - q.fst * q.ny, fy = q.fn * q.ny + q.fst * q.nx;  // store()
     const double ti = -q.fst * q.ra + q.mt, tj = -q.fst * q.rb - q.mt;
     // Masks, not ?:, so the stores stay unconditional. A bonded lane keeps its springs.
@@ -288,8 +307,6 @@ __attribute__((always_inline)) inline long contact_lanes(const PairData& pd, lon
 }
 
 // Per block of a bond-heavy pass: the state of the block's bonds for bonded_lanes.
-constexpr long kPairBlock = 1024;  // pairs per block (and per task of the threaded pass)
-
 struct BondLanes {
   int64_t intact[kPairBlock];   // 1: the pair has an intact bond (bonded_pair's case)
   int64_t decided[kPairBlock];  // 1: bonded_lanes settled it (the bond holds by the first screen)
@@ -306,13 +323,14 @@ __attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long
   long contacts = 0, sliding = 0;
   const double zeta2 = 2.0 * d.c.damping_ratio, kn = d.c.kn, h = d.h, rlf = d.rolling_length_factor;
   const bool springs = d.failure_on_springs, reading_a = d.reading == models::EnvelopeReading::A;
+  const WideIndices w(d, begin, end);
 #pragma GCC ivdep
   for (long k = begin; k < end; ++k) {
     const long kk = k - begin;
-    const Lane q = lane_contact<Rolling>(d, k);
-    const int32_t bi = d.BI[k];
+    const Lane q = lane_contact<Rolling>(d, k, w.a[kk], w.b[kk]);
+    const int64_t bi = w.bond[kk];
     const bool mine = bi < 0, intact = bl.intact[kk] != 0;
-    const Bond& bd = d.bonds[bi & -static_cast<int32_t>(intact)];  // bond 0 stands in for no bond
+    const Bond& bd = d.bonds[bi & -static_cast<int64_t>(intact)];  // bond 0 stands in for no bond
     // bonded_pair(): the grain contact where the overlap is positive, the bond's springs and dashpots
     const bool onb = q.overlap > 0;
     const double meff = d.MEFF[k];
