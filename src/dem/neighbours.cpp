@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include "mhbs/dem/system.hpp"
 
@@ -220,7 +222,7 @@ void DemSystem::build_gather_tables() {
   i_start_.assign(n + 1, 0);
   j_start_.assign(n + 1, 0);
   for (size_t k = 0; k < np; ++k) {
-    // gather() sums in pair order only if the list is sorted by (i, j) with i < j.
+    // GatherView sums in pair order only if the list is sorted by (i, j) with i < j.
     if (pairs_.i[k] >= pairs_.j[k] || (k > 0 && pair_key(pairs_.i[k - 1], pairs_.j[k - 1]) >= pair_key(pairs_.i[k], pairs_.j[k])))
       throw std::logic_error("DEM pair list not sorted by (i, j) with i < j at pair " + std::to_string(k));
     ++i_start_[pairs_.i[k] + 1];

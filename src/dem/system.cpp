@@ -251,7 +251,6 @@ __attribute__((always_inline)) inline Lane lane_contact(const PairData& d, long 
   return q;
 }
 
-
 // A block's pair indices widened to 64 bits, so that a lane loop has no 32-bit type: GCC then
 // runs it eight pairs per 512-bit vector, not sixteen in two (which spills registers).
 // bench dem: 38.5 instead of 47 instructions per pair in contact_lanes.
@@ -272,8 +271,8 @@ struct WideIndices {
 // The unbonded grain contact of physics.md §1 on pairs [begin, end), in vector lanes, one pair
 // per lane. Pairs with a bond index are only read here; their lanes are finished by
 // pair_block's scalar loop. A pair out of touch gets zero springs and forces (+0.0).
-// Returns touching + (sliding << 32) over the
-// unbonded pairs; *with_bond: the pairs left to the scalar loop.
+// Returns touching + (sliding << 32) over the unbonded pairs; *with_bond: the pairs left to
+// the scalar loop.
 template <bool Rolling>
 __attribute__((always_inline)) inline long contact_lanes(const PairData& pd, long begin, long end,
                                                          long* with_bond) {
