@@ -100,8 +100,11 @@ void load_dem(const std::string& blob, DemSystem& s, const std::string& what) {
   s.envelope = static_cast<models::EnvelopeReading>(r.get<int32_t>());
   s.rolling_length_factor = r.get<double>();
   if (pl.bond.size() != pl.i.size()) throw Error(what + ": pair bond table does not match (corrupt checkpoint)");
-  for (const auto& b : s.bonds)
+  for (const auto& b : s.bonds) {
     if (b.i >= n || b.j >= n) throw Error(what + ": a bond refers to a missing particle (corrupt checkpoint)");
+    // The pair list, which lists every intact bond, is sorted by (i, j) with i < j.
+    if (b.i >= b.j) throw Error(what + ": a bond's particles are not in the order i < j (corrupt checkpoint)");
+  }
   for (int32_t bi : pl.bond)
     if (bi >= static_cast<int32_t>(s.bonds.size())) throw Error(what + ": a pair refers to a missing bond (corrupt checkpoint)");
   std::istringstream rng(r.get_str());

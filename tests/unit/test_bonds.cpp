@@ -218,3 +218,20 @@ TEST_CASE("bonds: a bond whose stiffness changes mid-run (dissociation) gets its
   CHECK(a.particles.x == b.particles.x);
   CHECK(a.particles.omega == b.particles.omega);
 }
+
+TEST_CASE("bonds: a checkpoint with a bond's particles out of order is refused") {
+  // The pair list holds every intact bond and must be sorted by (i, j), i < j: the forces are
+  // summed per particle in that order.
+  DemSystem s = bonded_pair();
+  std::swap(s.bonds[0].i, s.bonds[0].j);
+  const auto path = (std::filesystem::temp_directory_path() / "mhbs_bonds_order.ckpt").string();
+  mhbs::Checkpoint ck;
+  ck.set("dem", save_dem(s));
+  mhbs::write_checkpoint(path, ck);
+  DemSystem b;
+  CHECK_THROWS_WITH(load_dem(*mhbs::read_checkpoint(path).blob("dem"), b, path), doctest::Contains("i < j"));
+  std::swap(s.bonds[0].i, s.bonds[0].j);  // in order again: it loads
+  ck.set("dem", save_dem(s));
+  mhbs::write_checkpoint(path, ck);
+  CHECK_NOTHROW(load_dem(*mhbs::read_checkpoint(path).blob("dem"), b, path));
+}
