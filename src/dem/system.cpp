@@ -511,13 +511,13 @@ void DemSystem::pair_forces() {
   const long np = static_cast<long>(pairs_.size());
   long counts = 0;
   const long nblocks = (np + kPairBlock - 1) / kPairBlock;
+  const GatherView gv{pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(), p.mass.data(),
+                      jadj_.data(), j_start_.data(), i_start_.data(), p.fx.data(), p.fy.data(), p.tq.data(), gx, gy};
+  const long n = static_cast<long>(p.size());
   if (Serial) {
     // After each block, the sums of the particles whose pairs all lie before its end
     // (i_start_[k + 1] <= end: a particle's pairs as j precede its run as i), while the block's
     // forces are still in cache.
-    const GatherView gv{pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(), p.mass.data(),
-                        jadj_.data(), j_start_.data(), i_start_.data(), p.fx.data(), p.fy.data(), p.tq.data(), gx, gy};
-    const long n = static_cast<long>(p.size());
     long g = 0;
     for (long c = 0; c < nblocks; ++c) {
       const long end = std::min(np, (c + 1) * kPairBlock);
@@ -530,6 +530,7 @@ void DemSystem::pair_forces() {
     counts = parallel_count(nblocks, [&](long c) {
       return pair_block<Rolling>(d, c * kPairBlock, std::min(np, (c + 1) * kPairBlock));
     }, 1);
+    parallel_for(n, [&](long k) { gv.particle(k); });  // then every sum, as the serial pass does
   }
   stats.contacts = counts & 0xffffffffL;
   stats.sliding = (counts >> 32) & 0xfffffL;
@@ -654,15 +655,10 @@ void damp_locally(long b, long e, double alpha, const double* __restrict vx, con
 }
 }  // namespace
 
-void DemSystem::gather(bool pairs_done) {
+void DemSystem::add_other_forces() {
   Particles& p = particles;
   const long n = static_cast<long>(p.size());
-  if (!pairs_done) {
-    const GatherView gv{pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(), p.mass.data(),
-                        jadj_.data(), j_start_.data(), i_start_.data(), p.fx.data(), p.fy.data(), p.tq.data(), gx, gy};
-    parallel_for(n, [&](long k) { gv.particle(k); });
-  }
-  // Wall contributions after all pairs, in wall order (the same for both paths).
+  // Wall contributions after all pairs, in wall order.
   for (size_t q = 0; q < wpairs_.size(); ++q) {
     const uint32_t a = wpairs_.p[q];
     p.fx[a] += wpairs_.fx[q];
@@ -684,7 +680,7 @@ void DemSystem::gather(bool pairs_done) {
 
 void DemSystem::compute_forces() {
   // One thread: each particle's sum right after the block of its last pair; threads: all pairs,
-  // then the sums (gather). The same sums in the same order, so bitwise the same forces.
+  // then the sums (GatherView). The same sums in the same order, so bitwise the same forces.
   const bool serial = parallel::threads() == 1 || static_cast<long>(pairs_.size()) <= parallel::kMinItems;
   if (serial) {
     if (model == models::ContactModel::JiangRolling) pair_forces<true, true>();
@@ -694,7 +690,7 @@ void DemSystem::compute_forces() {
     else pair_forces<false, false>();
   }
   wall_forces();
-  gather(serial);
+  add_other_forces();
   forces_valid_ = true;
 }
 

@@ -172,7 +172,7 @@ class DemSystem {
   template <bool Rolling, bool Serial>
   void pair_forces();
   void wall_forces();
-  void gather(bool pairs_done);
+  void add_other_forces();  // walls, loads, external (fluid) forces, local damping: after the pair sums
   void rebuild_lists();
   void pair_constants();  // PairList::meff, cn, B for the current contact parameters
   void build_gather_tables();
