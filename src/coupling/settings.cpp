@@ -38,6 +38,7 @@ FluidConfig read_fluid(const Section& f, bool default_open_top, bool read_temper
   is.jacobian_frequency = in.integer("jacobian_frequency", 51, 1, 1000000);
   is.max_nonlinear_iterations = static_cast<int>(in.integer("max_nonlinear_iterations", 3, 1, 50));
   is.compact_jacobian = in.choice("jacobian", {"compact", "full"}, "compact") == "compact";
+  is.compiled_ops = in.choice("vector_ops", {"compiled", "library"}, "compiled") == "compiled";
   return c;
 }
 

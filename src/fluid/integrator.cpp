@@ -13,6 +13,7 @@
 
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
+#include "mhbs/fluid/compiled_ops.hpp"
 #include "mhbs/fluid/sundials_compat.hpp"
 
 namespace mhbs::fluid {
@@ -37,6 +38,11 @@ class SundialsIntegrator : public FluidIntegrator {
     const auto n = static_cast<sunindextype>(model.size());
     y_ = check_ptr(N_VNew_Serial(n, ctx_), "N_VNew_Serial");
     atol_ = check_ptr(N_VNew_Serial(n, ctx_), "N_VNew_Serial");
+    if (s.compiled_ops) {
+      // before the integrator clones y_ for its work vectors (compiled_ops.hpp)
+      use_compiled_vector_ops(y_);
+      use_compiled_vector_ops(atol_);
+    }
     std::copy(y0.begin(), y0.end(), N_VGetArrayPointer(y_));
     const auto a = model.absolute_tolerances(s.atol_pressure, s.atol_velocity);
     std::copy(a.begin(), a.end(), N_VGetArrayPointer(atol_));
@@ -58,6 +64,7 @@ class SundialsIntegrator : public FluidIntegrator {
       matrix_pattern_ = jac_.pattern();
     }
     A_ = check_ptr(SUNSparseMatrix(n, n, matrix_pattern_.nnz(), CSC_MAT, ctx_), "SUNSparseMatrix");
+    if (s.compiled_ops) use_compiled_sparse_ops(A_);
     LS_ = check_ptr(SUNLinSol_KLU(y_, A_, ctx_), "SUNLinSol_KLU");
     // AMD suits the near-symmetric pattern of a grid operator (less fill than COLAMD).
     check(SUNLinSol_KLUSetOrdering(LS_, 0), "SUNLinSol_KLUSetOrdering");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <random>
 
 #include "mhbs/fluid/fluid_model.hpp"
@@ -316,6 +317,27 @@ TEST_CASE("fluid: one fixed TR-BDF2 step per coupling interval keeps the undrain
                                        << max_err(P_fb) << " Pa");
   CHECK(max_err(P_fb) < 0.2 * max_err(P_fix));  // the adaptive redo resolves the waves
   CHECK(max_err(P_fb) < 5e-3 * du);
+}
+
+// fluid.integrator.vector_ops: the compiled operations (compiled_ops.hpp) against the
+// library's, through whole integrations of the compaction above: the same pressures, bit for
+// bit, and the same step counts, for CVODE and for the fixed TR-BDF2 step.
+TEST_CASE("fluid: the compiled vector operations leave the integrators' results and steps unchanged") {
+  for (const char* type : {"cvode_bdf", "arkode_trbdf2_interval"}) {
+    CAPTURE(type);
+    IntegratorSettings s;
+    s.type = type;
+    IntegratorStats lib_stats, our_stats;
+    s.compiled_ops = false;
+    const auto P_lib = compact_in_intervals(s, 30, 2e-5, &lib_stats);
+    s.compiled_ops = true;
+    const auto P_our = compact_in_intervals(s, 30, 2e-5, &our_stats);
+    REQUIRE(P_lib.size() == P_our.size());
+    CHECK(std::memcmp(P_lib.data(), P_our.data(), P_lib.size() * sizeof(double)) == 0);
+    CHECK(lib_stats.steps == our_stats.steps);
+    CHECK(lib_stats.linear_setups == our_stats.linear_setups);
+    CHECK(our_stats.steps >= 30);
+  }
 }
 
 // fluid.model = "darcy": a 1 x 8 column between two pressure faces (dp = 10 kPa over 0.4 m,

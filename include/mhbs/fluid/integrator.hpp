@@ -24,6 +24,7 @@ struct IntegratorSettings {
   long jacobian_frequency = 51;    ///< steps between Jacobian evaluations
   int max_nonlinear_iterations = 3;  ///< Newton iterations per implicit solve (SUNDIALS' default 3)
   bool compact_jacobian = true;    ///< factor only the stiff couplings (see jacobian_pattern)
+  bool compiled_ops = true;        ///< our compiled vector and sparse-matrix operations (same bits); false: the library's
 };
 
 struct IntegratorStats {
