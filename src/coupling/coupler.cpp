@@ -131,7 +131,7 @@ void Coupler::step() {
   // 4. DEM substeps.
   timers.dem.start();
   dem_.refresh_external_forces();
-  for (int k = 0; k < settings_.dem_substeps; ++k) dem_.step();
+  dem_.advance(settings_.dem_substeps);
   dem_.check_finite();
   dem_.check_contained();
   timers.dem.stop();

@@ -811,41 +811,70 @@ __attribute__((always_inline)) inline long kick_drift_body(MHBS_KICK_PARAMS, MHB
   return far;
 }
 
+// A step's closing half kick and the next step's opening half kick and drift in one pass (no
+// force changes between them): the two kicks add the same h F / m one after the other, as the two
+// passes did, so the bits are the same; one pass over the arrays and one set of divisions.
+__attribute__((always_inline)) inline long kick_kick_drift_body(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
+  for (long k = b; k < e; ++k) {
+    const double im = 1.0 / mass[k];
+    const double ax = h * fx[k] * im, ay = h * fy[k] * im, aw = h * tq[k] / inertia[k];
+    vx[k] = (vx[k] + ax) + ax;
+    vy[k] = (vy[k] + ay) + ay;
+    omega[k] = (omega[k] + aw) + aw;
+    x[k] += dt * vx[k];
+    y[k] += dt * vy[k];
+    theta[k] += dt * omega[k];
+  }
+  long far = 0;
+  for (long k = b; k < e; ++k) {
+    const double dx = x[k] - rx[k], dy = y[k] - ry[k];
+    far |= dx * dx + dy * dy > lim2;
+  }
+  return far;
+}
+
 MHBS_ISA_DISPATCH(void, kick, (MHBS_KICK_PARAMS), (MHBS_KICK_ARGS))
 MHBS_ISA_DISPATCH(long, kick_drift, (MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS), (MHBS_KICK_ARGS, MHBS_DRIFT_ARGS))
+MHBS_ISA_DISPATCH(long, kick_kick_drift, (MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS), (MHBS_KICK_ARGS, MHBS_DRIFT_ARGS))
 
 }  // namespace
 
-void DemSystem::step() {
+void DemSystem::step() { advance(1); }
+
+void DemSystem::advance(long count) {
   Particles& p = particles;
   const long n = static_cast<long>(p.size());
-  if (!lists_valid_) rebuild_lists();
-  if (!forces_valid_) compute_forces();
-  servo_walls();
   const double h = 0.5 * dt;
-  const double lim2 = rebuild_distance2();
   std::vector<int>& moved = chunk_scratch_;
-  moved.assign(static_cast<size_t>((n + kChunk - 1) / kChunk), 0);
-  per_chunk(n, [&](long c, long b, long e) {
-    moved[static_cast<size_t>(c)] =
-        kick_drift(b, e, h, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(),
-                                                   p.inertia.data(), p.vx.data(), p.vy.data(), p.omega.data(), dt,
-                                                   lim2, p.x.data(), p.y.data(), p.theta.data(), ref_x_.data(),
-                                                   ref_y_.data());
-  });
-  for (auto& w : walls) {
-    w.x0 += dt * w.vx; w.y0 += dt * w.vy;
-    w.x1 += dt * w.vx; w.y1 += dt * w.vy;
+  for (long q = 0; q < count; ++q) {
+    if (!lists_valid_) rebuild_lists();
+    if (!forces_valid_) compute_forces();
+    servo_walls();
+    const double lim2 = rebuild_distance2();
+    moved.assign(static_cast<size_t>((n + kChunk - 1) / kChunk), 0);
+    // the opening half kick and drift; after the first step, with the last step's closing kick
+    const auto first = q == 0 ? kick_drift : kick_kick_drift;
+    per_chunk(n, [&](long c, long b, long e) {
+      moved[static_cast<size_t>(c)] =
+          first(b, e, h, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(), p.inertia.data(), p.vx.data(),
+                p.vy.data(), p.omega.data(), dt, lim2, p.x.data(), p.y.data(), p.theta.data(), ref_x_.data(),
+                ref_y_.data());
+    });
+    for (auto& w : walls) {
+      w.x0 += dt * w.vx; w.y0 += dt * w.vy;
+      w.x1 += dt * w.vx; w.y1 += dt * w.vy;
+    }
+    time += dt;
+    ++steps;
+    bool any = false;
+    for (int v : moved) any |= v != 0;
+    if (needs_rebuild(any)) rebuild_lists();
+    compute_forces();
   }
-  time += dt;
-  ++steps;
-  bool any = false;
-  for (int v : moved) any |= v != 0;
-  if (needs_rebuild(any)) rebuild_lists();
-  compute_forces();
+  if (count < 1) return;
   per_chunk(n, [&](long, long b, long e) {
-    kick(b, e, h, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(), p.inertia.data(),
-                                   p.vx.data(), p.vy.data(), p.omega.data());
+    kick(b, e, h, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(), p.inertia.data(), p.vx.data(), p.vy.data(),
+         p.omega.data());
   });
 }
 

@@ -108,13 +108,10 @@ SettledState settled_state(const BenchDemOptions& o) {
   s.dt = 0.2 * s.critical_timestep();
   s.contact.damping_ratio = 0.5;
   s.gy = -98.1;
-  for (long k = 0; k < st.settle_steps; ++k) {
-    if (k == 30000) {
-      s.gy = -9.81;
-      s.local_damping = 0.7;
-    }
-    s.step();
-  }
+  s.advance(30000);
+  s.gy = -9.81;
+  s.local_damping = 0.7;
+  s.advance(st.settle_steps - 30000);
   s.local_damping = 0.0;
   s.contact.damping_ratio = 0.05;
   st.coordination0 = s.coordination_number();
@@ -151,11 +148,14 @@ struct TimedSteps {
 
 TimedSteps time_steps(dem::DemSystem& sys, long steps) {
   TimedSteps t;
-  for (long k = 0; k < steps; ++k) {
+  // the samples after steps 1, 101, 201, ...: chunks of 1, then of 100
+  for (long k = 0; k < steps;) {
+    const long chunk = k == 0 ? 1 : std::min(100L, steps - k);
     const auto t0 = std::chrono::steady_clock::now();
-    sys.step();
+    sys.advance(chunk);
     t.wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (k % 100 == 0) {
+    k += chunk;
+    if ((k - 1) % 100 == 0) {
       t.contacts += static_cast<double>(sys.stats.contacts);
       t.interactions += static_cast<double>(sys.stats.contacts + gapped_bonds(sys));
       t.candidates += static_cast<double>(sys.pairs().size());

@@ -235,9 +235,10 @@ void ConsolidateStage::run(sim::Simulation& sim) {
   Progress prog("consolidation", static_cast<double>(max_steps_), 10.0, "steps");
   bool done = false;
   while (!done && steps_ < max_steps_) {
-    s.step();
-    ++steps_;
-    sim.count_steps(1);
+    const long k = std::min(100 - steps_ % 100, max_steps_ - steps_);  // to the next check
+    s.advance(k);
+    steps_ += k;
+    sim.count_steps(k);
     if (steps_ % 100 != 0) continue;
     flush_bond_events(sim, 0.0);
     done = s.unbalanced_force_ratio() < ratio_;

@@ -122,6 +122,10 @@ class DemSystem {
   double critical_timestep() const;
   /// One velocity-Verlet step (dissipative forces see the half-step velocity).
   void step();
+  /// `count` steps, the same bits as `count` calls of step(): each step's closing half kick is
+  /// done in one pass with the next step's opening kick and drift. Nothing outside may read or
+  /// change the particles between the steps (the velocities are complete only at the end).
+  void advance(long count);
   /// Rebuild lists and recompute forces at the next step (particles or walls were added or
   /// moved by hand). Not for a mere change of external fields: a recompute would apply the
   /// contact history increments of this step a second time.
