@@ -290,35 +290,38 @@ TEST_CASE("biaxial: the effective stress is the contact stress when the walls ca
   CHECK(m.s3 == doctest::Approx(1.0e6 + 10.4e6).epsilon(1e-12));
 }
 
+namespace {
+// 1600 frictional rolling disks in a hexagonal packing, bonded in the lower rows only, so that
+// the pair list has blocks of unbonded lanes, mixed blocks and bond-heavy blocks; the top wall
+// pushes down hard enough for sliding, rolling caps and broken bonds.
+DemSystem pushed_hex_scene(ContactModel model) {
+  DemSystem s;
+  s.rng.seed(11);
+  s.model = model;
+  s.contact.friction = 0.4;
+  s.contact.damping_ratio = 0.2;
+  Wall proto;
+  proto.friction = 0.3;
+  const double rows = add_hex_packing(s, proto, 0.995, 0.02);
+  s.gy = -9.81;
+  s.dt = 0.1 * s.critical_timestep();
+  for (int k = 0; k < 300; ++k) s.step();
+  BondSettings bs;
+  bs.saturation = 0.1;
+  bs.props = hydrate_properties(10e6, 268.15, 0.8);
+  activate_bonds(s, bs);
+  const double y_cut = 0.4 * rows;
+  std::erase_if(s.bonds, [&](const Bond& b) { return s.particles.y[b.i] > y_cut; });
+  s.request_rebuild();
+  auto& top = s.walls[static_cast<size_t>(s.box[3])].servo;
+  top.active = true;
+  top.target_stress = 4e6;
+  top.max_speed = 0.5;
+  return s;
+}
+}  // namespace
+
 TEST_CASE("dem: the contact pass gives the same bits on every vector instruction set and thread count") {
-  // 1600 frictional rolling disks in a hexagonal packing, bonded in the lower rows only, so that
-  // the pair list has blocks of unbonded lanes, mixed blocks and bond-heavy blocks; the top wall
-  // pushes down hard enough for sliding, rolling caps and broken bonds.
-  auto scene = [](ContactModel model) {
-    DemSystem s;
-    s.rng.seed(11);
-    s.model = model;
-    s.contact.friction = 0.4;
-    s.contact.damping_ratio = 0.2;
-    Wall proto;
-    proto.friction = 0.3;
-    const double rows = add_hex_packing(s, proto, 0.995, 0.02);
-    s.gy = -9.81;
-    s.dt = 0.1 * s.critical_timestep();
-    for (int k = 0; k < 300; ++k) s.step();
-    BondSettings bs;
-    bs.saturation = 0.1;
-    bs.props = hydrate_properties(10e6, 268.15, 0.8);
-    activate_bonds(s, bs);
-    const double y_cut = 0.4 * rows;
-    std::erase_if(s.bonds, [&](const Bond& b) { return s.particles.y[b.i] > y_cut; });
-    s.request_rebuild();
-    auto& top = s.walls[static_cast<size_t>(s.box[3])].servo;
-    top.active = true;
-    top.target_stress = 4e6;
-    top.max_speed = 0.5;
-    return s;
-  };
   auto run = [](DemSystem s, VectorIsa isa, int threads, long& sliding, long& events) {
     set_vector_isa(isa);
     parallel::set_threads(threads);
@@ -333,7 +336,7 @@ TEST_CASE("dem: the contact pass gives the same bits on every vector instruction
   };
   const VectorIsa best = vector_isa();
   for (ContactModel model : {ContactModel::JiangRolling, ContactModel::Linear}) {
-    const DemSystem s0 = scene(model);
+    const DemSystem s0 = pushed_hex_scene(model);
     REQUIRE(s0.bonds.size() > 200);
     long slid_ref = 0, broke_ref = 0;
     const DemSystem ref = run(s0, VectorIsa::Baseline, 1, slid_ref, broke_ref);
@@ -359,6 +362,26 @@ TEST_CASE("dem: the contact pass gives the same bits on every vector instruction
     }
   }
   set_vector_isa(best);
+}
+
+// advance(n) fuses each step's closing half kick with the next step's opening one: the same
+// bits as n calls of step(), with the servo wall acting between the steps and bonds breaking.
+TEST_CASE("dem: advance(n) gives the bits of n single steps") {
+  const DemSystem s0 = pushed_hex_scene(ContactModel::JiangRolling);
+  DemSystem a = s0, b = s0;
+  for (int k = 0; k < 600; ++k) a.step();
+  for (long n : {1L, 7L, 100L, 492L}) b.advance(n);  // 600 steps
+  CHECK(a.steps == b.steps);
+  CHECK(a.time == b.time);
+  for (auto m : {&Particles::x, &Particles::y, &Particles::vx, &Particles::vy, &Particles::omega, &Particles::theta,
+                 &Particles::fx, &Particles::fy, &Particles::tq})
+    CHECK(a.particles.*m == b.particles.*m);
+  CHECK(a.bond_events.size() == b.bond_events.size());
+  CHECK(a.bond_events.size() > 0);
+  const auto& ta = a.walls[static_cast<size_t>(a.box[3])], &tb = b.walls[static_cast<size_t>(b.box[3])];
+  CHECK(ta.y0 == tb.y0);
+  CHECK(ta.vy == tb.vy);
+  CHECK(ta.vy != 0.0);  // the servo moved it
 }
 
 TEST_CASE("dem: an unknown or unavailable vector instruction set is refused") {
