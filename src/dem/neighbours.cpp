@@ -173,6 +173,7 @@ void DemSystem::rebuild_lists() {
   Particles& p = particles;
   const size_t n = p.size();
   ++stats.rebuilds;
+  mean_mass_n_ = SIZE_MAX;  // servo_walls sums the masses again
   const Bounds bb = bounds_of(p);
   cutoff_skin_ = skin > 0 ? skin : (n ? 0.3 * bb.rmin : 0.0);
   check_contained();
