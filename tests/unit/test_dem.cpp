@@ -365,23 +365,29 @@ TEST_CASE("dem: the contact pass gives the same bits on every vector instruction
 }
 
 // advance(n) fuses each step's closing half kick with the next step's opening one: the same
-// bits as n calls of step(), with the servo wall acting between the steps and bonds breaking.
+// bits as n calls of step() on one thread, on one or two threads, with the servo wall acting
+// between the steps and bonds breaking.
 TEST_CASE("dem: advance(n) gives the bits of n single steps") {
   const DemSystem s0 = pushed_hex_scene(ContactModel::JiangRolling);
-  DemSystem a = s0, b = s0;
-  for (int k = 0; k < 600; ++k) a.step();
-  for (long n : {1L, 7L, 100L, 492L}) b.advance(n);  // 600 steps
-  CHECK(a.steps == b.steps);
-  CHECK(a.time == b.time);
-  for (auto m : {&Particles::x, &Particles::y, &Particles::vx, &Particles::vy, &Particles::omega, &Particles::theta,
-                 &Particles::fx, &Particles::fy, &Particles::tq})
-    CHECK(a.particles.*m == b.particles.*m);
-  CHECK(a.bond_events.size() == b.bond_events.size());
-  CHECK(a.bond_events.size() > 0);
-  const auto& ta = a.walls[static_cast<size_t>(a.box[3])], &tb = b.walls[static_cast<size_t>(b.box[3])];
-  CHECK(ta.y0 == tb.y0);
-  CHECK(ta.vy == tb.vy);
-  CHECK(ta.vy != 0.0);  // the servo moved it
+  for (int threads : {1, 2}) {
+    CAPTURE(threads);
+    DemSystem a = s0, b = s0;
+    for (int k = 0; k < 600; ++k) a.step();
+    parallel::set_threads(threads);
+    for (long n : {1L, 7L, 100L, 492L}) b.advance(n);  // 600 steps
+    parallel::set_threads(1);
+    CHECK(a.steps == b.steps);
+    CHECK(a.time == b.time);
+    for (auto m : {&Particles::x, &Particles::y, &Particles::vx, &Particles::vy, &Particles::omega, &Particles::theta,
+                   &Particles::fx, &Particles::fy, &Particles::tq})
+      CHECK(a.particles.*m == b.particles.*m);
+    CHECK(a.bond_events.size() == b.bond_events.size());
+    CHECK(a.bond_events.size() > 0);
+    const auto& ta = a.walls[static_cast<size_t>(a.box[3])], &tb = b.walls[static_cast<size_t>(b.box[3])];
+    CHECK(ta.y0 == tb.y0);
+    CHECK(ta.vy == tb.vy);
+    CHECK(ta.vy != 0.0);  // the servo moved it
+  }
 }
 
 TEST_CASE("dem: an unknown or unavailable vector instruction set is refused") {
