@@ -6,6 +6,9 @@
 //   mhbs props --temperature "274 K" --pressure "10 MPa" --salinity 35
 #include <functional>
 #include <iostream>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -176,6 +179,13 @@ Action add_bench(CLI::App& app) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#if defined(__GLIBC__)
+  // Keep freed memory in the heap: every neighbour-list rebuild allocates ~2 MB of lists and
+  // scratch, which glibc otherwise returns to the kernel and faults back in page by page
+  // (bench dem: 72 000 minor faults and 0.3 s of system time, against 1 400 and none).
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+#endif
   CLI::App app{"mhbs " MHBS_VERSION
                ": CFD-DEM simulator for consolidated-undrained biaxial tests of methane hydrate "
                "bearing sediments.\nScenes are TOML files under configs/; see README.md."};
