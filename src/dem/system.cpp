@@ -793,15 +793,24 @@ __attribute__((always_inline)) inline void kick_body(MHBS_KICK_PARAMS) {
   }
 }
 
-// Velocity Verlet on particles [b, e): half kick, drift; returns 1 if a particle is now
-// farther than sqrt(lim2) [m] from (rx, ry), the neighbour lists' reference.
+// Velocity Verlet on particles [b, e): Kicks half kicks, then the drift; returns 1 if a particle
+// is now farther than sqrt(lim2) [m] from (rx, ry), the neighbour lists' reference. Kicks = 2:
+// a step's closing half kick with the next step's opening one (no force changes between them),
+// adding the same h F / m one after the other as two passes did, so the bits are the same.
 #define MHBS_DRIFT_PARAMS                                                                                   \
   double dt, double lim2, double *__restrict x, double *__restrict y, double *__restrict theta,            \
       const double *__restrict rx, const double *__restrict ry
 #define MHBS_DRIFT_ARGS dt, lim2, x, y, theta, rx, ry
-__attribute__((always_inline)) inline long kick_drift_body(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
-  kick_body(MHBS_KICK_ARGS);
+template <int Kicks>
+__attribute__((always_inline)) inline long kicks_drift(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
   for (long k = b; k < e; ++k) {
+    const double im = 1.0 / mass[k];
+    const double ax = h * fx[k] * im, ay = h * fy[k] * im, aw = h * tq[k] / inertia[k];
+    for (int q = 0; q < Kicks; ++q) {
+      vx[k] += ax;
+      vy[k] += ay;
+      omega[k] += aw;
+    }
     x[k] += dt * vx[k];
     y[k] += dt * vy[k];
     theta[k] += dt * omega[k];
@@ -813,27 +822,11 @@ __attribute__((always_inline)) inline long kick_drift_body(MHBS_KICK_PARAMS, MHB
   }
   return far;
 }
-
-// A step's closing half kick and the next step's opening half kick and drift in one pass (no
-// force changes between them): the two kicks add the same h F / m one after the other, as the two
-// passes did, so the bits are the same; one pass over the arrays and one set of divisions.
+__attribute__((always_inline)) inline long kick_drift_body(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
+  return kicks_drift<1>(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS);
+}
 __attribute__((always_inline)) inline long kick_kick_drift_body(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
-  for (long k = b; k < e; ++k) {
-    const double im = 1.0 / mass[k];
-    const double ax = h * fx[k] * im, ay = h * fy[k] * im, aw = h * tq[k] / inertia[k];
-    vx[k] = (vx[k] + ax) + ax;
-    vy[k] = (vy[k] + ay) + ay;
-    omega[k] = (omega[k] + aw) + aw;
-    x[k] += dt * vx[k];
-    y[k] += dt * vy[k];
-    theta[k] += dt * omega[k];
-  }
-  long far = 0;
-  for (long k = b; k < e; ++k) {
-    const double dx = x[k] - rx[k], dy = y[k] - ry[k];
-    far |= dx * dx + dy * dy > lim2;
-  }
-  return far;
+  return kicks_drift<2>(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS);
 }
 
 MHBS_ISA_DISPATCH(void, kick, (MHBS_KICK_PARAMS), (MHBS_KICK_ARGS))
