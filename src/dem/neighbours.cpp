@@ -173,7 +173,11 @@ void DemSystem::rebuild_lists() {
   Particles& p = particles;
   const size_t n = p.size();
   ++stats.rebuilds;
-  mean_mass_n_ = SIZE_MAX;  // servo_walls sums the masses again
+  // The servo's mean grain mass, summed in particle order: the particles change or are reordered
+  // only where the lists are rebuilt next.
+  double msum = 0;
+  for (double m : p.mass) msum += m;
+  mean_mass_ = n ? msum / static_cast<double>(n) : 0.0;
   const Bounds bb = bounds_of(p);
   cutoff_skin_ = skin > 0 ? skin : (n ? 0.3 * bb.rmin : 0.0);
   check_contained();

@@ -746,14 +746,6 @@ void DemSystem::servo_walls() {
   update_box_lengths();
   for (auto& w : walls) {
     if (!w.servo.active) continue;
-    if (mean_mass_n_ != particles.size()) {
-      // the grains' mean mass, summed in particle order; kept until the next list rebuild (the
-      // only place the particles can have changed or been reordered)
-      double m = 0;
-      for (double mk : particles.mass) m += mk;
-      mean_mass_ = particles.size() ? m / static_cast<double>(particles.size()) : 0.0;
-      mean_mass_n_ = particles.size();
-    }
     const double mmean = mean_mass_;
     if (w.servo.update_every > 1 && steps % w.servo.update_every != 0) continue;
     const double sigma = w.normal_stress(thickness) + w.servo.extra_stress;

@@ -196,8 +196,7 @@ class DemSystem {
   std::vector<double> ref_x_, ref_y_, ref_wall_;
   bool forces_valid_ = false;
   bool lists_valid_ = false;
-  double mean_mass_ = 0.0;         // [kg], for the wall servo's dashpot gain
-  size_t mean_mass_n_ = SIZE_MAX;  // particles it was summed over; SIZE_MAX: to be summed
+  double mean_mass_ = 0.0;  // [kg], for the wall servo's dashpot gain; set by rebuild_lists()
   double constants_kn_ = -1, constants_zeta_ = -1, constants_beta_ = -1;  // what pair_constants() used
   double cutoff_skin_ = 0;
   std::vector<int> chunk_scratch_;  // per chunk of step()'s drift: a particle moved beyond the skin
