@@ -5,7 +5,7 @@
 // more than the fluid model's right-hand side. These replace the operations CVODE and ARKODE call
 // on every step with the same arithmetic, element by element and in the same order (reductions
 // stay sequential, no fused multiply-add), so the results are the same bits
-// (tests/unit/test_fluid.cpp compares each against the library's own).
+// (tests/unit/test_compiled_ops.cpp compares each against the library's own).
 #pragma once
 #include <sundials/sundials_matrix.h>
 #include <sundials/sundials_nvector.h>
