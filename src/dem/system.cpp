@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include <immintrin.h>
+
 #include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
@@ -69,6 +71,7 @@ struct PairData {
   const double *MEFF, *CN, *BR;  // per-pair constants (PairList::meff, cn, B)
   const double *RI, *RJ;         // the pairs' radii (PairList::ri, rj)
   const double *X, *Y, *VX, *VY, *W, *R;
+  const double* XV;  // DemSystem::motion_: {x, y, v_x, v_y} per particle
   models::ContactParams c;
   double h;
   double shear_damping_factor;  // sqrt(K_s / K_n): C_s = C_n sqrt(K_s / K_n), the same for every pair
@@ -84,10 +87,11 @@ struct Kinematics {
   double d2, rs, nx, ny, overlap, vn, vt, wr;
 };
 
-__attribute__((always_inline)) inline Kinematics kinematics(const PairData& d, uint64_t a, uint64_t b, double ra,
-                                                            double rb) {
+// From the differences b - a of position (dx, dy) and velocity (dvx, dvy), the spins wa, wb
+// and the radii.
+__attribute__((always_inline)) inline Kinematics kinematics_of(double dx, double dy, double dvx, double dvy, double wa,
+                                                               double wb, double ra, double rb) {
   Kinematics q;
-  const double dx = d.X[b] - d.X[a], dy = d.Y[b] - d.Y[a];
   q.rs = ra + rb;
   q.d2 = dx * dx + dy * dy;
   const double dist = std::sqrt(q.d2);
@@ -95,11 +99,14 @@ __attribute__((always_inline)) inline Kinematics kinematics(const PairData& d, u
   q.nx = dx * inv;
   q.ny = dy * inv;
   q.overlap = q.rs - dist;
-  const double dvx = d.VX[b] - d.VX[a], dvy = d.VY[b] - d.VY[a];
   q.vn = dvx * q.nx + dvy * q.ny;
-  q.vt = -dvx * q.ny + dvy * q.nx - (d.W[a] * ra + d.W[b] * rb);
-  q.wr = d.W[a] - d.W[b];
+  q.vt = -dvx * q.ny + dvy * q.nx - (wa * ra + wb * rb);
+  q.wr = wa - wb;
   return q;
+}
+
+inline Kinematics kinematics(const PairData& d, uint64_t a, uint64_t b, double ra, double rb) {
+  return kinematics_of(d.X[b] - d.X[a], d.Y[b] - d.Y[a], d.VX[b] - d.VX[a], d.VY[b] - d.VY[a], d.W[a], d.W[b], ra, rb);
 }
 
 struct ContactForce {
@@ -208,6 +215,66 @@ inline double blend(uint64_t mask, double x, double y) {
   return std::bit_cast<double>((std::bit_cast<uint64_t>(x) & mask) | (std::bit_cast<uint64_t>(y) & ~mask));
 }
 
+constexpr long kPairBlock = 1024;  // pairs per block (and per task of the threaded pass)
+
+// A block's differences b - a of position [m] and velocity [m/s], pair by pair, for the lanes
+// to read in order (pair_motion).
+struct PairMotion {
+  double dx[kPairBlock], dy[kPairBlock], dvx[kPairBlock], dvy[kPairBlock];
+};
+
+// pair_motion() from the particles' {x, y, v_x, v_y} records (DemSystem::motion_): the same
+// subtractions as kinematics(). The AVX-512 build loads a record in one 256-bit load and
+// transposes eight pairs at a time; GCC would load the records' values one by one.
+// Pairs [from, end) of the block that starts at pair `begin`.
+__attribute__((always_inline)) inline void pair_motion_scalar(const double* __restrict xv, const uint32_t* __restrict I,
+                                                              const uint32_t* __restrict J, long begin, long from,
+                                                              long end, PairMotion& m) {
+  for (long k = from; k < end; ++k) {
+    const double *pa = xv + 4 * static_cast<size_t>(I[k]), *pb = xv + 4 * static_cast<size_t>(J[k]);
+    m.dx[k - begin] = pb[0] - pa[0];
+    m.dy[k - begin] = pb[1] - pa[1];
+    m.dvx[k - begin] = pb[2] - pa[2];
+    m.dvy[k - begin] = pb[3] - pa[3];
+  }
+}
+
+// GCC 12 warns about the intrinsics' undefined pass-through operand (-Wmaybe-uninitialized).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+__attribute__((target("avx512f,avx512vl,avx512dq"))) void pair_motion_avx512(const double* __restrict xv,
+                                                                             const uint32_t* __restrict I,
+                                                                             const uint32_t* __restrict J, long begin,
+                                                                             long end, PairMotion& m) {
+  // z_l = [d_l | d_(l+4)], d = {dx, dy, dvx, dvy}; unpacklo/hi of (z0, z1) and (z2, z3) give
+  // {dx, dvx} and {dy, dvy} of pairs (0 1 | 4 5) and (2 3 | 6 7); one two-source permute each
+  // puts the eight pairs of a component in order.
+  const __m512i first = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13), second = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
+  long k = begin;
+  for (; k + 8 <= end; k += 8) {
+    __m256d d[8];
+    for (int l = 0; l < 8; ++l)
+      d[l] = _mm256_sub_pd(_mm256_loadu_pd(xv + 4 * static_cast<size_t>(J[k + l])),
+                           _mm256_loadu_pd(xv + 4 * static_cast<size_t>(I[k + l])));
+    __m512d z[4];
+    for (int l = 0; l < 4; ++l) z[l] = _mm512_insertf64x4(_mm512_zextpd256_pd512(d[l]), d[l + 4], 1);
+    const __m512d x01 = _mm512_unpacklo_pd(z[0], z[1]), y01 = _mm512_unpackhi_pd(z[0], z[1]);
+    const __m512d x23 = _mm512_unpacklo_pd(z[2], z[3]), y23 = _mm512_unpackhi_pd(z[2], z[3]);
+    const long kk = k - begin;
+    _mm512_storeu_pd(m.dx + kk, _mm512_permutex2var_pd(x01, first, x23));
+    _mm512_storeu_pd(m.dvx + kk, _mm512_permutex2var_pd(x01, second, x23));
+    _mm512_storeu_pd(m.dy + kk, _mm512_permutex2var_pd(y01, first, y23));
+    _mm512_storeu_pd(m.dvy + kk, _mm512_permutex2var_pd(y01, second, y23));
+  }
+  pair_motion_scalar(xv, I, J, begin, k, end, m);
+}
+#pragma GCC diagnostic pop
+
+void pair_motion(const double* xv, const uint32_t* I, const uint32_t* J, long begin, long end, PairMotion& m) {
+  if (vector_isa() == VectorIsa::Avx512) pair_motion_avx512(xv, I, J, begin, end, m);
+  else pair_motion_scalar(xv, I, J, begin, begin, end, m);
+}
+
 // One lane of the vectorized pair pass: kinematics() and grain_contact() of pair k, written
 // without branches (the same operations in the same order, without contraction:
 // -ffp-contract=off, so the same bits as the scalar functions). The springs are not stored.
@@ -217,11 +284,12 @@ struct Lane : Kinematics {
   bool on, slid;  // touching by !(d^2 >= (r_a + r_b)^2), as one_pair tests it; at the Coulomb limit
 };
 template <bool Rolling>
-__attribute__((always_inline)) inline Lane lane_contact(const PairData& d, long k, uint64_t a, uint64_t b) {
+__attribute__((always_inline)) inline Lane lane_contact(const PairData& d, long k, uint64_t a, uint64_t b,
+                                                        const PairMotion& m, long kk) {
   Lane q;
   q.ra = d.RI[k];  // = R[a], R[b]: read in order, not gathered
   q.rb = d.RJ[k];
-  static_cast<Kinematics&>(q) = kinematics(d, a, b, q.ra, q.rb);
+  static_cast<Kinematics&>(q) = kinematics_of(m.dx[kk], m.dy[kk], m.dvx[kk], m.dvy[kk], d.W[a], d.W[b], q.ra, q.rb);
   q.on = !(q.d2 >= q.rs * q.rs);
   const double kn = d.c.kn, h = d.h;
   const double cn = d.CN[k];
@@ -254,7 +322,6 @@ __attribute__((always_inline)) inline Lane lane_contact(const PairData& d, long 
 // A block's pair indices widened to 64 bits, so that a lane loop has no 32-bit type: GCC then
 // runs it eight pairs per 512-bit vector, not sixteen in two (which spills registers).
 // bench dem: 38.5 instead of 47 instructions per pair in contact_lanes.
-constexpr long kPairBlock = 1024;  // pairs per block (and per task of the threaded pass)
 
 struct WideIndices {
   uint64_t a[kPairBlock], b[kPairBlock];
@@ -275,7 +342,7 @@ struct WideIndices {
 // the scalar loop.
 template <bool Rolling>
 __attribute__((always_inline)) inline long contact_lanes(const PairData& pd, long begin, long end,
-                                                         long* with_bond) {
+                                                         const PairMotion& m, long* with_bond) {
   const PairData d = pd;  // a local copy: the stores below cannot alias its constants
   long contacts = 0, sliding = 0, bonded = 0;
   const WideIndices w(d, begin, end);
@@ -284,7 +351,7 @@ __attribute__((always_inline)) inline long contact_lanes(const PairData& pd, lon
 #pragma GCC ivdep
   for (long k = begin; k < end; ++k) {
     const long kk = k - begin;
-    const Lane q = lane_contact<Rolling>(d, k, w.a[kk], w.b[kk]);
+    const Lane q = lane_contact<Rolling>(d, k, w.a[kk], w.b[kk], m, kk);
     const bool mine = w.bond[kk] < 0;
     const double fx = q.fn * q.nx - q.fst * q.ny, fy = q.fn * q.ny + q.fst * q.nx;  // store()
     const double ti = -q.fst * q.ra + q.mt, tj = -q.fst * q.rb - q.mt;
@@ -317,7 +384,8 @@ struct BondLanes {
 // decide "intact" (not tension, not crushing, inside the first screen's lower bounds, reading A);
 // the rest keep their springs and are redone one by one. The same bits as bonded_pair.
 template <bool Rolling>
-__attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long begin, long end, BondLanes& bl) {
+__attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long begin, long end, const PairMotion& m,
+                                                        BondLanes& bl) {
   const PairData d = pd;  // a local copy: the stores below cannot alias its constants
   long contacts = 0, sliding = 0;
   const double zeta2 = 2.0 * d.c.damping_ratio, kn = d.c.kn, h = d.h, rlf = d.rolling_length_factor;
@@ -326,7 +394,7 @@ __attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long
 #pragma GCC ivdep
   for (long k = begin; k < end; ++k) {
     const long kk = k - begin;
-    const Lane q = lane_contact<Rolling>(d, k, w.a[kk], w.b[kk]);
+    const Lane q = lane_contact<Rolling>(d, k, w.a[kk], w.b[kk], m, kk);
     const int64_t bi = w.bond[kk];
     const bool mine = bi < 0, intact = bl.intact[kk] != 0;
     const Bond& bd = d.bonds[bi & -static_cast<int64_t>(intact)];  // bond 0 stands in for no bond
@@ -409,9 +477,10 @@ __attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long
            : isa == VectorIsa::Avx2 ? KERNEL##_avx2<Rolling> ARGS                                 \
                                     : KERNEL##_base<Rolling> ARGS;                                \
   }
-MHBS_LANE_KERNEL_ISAS(contact_lanes, (const PairData& d, long begin, long end, long* with_bond),
-                      (d, begin, end, with_bond))
-MHBS_LANE_KERNEL_ISAS(bonded_lanes, (const PairData& d, long begin, long end, BondLanes& bl), (d, begin, end, bl))
+MHBS_LANE_KERNEL_ISAS(contact_lanes, (const PairData& d, long begin, long end, const PairMotion& m, long* with_bond),
+                      (d, begin, end, m, with_bond))
+MHBS_LANE_KERNEL_ISAS(bonded_lanes, (const PairData& d, long begin, long end, const PairMotion& m, BondLanes& bl),
+                      (d, begin, end, m, bl))
 
 // A block with more bonded pairs than this share runs bonded_lanes, which computes the bond of
 // every lane (≈ 1.26× a contact lane); below it, contact_lanes, and the bonded pairs one by one
@@ -427,6 +496,8 @@ long pair_block(const PairData& d, long begin, long end) {
   for (long k = begin; k < end; ++k) listed_bonds += d.BI[k] >= 0;
   long flags = 0;
   bool failed_outside = false;
+  PairMotion m;
+  pair_motion(d.XV, d.I, d.J, begin, end, m);
   auto one_by_one = [&](long k) {  // pair k has a bond index
     // A bond that failed outside this pass (dissociation) leaves a plain contact; its event is
     // recorded after this pass (before a list rebuild drops its bond index).
@@ -438,7 +509,7 @@ long pair_block(const PairData& d, long begin, long end) {
   if (100 * listed_bonds > kLanesMaxBondedPercent * (end - begin)) {
     BondLanes bl;
     for (long k = begin; k < end; ++k) bl.intact[k - begin] = d.BI[k] >= 0 && d.bonds[d.BI[k]].state == 0;
-    flags += bonded_lanes_isa<Rolling>(d, begin, end, bl);
+    flags += bonded_lanes_isa<Rolling>(d, begin, end, m, bl);
     for (long k = begin; k < end; ++k) {
       if (d.BI[k] < 0) continue;
       const long kk = k - begin;
@@ -453,7 +524,7 @@ long pair_block(const PairData& d, long begin, long end) {
     }
   } else {
     long with_bond = 0;
-    flags += contact_lanes_isa<Rolling>(d, begin, end, &with_bond);
+    flags += contact_lanes_isa<Rolling>(d, begin, end, m, &with_bond);
     for (long k = begin; k < end && with_bond > 0; ++k) {  // stops after the block's last bonded pair
       if (d.BI[k] < 0) continue;
       --with_bond;
@@ -501,13 +572,25 @@ void DemSystem::pair_forces() {
   if (pairs_.cn.size() != pairs_.size() || constants_kn_ != contact.kn || constants_zeta_ != contact.damping_ratio ||
       constants_beta_ != contact.rolling_beta)
     pair_constants();
+  // The drift just wrote the particles' records; any other caller (the first evaluation, after
+  // a scene moved particles) packs them here.
+  if (!motion_fresh_) {
+    motion_.resize(4 * p.size());
+    for (size_t k = 0; k < p.size(); ++k) {
+      motion_[4 * k] = p.x[k];
+      motion_[4 * k + 1] = p.y[k];
+      motion_[4 * k + 2] = p.vx[k];
+      motion_[4 * k + 3] = p.vy[k];
+    }
+  }
+  motion_fresh_ = false;
   const PairData d{pairs_.i.data(), pairs_.j.data(), pairs_.bond.data(), bonds.data(), envelope,
                    rolling_length_factor, bond_failure_on_springs, pairs_.fs.data(), pairs_.mr.data(),
                    pairs_.fx.data(), pairs_.fy.data(), pairs_.ti.data(), pairs_.tj.data(),
                    pairs_.fn.data(), pairs_.meff.data(), pairs_.cn.data(), pairs_.B.data(),
                    pairs_.ri.data(), pairs_.rj.data(),
                    p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
-                   p.omega.data(), p.r.data(), contact, dt, std::sqrt(contact.ks / contact.kn)};
+                   p.omega.data(), p.r.data(), motion_.data(), contact, dt, std::sqrt(contact.ks / contact.kn)};
   const long np = static_cast<long>(pairs_.size());
   long counts = 0;
   const long nblocks = (np + kPairBlock - 1) / kPairBlock;
@@ -785,14 +868,15 @@ __attribute__((always_inline)) inline void kick_body(MHBS_KICK_PARAMS) {
   }
 }
 
-// Velocity Verlet on particles [b, e): Kicks half kicks, then the drift; returns 1 if a particle
+// Velocity Verlet on particles [b, e): Kicks half kicks, then the drift, and the new {x, y, v_x,
+// v_y} also into the record xv (4 per particle); returns 1 if a particle
 // is now farther than sqrt(lim2) [m] from (rx, ry), the neighbour lists' reference. Kicks = 2:
 // a step's closing half kick with the next step's opening one (no force changes between them),
 // adding the same h F / m one after the other as two passes did, so the bits are the same.
 #define MHBS_DRIFT_PARAMS                                                                                   \
   double dt, double lim2, double *__restrict x, double *__restrict y, double *__restrict theta,            \
-      const double *__restrict rx, const double *__restrict ry
-#define MHBS_DRIFT_ARGS dt, lim2, x, y, theta, rx, ry
+      const double *__restrict rx, const double *__restrict ry, double *__restrict xv
+#define MHBS_DRIFT_ARGS dt, lim2, x, y, theta, rx, ry, xv
 template <int Kicks>
 __attribute__((always_inline)) inline long kicks_drift(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
   for (long k = b; k < e; ++k) {
@@ -806,6 +890,10 @@ __attribute__((always_inline)) inline long kicks_drift(MHBS_KICK_PARAMS, MHBS_DR
     x[k] += dt * vx[k];
     y[k] += dt * vy[k];
     theta[k] += dt * omega[k];
+    xv[4 * k] = x[k];  // the record the next pair pass reads (DemSystem::motion_)
+    xv[4 * k + 1] = y[k];
+    xv[4 * k + 2] = vx[k];
+    xv[4 * k + 3] = vy[k];
   }
   long far = 0;
   for (long k = b; k < e; ++k) {  // on the chunk just written, still in cache
@@ -840,14 +928,16 @@ void DemSystem::advance(long count) {
     servo_walls();
     const double lim2 = rebuild_distance2();
     moved.assign(static_cast<size_t>((n + kChunk - 1) / kChunk), 0);
+    motion_.resize(4 * static_cast<size_t>(n));
     // the opening half kick and drift; after the first step, with the last step's closing kick
     const auto first = q == 0 ? kick_drift : kick_kick_drift;
     per_chunk(n, [&](long c, long b, long e) {
       moved[static_cast<size_t>(c)] =
           first(b, e, h, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(), p.inertia.data(), p.vx.data(),
                 p.vy.data(), p.omega.data(), dt, lim2, p.x.data(), p.y.data(), p.theta.data(), ref_x_.data(),
-                ref_y_.data());
+                ref_y_.data(), motion_.data());
     });
+    motion_fresh_ = true;  // until the pair pass below reads it: nothing else moves a particle before it
     for (auto& w : walls) {
       w.x0 += dt * w.vx; w.y0 += dt * w.vy;
       w.x1 += dt * w.vx; w.y1 += dt * w.vy;

@@ -200,6 +200,10 @@ class DemSystem {
   double constants_kn_ = -1, constants_zeta_ = -1, constants_beta_ = -1;  // what pair_constants() used
   double cutoff_skin_ = 0;
   std::vector<int> chunk_scratch_;  // per chunk of step()'s drift: a particle moved beyond the skin
+  // {x, y, v_x, v_y} of each particle in one 32-byte record, for the pair pass's AVX-512 loads.
+  // Written by the drift (motion_fresh_ until the next pair pass) or packed by the pair pass.
+  std::vector<double> motion_;
+  bool motion_fresh_ = false;
 };
 
 }  // namespace mhbs::dem
