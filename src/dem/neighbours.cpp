@@ -173,6 +173,7 @@ void DemSystem::rebuild_lists() {
   Particles& p = particles;
   const size_t n = p.size();
   ++stats.rebuilds;
+  motion_fresh_ = false;  // the pair pass repacks the records (cheap once per rebuild; safe if this throws)
   // The servo's mean grain mass, summed in particle order: the particles change or are reordered
   // only where the lists are rebuilt next.
   double msum = 0;

@@ -270,9 +270,34 @@ __attribute__((target("avx512f,avx512vl,avx512dq"))) void pair_motion_avx512(con
 }
 #pragma GCC diagnostic pop
 
+// The same with 256-bit vectors, four pairs at a time: a 4 x 4 transpose.
+__attribute__((target("avx2"))) void pair_motion_avx2(const double* __restrict xv, const uint32_t* __restrict I,
+                                                      const uint32_t* __restrict J, long begin, long end,
+                                                      PairMotion& m) {
+  long k = begin;
+  for (; k + 4 <= end; k += 4) {
+    __m256d d[4];
+    for (int l = 0; l < 4; ++l)
+      d[l] = _mm256_sub_pd(_mm256_loadu_pd(xv + 4 * static_cast<size_t>(J[k + l])),
+                           _mm256_loadu_pd(xv + 4 * static_cast<size_t>(I[k + l])));
+    // {dx, dvx} and {dy, dvy} of pairs (0 1) and (2 3), then the 128-bit halves exchanged
+    const __m256d x01 = _mm256_unpacklo_pd(d[0], d[1]), y01 = _mm256_unpackhi_pd(d[0], d[1]);
+    const __m256d x23 = _mm256_unpacklo_pd(d[2], d[3]), y23 = _mm256_unpackhi_pd(d[2], d[3]);
+    const long kk = k - begin;
+    _mm256_storeu_pd(m.dx + kk, _mm256_permute2f128_pd(x01, x23, 0x20));
+    _mm256_storeu_pd(m.dvx + kk, _mm256_permute2f128_pd(x01, x23, 0x31));
+    _mm256_storeu_pd(m.dy + kk, _mm256_permute2f128_pd(y01, y23, 0x20));
+    _mm256_storeu_pd(m.dvy + kk, _mm256_permute2f128_pd(y01, y23, 0x31));
+  }
+  pair_motion_scalar(xv, I, J, begin, k, end, m);
+}
+
 void pair_motion(const double* xv, const uint32_t* I, const uint32_t* J, long begin, long end, PairMotion& m) {
-  if (vector_isa() == VectorIsa::Avx512) pair_motion_avx512(xv, I, J, begin, end, m);
-  else pair_motion_scalar(xv, I, J, begin, begin, end, m);
+  switch (vector_isa()) {
+    case VectorIsa::Avx512: return pair_motion_avx512(xv, I, J, begin, end, m);
+    case VectorIsa::Avx2: return pair_motion_avx2(xv, I, J, begin, end, m);
+    default: return pair_motion_scalar(xv, I, J, begin, begin, end, m);
+  }
 }
 
 // One lane of the vectorized pair pass: kinematics() and grain_contact() of pair k, written
@@ -1010,7 +1035,7 @@ size_t DemSystem::memory_bytes() const {
   b += pairs_.size() * (2 * sizeof(uint32_t) + sizeof(int32_t) + 12 * sizeof(double));
   b += wpairs_.size() * (2 * sizeof(uint32_t) + 6 * sizeof(double));
   b += (jadj_.size() + i_start_.size() + j_start_.size() + cell_items_.size() + cell_start_.size()) * sizeof(uint32_t);
-  b += (ref_x_.size() + ref_y_.size()) * sizeof(double) + chunk_scratch_.size() * sizeof(int);
+  b += (ref_x_.size() + ref_y_.size() + motion_.size()) * sizeof(double) + chunk_scratch_.size() * sizeof(int);
   return b;
 }
 

@@ -129,7 +129,7 @@ class DemSystem {
   /// Rebuild lists and recompute forces at the next step (particles or walls were added or
   /// moved by hand). Not for a mere change of external fields: a recompute would apply the
   /// contact history increments of this step a second time.
-  void invalidate_forces() { forces_valid_ = false; lists_valid_ = false; }
+  void invalidate_forces() { forces_valid_ = false; lists_valid_ = false; motion_fresh_ = false; }
   /// The external field changed (new fluid state): swap the old external forces (held in
   /// particles.ffx/ffy) for new ones, keeping the contact forces of this step.
   void refresh_external_forces();
