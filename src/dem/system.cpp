@@ -308,13 +308,17 @@ struct Lane : Kinematics {
   double fs_old, mr_old, ra, rb;
   bool on, slid;  // touching by !(d^2 >= (r_a + r_b)^2), as one_pair tests it; at the Coulomb limit
 };
-template <bool Rolling>
+// Records: the block's differences from pair_motion (m), else gathered from the particles.
+template <bool Rolling, bool Records>
 __attribute__((always_inline)) inline Lane lane_contact(const PairData& d, long k, uint64_t a, uint64_t b,
                                                         const PairMotion& m, long kk) {
   Lane q;
   q.ra = d.RI[k];  // = R[a], R[b]: read in order, not gathered
   q.rb = d.RJ[k];
-  static_cast<Kinematics&>(q) = kinematics_of(m.dx[kk], m.dy[kk], m.dvx[kk], m.dvy[kk], d.W[a], d.W[b], q.ra, q.rb);
+  if constexpr (Records)
+    static_cast<Kinematics&>(q) = kinematics_of(m.dx[kk], m.dy[kk], m.dvx[kk], m.dvy[kk], d.W[a], d.W[b], q.ra, q.rb);
+  else
+    static_cast<Kinematics&>(q) = kinematics(d, a, b, q.ra, q.rb);
   q.on = !(q.d2 >= q.rs * q.rs);
   const double kn = d.c.kn, h = d.h;
   const double cn = d.CN[k];
@@ -365,7 +369,7 @@ struct WideIndices {
 // pair_block's scalar loop. A pair out of touch gets zero springs and forces (+0.0).
 // Returns touching + (sliding << 32) over the unbonded pairs; *with_bond: the pairs left to
 // the scalar loop.
-template <bool Rolling>
+template <bool Rolling, bool Records>
 __attribute__((always_inline)) inline long contact_lanes(const PairData& pd, long begin, long end,
                                                          const PairMotion& m, long* with_bond) {
   const PairData d = pd;  // a local copy: the stores below cannot alias its constants
@@ -376,7 +380,7 @@ __attribute__((always_inline)) inline long contact_lanes(const PairData& pd, lon
 #pragma GCC ivdep
   for (long k = begin; k < end; ++k) {
     const long kk = k - begin;
-    const Lane q = lane_contact<Rolling>(d, k, w.a[kk], w.b[kk], m, kk);
+    const Lane q = lane_contact<Rolling, Records>(d, k, w.a[kk], w.b[kk], m, kk);
     const bool mine = w.bond[kk] < 0;
     const double fx = q.fn * q.nx - q.fst * q.ny, fy = q.fn * q.ny + q.fst * q.nx;  // store()
     const double ti = -q.fst * q.ra + q.mt, tj = -q.fst * q.rb - q.mt;
@@ -408,7 +412,7 @@ struct BondLanes {
 // others, on a bond-heavy block. A bonded lane is settled here when bond_failure's first tests
 // decide "intact" (not tension, not crushing, inside the first screen's lower bounds, reading A);
 // the rest keep their springs and are redone one by one. The same bits as bonded_pair.
-template <bool Rolling>
+template <bool Rolling, bool Records>
 __attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long begin, long end, const PairMotion& m,
                                                         BondLanes& bl) {
   const PairData d = pd;  // a local copy: the stores below cannot alias its constants
@@ -419,7 +423,7 @@ __attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long
 #pragma GCC ivdep
   for (long k = begin; k < end; ++k) {
     const long kk = k - begin;
-    const Lane q = lane_contact<Rolling>(d, k, w.a[kk], w.b[kk], m, kk);
+    const Lane q = lane_contact<Rolling, Records>(d, k, w.a[kk], w.b[kk], m, kk);
     const int64_t bi = w.bond[kk];
     const bool mine = bi < 0, intact = bl.intact[kk] != 0;
     const Bond& bd = d.bonds[bi & -static_cast<int64_t>(intact)];  // bond 0 stands in for no bond
@@ -482,25 +486,25 @@ __attribute__((always_inline)) inline long bonded_lanes(const PairData& pd, long
 // A lane kernel compiled for AVX-512 (8 lanes), AVX2 (4 lanes; GCC emulates the gathers) and the
 // SSE2 baseline (one pair at a time), and KERNEL_isa calling the one vector_isa() names. All
 // give the same bits (no FMA, IEEE sqrt and division in every lane).
-#define MHBS_LANE_KERNEL_ISAS(KERNEL, PARAMS, ARGS)                                                 \
-  template <bool Rolling>                                                                          \
-  __attribute__((target("avx512f,avx512vl,avx512dq"))) long KERNEL##_avx512 PARAMS {               \
-    return KERNEL<Rolling> ARGS;                                                                   \
-  }                                                                                                \
-  template <bool Rolling>                                                                          \
-  __attribute__((target("avx2"))) long KERNEL##_avx2 PARAMS {                                      \
-    return KERNEL<Rolling> ARGS;                                                                   \
-  }                                                                                                \
-  template <bool Rolling>                                                                          \
-  long KERNEL##_base PARAMS {                                                                      \
-    return KERNEL<Rolling> ARGS;                                                                   \
-  }                                                                                                \
-  template <bool Rolling>                                                                          \
-  long KERNEL##_isa PARAMS {                                                                       \
-    const VectorIsa isa = vector_isa();                                                          \
-    return isa == VectorIsa::Avx512 ? KERNEL##_avx512<Rolling> ARGS                               \
-           : isa == VectorIsa::Avx2 ? KERNEL##_avx2<Rolling> ARGS                                 \
-                                    : KERNEL##_base<Rolling> ARGS;                                \
+#define MHBS_LANE_KERNEL_ISAS(KERNEL, PARAMS, ARGS)                                   \
+  template <bool Rolling, bool Records>                                               \
+  __attribute__((target("avx512f,avx512vl,avx512dq"))) long KERNEL##_avx512 PARAMS {  \
+    return KERNEL<Rolling, Records> ARGS;                                             \
+  }                                                                                   \
+  template <bool Rolling, bool Records>                                               \
+  __attribute__((target("avx2"))) long KERNEL##_avx2 PARAMS {                         \
+    return KERNEL<Rolling, Records> ARGS;                                             \
+  }                                                                                   \
+  template <bool Rolling, bool Records>                                               \
+  long KERNEL##_base PARAMS {                                                         \
+    return KERNEL<Rolling, Records> ARGS;                                             \
+  }                                                                                   \
+  template <bool Rolling, bool Records>                                               \
+  long KERNEL##_isa PARAMS {                                                          \
+    const VectorIsa isa = vector_isa();                                               \
+    return isa == VectorIsa::Avx512 ? KERNEL##_avx512<Rolling, Records> ARGS          \
+           : isa == VectorIsa::Avx2 ? KERNEL##_avx2<Rolling, Records> ARGS            \
+                                    : KERNEL##_base<Rolling, Records> ARGS;           \
   }
 MHBS_LANE_KERNEL_ISAS(contact_lanes, (const PairData& d, long begin, long end, const PairMotion& m, long* with_bond),
                       (d, begin, end, m, with_bond))
@@ -515,14 +519,14 @@ constexpr long kLanesMaxBondedPercent = 20;
 // Pairs [begin, end), at most kPairBlock: the lanes, then the pairs with a bond index that the
 // lanes did not settle, one by one. Returns touching + (sliding << 32) (+ kBondBroke once), the
 // same bits as one_pair on every pair.
-template <bool Rolling>
+template <bool Rolling, bool Records>
 long pair_block(const PairData& d, long begin, long end) {
   int32_t listed_bonds = 0;  // 32-bit lanes: four (SSE2) to sixteen per instruction
   for (long k = begin; k < end; ++k) listed_bonds += d.BI[k] >= 0;
   long flags = 0;
   bool failed_outside = false;
   PairMotion m;
-  pair_motion(d.XV, d.I, d.J, begin, end, m);
+  if constexpr (Records) pair_motion(d.XV, d.I, d.J, begin, end, m);
   auto one_by_one = [&](long k) {  // pair k has a bond index
     // A bond that failed outside this pass (dissociation) leaves a plain contact; its event is
     // recorded after this pass (before a list rebuild drops its bond index).
@@ -534,7 +538,7 @@ long pair_block(const PairData& d, long begin, long end) {
   if (100 * listed_bonds > kLanesMaxBondedPercent * (end - begin)) {
     BondLanes bl;
     for (long k = begin; k < end; ++k) bl.intact[k - begin] = d.BI[k] >= 0 && d.bonds[d.BI[k]].state == 0;
-    flags += bonded_lanes_isa<Rolling>(d, begin, end, m, bl);
+    flags += bonded_lanes_isa<Rolling, Records>(d, begin, end, m, bl);
     for (long k = begin; k < end; ++k) {
       if (d.BI[k] < 0) continue;
       const long kk = k - begin;
@@ -549,7 +553,7 @@ long pair_block(const PairData& d, long begin, long end) {
     }
   } else {
     long with_bond = 0;
-    flags += contact_lanes_isa<Rolling>(d, begin, end, m, &with_bond);
+    flags += contact_lanes_isa<Rolling, Records>(d, begin, end, m, &with_bond);
     for (long k = begin; k < end && with_bond > 0; ++k) {  // stops after the block's last bonded pair
       if (d.BI[k] < 0) continue;
       --with_bond;
@@ -597,9 +601,12 @@ void DemSystem::pair_forces() {
   if (pairs_.cn.size() != pairs_.size() || constants_kn_ != contact.kn || constants_zeta_ != contact.damping_ratio ||
       constants_beta_ != contact.rolling_beta)
     pair_constants();
-  // The drift just wrote the particles' records; any other caller (the first evaluation, after
-  // a scene moved particles) packs them here.
-  if (!motion_fresh_) {
+  // The serial pass reads the particles' records, which the drift just wrote; any other caller
+  // (the first evaluation, after a rebuild or invalidate_forces()) packs them here. The threaded
+  // pass gathers from the particle arrays: there the drift runs on one thread, and records it
+  // wrote would cross to the other core as well as the arrays (bench dem --threads 2 was 12 %
+  // slower with them).
+  if (Serial && !motion_fresh_) {
     motion_.resize(4 * p.size());
     for (size_t k = 0; k < p.size(); ++k) {
       motion_[4 * k] = p.x[k];
@@ -615,7 +622,7 @@ void DemSystem::pair_forces() {
                    pairs_.fn.data(), pairs_.meff.data(), pairs_.cn.data(), pairs_.B.data(),
                    pairs_.ri.data(), pairs_.rj.data(),
                    p.x.data(), p.y.data(), p.vx.data(), p.vy.data(),
-                   p.omega.data(), p.r.data(), motion_.data(), contact, dt, std::sqrt(contact.ks / contact.kn)};
+                   p.omega.data(), p.r.data(), Serial ? motion_.data() : nullptr, contact, dt, std::sqrt(contact.ks / contact.kn)};
   const long np = static_cast<long>(pairs_.size());
   long counts = 0;
   const long nblocks = (np + kPairBlock - 1) / kPairBlock;
@@ -629,14 +636,14 @@ void DemSystem::pair_forces() {
     long g = 0;
     for (long c = 0; c < nblocks; ++c) {
       const long end = std::min(np, (c + 1) * kPairBlock);
-      counts += pair_block<Rolling>(d, c * kPairBlock, end);
+      counts += pair_block<Rolling, true>(d, c * kPairBlock, end);
       for (; g < n && gv.is[g + 1] <= end; ++g) gv.particle(g);
     }
     for (; g < n; ++g) gv.particle(g);  // no pairs
   } else {
     // Fixed blocks: the result of each pair does not depend on how pairs are split.
     counts = parallel_count(nblocks, [&](long c) {
-      return pair_block<Rolling>(d, c * kPairBlock, std::min(np, (c + 1) * kPairBlock));
+      return pair_block<Rolling, false>(d, c * kPairBlock, std::min(np, (c + 1) * kPairBlock));
     }, 1);
     parallel_for(n, [&](long k) { gv.particle(k); });  // then every sum, as the serial pass does
   }
@@ -786,11 +793,14 @@ void DemSystem::add_other_forces() {
   }
 }
 
+bool DemSystem::serial_pair_pass() const {
+  return parallel::threads() == 1 || static_cast<long>(pairs_.size()) <= parallel::kMinItems;
+}
+
 void DemSystem::compute_forces() {
   // One thread: each particle's sum right after the block of its last pair; threads: all pairs,
   // then the sums (GatherView). The same sums in the same order, so bitwise the same forces.
-  const bool serial = parallel::threads() == 1 || static_cast<long>(pairs_.size()) <= parallel::kMinItems;
-  if (serial) {
+  if (serial_pair_pass()) {
     if (model == models::ContactModel::JiangRolling) pair_forces<true, true>();
     else pair_forces<false, true>();
   } else {
@@ -902,7 +912,7 @@ __attribute__((always_inline)) inline void kick_body(MHBS_KICK_PARAMS) {
   double dt, double lim2, double *__restrict x, double *__restrict y, double *__restrict theta,            \
       const double *__restrict rx, const double *__restrict ry, double *__restrict xv
 #define MHBS_DRIFT_ARGS dt, lim2, x, y, theta, rx, ry, xv
-template <int Kicks>
+template <int Kicks, bool Records>
 __attribute__((always_inline)) inline long kicks_drift(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
   for (long k = b; k < e; ++k) {
     const double im = 1.0 / mass[k];
@@ -915,10 +925,12 @@ __attribute__((always_inline)) inline long kicks_drift(MHBS_KICK_PARAMS, MHBS_DR
     x[k] += dt * vx[k];
     y[k] += dt * vy[k];
     theta[k] += dt * omega[k];
-    xv[4 * k] = x[k];  // the record the next pair pass reads (DemSystem::motion_)
-    xv[4 * k + 1] = y[k];
-    xv[4 * k + 2] = vx[k];
-    xv[4 * k + 3] = vy[k];
+    if constexpr (Records) {  // the record the next (serial) pair pass reads: DemSystem::motion_
+      xv[4 * k] = x[k];
+      xv[4 * k + 1] = y[k];
+      xv[4 * k + 2] = vx[k];
+      xv[4 * k + 3] = vy[k];
+    }
   }
   long far = 0;
   for (long k = b; k < e; ++k) {  // on the chunk just written, still in cache
@@ -928,15 +940,24 @@ __attribute__((always_inline)) inline long kicks_drift(MHBS_KICK_PARAMS, MHBS_DR
   return far;
 }
 __attribute__((always_inline)) inline long kick_drift_body(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
-  return kicks_drift<1>(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS);
+  return kicks_drift<1, true>(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS);
 }
 __attribute__((always_inline)) inline long kick_kick_drift_body(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
-  return kicks_drift<2>(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS);
+  return kicks_drift<2, true>(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS);
+}
+__attribute__((always_inline)) inline long kick_drift_arrays_body(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
+  return kicks_drift<1, false>(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS);
+}
+__attribute__((always_inline)) inline long kick_kick_drift_arrays_body(MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS) {
+  return kicks_drift<2, false>(MHBS_KICK_ARGS, MHBS_DRIFT_ARGS);
 }
 
 MHBS_ISA_DISPATCH(void, kick, (MHBS_KICK_PARAMS), (MHBS_KICK_ARGS))
 MHBS_ISA_DISPATCH(long, kick_drift, (MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS), (MHBS_KICK_ARGS, MHBS_DRIFT_ARGS))
 MHBS_ISA_DISPATCH(long, kick_kick_drift, (MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS), (MHBS_KICK_ARGS, MHBS_DRIFT_ARGS))
+MHBS_ISA_DISPATCH(long, kick_drift_arrays, (MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS), (MHBS_KICK_ARGS, MHBS_DRIFT_ARGS))
+MHBS_ISA_DISPATCH(long, kick_kick_drift_arrays, (MHBS_KICK_PARAMS, MHBS_DRIFT_PARAMS),
+                  (MHBS_KICK_ARGS, MHBS_DRIFT_ARGS))
 
 }  // namespace
 
@@ -954,15 +975,18 @@ void DemSystem::advance(long count) {
     const double lim2 = rebuild_distance2();
     moved.assign(static_cast<size_t>((n + kChunk - 1) / kChunk), 0);
     motion_.resize(4 * static_cast<size_t>(n));
-    // the opening half kick and drift; after the first step, with the last step's closing kick
-    const auto first = q == 0 ? kick_drift : kick_kick_drift;
+    // the opening half kick and drift; after the first step, with the last step's closing kick;
+    // and the records for a serial pair pass
+    const bool records = serial_pair_pass();
+    const auto first = records ? (q == 0 ? kick_drift : kick_kick_drift)
+                               : (q == 0 ? kick_drift_arrays : kick_kick_drift_arrays);
     per_chunk(n, [&](long c, long b, long e) {
       moved[static_cast<size_t>(c)] =
           first(b, e, h, p.fx.data(), p.fy.data(), p.tq.data(), p.mass.data(), p.inertia.data(), p.vx.data(),
                 p.vy.data(), p.omega.data(), dt, lim2, p.x.data(), p.y.data(), p.theta.data(), ref_x_.data(),
                 ref_y_.data(), motion_.data());
     });
-    motion_fresh_ = true;  // until the pair pass below reads it: nothing else moves a particle before it
+    motion_fresh_ = records;  // until the pair pass below reads them: nothing else moves a particle before it
     for (auto& w : walls) {
       w.x0 += dt * w.vx; w.y0 += dt * w.vy;
       w.x1 += dt * w.vx; w.y1 += dt * w.vy;

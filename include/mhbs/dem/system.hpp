@@ -181,6 +181,7 @@ class DemSystem {
   void pair_constants();  // PairList::meff, cn, B for the current contact parameters
   void build_gather_tables();
   bool needs_rebuild(bool moved) const;
+  bool serial_pair_pass() const;  // one thread, or too few pairs to share
   double rebuild_distance2() const;
   void servo_walls();
   void record_bond_events();
@@ -200,8 +201,8 @@ class DemSystem {
   double constants_kn_ = -1, constants_zeta_ = -1, constants_beta_ = -1;  // what pair_constants() used
   double cutoff_skin_ = 0;
   std::vector<int> chunk_scratch_;  // per chunk of step()'s drift: a particle moved beyond the skin
-  // {x, y, v_x, v_y} of each particle in one 32-byte record, for the pair pass's AVX-512 loads.
-  // Written by the drift (motion_fresh_ until the next pair pass) or packed by the pair pass.
+  // {x, y, v_x, v_y} of each particle in one 32-byte record, for the serial pair pass's vector
+  // loads. Written by the drift (motion_fresh_ until the next pair pass) or packed by the pass.
   std::vector<double> motion_;
   bool motion_fresh_ = false;
 };
