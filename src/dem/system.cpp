@@ -105,7 +105,8 @@ __attribute__((always_inline)) inline Kinematics kinematics_of(double dx, double
   return q;
 }
 
-inline Kinematics kinematics(const PairData& d, uint64_t a, uint64_t b, double ra, double rb) {
+__attribute__((always_inline)) inline Kinematics kinematics(const PairData& d, uint64_t a, uint64_t b, double ra,
+                                                            double rb) {
   return kinematics_of(d.X[b] - d.X[a], d.Y[b] - d.Y[a], d.VX[b] - d.VX[a], d.VY[b] - d.VY[a], d.W[a], d.W[b], ra, rb);
 }
 
