@@ -338,6 +338,9 @@ TEST_CASE("dem: the contact pass gives the same bits on every vector instruction
   for (ContactModel model : {ContactModel::JiangRolling, ContactModel::Linear}) {
     const DemSystem s0 = pushed_hex_scene(model);
     REQUIRE(s0.bonds.size() > 200);
+    // enough pairs that two threads take the threaded pass (gathers from the arrays) and one
+    // thread the serial pass (the drift's grain records): the comparison covers both
+    REQUIRE(static_cast<long>(s0.pairs().size()) > parallel::kMinItems);
     long slid_ref = 0, broke_ref = 0;
     const DemSystem ref = run(s0, VectorIsa::Baseline, 1, slid_ref, broke_ref);
     CHECK(slid_ref > 0);
