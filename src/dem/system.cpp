@@ -240,6 +240,12 @@ __attribute__((always_inline)) inline void pair_motion_scalar(const double* __re
   }
 }
 
+// Pair (a, b)'s record difference b - a, {dx, dy, dvx, dvy}, in one 256-bit vector.
+__attribute__((target("avx"), always_inline)) inline __m256d record_difference(const double* xv, uint32_t a,
+                                                                               uint32_t b) {
+  return _mm256_sub_pd(_mm256_loadu_pd(xv + 4 * static_cast<size_t>(b)), _mm256_loadu_pd(xv + 4 * static_cast<size_t>(a)));
+}
+
 // GCC 12 warns about the intrinsics' undefined pass-through operand (-Wmaybe-uninitialized).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -254,9 +260,7 @@ __attribute__((target("avx512f,avx512vl,avx512dq"))) void pair_motion_avx512(con
   long k = begin;
   for (; k + 8 <= end; k += 8) {
     __m256d d[8];
-    for (int l = 0; l < 8; ++l)
-      d[l] = _mm256_sub_pd(_mm256_loadu_pd(xv + 4 * static_cast<size_t>(J[k + l])),
-                           _mm256_loadu_pd(xv + 4 * static_cast<size_t>(I[k + l])));
+    for (int l = 0; l < 8; ++l) d[l] = record_difference(xv, I[k + l], J[k + l]);
     __m512d z[4];
     for (int l = 0; l < 4; ++l) z[l] = _mm512_insertf64x4(_mm512_zextpd256_pd512(d[l]), d[l + 4], 1);
     const __m512d x01 = _mm512_unpacklo_pd(z[0], z[1]), y01 = _mm512_unpackhi_pd(z[0], z[1]);
@@ -278,9 +282,7 @@ __attribute__((target("avx2"))) void pair_motion_avx2(const double* __restrict x
   long k = begin;
   for (; k + 4 <= end; k += 4) {
     __m256d d[4];
-    for (int l = 0; l < 4; ++l)
-      d[l] = _mm256_sub_pd(_mm256_loadu_pd(xv + 4 * static_cast<size_t>(J[k + l])),
-                           _mm256_loadu_pd(xv + 4 * static_cast<size_t>(I[k + l])));
+    for (int l = 0; l < 4; ++l) d[l] = record_difference(xv, I[k + l], J[k + l]);
     // {dx, dvx} and {dy, dvy} of pairs (0 1) and (2 3), then the 128-bit halves exchanged
     const __m256d x01 = _mm256_unpacklo_pd(d[0], d[1]), y01 = _mm256_unpackhi_pd(d[0], d[1]);
     const __m256d x23 = _mm256_unpacklo_pd(d[2], d[3]), y23 = _mm256_unpackhi_pd(d[2], d[3]);
@@ -975,10 +977,10 @@ void DemSystem::advance(long count) {
     servo_walls();
     const double lim2 = rebuild_distance2();
     moved.assign(static_cast<size_t>((n + kChunk - 1) / kChunk), 0);
-    motion_.resize(4 * static_cast<size_t>(n));
     // the opening half kick and drift; after the first step, with the last step's closing kick;
     // and the records for a serial pair pass
     const bool records = serial_pair_pass();
+    if (records) motion_.resize(4 * static_cast<size_t>(n));
     const auto first = records ? (q == 0 ? kick_drift : kick_kick_drift)
                                : (q == 0 ? kick_drift_arrays : kick_kick_drift_arrays);
     per_chunk(n, [&](long c, long b, long e) {
