@@ -9,7 +9,7 @@ the common samples (DESIGN.md §9), of peak q, max excess u and residual q (rela
 Skempton's A at the peak (absolute); per condition the sigma_3' trend of peak q (lowest to highest
 sigma_3', relative) in both and its paired change; and the Mohr-Coulomb envelopes of both (the
 per-sample fits of fits.json, or, where the two ran different sigma_3' for a condition, both
-refitted per sample on the sigma_3' they share) with their paired differences. "differs" means |mean| >= 2 SE.
+refitted per sample on the sigma_3' they share) with their paired differences. "differs" means |mean| >= t95(n) SE (the two-sided 95 % t-quantile for n samples).
 
     python3 analysis/compare_campaigns.py runs/table1 runs/table1_bonds_after [--markdown FILE] [--csv FILE]
 """
@@ -82,10 +82,10 @@ def paired(a, b, key, relative):
     return d
 
 
-def verdict(m, se):
-    if not (math.isfinite(m) and math.isfinite(se)):
+def verdict(m, se, n):
+    if not (math.isfinite(m) and math.isfinite(se)) or n < 2:
         return "no SE"
-    return "differs" if m != 0 and abs(m) >= fd.Z * se else "within 2 SE"
+    return "differs" if se > 0 and abs(m) >= fd.t95(n) * se else "within t95 SE"
 
 
 def pm(m, se, nd=2):
@@ -191,13 +191,13 @@ def tables(cases, trends, envs):
              "Δ residual q [%]", "Δ A at peak", "peak q"],
             [[r["condition"], f"{r['confining_pressure_eff_MPa']:g}", str(r["samples"]),
               f"{r['base_peak_q_MPa']:.3f} → {r['variant_peak_q_MPa']:.3f}", pm(*r["peak q"]), pm(*r["max u"]),
-              pm(*r["residual q"]), pm(*r["A at peak"], nd=3), verdict(*r["peak q"])] for r in cases])]
+              pm(*r["residual q"]), pm(*r["A at peak"], nd=3), verdict(*r["peak q"], r["samples"])] for r in cases])]
     if trends:
         out.append(("Peak q from the lowest to the highest σ3' (relative, per sample)",
                     ["condition", "σ3' [MPa]", "samples", "base [%]", "variant [%]", "change [points]", "change"],
                     [[t["condition"], f"{t['from_MPa']:g} → {t['to_MPa']:g}", str(t["change"][2]),
                       pm(*t["base"][:2], nd=1), pm(*t["variant"][:2], nd=1), pm(*t["change"][:2], nd=1),
-                      verdict(*t["change"][:2])] for t in trends]))
+                      verdict(*t["change"])] for t in trends]))
     if envs:
         def v(e, k, nd):
             m, se, _ = e[k]
@@ -225,7 +225,7 @@ def compare(base_dir, var_dir):
 
 def markdown(base_dir, var_dir, tabs):
     out = [f"Variant `{var_dir}` against base `{base_dir}`: paired differences variant − base, "
-           "mean ± standard error over the samples both ran (same seeds); *differs* = |mean| ≥ 2 SE.", ""]
+           "mean ± standard error over the samples both ran (same seeds); *differs* = |mean| ≥ t95 SE (95 % t-quantile for the samples both ran).", ""]
     for title, headers, rows in tabs:
         out += [f"{title}:", "", md_table(headers, rows)]
     return "\n".join(out)

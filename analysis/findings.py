@@ -2,23 +2,48 @@
 
 Every case of a campaign runs on the same N samples, so an effect between two cases is taken
 sample by sample (a paired difference) and averaged: its mean ± standard error (sd/√N) over
-the samples decides the verdict (DESIGN.md §9):
-  reproduced    the manuscript's direction at ≥ 2 standard errors
-  contradicted  the opposite direction at ≥ 2 standard errors
-  not resolved  within 2 standard errors (or one sample: no standard error)
+the samples decides the verdict (DESIGN.md §9), beyond the two-sided 95 % t-quantile for N
+samples (t95: 4.30 at N = 3, 2.78 at N = 5):
+  reproduced    the manuscript's direction beyond t95 standard errors
+  contradicted  the opposite direction beyond t95 standard errors
+  mixed         reproduced pooled, but one pooled part (a condition, a σ3') contradicts it at 2 SE
+  not resolved  within t95 standard errors; one sample; a zero standard error
+  the form does not describe these data   a fit worse than the data's mean (R² < 0)
   insufficient data  the cases the comparison needs are not in the campaign
-Findings stated as "small", "similar" or "near" get a band: reproduced when mean ± 2 SE lies
-inside it, contradicted when mean ± 2 SE lies wholly outside, not resolved otherwise.
-Relative effects are (b − a)/|a| per sample, averaged over the σ3' both cases share.
+Findings stated as "small", "similar" or "near" get a band: reproduced when mean ± t95 SE lies
+inside it, contradicted when it lies wholly outside, not resolved otherwise.
+A finding [M] states for one condition is judged on that condition (T268 for §6.1, [M] Fig. 10).
+Relative effects are (b − a)/|a| per sample, averaged over the σ3' both cases share; each σ3' is
+a pooled part.
 
-Pure python (no numpy): used by report.py and tested on synthetic case tables
-(tests/analysis/findings_test.py).
+Pure python (no numpy): used by report.py, analysis/reconcile/score.py, and tested on synthetic
+case tables (tests/analysis/findings_test.py).
 """
 import math
 
 REPRODUCED, CONTRADICTED, UNRESOLVED = "reproduced", "contradicted", "not resolved"
 NODATA = "insufficient data"  # the comparison cannot be formed from these cases
-Z = 2.0  # standard errors for a decision
+MIXED = "mixed"  # reproduced pooled, but contradicted on at least one of the pooled parts
+UNDESCRIBED = "the form does not describe these data"  # a fit worse than the data's mean (R² < 0)
+Z_PART = 2.0  # standard errors at which one pooled part contradicts the pooled trend
+
+# Two-sided 95 % Student-t quantiles t(0.975, dof) (dof = samples − 1); between two tabulated
+# dof the smaller dof's (larger) quantile is used.
+_T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262,
+        10: 2.228, 11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110,
+        18: 2.101, 19: 2.093, 20: 2.086, 22: 2.074, 24: 2.064, 26: 2.056, 28: 2.048, 30: 2.042,
+        40: 2.021, 60: 2.000, 120: 1.980}
+
+
+def t95(n):
+    """The two-sided 95 % t-quantile for the mean of n samples (n − 1 degrees of freedom);
+    NaN for n < 2 (one sample decides nothing)."""
+    if n is None or n < 2:
+        return math.nan
+    dof = n - 1
+    if dof > 120:
+        return 1.960
+    return _T95[max(k for k in _T95 if k <= dof)]
 
 
 # What in the model or in [M]'s reading would move each finding (physics.md §8's switches and
@@ -75,34 +100,78 @@ def mean_se(xs):
     return m, math.sqrt(var / n), n
 
 
-def direction(m, se, sign):
-    """Verdict of an effect of mean m ± se whose expected sign is `sign` (+1 or −1)."""
-    if not math.isfinite(m) or not math.isfinite(se):
+def _resolvable(m, se, n):
+    return math.isfinite(m) and math.isfinite(se) and se > 0 and n is not None and n >= 2
+
+
+def direction(m, se, sign, n):
+    """Verdict of an effect of mean m ± se over n samples whose expected sign is `sign` (+1 or −1):
+    decided beyond t95(n) standard errors."""
+    if not _resolvable(m, se, n):
         return UNRESOLVED
-    if sign * m > 0 and abs(m) >= Z * se:
+    t = t95(n)
+    if sign * m > 0 and abs(m) >= t * se:
         return REPRODUCED
-    if sign * m < 0 and abs(m) >= Z * se:
+    if sign * m < 0 and abs(m) >= t * se:
         return CONTRADICTED
     return UNRESOLVED
 
 
-def band(m, se, lo, hi):
-    """Verdict of a value m ± se that the manuscript puts in [lo, hi]."""
-    if not math.isfinite(m) or not math.isfinite(se):
+def band(m, se, lo, hi, n):
+    """Verdict of a value m ± se over n samples that the manuscript puts in [lo, hi]: reproduced
+    when m ± t95(n)·se lies inside, contradicted when it lies wholly outside."""
+    if not _resolvable(m, se, n):
         return UNRESOLVED
-    if lo <= m - Z * se and m + Z * se <= hi:
+    t = t95(n)
+    if lo <= m - t * se and m + t * se <= hi:
         return REPRODUCED
-    if m + Z * se < lo or m - Z * se > hi:
+    if m + t * se < lo or m - t * se > hi:
         return CONTRADICTED
     return UNRESOLVED
+
+
+def part_contradicts(m, se, sign=None, lo=None, hi=None):
+    """Whether one pooled part (a condition or a σ3') contradicts the pooled trend at Z_PART
+    standard errors: the opposite sign (direction), or wholly outside the band."""
+    if not (math.isfinite(m) and math.isfinite(se) and se > 0):
+        return False
+    if sign is not None:
+        return sign * m < 0 and abs(m) >= Z_PART * se
+    return m + Z_PART * se < lo or m - Z_PART * se > hi
+
+
+def pooled(verdict, parts, sign=None, lo=None, hi=None):
+    """A pooled verdict checked against its parts ({name: {sample: value}}): reproduced stays
+    reproduced only when no part contradicts it at Z_PART standard errors, else it is mixed.
+    Returns (verdict, note)."""
+    bad = [k for k, v in parts.items() if part_contradicts(*mean_se(v)[:2], sign=sign, lo=lo, hi=hi)]
+    if verdict == REPRODUCED and bad:
+        return MIXED, f"mixed: {len(bad)} of {len(parts)} parts contradict it ({', '.join(str(b) for b in bad)})"
+    if bad:
+        return verdict, f"{len(bad)} of {len(parts)} parts against it ({', '.join(str(b) for b in bad)})"
+    return verdict, ""
+
+
+def note_se(m, se, n):
+    """The evidence's note on a statistic that cannot decide."""
+    if n is not None and n < 2:
+        return "one sample: no standard error"
+    if math.isfinite(se) and se == 0:
+        return "zero standard error (the same value on every sample): not resolved"
+    return ""
 
 
 def combine(*verdicts):
-    """All parts reproduced → reproduced; any part contradicted → contradicted; else not resolved."""
+    """All parts reproduced → reproduced; any part contradicted → contradicted; a mixed part with
+    none contradicted → mixed; else not resolved."""
     if verdicts and all(v == REPRODUCED for v in verdicts):
         return REPRODUCED
     if any(v == CONTRADICTED for v in verdicts):
         return CONTRADICTED
+    if any(v == MIXED for v in verdicts):
+        return MIXED
+    if any(v == UNDESCRIBED for v in verdicts):
+        return UNDESCRIBED
     return UNRESOLVED
 
 
@@ -159,6 +228,35 @@ class Ensemble:
                     d.append((vb - va) / abs(va) if relative else vb - va)
             return sum(d) / len(d) if d else None
         return self.per_sample(one)
+
+    def paired_parts(self, a, b, key, relative=True):
+        """{σ3' [MPa]: {sample: (v_b − v_a)/|v_a| (or v_b − v_a)}} over the σ3' both share."""
+        out = {}
+        for s3 in [x for x in self.s3(a) if x in self.s3(b)]:
+            def one(sample, s3=s3):
+                va, vb = self.get(a, s3, sample, key), self.get(b, s3, sample, key)
+                if va is None or vb is None or (relative and va == 0):
+                    return None
+                return (vb - va) / abs(va) if relative else vb - va
+            out[f"{s3 / 1e6:g} MPa"] = self.per_sample(one)
+        return out
+
+    def parts_s3(self, cond, fn):
+        """{σ3' [MPa]: {sample: fn(case)}} of one condition."""
+        out = {}
+        for s3 in self.s3(cond):
+            vals = {smp: fn(c) for smp, c in self.values[(cond, s3)].items()}
+            out[f"{s3 / 1e6:g} MPa"] = {k: v for k, v in vals.items() if v is not None and math.isfinite(v)}
+        return out
+
+    def missing(self, conds):
+        """'cond σ3' sN' of every case of `conds` that some sample has and another lacks."""
+        out = []
+        for cond in conds:
+            for s3 in self.s3(cond):
+                have = self.values.get((cond, s3), {})
+                out += [f"{cond} {s3 / 1e6:g} MPa s{smp}" for smp in self.samples if smp not in have]
+        return out
 
     def over_s3(self, cond, fn):
         """Per sample, the mean over cond's σ3' of fn(case) (None values left out)."""
@@ -229,63 +327,85 @@ def findings(cases, fits, series_of=None):
     ens = Ensemble(cases)
     out = []
 
-    def add(text, verdict, evidence):
-        if len(ens.samples) < 2 and verdict == UNRESOLVED:
-            evidence += "; one sample: no standard error of a paired difference"
+    def add(text, verdict, evidence, stats=(), conds=()):
+        notes = [x for x in (note_se(*st) for st in stats) if x]
+        if verdict == UNRESOLVED and len(ens.samples) < 2 and not notes:
+            notes.append("one sample: no standard error of a paired difference")
+        miss = ens.missing(conds)
+        if miss:
+            notes.append("missing: " + ", ".join(miss))
+        if notes:
+            evidence += "; " + "; ".join(dict.fromkeys(notes))
         out.append((text, verdict, evidence))
+
+    def pooled_band(parts, lo, hi):
+        """Band verdict of the per-sample mean over the parts, checked part by part."""
+        vals = across([v for v in parts.values() if v])
+        m, se, n = mean_se(vals)
+        v, note = pooled(band(m, se, lo, hi, n), parts, lo=lo, hi=hi)
+        return v, (m, se, n), note
+
+    def pooled_dir(parts, sign):
+        vals = across([v for v in parts.values() if v])
+        m, se, n = mean_se(vals)
+        v, note = pooled(direction(m, se, sign, n), parts, sign=sign)
+        return v, (m, se, n), note
+
+    def extra(note):
+        return f"; {note}" if note else ""
 
     ref = reference_condition(ens)
     if ref:
-        soft = ens.over_s3(ref, lambda c: 1 - c["summary"]["residual_q_Pa"] / c["summary"]["peak_q_Pa"])
-        eps = ens.over_s3(ref, lambda c: 100 * c["summary"]["axial_strain_at_peak"])
-        (ms, ss, n), (me, se_, _) = mean_se(soft), mean_se(eps)
+        soft = ens.parts_s3(ref, lambda c: 1 - c["summary"]["residual_q_Pa"] / c["summary"]["peak_q_Pa"])
+        eps = ens.parts_s3(ref, lambda c: 100 * c["summary"]["axial_strain_at_peak"])
+        vs, st_s, ns = pooled_band(soft, 0.15, 1.0)
+        ve, st_e, ne = pooled_band(eps, 0.3, 2.0)
+        per = ", ".join(f"{k}: {pm(*mean_se(v), 1, ' %')}" for k, v in eps.items())
         add(f"§6.1 strain softening (residual q ≥ 15 % below the peak) with the peak near 1 % axial strain ({ref})",
-            combine(band(ms, ss, 0.15, 1.0), band(me, se_, 0.3, 2.0)),
-            f"softening 1 − residual/peak {pm(ms, ss, n, 100, ' %')}; ε_a at peak {pm(me, se_, n, 1, ' %')}")
-        eu = ens.over_s3(ref, lambda c: 100 * c["summary"]["axial_strain_at_max_excess_pore_pressure"])
+            combine(vs, ve),
+            f"softening 1 − residual/peak {pm(*st_s, 100, ' %')}{extra(ns)}; ε_a at peak {pm(*st_e, 1, ' %')} "
+            f"(per σ3': {per}){extra(ne)}", (st_s, st_e), [ref])
+        eu = ens.parts_s3(ref, lambda c: 100 * c["summary"]["axial_strain_at_max_excess_pore_pressure"])
 
         def decline(c):
             u = (c.get("ts") or {}).get("u_excess_mean_Pa")
             return 1 - u[-1] / max(u) if u and max(u) > 0 else None
-        dec = ens.over_s3(ref, decline)
-        (mu, su, n), (md, sd, nd) = mean_se(eu), mean_se(dec)
+        dec = ens.parts_s3(ref, decline)
+        vu, st_u, nu = pooled_band(eu, 0.5, 1.5)
+        vd, st_d, nd = pooled_band(dec, 0.2, 1.0)
         add(f"§6.1 excess pore pressure rises to its maximum near 0.75–1 % axial strain (0.5–1.5 %), then declines by ≥ 20 % ({ref})",
-            combine(band(mu, su, 0.5, 1.5), band(md, sd, 0.2, 1.0)),
-            f"ε_a at max u {pm(mu, su, n, 1, ' %')}; decline to the end 1 − u_end/u_max {pm(md, sd, nd, 100, ' %')}")
+            combine(vu, vd),
+            f"ε_a at max u {pm(*st_u, 1, ' %')}{extra(nu)}; decline to the end 1 − u_end/u_max {pm(*st_d, 100, ' %')}{extra(nd)}",
+            (st_u, st_d), [ref])
 
-    for key, what in (("peak_q_Pa", "peak q"), ("max_excess_pore_pressure_Pa", "maximum excess pore pressure")):
-        per_cond = {k: ens.s3_trend(k, key) for k in ens.conditions() if len(ens.s3(k)) >= 2}
-
-        vals = across([v for v in per_cond.values() if v])
-        m, se, n = mean_se(vals)
-        ok = sum(direction(*mean_se(v)[:2], +1) == REPRODUCED for v in per_cond.values())
-        bad = sum(direction(*mean_se(v)[:2], +1) == CONTRADICTED for v in per_cond.values())
-        add(f"§6.1 {what} increases with σ3'", direction(m, se, +1) if n else NODATA,
-            f"(highest − lowest σ3')/lowest, mean over {len(per_cond)} conditions: {pm(m, se, n, 100, ' %')}; "
-            f"rises at ≥ 2 SE in {ok}, falls at ≥ 2 SE in {bad} of {len(per_cond)} conditions")
+        # §6.1 states the σ3' trends for [M] Fig. 10: the reference condition
+        for key, what in (("peak_q_Pa", "peak q"), ("max_excess_pore_pressure_Pa", "maximum excess pore pressure")):
+            st = mean_se(ens.s3_trend(ref, key))
+            add(f"§6.1 {what} increases with σ3' ({ref})", direction(*st[:2], +1, st[2]) if st[2] else NODATA,
+                f"(highest − lowest σ3')/lowest on {ref}: {pm(*st, 100, ' %')}", (st,), [ref])
 
     clean = "clean" if "clean" in ens.info else None
-    if clean:
-        ci = ens.info[clean]
-        bonded = [k for k, i in ens.info.items() if (i["S_Hb"] or 0) > 0 and i["T_K"] == ci["T_K"] and i["P_Pa"] == ci["P_Pa"]]
-        per = [v for v in (ens.paired_rel(clean, b, "residual_q_Pa") for b in bonded) if v]
-        m, se, n = mean_se(across(per))
-        add("§6.1 the bonded samples' residual q is close to the clean sand's (within ± 15 %)",
-            band(m, se, -0.15, 0.15) if n else NODATA,
-            f"bonded/clean − 1 at the clean sand's T and back pressure, mean over {len(per)} conditions: {pm(m, se, n, 100, ' %')}")
+    text = "§6.1 the bonded samples' residual q is close to the clean sand's (within ± 15 %)"
+    if clean and ref and ref != clean:
+        parts = ens.paired_parts(clean, ref, "residual_q_Pa")
+        v, st, note = pooled_band(parts, -0.15, 0.15)
+        add(text, v if st[2] else NODATA, f"{ref}/clean − 1 ([M] Fig. 10a), mean over σ3': {pm(*st, 100, ' %')}{extra(note)}",
+            (st,), [clean, ref])
     else:
-        add("§6.1 the bonded samples' residual q is close to the clean sand's (within ± 15 %)", NODATA,
-            "needs the clean condition")
+        add(text, NODATA, "needs the clean condition and the reference condition")
 
     def trend(series, key, qty, sign, text, label, rel_band=None):
         lo, hi = series_ends(ens, series, key)
         if lo is None:
             add(text, NODATA, f"fewer than 2 conditions in the {series} series")
             return
-        vals = ens.paired_rel(lo, hi, qty)
-        m, se, n = mean_se(vals)
-        v = (band(m, se, -rel_band, rel_band) if rel_band else direction(m, se, sign)) if n else NODATA
-        add(text, v, f"{label} ({hi} vs {lo}): {pm(m, se, n, 100, ' %')}")
+        parts = ens.paired_parts(lo, hi, qty)
+        if rel_band:
+            v, st, note = pooled_band(parts, -rel_band, rel_band)
+        else:
+            v, st, note = pooled_dir(parts, sign)
+        add(text, v if st[2] else NODATA, f"{label} ({hi} vs {lo}), mean over σ3': {pm(*st, 100, ' %')}{extra(note)}",
+            (st,), [lo, hi])
 
     trend("temperature", "T_K", "peak_q_Pa", -1, "§6.2 lower temperature → higher peak strength",
           "peak q, highest T relative to lowest")
@@ -305,9 +425,9 @@ def findings(cases, fits, series_of=None):
         if lo is None:
             add(text, NODATA, "fewer than 2 envelopes")
             continue
-        (mp, sp, n), (mc, sc, _) = mean_se(envelope_diff(fits, lo, hi, "total", 0)), mean_se(envelope_diff(fits, lo, hi, "total", 1))
-        add(text, combine(direction(mp, sp, sign), direction(mc, sc, sign)) if n else NODATA,
-            f"{hi} − {lo}: Δφ {pm(mp, sp, n, 1, '°')}; Δc {pm(mc, sc, n, 1e-6, ' MPa')}")
+        sp_, sc_ = mean_se(envelope_diff(fits, lo, hi, "total", 0)), mean_se(envelope_diff(fits, lo, hi, "total", 1))
+        add(text, combine(direction(*sp_[:2], sign, sp_[2]), direction(*sc_[:2], sign, sc_[2])) if sp_[2] else NODATA,
+            f"{hi} − {lo}: Δφ {pm(*sp_, 1, '°')}; Δc {pm(*sc_, 1e-6, ' MPa')}", (sp_, sc_), [lo, hi])
 
     trend("saturation", "S_Hb", "peak_q_Pa", +1, "§6.3 peak strength enhanced by S_Hb",
           "peak q, highest S_Hb relative to lowest")
@@ -320,18 +440,19 @@ def findings(cases, fits, series_of=None):
         de = mean_se(envelope_diff(fits, at[0.0], at[0.25], "effective", 0))
         dt = mean_se(envelope_diff(fits, at[0.0], at[0.25], "total", 0))
         add("§6.3 φ' and φ fall from S_Hb = 0 to 25 % ([M]: 21.1°/16.8° → 17.3°/7.36°)",
-            combine(direction(de[0], de[1], -1), direction(dt[0], dt[1], -1)) if de[2] else NODATA,
-            f"Δφ' {pm(*de, 1, '°')}; Δφ {pm(*dt, 1, '°')}")
+            combine(direction(*de[:2], -1, de[2]), direction(*dt[:2], -1, dt[2])) if de[2] else NODATA,
+            f"Δφ' {pm(*de, 1, '°')}; Δφ {pm(*dt, 1, '°')}", (de, dt), [at[0.0], at[0.25]])
     else:
         add("§6.3 φ' and φ fall from S_Hb = 0 to 25 %", NODATA, "needs envelopes at S_Hb = 0 and 25 %")
+
     def envelope_rise(conds, kind, which, text, manuscript, missing, name, scale, unit):
         # an envelope parameter rising from the first to the last of `conds`, paired per sample
         if len(conds) < 2:
             add(text, NODATA, missing)
             return
         d = mean_se(envelope_diff(fits, conds[0], conds[-1], kind, which))
-        add(f"{text} ({manuscript})", direction(d[0], d[1], +1) if d[2] else NODATA,
-            f"{name}({conds[-1]}) − {name}({conds[0]}): {pm(*d, scale, unit)}")
+        add(f"{text} ({manuscript})", direction(*d[:2], +1, d[2]) if d[2] else NODATA,
+            f"{name}({conds[-1]}) − {name}({conds[0]}): {pm(*d, scale, unit)}", (d,), [conds[0], conds[-1]])
 
     envelope_rise([k for k in sat if ens.info[k]["S_Hb"] >= 0.25 - 1e-9], "effective", 0,
                   "§6.3 φ' rises again from S_Hb = 25 to 50 %", "[M]: to about 23°",
@@ -339,19 +460,45 @@ def findings(cases, fits, series_of=None):
     envelope_rise(sat, "total", 1, "§6.3 total cohesion rises with S_Hb", "[M]: from 0 to about 1.5 MPa",
                   "fewer than 2 envelopes", "c", 1e-6, " MPa")
     sr = fits.get("santamarina_ruppel", {})
+    text = "§6.3 the saturation exponent of eq. 30 is near 1.15 (0.9–1.4; weaker than the THF tests' 2)"
     if "c" in sr:
-        se = sr.get("se_c")
-        se = se if se is not None else math.nan
-        add("§6.3 the saturation exponent of eq. 30 is near 1.15 (0.9–1.4; weaker than the THF tests' 2)",
-            band(sr["c"], se, 0.9, 1.4), f"c = {sr['c']:.3g} ± {se:.2g} ({sr.get('uncertainty', 'regression')})")
+        v, ev = sr_verdict(sr, "c", 0.9, 1.4)
+        add(text, v, ev)
     else:
-        add("§6.3 the saturation exponent of eq. 30 is near 1.15", NODATA, sr.get("error", "not fitted"))
+        add(text, NODATA, sr.get("error", "not fitted"))
     # laboratory CU tests on hydrate-bearing sand (e.g. Wei et al. 2022): A at failure falls as S_h rises
     lo, hi = series_ends(ens, "saturation", "S_Hb")
     text = "lab: Skempton's A at failure falls as S_Hb rises (Wei et al. 2022; not in [M])"
     if lo is None:
         add(text, NODATA, "fewer than 2 conditions in the saturation series")
     else:
-        d = mean_se(ens.paired_rel(lo, hi, "skempton_A_at_peak", relative=False))
-        add(text, direction(d[0], d[1], -1) if d[2] else NODATA, f"A({hi}) − A({lo}): {pm(*d)}")
+        v, st, note = pooled_dir(ens.paired_parts(lo, hi, "skempton_A_at_peak", relative=False), -1)
+        add(text, v if st[2] else NODATA, f"A({hi}) − A({lo}), mean over σ3': {pm(*st)}{extra(note)}", (st,), [lo, hi])
     return out
+
+
+def sr_per_sample(sr, key):
+    """{sample: value} of one parameter of the per-sample eq. 30 fits, or the single fit's."""
+    if sr.get("per_sample"):
+        return {p["sample"]: p[key] for p in sr["per_sample"] if p.get(key) is not None}
+    return {1: sr[key]} if sr.get(key) is not None else {}
+
+
+def sr_described(sr):
+    """False when eq. 30 fits the data worse than their mean (R² < 0: on the samples' fits, their
+    mean R²; else the fit's)."""
+    ps = [p.get("r2") for p in sr.get("per_sample", []) if p.get("r2") is not None]
+    r2 = sum(ps) / len(ps) if ps else sr.get("r2")
+    return r2 is None or not math.isfinite(r2) or r2 >= 0, r2
+
+
+def sr_verdict(sr, key, lo, hi):
+    """A band verdict on one eq. 30 parameter over the samples' fits: one sample (the regression's
+    own standard error) decides nothing, and a form worse than the mean describes nothing."""
+    ok, r2 = sr_described(sr)
+    m, se, n = mean_se(sr_per_sample(sr, key))
+    ev = f"{key} = {pm(m, se, n)} (standard error over the samples' fits)"
+    if not ok:
+        return UNDESCRIBED, ev + f"; R² = {r2:.2f} < 0: eq. 30 fits worse than the data's mean, so its parameters are not results"
+    note = note_se(m, se, n)
+    return band(m, se, lo, hi, n), ev + (f"; {note}" if note else "")

@@ -325,7 +325,7 @@ VARIANTS_BEGIN, VARIANTS_END = "<!-- variants:begin -->", "<!-- variants:end -->
 VARIANTS_HEAD = ("<h2>Switch variants beside the programme</h2>"
                  "<p>Each variant reruns some conditions with one setting changed on the programme's samples (same "
                  "seeds): differences are paired, variant − programme, mean ± standard error over the samples both "
-                 "ran; <i>differs</i> = |mean| ≥ 2 standard errors.</p>")
+                 "ran; <i>differs</i> = |mean| ≥ t95 standard errors (the two-sided 95 % t-quantile for that many samples).</p>")
 
 
 def variant_block(folder, tabs):
@@ -380,7 +380,7 @@ def variants_markdown(variants):
     out = []
     for folder, tabs in variants:
         out.append(f"\n**Switch variant {variant_label(folder)}**, paired with the programme's samples "
-                   "(variant − programme, mean ± SE; *differs* = |mean| ≥ 2 SE):\n")
+                   "(variant − programme, mean ± SE; *differs* = |mean| ≥ t95 SE):\n")
         for title, headers, rows in tabs:
             out += [f"{title}:\n", mr.md_table(headers, rows)]
     return out
@@ -434,13 +434,16 @@ def build_html(campaign, man, fits, cases, figs, found, variants=()):
     parts.append("<h2>The manuscript's findings, checked against these data</h2>")
     parts.append(table(["finding", "verdict", "evidence", "what would move it (where we disagree or do not resolve)"],
                        [[e(t), f'<span class="{v.replace(" ", "-")}">{e(v)}</span>', e(ev),
-                         e(fd.levers(t)) if v in (fd.CONTRADICTED, fd.UNRESOLVED) else ""] for t, v, ev in found]))
+                         e(fd.levers(t)) if v in (fd.CONTRADICTED, fd.UNRESOLVED, fd.MIXED, fd.UNDESCRIBED) else ""] for t, v, ev in found]))
     parts.append("<p>Each finding is decided by its effect against its standard error over the samples (every case "
                  "runs on the same samples, so effects between cases are paired differences, sample by sample): "
-                 "<i>reproduced</i> = the manuscript's direction at ≥ 2 standard errors, <i>contradicted</i> = the "
-                 "opposite direction at ≥ 2 standard errors, <i>not resolved</i> = within 2 standard errors. "
-                 "Findings stated as small, similar or near a value are judged against the band given in their text "
-                 "(mean ± 2 standard errors inside it, or wholly outside).</p>")
+                 "<i>reproduced</i> = the manuscript's direction beyond t95 standard errors (the two-sided 95 % "
+                 "t-quantile for that many samples: 4.30 at 3, 2.78 at 5), <i>contradicted</i> = the opposite direction "
+                 "beyond t95, <i>mixed</i> = reproduced pooled but contradicted by one pooled part (a σ3') at 2 standard "
+                 "errors, <i>not resolved</i> = within t95 (or one sample, or a zero standard error), <i>the form does not "
+                 "describe these data</i> = a fit worse than the data's mean (R² &lt; 0). A finding [M] states for one "
+                 "condition is judged on that condition. Findings stated as small, similar or near a value are judged "
+                 "against the band given in their text (mean ± t95 standard errors inside it, or wholly outside).</p>")
     parts.extend(variants_html(variants))
     parts.append("<h2>Figures</h2>")
     parts.extend(img_tag(p, cap) for p, cap in figs)
@@ -448,7 +451,8 @@ def build_html(campaign, man, fits, cases, figs, found, variants=()):
              "table{border-collapse:collapse;margin:1em 0;font-size:13px}td,th{border:1px solid #bbb;padding:3px 7px}"
              "th{background:#eee}img{max-width:100%}figure{margin:1.5em 0}figcaption{font-size:13px;color:#555}"
              ".reproduced{color:#070;font-weight:bold}.contradicted{color:#a00;font-weight:bold}"
-             ".not-resolved{color:#888}.insufficient-data{color:#bbb}")
+             ".not-resolved{color:#888}.insufficient-data{color:#bbb}.mixed{color:#a60;font-weight:bold}"
+             ".the-form-does-not-describe-these-data{color:#a00}")
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>mhbs campaign report</title>"
             f"<style>{style}</style></head><body>\n" + "\n".join(parts) + "\n</body></html>\n")
 
@@ -479,9 +483,10 @@ def markdown(campaign, man, fits, cases, found, variants=()):
     out = [f"{t['finished']} of {t['cases']} CU tests finished ({ncase} cases; samples with every case finished: "
            f"{', '.join(map(str, full)) or 'none'}; finished tests per sample: "
            f"{', '.join(f's{k}: {v}' for k, v in sorted(per_sample.items()))}).\n",
-           "**Findings** (paired over the samples; reproduced / contradicted = [M]'s / the opposite direction at "
-           "≥ 2 standard errors):\n", mr.md_table(["finding ([M])", "verdict", "ours, mean ± SE", "what would move it"],
-                    [[x, v, ev, fd.levers(x) if v in (fd.CONTRADICTED, fd.UNRESOLVED) else ""] for x, v, ev in found]),
+           "**Findings** (paired over the samples; reproduced / contradicted = [M]'s / the opposite direction beyond "
+           "the 95 % t-quantile for the samples, t95 SE; mixed = a pooled σ3' part contradicts it at 2 SE; "
+           "a finding [M] states for one condition is judged on it):\n", mr.md_table(["finding ([M])", "verdict", "ours, mean ± SE", "what would move it"],
+                    [[x, v, ev, fd.levers(x) if v in (fd.CONTRADICTED, fd.UNRESOLVED, fd.MIXED, fd.UNDESCRIBED) else ""] for x, v, ev in found]),
            "\n**Mohr–Coulomb envelopes** (2D invariants; per-sample fits averaged, ± standard error over the samples):\n",
            mr.md_table(PARAM_HEADERS, param_rows(fits))]
     sr = fits.get("santamarina_ruppel", {})

@@ -32,10 +32,12 @@ PY
 out=$("$py" "$src/analysis/compare_campaigns.py" "$work/base" "$work/var" --markdown "$work/c.md" --csv "$work/c.csv" 2>&1)
 echo "$out"
 fail() { echo "FAIL: $*"; exit 1; }
-# 1 MPa: +2, +4 % -> +3.00 +- 1.00 (sd sqrt 2 / sqrt 2), differs; u unchanged; A +0.1, +0.2 -> +0.150 +- 0.050
-echo "$out" | grep -q '^| T268 | 1 | 2 | 1.150 → 1.185 | +3.00 ± 1.00 | +0.00 ± 0.00 | +3.00 ± 1.00 | +0.150 ± 0.050 | differs |' \
+# 1 MPa: +2, +4 % -> +3.00 +- 1.00 (sd sqrt 2 / sqrt 2): 3 SE, within t95(2 samples) = 12.71 SE;
+# u unchanged; A +0.1, +0.2 -> +0.150 +- 0.050
+echo "$out" | grep -q '^| T268 | 1 | 2 | 1.150 → 1.185 | +3.00 ± 1.00 | +0.00 ± 0.00 | +3.00 ± 1.00 | +0.150 ± 0.050 | within t95 SE |' \
   || fail "1 MPa row"
-echo "$out" | grep -q '^| T268 | 3 | 2 | .* | +13.00 ± 1.00 | ' || fail "3 MPa row"
+# 3 MPa: +13.00 +- 1.00 = 13 SE > 12.71: differs
+echo "$out" | grep -q '^| T268 | 3 | 2 | .* | +13.00 ± 1.00 | .* | differs |' || fail "3 MPa row"
 # trend 1 -> 3 MPa: base 0, 0 %; variant 9.804, 9.615 % -> +9.7 +- 0.1
 echo "$out" | grep -q '^| T268 | 1 → 3 | 2 | +0.0 ± 0.0 | +9.7 ± 0.1 | +9.7 ± 0.1 | differs |' || fail "sigma_3' trend"
 # envelope: base seeds 2, 3 -> 21, 22; variant 24, 26 -> change +3, +4 = +3.5 +- 0.5 (seed 4's 90 unpaired)
