@@ -83,8 +83,8 @@ void Coupler::start_fluid(const fluid::IntegratorSettings& is, double t0,
     interpolate_to_particles();
   }
   if (settings_.dem_substeps == 0) {
-    // Automatic: the largest interval that keeps omega_f * fluid dt below auto_stability (1 by
-    // default; the split is stable to ~1.4).
+    // Automatic: the largest interval that keeps omega_f * fluid dt below auto_stability (0.5 by
+    // default: the undrained CU test's grains gain energy without bound from about 0.7).
     const double w = grain_fluid_frequency();
     settings_.dem_substeps =
         static_cast<int>(std::clamp(std::floor(settings_.auto_stability / (w * dem_.dt)), 1.0, 100.0));
@@ -596,7 +596,9 @@ void Coupler::add_forces(dem::Particles& p, double) {
 // against the grains' inertia gives a wave speed c_u = sqrt((1-n)/n K / rho_p), and the
 // shortest porosity wavelength the mapping resolves is about 2 l (l = cell size for
 // cloud-in-cell, else the grain or smoothing diameter, if smaller), so omega = 2 c_u / l.
-// The operator split (pressure frozen over a fluid step) is stable for omega dt_f < ~1.4.
+// The operator split (pressure frozen over a fluid step) is stable, measured on the 6000-disk CU
+// test, for omega dt_f <= 0.59 and grows slowly from 0.71 (the estimate misses the fastest mode
+// by about 2x); it blows up within a few intervals above 2.
 double Coupler::grain_fluid_frequency() const {
   const auto& g = model_.grid();
   const auto& p = dem_.particles;
@@ -644,7 +646,8 @@ void Coupler::report_rules_of_thumb() const {
     log::warn("coupling: explicit drag is unstable with this DEM time step (dt > tau_p / 2)");
   const double w = grain_fluid_frequency();
   log::info(fmt::format("coupling: grain-pore-water stiffness: omega_f * fluid dt = {:.3g} (omega_f = {:.3g} rad/s; "
-                   "the explicit coupling goes unstable near 2)", w * fluid_dt(), w));
+                   "the explicit coupling blows up near 2; undrained, the grains gain energy slowly from about 0.7)", w * fluid_dt(), w));
+
   if (w * fluid_dt() > 2.0)
     log::warn("coupling: omega_f * fluid dt > 2: the pore-pressure response to grain motion will likely "
               "blow up; lower coupling.dem_substeps or raise coupling.smoothing_radius");

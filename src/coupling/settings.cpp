@@ -55,8 +55,10 @@ const Registry<bool>& porosity_conversions() {
 CouplingConfig read_coupling(const Section& s) {
   CouplingConfig c;
   c.settings.dem_substeps = static_cast<int>(s.integer("dem_substeps", 50, 0, 1000000));  // 0 = automatic
-  // omega_f dt_f of the automatic interval; the split is stable to ~1.4 (refused above 2).
-  c.settings.auto_stability = s.number("auto_stability", 1.0, Range::closed(0.1, 1.5));
+  // omega_f dt_f of the automatic interval. Measured on the 6000-disk CU test (omega_f = 5.2e4
+  // rad/s): the grains' kinetic energy grows without bound at 0.71 and above (doubling every 15 ms
+  // at 0.95), and stays at rest at 0.59 and below (docs/studies/reconcile/coupling_interval.md).
+  c.settings.auto_stability = s.number("auto_stability", 0.5, Range::closed(0.1, 1.5));
   c.settings.xu_yu = porosity_conversions().make(s.choice("porosity_conversion", porosity_conversions().names(), "none"));
   c.settings.predict_porosity = s.boolean("predict_porosity", true);
   c.settings.smoothing_radius = s.quantity("smoothing_radius", Dim::Length, 0.0, Range::non_negative());

@@ -64,7 +64,14 @@ void UndrainedFluid::step() {
 void UndrainedFluid::check_coupling_stable() const {
   // An explicit grain-pore-water exchange with omega_f dt_f > 2 grows without bound (the
   // undrained water is ~2.2 GPa stiff): refuse it rather than run into NaN or cavitation.
-  if (const double wdt = fluid_.coupler->grain_fluid_frequency() * fluid_.coupler->fluid_dt(); wdt > 2.0)
+  // From about 0.7 it grows slowly (the 6000-disk CU test: kinetic energy doubling every 15 ms
+  // at 0.95, none at 0.59; docs/studies/reconcile/coupling_interval.md): a slow test shakes.
+  const double wdt = fluid_.coupler->grain_fluid_frequency() * fluid_.coupler->fluid_dt();
+  if (wdt > 0.65 && wdt <= 2.0 && substeps() > 1)
+    log::warn(fmt::format("coupling: omega_f * fluid dt = {:.3g} > 0.65: the grains may gain kinetic energy slowly from "
+                          "the explicit grain-pore-water coupling (measured on the CU test from 0.71), so a slow test "
+                          "shakes; use coupling.dem_substeps = 0 (automatic) or fewer substeps", wdt));
+  if (wdt > 2.0)
     throw ConfigError(fmt::format("coupling.dem_substeps = {} makes the fluid step {:.3g} s with omega_f * dt_f = {:.3g} > 2: "
                              "the explicit grain-pore-water coupling is unstable; use at most {}, or 0 (automatic)",
                              settings_.coupling.settings.dem_substeps, fluid_.coupler->fluid_dt(), wdt,

@@ -79,6 +79,9 @@ ShearStage::ShearStage(Config& cfg, const TestConditions& c, double sigma3) : co
   residual_from_ = sh.number("residual_from", 0.12, Range::closed(0.0, 0.9));
   // The lateral servo: integral action (0: proportional only, which lags a moving target by an
   // error proportional to the strain rate) and, undrained, the feed-forward of the wall speed.
+  const double window = sh.number("peak_window", 5e-5, Range::closed(0.0, 0.01));
+  peak_q_ = analysis::WindowedPeak(window, kPeakCompanions);
+  peak_u_ = analysis::WindowedPeak(window);
   servo_integral_ = sh.number("servo_integral", 0.1, Range::closed(0.0, 0.5));
   feedforward_ = sh.boolean("servo_feedforward", true);
   if (residual_from_ >= max_strain_) sh.fail("residual_from", "must be below max_strain");
@@ -205,6 +208,7 @@ void ShearStage::record(sim::Simulation& sim, bool force) {
   sim.timers.output.start();
   const double ea = axial_strain(s);
   flush_bond_events(sim, ea);
+  track_peaks(s);
   if (force || ea >= next_out_) {
     std::vector<double> r = row(s);
     // Skempton's A = (du - dsigma_3) / (dsigma_1 - dsigma_3) since the shear's first row
@@ -231,11 +235,9 @@ void ShearStage::record(sim::Simulation& sim, bool force) {
   sim.timers.output.stop();
 }
 
-std::vector<double> ShearStage::row(const dem::DemSystem& s) const {
-  const double W = s.box_width(), H = s.box_height();
+BoxStresses ShearStage::stresses(const dem::DemSystem& s) const {
   // One effective stress: per wall, sigma' = what the wall carries - the pore pressure on it.
   std::array<double, 4> contact{}, load{}, pore{};
-  double um = cond_.back_pressure, umax = 0, drift = 0;
   const coupling::UndrainedFluid* fl = fluid_.get();
   for (int w = 0; w < 4; ++w) {
     contact[static_cast<size_t>(w)] = wall_stress(s, w);
@@ -244,12 +246,28 @@ std::vector<double> ShearStage::row(const dem::DemSystem& s) const {
       pore[static_cast<size_t>(w)] = fl->wall_pressure(w);
     }
   }
+  return box_stresses(contact, load, pore);
+}
+
+void ShearStage::track_peaks(const dem::DemSystem& s) {
+  // Every coupling interval (every 20 DEM steps drained), whatever the output interval.
+  const BoxStresses b = stresses(s);
+  const double ea = axial_strain(s);
+  const double du = fluid_ ? fluid_->mean_pressure() - cond_.back_pressure : 0.0;
+  peak_q_.add(ea, b.q(), {b.s1, b.s3, du, b.pe(), b.p()});
+  if (fluid_) peak_u_.add(ea, du);
+}
+
+std::vector<double> ShearStage::row(const dem::DemSystem& s) const {
+  const double W = s.box_width(), H = s.box_height();
+  double um = cond_.back_pressure, umax = 0, drift = 0;
+  const coupling::UndrainedFluid* fl = fluid_.get();
   if (fl) {
     um = fl->mean_pressure();
     umax = fl->max_excess();
     drift = fl->mass_drift();
   }
-  const BoxStresses b = box_stresses(contact, load, pore);
+  const BoxStresses b = stresses(s);
   const double s1 = b.s1, s3 = b.s3, p = b.p(), q = b.q(), s1e = b.s1e, s3e = b.s3e, pe = b.pe();
   const dem::Stress2 lw = dem::love_weber(s, W * H);
   const double ev = W0_ > 0 ? 1.0 - (W * H) / (W0_ * H0_) : 0.0;
@@ -273,6 +291,8 @@ void ShearStage::save(BinaryWriter& w) const {
   w.put<int32_t>(substeps_);
   w.put_str(fluid_ ? fluid_->save() : std::string());
   w.put_str(fluid_stats_);
+  peak_q_.save(w);
+  peak_u_.save(w);
 }
 
 void ShearStage::restore(BinaryReader& r) {
@@ -282,31 +302,39 @@ void ShearStage::restore(BinaryReader& r) {
   substeps_ = r.get<int32_t>();
   fluid_blob_ = r.get_str();
   fluid_stats_ = r.get_str();
+  if (r.done())
+    throw Error("this checkpoint's shear stage was written before the peak was tracked at every coupling interval: "
+                "run the test again from its sample (delete the run folder or use --force)");
+  peak_q_.load(r);
+  peak_u_.load(r);
 }
 
 void ShearStage::summarise(const sim::Simulation& sim, io::Json& summary) const {
   const dem::DemSystem& s = sim.dem;
   const auto& rec = sim.series("timeseries");
   const auto& rows = rec.rows();
-  const size_t ie = rec.column("axial_strain"), iq = rec.column("q_Pa"), ip = rec.column("p_Pa"),
-               iv = rec.column("volumetric_strain"), ii = rec.column("inertial_number"), ipe = rec.column("p_eff_Pa");
-  double qmax = -1e300, e_at = 0, p_at = 0, qres = 0, imax = 0, pe_peak = 0;
+  const size_t ie = rec.column("axial_strain"), iq = rec.column("q_Pa"),
+               iv = rec.column("volumetric_strain"), ii = rec.column("inertial_number");
+  double qrows = -1e300, qres = 0, imax = 0;
   int nres = 0;
   for (const auto& r : rows) {
-    if (r[iq] > qmax) { qmax = r[iq]; e_at = r[ie]; p_at = r[ip]; }
+    qrows = std::max(qrows, r[iq]);
     if (r[ie] >= residual_from_) { qres += r[iq]; ++nres; }
     imax = std::max(imax, r[ii]);
   }
-  for (const auto& r : rows)
-    if (r[iq] == qmax) pe_peak = r[ipe];
+  // The peak from every coupling interval (analysis/peak.hpp), not from the rows.
+  const auto& at = peak_q_.companions_at_peak();
+  const double qmax = peak_q_.has_peak() ? peak_q_.peak() : NAN, e_at = peak_q_.strain_at_peak();
   summary["drainage"] = undrained_ ? "undrained" : "drained";
   summary["pressure_transfer"] = transfer_ == coupling::PressureTransfer::Membrane ? "membrane" : "wall";
   summary["strain_rate_1_s"] = strain_rate_;
   summary["peak_q_Pa"] = qmax;
+  summary["peak_window_strain"] = peak_q_.window();
+  summary["peak_q_rows_Pa"] = qrows;  // the maximum over the output rows only (what the peak was before)
   summarise_fluid(summary, rows, ie);
-  summary["p_eff_at_peak_Pa"] = pe_peak;
+  summary["p_eff_at_peak_Pa"] = at.size() == kPeakCompanions ? at[3] : NAN;
   summary["axial_strain_at_peak"] = e_at;
-  summary["p_at_peak_Pa"] = p_at;
+  summary["p_at_peak_Pa"] = at.size() == kPeakCompanions ? at[4] : NAN;
   summary["residual_q_Pa"] = nres ? qres / nres : NAN;
   summary["volumetric_strain_final"] = rows.empty() ? NAN : rows.back()[iv];
   summary["inertial_number_max"] = imax;
@@ -334,27 +362,23 @@ void ShearStage::summarise(const sim::Simulation& sim, io::Json& summary) const 
 }
 
 void ShearStage::summarise_fluid(io::Json& summary, const std::vector<std::vector<double>>& rows, size_t ie) const {
-  double umax = -1e300, e_umax = 0, drift = 0;
+  double drift = 0;
   const auto cols = columns();
   const auto col = [&](const char* n) { return static_cast<size_t>(std::find(cols.begin(), cols.end(), n) - cols.begin()); };
   const size_t iu = col("u_excess_mean_Pa"), idr = col("fluid_mass_drift");
-  for (const auto& r : rows) {
-    if (r[iu] > umax) { umax = r[iu]; e_umax = r[ie]; }
-    drift = std::max(drift, std::abs(r[idr]));
-  }
-  summary["max_excess_pore_pressure_Pa"] = undrained_ ? umax : 0.0;
-  summary["axial_strain_at_max_excess_pore_pressure"] = undrained_ ? e_umax : NAN;
-  if (undrained_ && !rows.empty()) {
+  (void)ie;
+  for (const auto& r : rows) drift = std::max(drift, std::abs(r[idr]));
+  const bool u_ok = undrained_ && peak_u_.has_peak();
+  summary["max_excess_pore_pressure_Pa"] = undrained_ ? (u_ok ? peak_u_.peak() : NAN) : 0.0;
+  summary["axial_strain_at_max_excess_pore_pressure"] = u_ok ? peak_u_.strain_at_peak() : NAN;
+  const auto& at = peak_q_.companions_at_peak();
+  if (undrained_ && !rows.empty() && at.size() == kPeakCompanions) {
     // Skempton's A at failure (peak q): (du - dsigma_3) / (dsigma_1 - dsigma_3), total
-    // stresses and excess pore pressure changed since the first row of the shear.
-    const size_t i1 = col("sigma1_Pa"), i3 = col("sigma3_Pa"), iq = col("q_Pa");
-    size_t kp = 0;
-    for (size_t k = 0; k < rows.size(); ++k)
-      if (rows[k][iq] > rows[kp][iq]) kp = k;
+    // stresses and excess pore pressure at the peak against the shear's first row.
+    const size_t i1 = col("sigma1_Pa"), i3 = col("sigma3_Pa");
     const auto& r0 = rows.front();
-    const auto& rp = rows[kp];
-    const double d3 = rp[i3] - r0[i3], d1 = rp[i1] - r0[i1];
-    summary["skempton_A_at_peak"] = d1 - d3 != 0 ? (rp[iu] - r0[iu] - d3) / (d1 - d3) : NAN;
+    const double d3 = at[1] - r0[i3], d1 = at[0] - r0[i1];
+    summary["skempton_A_at_peak"] = d1 - d3 != 0 ? (at[2] - r0[iu] - d3) / (d1 - d3) : NAN;
   }
   summary["fluid_mass_drift_rel"] = undrained_ ? drift : 0.0;
   if (!undrained_) return;

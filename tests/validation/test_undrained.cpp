@@ -328,34 +328,94 @@ TEST_CASE("slow: every fidelity preset runs every shipped CU config to its max_s
 
 // Skempton's A at failure, recomputed from the time series: (du - dsigma_3) / (dsigma_1 -
 // dsigma_3) at the row of peak q, against the first row of the shear.
-TEST_CASE("undrained: Skempton's A per row and at peak q match the time series") {
-  const std::string sample = small_sample("skempton");
-  const std::string dir = cu("skempton", {}, sample);
-  const io::Json s = testing::summary(dir);
-  std::ifstream in(fs::path(dir) / "timeseries.csv");
-  std::string header;
-  std::getline(in, header);
-  std::vector<std::string> names;
-  std::stringstream hs(header);
-  for (std::string c; std::getline(hs, c, ',');) names.push_back(c);
+TEST_CASE("undrained: the peak does not depend on the output interval, and it is the rows' windowed maximum at every interval") {
+  // The bonded reference conditions on the small sample (a brittle peak). The same run written
+  // every 0.1 % and at every coupling interval: the dynamics are the same bit for bit, so the
+  // peak (tracked at every interval, analysis/peak.hpp) must be too. The old row maximum is not:
+  // it is kept as peak_q_rows_Pa and depends on the interval.
+  const std::string sample = small_sample("peak");
+  const std::vector<std::string> bonded = {"stages.shear.max_strain=0.012", "stages.shear.residual_from=0.01"};  // peak near 0.65 %
+  auto with = [&](std::vector<std::string> v, const std::string& x) { v.push_back(x); return v; };
+  const std::string coarse = testing::cu_small(kWork, "peak_coarse", with(bonded, "scene.output_strain_interval=0.001"), sample,
+                                               false, "cu_reference.toml");
+  const std::string fine = testing::cu_small(kWork, "peak_fine", with(bonded, "scene.output_strain_interval=1e-9"), sample,
+                                             false, "cu_reference.toml");
+  const io::Json sc = testing::summary(coarse), sf = testing::summary(fine);
+  CHECK(testing::num(sc, "peak_q_Pa") == testing::num(sf, "peak_q_Pa"));
+  CHECK(testing::num(sc, "axial_strain_at_peak") == testing::num(sf, "axial_strain_at_peak"));
+  CHECK(testing::num(sc, "skempton_A_at_peak") == testing::num(sf, "skempton_A_at_peak"));
+  CHECK(testing::num(sc, "max_excess_pore_pressure_Pa") == testing::num(sf, "max_excess_pore_pressure_Pa"));
+  CHECK(testing::num(sc, "peak_q_rows_Pa") < testing::num(sf, "peak_q_rows_Pa"));  // the coarse rows miss the peak
+
+  // The fine run has a row at every coupling interval: the windowed maximum recomputed here from
+  // its rows (a mean over the last peak_window of strain, once the rows span it) is the summary's.
+  const auto names = testing::csv_header(fs::path(fine) / "timeseries.csv");
   auto col = [&](const std::string& n) {
     const auto it = std::find(names.begin(), names.end(), n);
     REQUIRE(it != names.end());
     return static_cast<size_t>(it - names.begin());
   };
-  const size_t iq = col("q_Pa"), i1 = col("sigma1_Pa"), i3 = col("sigma3_Pa"), iu = col("u_excess_mean_Pa");
-  const auto rows = csv_rows(fs::path(dir) / "timeseries.csv");
-  REQUIRE(rows.size() > 2);
-  size_t kp = 0;
-  for (size_t k = 0; k < rows.size(); ++k)
-    if (rows[k][iq] > rows[kp][iq]) kp = k;
-  const double d1 = rows[kp][i1] - rows[0][i1], d3 = rows[kp][i3] - rows[0][i3];
-  const double A = (rows[kp][iu] - rows[0][iu] - d3) / (d1 - d3);
+  const size_t ie = col("axial_strain"), iq = col("q_Pa"), i1 = col("sigma1_Pa"), i3 = col("sigma3_Pa"),
+               iu = col("u_excess_mean_Pa");
+  const auto rows = csv_rows(fs::path(fine) / "timeseries.csv");
+  REQUIRE(rows.size() > 100);
+  const double w = testing::num(sf, "peak_window_strain");
+  double best = -1e300, e_best = 0, A_best = NAN;
+  for (size_t k = 0; k < rows.size(); ++k) {
+    if (rows[k][ie] - rows[0][ie] < w) continue;
+    double e = 0, q = 0, s1 = 0, s3 = 0, u = 0, n = 0;
+    for (size_t j = 0; j <= k; ++j)
+      if (rows[j][ie] > rows[k][ie] - w && !(j > 0 && testing::same_row(rows[j], rows[j - 1]))) {  // the closing row repeats the last
+        e += rows[j][ie]; q += rows[j][iq]; s1 += rows[j][i1]; s3 += rows[j][i3]; u += rows[j][iu]; n += 1;
+      }
+    if (k > 0 && testing::same_row(rows[k], rows[k - 1])) continue;
+    if (q / n > best) {
+      best = q / n;
+      e_best = e / n;
+      A_best = (u / n - rows[0][iu] - (s3 / n - rows[0][i3])) / (s1 / n - rows[0][i1] - (s3 / n - rows[0][i3]));
+    }
+  }
   // the CSV holds 17 significant digits, so the two agree to round-off
-  CHECK(testing::num(s, "skempton_A_at_peak") == doctest::Approx(A).epsilon(1e-9));
-  CHECK(rows[kp][col("skempton_A")] == doctest::Approx(A).epsilon(1e-9));  // the per-row column
-  CHECK(std::isnan(rows[0][col("skempton_A")]));                           // no deviator yet
-  // undrained loose-to-dense sand under compression: u rises, A between 0 and 1.5
-  CHECK(A > 0.0);
-  CHECK(A < 1.5);
+  CHECK(testing::num(sf, "peak_q_Pa") == doctest::Approx(best).epsilon(1e-12));
+  CHECK(testing::num(sf, "axial_strain_at_peak") == doctest::Approx(e_best).epsilon(1e-12));
+  CHECK(testing::num(sf, "skempton_A_at_peak") == doctest::Approx(A_best).epsilon(1e-9));
+  CHECK(std::isnan(rows[0][col("skempton_A")]));  // no deviator yet
+}
+
+// The automatic coupling interval keeps the 6000-disk reference sample at rest under a slow
+// undrained loading: before any bond breaks, the grains' kinetic energy stays at the affine motion
+// of the loading (1/2 M v^2 / 3 with M = 708 kg and the platen speed v = 0.5 eps_dot H = 13 mm/s
+// at 3.33 %/s: 0.021 J). At the interval of auto_stability = 1 (omega_f dt_f = 0.95) the explicit
+// grain-pore-water coupling feeds a mode whose energy doubles every ~15 ms (0.83 J by 0.25 %
+// strain), which shook every slow test before (docs/studies/reconcile/coupling_interval.md).
+TEST_CASE("slow: the automatic coupling interval keeps the 6000-disk CU sample at rest under slow loading") {
+  log::set_level(log::Level::Warn);
+  scenes::RunOptions p;
+  p.output = (kWork / "sample_6000").string();
+  p.force = true;
+  scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/sample_prep.toml", p);
+  auto run = [&](const std::string& name, const std::string& stability) {
+    scenes::RunOptions o;
+    o.output = (kWork / name).string();
+    o.force = true;
+    o.overrides = {"sample.checkpoint=\"" + (kWork / "sample_6000" / "sample.ckpt").string() + "\"", "sample.prepare=\"\"",
+                   "stages.shear.strain_rate=\"3.333 %/s\"", "stages.shear.max_strain=0.0025",
+                   "stages.shear.residual_from=0.002", "scene.vtk_strain_interval=0", "scene.output_strain_interval=1e-5",
+                   "coupling.auto_stability=" + stability};
+    scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/cu_reference.toml", o);
+    const auto names = testing::csv_header(kWork / name / "timeseries.csv");
+    const size_t ie = static_cast<size_t>(std::find(names.begin(), names.end(), "axial_strain") - names.begin());
+    const size_t ik = static_cast<size_t>(std::find(names.begin(), names.end(), "kinetic_energy_J") - names.begin());
+    const size_t ib = static_cast<size_t>(std::find(names.begin(), names.end(), "bonds_broken_shear") - names.begin());
+    REQUIRE(ik < names.size());
+    double ke = 0, n = 0, broken = 0;
+    for (const auto& r : csv_rows(kWork / name / "timeseries.csv"))
+      if (r[ie] >= 0.002) { ke += r[ik]; n += 1; broken = std::max(broken, r[ib]); }
+    REQUIRE(n > 10);
+    MESSAGE(name << ": mean kinetic energy over 0.2-0.25 % strain " << ke / n << " J, bonds broken by shear " << broken);
+    return ke / n;
+  };
+  const double at_default = run("rest_default", "0.5"), at_one = run("rest_one", "1.0");
+  CHECK(at_default < 0.05);       // the affine motion (0.021 J) and little more
+  CHECK(at_one > 10 * at_default);  // the interval of before: the coupling feeds the grains
 }

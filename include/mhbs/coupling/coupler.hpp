@@ -28,7 +28,7 @@ namespace mhbs::coupling {
 
 struct CouplingSettings {
   int dem_substeps = 50;            ///< DEM steps per fluid step
-  double auto_stability = 1.0;      ///< dem_substeps = 0: largest interval with omega_f dt_f below this
+  double auto_stability = 0.5;      ///< dem_substeps = 0: largest interval with omega_f dt_f below this
   bool xu_yu = false;               ///< porosity_conversion = "xu_yu"
   bool predict_porosity = true;     ///< ramp n towards x + v dt_f (no jumps in pore volume)
   double smoothing_radius = 0.0;    ///< [m] porosity deposition radius (0 = exact overlap)

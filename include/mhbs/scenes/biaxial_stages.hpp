@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "mhbs/analysis/peak.hpp"
 #include "mhbs/core/config.hpp"
 #include "mhbs/coupling/settings.hpp"
 #include "mhbs/coupling/undrained.hpp"
@@ -128,6 +129,8 @@ class ShearStage final : public sim::Stage {
   void loop(sim::Simulation& sim);
   void record(sim::Simulation& sim, bool force);
   std::vector<double> row(const dem::DemSystem& s) const;
+  BoxStresses stresses(const dem::DemSystem& s) const;
+  void track_peaks(const dem::DemSystem& s);
   double axial_strain(const dem::DemSystem& s) const { return H0_ > 0 ? 1.0 - s.box_height() / H0_ : 0.0; }
   void summarise_fluid(io::Json& summary, const std::vector<std::vector<double>>& rows, size_t ie) const;
 
@@ -149,6 +152,9 @@ class ShearStage final : public sim::Stage {
   double equalisation_time_ = 0, exchange_imbalance_ = 0, pressure_imbalance_ = 0;
   int substeps_ = 0;
   double d50_ = 0;
+  // q's peak with, at it, sigma_1, sigma_3, the mean excess u, p' and p; max mean excess u
+  static constexpr size_t kPeakCompanions = 5;
+  analysis::WindowedPeak peak_q_, peak_u_;
   std::unique_ptr<Progress> progress_;
 };
 
