@@ -154,7 +154,9 @@ def pooled(verdict, parts, sign=None, lo=None, hi=None):
 
 def note_se(m, se, n):
     """The evidence's note on a statistic that cannot decide."""
-    if n is not None and n < 2:
+    if not n:
+        return "no data"
+    if n < 2:
         return "one sample: no standard error"
     if math.isfinite(se) and se == 0:
         return "zero standard error (the same value on every sample): not resolved"
@@ -245,7 +247,7 @@ class Ensemble:
         """{σ3' [MPa]: {sample: fn(case)}} of one condition."""
         out = {}
         for s3 in self.s3(cond):
-            vals = {smp: fn(c) for smp, c in self.values[(cond, s3)].items()}
+            vals = {smp: _safe(fn, c) for smp, c in self.values[(cond, s3)].items()}
             out[f"{s3 / 1e6:g} MPa"] = {k: v for k, v in vals.items() if v is not None and math.isfinite(v)}
         return out
 
@@ -261,7 +263,7 @@ class Ensemble:
     def over_s3(self, cond, fn):
         """Per sample, the mean over cond's σ3' of fn(case) (None values left out)."""
         def one(sample):
-            v = [fn(self.values[(cond, s3)][sample]) for s3 in self.s3(cond) if sample in self.values[(cond, s3)]]
+            v = [_safe(fn, self.values[(cond, s3)][sample]) for s3 in self.s3(cond) if sample in self.values[(cond, s3)]]
             v = [x for x in v if x is not None and math.isfinite(x)]
             return sum(v) / len(v) if v else None
         return self.per_sample(one)
@@ -276,6 +278,14 @@ class Ensemble:
             lo, hi = self.get(cond, s[0], sample, key), self.get(cond, s[-1], sample, key)
             return (hi - lo) / abs(lo) if lo and hi is not None else None
         return self.per_sample(one)
+
+
+def _safe(fn, case):
+    """fn(case), or None where the case lacks what fn reads (a published table without a column)."""
+    try:
+        return fn(case)
+    except (KeyError, TypeError, ZeroDivisionError):
+        return None
 
 
 def across(per_condition):
@@ -362,7 +372,7 @@ def findings(cases, fits, series_of=None):
         ve, st_e, ne = pooled_band(eps, 0.3, 2.0)
         per = ", ".join(f"{k}: {pm(*mean_se(v), 1, ' %')}" for k, v in eps.items())
         add(f"§6.1 strain softening (residual q ≥ 15 % below the peak) with the peak near 1 % axial strain ({ref})",
-            combine(vs, ve),
+            combine(vs, ve) if st_s[2] and st_e[2] else NODATA,
             f"softening 1 − residual/peak {pm(*st_s, 100, ' %')}{extra(ns)}; ε_a at peak {pm(*st_e, 1, ' %')} "
             f"(per σ3': {per}){extra(ne)}", (st_s, st_e), [ref])
         eu = ens.parts_s3(ref, lambda c: 100 * c["summary"]["axial_strain_at_max_excess_pore_pressure"])
@@ -374,7 +384,7 @@ def findings(cases, fits, series_of=None):
         vu, st_u, nu = pooled_band(eu, 0.5, 1.5)
         vd, st_d, nd = pooled_band(dec, 0.2, 1.0)
         add(f"§6.1 excess pore pressure rises to its maximum near 0.75–1 % axial strain (0.5–1.5 %), then declines by ≥ 20 % ({ref})",
-            combine(vu, vd),
+            combine(vu, vd) if st_u[2] and st_d[2] else NODATA,
             f"ε_a at max u {pm(*st_u, 1, ' %')}{extra(nu)}; decline to the end 1 − u_end/u_max {pm(*st_d, 100, ' %')}{extra(nd)}",
             (st_u, st_d), [ref])
 

@@ -74,22 +74,16 @@ CampaignSpec read_campaign(const std::string& path) {
   sp.fit.sr_normaliser = f.choice("sr_normaliser", {"void_ratio", "porosity"}, "void_ratio");
   cfg.check_unknown();
 
-  // what the base config says about the sample and the hydrate density
+  // what the base config, with the campaign's overrides, says about the sample and the hydrate
+  // (a campaign that sets dem.bonds.T_ratio_kelvin fits eq. 30 with that reading's q_max,c)
   Config base = Config::from_file(sp.base);
+  for (const auto& s : sp.set) base.apply_override(s);
   Section sm = base.section("sample");
   sp.sample_checkpoint = sm.string("checkpoint", "");
   sp.sample_prepare = sm.string("prepare", "");
   Section b = base.section("dem").sub("bonds");
   sp.fit.hydrate_density = b.number("hydrate_density", 0.8, Range::positive());
   sp.fit.T_ratio_kelvin = b.boolean("T_ratio_kelvin", false);
-  for (const auto& s : sp.set) {
-    const std::string key = s.substr(0, s.find('='));
-    if (key == "sample.checkpoint" || key == "sample.prepare") {
-      Config tmp = Config::from_string("", path);
-      tmp.apply_override(s);
-      (key == "sample.checkpoint" ? sp.sample_checkpoint : sp.sample_prepare) = tmp.root().sub("sample").string(key.substr(7), "");
-    }
-  }
   if (sp.sample_checkpoint.empty())
     throw ConfigError(sp.base + ": sample.checkpoint is empty; a campaign starts every case from one prepared sample");
   if (sp.samples > 1) {

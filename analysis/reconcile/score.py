@@ -1,0 +1,426 @@
+#!/usr/bin/env python3
+"""The scorecard (docs/studies/reconcile/scorecard.toml) applied to campaigns: each target's
+statistic over the samples, its verdict (met / missed / not resolved), the normalised misfit
+and the count of targets met. On the reconciliation study's folder (analysis/reconcile/run.sh)
+it scores every run and estimates the factors' main effects and two-factor alias chains with
+their standard errors over the samples (paired: every run uses the same samples).
+
+    python3 analysis/reconcile/score.py runs/reconcile --design [--publish docs/studies/reconcile]
+    python3 analysis/reconcile/score.py docs/table1 runs/table1_literal ...   # whole campaigns
+
+--design applies the study's registered exclusions (docs/studies/reconcile/design.md: targets
+that need the residual stage, which the study's 5 % runs do not reach, or cases it does not run).
+Pure python for the numbers; the figures need matplotlib (scripts/python-with-matplotlib).
+"""
+import argparse
+import csv
+import math
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, ".."))
+import findings as fd  # noqa: E402
+import mhbs_run as mr  # noqa: E402
+import report  # noqa: E402
+
+try:
+    import tomllib
+except ImportError:  # python < 3.11
+    tomllib = None
+
+SCORECARD = os.path.join(HERE, "..", "..", "docs", "studies", "reconcile", "scorecard.toml")
+# Registered with the design (docs/studies/reconcile/design.md): the study's runs stop at 5 %
+# axial strain and have no 2 MPa and no back-pressure series, so these are not scored there.
+DESIGN_EXCLUDED = {"eps_peak_T268_2", "u_decline_T268", "eps_umax_T268",
+                   "finding:§6.1 strain softening", "finding:§6.1 excess pore pressure rises",
+                   "finding:§6.1 the bonded samples' residual q", "finding:§6.2 higher back pressure",
+                   "finding:§6.2 pore-pressure histories", "finding:§6.2 total φ and c increase with back pressure"}
+MET, MISSED, OPEN, MIXED = "met", "missed", "not resolved", "mixed"  # mixed: a finding, not met
+
+
+def load_scorecard(path=SCORECARD):
+    if tomllib is None:
+        mr.fail("python 3.11 (tomllib) is needed to read the scorecard")
+    with open(path, "rb") as f:
+        sc = tomllib.load(f)
+    return sc["target"], sc.get("rules", {})
+
+
+def excluded(tid, exclude):
+    """A target id is excluded by an entry equal to it or, for findings, by the start of its text."""
+    return any(tid.startswith(e) for e in exclude)
+
+
+class Campaign:
+    """A campaign folder's finished cases and fits, and per-sample statistics over them."""
+
+    def __init__(self, folder):
+        self.folder = folder
+        if os.path.exists(os.path.join(folder, "manifest.json")):
+            self.man, self.fits, self.cases = report.load(folder)
+        else:  # a published folder (docs/table1): cases.csv and fits.json, no time series
+            self.man, self.fits, self.cases = {}, report.read_json(os.path.join(folder, "fits.json"), "a published campaign"), \
+                published_cases(folder)
+        self.ens = fd.Ensemble(self.cases)
+        self.failed = [c["name"] for c in self.cases if c["summary"] is None]
+
+    def per_sample(self, t):
+        """{sample: value} of a target's quantity, or None when it cannot be formed; a string
+        names why (the form does not describe the data)."""
+        m, ens = t["measure"], self.ens
+        if m == "envelope":
+            e = fd.envelope_per_sample(self.fits, t["condition"], t["envelope"])
+            i = 0 if t["parameter"] == "phi_deg" else 1
+            return {s: v[i] for s, v in e.items()} or None
+        if m == "sr":
+            sr = self.fits.get("santamarina_ruppel", {})
+            ok, r2 = fd.sr_described(sr)
+            if not ok:
+                return f"eq. 30 fits worse than the data's mean (R² = {r2:.2f})"
+            return fd.sr_per_sample(sr, t["parameter"]) or None
+        scale = t.get("scale", 1.0)
+        if m == "case":
+            key = (t["condition"], t["sigma3_MPa"] * 1e6)
+            if key not in ens.values:
+                return None
+            return {s: scale * c["summary"][t["quantity"]] for s, c in ens.values[key].items()
+                    if math.isfinite(c["summary"].get(t["quantity"], math.nan))}
+        if m == "case_mean":
+            if t["condition"] not in ens.info:
+                return None
+            v = ens.over_s3(t["condition"], lambda c: c["summary"].get(t["quantity"]))
+            return {s: scale * x for s, x in v.items()} or None
+        if m == "s3_trend":
+            if t["condition"] not in ens.info:
+                return None
+            return ens.s3_trend(t["condition"], t["quantity"]) or None
+        if m == "u_decline":
+            if t["condition"] not in ens.info:
+                return None
+
+            def dec(c):
+                u = (c.get("ts") or {}).get("u_excess_mean_Pa")
+                return 1 - u[-1] / max(u) if u and max(u) > 0 else None
+            return ens.over_s3(t["condition"], dec) or None
+        raise ValueError(f"scorecard: unknown measure {m!r} of target {t['id']}")
+
+
+def score(camp, targets, rules, exclude=()):
+    """[(id, what, verdict, mean, se, n, z, per_sample z)] and the list of findings' rows."""
+    cap = rules.get("cap_z", 5.0)
+    rows = []
+    for t in targets:
+        if t["kind"] == "finding":
+            for text, v, ev in fd.findings(camp.cases, camp.fits):
+                tid = "finding:" + text
+                if excluded(tid, exclude) or v == fd.NODATA:
+                    continue
+                verdict = (MET if v == fd.REPRODUCED else MISSED if v in (fd.CONTRADICTED, fd.UNDESCRIBED)
+                           else MIXED if v == fd.MIXED else OPEN)
+                rows.append({"id": tid, "what": text, "verdict": verdict, "finding_verdict": v, "evidence": ev,
+                             "mean": math.nan, "se": math.nan, "n": 0, "z": None, "z_samples": {}})
+            continue
+        if excluded(t["id"], exclude):
+            continue
+        vals = camp.per_sample(t)
+        row = {"id": t["id"], "what": t["what"], "evidence": "", "z_samples": {}}
+        if vals is None:
+            continue  # the campaign lacks the cases: not a target here
+        if isinstance(vals, str):  # the statistic cannot be formed
+            row.update(verdict=MISSED, mean=math.nan, se=math.nan, n=0, evidence=vals,
+                       z=cap if "value" in t else None)
+            rows.append(row)
+            continue
+        m, se, n = fd.mean_se(vals)
+        if t["kind"] == "band":
+            v = fd.band(m, se, t["lo"], t["hi"], n)
+        else:
+            v = fd.direction(m, se, t["sign"], n)
+        row.update(verdict=MET if v == fd.REPRODUCED else MISSED if v == fd.CONTRADICTED else OPEN, mean=m, se=se, n=n,
+                   evidence=fd.note_se(m, se, n))
+        if t["kind"] == "band" and "value" in t:
+            row["z"] = zval(t, m, cap)
+            row["z_samples"] = {s: zval(t, x, cap) for s, x in vals.items()}
+        else:
+            row["z"] = None
+        rows.append(row)
+    return rows
+
+
+def published_cases(folder):
+    """report.load's case records from a published folder's cases.csv (its columns are the
+    summary's keys; the conditions' series come from fits.json's envelopes)."""
+    fits = report.read_json(os.path.join(folder, "fits.json"), "a published campaign")
+    series = {e["condition"]: e.get("series", []) for e in fits.get("envelopes", [])}
+    out = []
+    with open(os.path.join(folder, "cases.csv")) as f:
+        for r in csv.DictReader(f):
+            summ = {}
+            for k, v in r.items():
+                try:
+                    summ[k] = float(v)
+                except (TypeError, ValueError):
+                    pass
+            summ["status"] = "completed"
+            out.append({"name": r["case"], "condition": r["condition"], "sample": int(r["sample"]),
+                        "s3_Pa": float(r["confining_pressure_eff_Pa"]), "T_K": float(r["T_K"]),
+                        "P_Pa": float(r["back_pressure_Pa"]), "S_Hb": float(r["S_Hb"]),
+                        "series": series.get(r["condition"], []), "summary": summ, "ts": None, "state": "done"})
+    return out
+
+
+def zval(t, m, cap):
+    v = t["value"]
+    z = (m - v) / (t["hi"] - v) if m >= v else (m - v) / (v - t["lo"])
+    return max(-cap, min(cap, z))
+
+
+def summary(rows):
+    """(met, scored, misfit) of one campaign's rows."""
+    zs = [r["z"] for r in rows if r["z"] is not None]
+    mis = math.sqrt(sum(z * z for z in zs) / len(zs)) if zs else math.nan
+    return sum(r["verdict"] == MET for r in rows), len(rows), mis
+
+
+def misfit_per_sample(rows, cap):
+    """{sample: misfit} from the per-sample z of the band targets (a target that cannot be formed
+    enters every sample at the cap)."""
+    samples = sorted({s for r in rows for s in r["z_samples"]})
+    out = {}
+    for s in samples:
+        zs = []
+        for r in rows:
+            if r["z"] is None:
+                continue
+            zs.append(r["z_samples"].get(s, cap) if r["z_samples"] else cap)
+        out[s] = math.sqrt(sum(z * z for z in zs) / len(zs)) if zs else math.nan
+    return out
+
+
+# ------------------------------------------------------------------- the fractional factorial
+def design_levels(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    cols = [c for c in rows[0] if c != "run"]
+    lows = {c: rows[0][c] for c in cols}  # run01 is every factor at its low level
+    return {r["run"]: {c.split("_", 1)[0]: (-1 if r[c] == lows[c] else 1) for c in cols} for r in rows}, cols
+
+
+def words():
+    """The 15 effect columns of the 2^4 base (A-D) with their alias chains under E = ABC, F = BCD."""
+    import itertools
+    group = ["", "ABCE", "BCDF", "ADEF"]
+
+    def mul(a, b):
+        return "".join(sorted(set(a) ^ set(b)))
+    out = []
+    for k in range(1, 5):
+        for w in itertools.combinations("ABCD", k):
+            w = "".join(w)
+            al = sorted({mul(w, g) for g in group}, key=lambda x: (len(x), x))
+            short = [a for a in al if len(a) <= 2]
+            out.append((w, " = ".join(short) if short else " = ".join(al) + " (3-factor interactions only)"))
+    return out
+
+
+def effect(levels, values, w):
+    """(1/8) sum_r sign_r(w) y_r over the 16 runs, from {run: y}; None if a run is missing."""
+    if any(r not in values for r in levels):
+        return None
+    tot = 0.0
+    for r, lv in levels.items():
+        s = 1
+        for ch in w:
+            s *= lv[ch]
+        tot += s * values[r]
+    return tot / (len(levels) / 2)
+
+
+def effects(levels, per_run_samples, w):
+    """Mean ± SE over the samples of an effect computed sample by sample."""
+    samples = sorted(set.intersection(*(set(v) for v in per_run_samples.values()))) if per_run_samples else []
+    es = []
+    for s in samples:
+        e = effect(levels, {r: v[s] for r, v in per_run_samples.items()}, w)
+        if e is not None:
+            es.append(e)
+    return fd.mean_se(es)
+
+
+RESPONSES = [  # (name, unit, function(campaign) -> {sample: value})
+    ("phi_eff_clean", "deg", lambda c: {s: v[0] for s, v in fd.envelope_per_sample(c.fits, "clean", "effective").items()}),
+    ("phi_eff_T268", "deg", lambda c: {s: v[0] for s, v in fd.envelope_per_sample(c.fits, "T268", "effective").items()}),
+    ("phi_eff_T283_S25", "deg", lambda c: {s: v[0] for s, v in fd.envelope_per_sample(c.fits, "T283_S25", "effective").items()}),
+    ("phi_eff_S50", "deg", lambda c: {s: v[0] for s, v in fd.envelope_per_sample(c.fits, "S50", "effective").items()}),
+    ("c_tot_S50", "MPa", lambda c: {s: v[1] / 1e6 for s, v in fd.envelope_per_sample(c.fits, "S50", "total").items()}),
+    ("sr_exponent", "", lambda c: fd.sr_per_sample(c.fits.get("santamarina_ruppel", {}), "c")),
+    ("rise_T268", "%", lambda c: {s: 100 * v for s, v in c.ens.s3_trend("T268", "peak_q_Pa").items()}),
+    ("peak_q_T268_1MPa", "MPa", lambda c: {s: x["summary"]["peak_q_Pa"] / 1e6 for s, x in c.ens.values.get(("T268", 1e6), {}).items()}),
+    ("peak_q_T268_3MPa", "MPa", lambda c: {s: x["summary"]["peak_q_Pa"] / 1e6 for s, x in c.ens.values.get(("T268", 3e6), {}).items()}),
+    ("eps_peak_T268_3MPa", "%", lambda c: {s: 100 * x["summary"]["axial_strain_at_peak"] for s, x in c.ens.values.get(("T268", 3e6), {}).items()}),
+]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("folders", nargs="+", help="a study folder of runNN campaigns (--design), or campaign folders")
+    ap.add_argument("--design", action="store_true", help="score the study's runs with its registered exclusions")
+    ap.add_argument("--scorecard", default=SCORECARD)
+    ap.add_argument("--publish", metavar="DIR", help="write scores.csv, effects.csv, scores.md and the figures there")
+    a = ap.parse_args()
+    targets, rules = load_scorecard(a.scorecard)
+    cap = rules.get("cap_z", 5.0)
+    out = a.publish or (a.folders[0] if a.design else None)
+    if a.design:
+        study = a.folders[0]
+        levels, cols = design_levels(os.path.join(HERE, "..", "..", "docs", "studies", "reconcile", "design.csv"))
+        camps = {}
+        for r in sorted(levels):
+            d = os.path.join(study, r)
+            if os.path.exists(os.path.join(d, "fits.json")):
+                camps[r] = Campaign(d)
+        design_report(levels, cols, camps, targets, rules, out, cap)
+    else:
+        for folder in a.folders:
+            rows = score(Campaign(folder), targets, rules)
+            met, scored, mis = summary(rows)
+            print(f"{folder}: {met} of {scored} targets met, normalised misfit {mis:.2f}")
+            print(mr.md_table(["target", "verdict", "mean ± SE (n)", "z"],
+                              [[r["what"], r["verdict"], pm(r), fmtz(r["z"])] for r in rows]))
+
+
+def pm(r):
+    if r["n"] == 0:
+        return r.get("evidence") or "–"
+    s = f"{r['mean']:.4g} ± {r['se']:.2g} ({r['n']})" if math.isfinite(r["se"]) else f"{r['mean']:.4g} ({r['n']})"
+    return s + (f"; {r['evidence']}" if r.get("evidence") else "")
+
+
+def fmtz(z):
+    return "–" if z is None else f"{z:+.2f}"
+
+
+def design_report(levels, cols, camps, targets, rules, out, cap):
+    runs = sorted(levels)
+    scored = {r: score(c, targets, rules, DESIGN_EXCLUDED) for r, c in camps.items()}
+    lines = [f"# Reconciliation study: scores ({len(camps)} of {len(runs)} runs scored)\n",
+             "Generated by `analysis/reconcile/score.py runs/reconcile --design --publish docs/studies/reconcile` "
+             "against `scorecard.toml`.\n"]
+    # per run
+    head = ["run"] + [c.split("_", 1)[1].replace("_", " ") for c in cols] + ["met", "scored", "misfit", "failed cases"]
+    table, csv_rows = [], []
+    for r in runs:
+        lv = levels[r]
+        names = [c for c in cols]
+        if r not in scored:
+            table.append([r] + ["+" if lv[c.split("_", 1)[0]] > 0 else "−" for c in names] + ["not run", "", "", ""])
+            continue
+        met, n, mis = summary(scored[r])
+        table.append([r] + ["+" if lv[c.split("_", 1)[0]] > 0 else "−" for c in names] +
+                     [str(met), str(n), f"{mis:.2f}", ", ".join(camps[r].failed) or "none"])
+        for row in scored[r]:
+            csv_rows.append([r] + [lv[c.split("_", 1)[0]] for c in names] +
+                            [row["id"], row["verdict"], row["mean"], row["se"], row["n"],
+                             "" if row["z"] is None else row["z"]])
+    lines += ["## Every run's score\n", "Levels: − low, + high (design.csv). *met* counts the targets met of those "
+              "scored; *misfit* is sqrt(mean z²) over the band targets with a manuscript value.\n", mr.md_table(head, table)]
+    ranked = sorted(scored, key=lambda r: (-summary(scored[r])[0], summary(scored[r])[2]))
+    if ranked:
+        b = ranked[0]
+        lines.append(f"\n**Best by the registered rule** (most targets met, then lowest misfit): {b} "
+                     f"({summary(scored[b])[0]} met, misfit {summary(scored[b])[2]:.2f}).\n")
+    # effects
+    per_run = {}
+    for r, rows in scored.items():
+        per_run.setdefault("misfit", {})[r] = misfit_per_sample(rows, cap)
+    for name, unit, fn in RESPONSES:
+        for r, c in camps.items():
+            v = fn(c)
+            if v:
+                per_run.setdefault(name, {})[r] = v
+    counts = {r: summary(scored[r])[0] for r in scored}
+    eff_rows, eff_csv = [], []
+    ws = words()
+    for w, chain in ws:
+        cells = [chain]
+        e_count = effect(levels, counts, w) if len(counts) == len(levels) else None
+        cells.append("–" if e_count is None else f"{e_count:+.2f}")
+        for name in ["misfit"] + [n for n, _, _ in RESPONSES]:
+            pr = per_run.get(name, {})
+            if len(pr) < len(levels):
+                cells.append("–")
+                continue
+            m, se, n = effects(levels, pr, w)
+            cells.append(f"{m:+.3g} ± {se:.2g}" if math.isfinite(se) else "–")
+            eff_csv.append([w, chain, name, m, se, n])
+        eff_rows.append(cells)
+    lines += ["\n## Effects (high − low), mean ± SE over the samples\n",
+              "Each effect is computed sample by sample over the 16 runs (the same samples in every run) and averaged; "
+              "two-factor interactions are aliased in chains (resolution IV; E = ABC, F = BCD). Factors: " +
+              "; ".join(f"{c.split('_', 1)[0]} = {c.split('_', 1)[1].replace('_', ' ')}" for c in cols) +
+              ". The count of targets met has no standard error (it is formed from the ensemble).\n",
+              mr.md_table(["effect (alias chain)", "targets met"] + ["misfit"] + [n for n, _, _ in RESPONSES], eff_rows)]
+    # per target verdicts across runs
+    ids = []
+    for r in runs:
+        for row in scored.get(r, []):
+            if row["id"] not in ids:
+                ids.append(row["id"])
+    tv = []
+    for tid in ids:
+        cells = [tid.replace("finding:", "F: ")[:70]]
+        for r in runs:
+            row = next((x for x in scored.get(r, []) if x["id"] == tid), None)
+            cells.append("–" if row is None else {"met": "✓", "missed": "✗", "not resolved": "·", "mixed": "~"}[row["verdict"]])
+        tv.append(cells)
+    lines += ["\n## Each target in each run (✓ met, ✗ missed, · not resolved, ~ mixed)\n", mr.md_table(["target"] + runs, tv)]
+    if out:
+        os.makedirs(out, exist_ok=True)
+        with open(os.path.join(out, "scores.md"), "w") as f:
+            f.write("\n".join(lines))
+        with open(os.path.join(out, "scores.csv"), "w", newline="") as f:
+            wr = csv.writer(f)
+            wr.writerow(["run"] + [c.split("_", 1)[0] for c in cols] + ["target", "verdict", "mean", "se", "samples", "z"])
+            wr.writerows(csv_rows)
+        with open(os.path.join(out, "effects.csv"), "w", newline="") as f:
+            wr = csv.writer(f)
+            wr.writerow(["word", "alias_chain", "response", "effect", "se", "samples"])
+            wr.writerows(eff_csv)
+        plot_effects(out, eff_csv)
+        print(f"score: {os.path.join(out, 'scores.md')}")
+    else:
+        print("\n".join(lines))
+
+
+def plot_effects(out, eff_csv):
+    if not eff_csv:
+        return
+    try:
+        plt = mr.pyplot()
+    except SystemExit:
+        print("score: no matplotlib, no figure", file=sys.stderr)
+        return
+    names = ["misfit", "phi_eff_T283_S25", "phi_eff_S50", "sr_exponent", "rise_T268", "peak_q_T268_1MPa"]
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7))
+    for ax, name in zip(axes.flat, names):
+        rows = [r for r in eff_csv if r[2] == name]
+        if not rows:
+            ax.set_visible(False)
+            continue
+        y = list(range(len(rows)))
+        ax.barh(y, [r[3] for r in rows], xerr=[4.303 * r[4] if math.isfinite(r[4]) else 0 for r in rows],
+                color=["C0" if len(r[0]) == 1 else "C7" for r in rows], capsize=2)
+        ax.set_yticks(y)
+        ax.set_yticklabels([r[1] for r in rows], fontsize=6)
+        ax.axvline(0, color="k", lw=0.6)
+        ax.set_title(name, fontsize=9)
+        ax.invert_yaxis()
+    fig.suptitle("effects (high − low) ± t95·SE over 3 samples; blue: main effects, grey: alias chains", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "effects.png"), dpi=100)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
