@@ -21,7 +21,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import findings as fd  # noqa: E402
+import findings as fd
+import mhbs_run as mr  # noqa: E402
 from mhbs_run import fail, md_table  # noqa: E402
 
 QUANTITIES = [  # (fits.json peak key, column label, relative?)
@@ -224,7 +225,7 @@ def compare(base_dir, var_dir):
 
 
 def markdown(base_dir, var_dir, tabs):
-    out = [f"Variant `{var_dir}` against base `{base_dir}`: paired differences variant − base, "
+    out = [f"Variant `{mr.portable(var_dir)}` against base `{mr.portable(base_dir)}`: paired differences variant − base, "
            "mean ± standard error over the samples both ran (same seeds); *differs* = |mean| ≥ t95 SE (95 % t-quantile for the samples both ran).", ""]
     for title, headers, rows in tabs:
         out += [f"{title}:", "", md_table(headers, rows)]

@@ -31,6 +31,15 @@ def pyplot():
     return plt
 
 
+def portable(path):
+    """A path as committed results may name it: relative to the working folder when it lies below
+    it, else the folder's name alone (never an absolute path of the machine it ran on)."""
+    if not path:
+        return path
+    rel = os.path.relpath(os.path.abspath(path))
+    return rel if not rel.startswith("..") else os.path.basename(os.path.normpath(path))
+
+
 def md_table(headers, rows):
     """A Markdown table (cells as text, '|' escaped), ending in a newline."""
     def cell(x):

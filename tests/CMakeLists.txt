@@ -14,8 +14,11 @@ target_link_libraries(mhbs_unit_tests PRIVATE mhbs_campaign doctest::doctest)
 target_include_directories(mhbs_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(mhbs_unit_tests PRIVATE
   MHBS_BINARY="$<TARGET_FILE:mhbs>" MHBS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+# A case that cannot run here (an instruction set the CPU lacks) prints MHBS-SKIP: and is a
+# CTest skip, not a pass.
 doctest_discover_tests(mhbs_unit_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                       PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}" FIXTURES_REQUIRED test_tmpdir)
+                       PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}" FIXTURES_REQUIRED test_tmpdir
+                                  SKIP_REGULAR_EXPRESSION "MHBS-SKIP:")
 
 file(GLOB MHBS_VALIDATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/*.cpp)
 if(MHBS_VALIDATION_TESTS)
@@ -61,6 +64,10 @@ set_tests_properties("io: VTK files in 3 formats read back by a real VTK reader"
 add_test(NAME "campaign: every shipped campaign and study file dry-runs"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/shipped_dry_run.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign_shipped_dry_run)
+add_test(NAME "arch: app and campaign include no module below the scenes (module arrows that skip levels)"
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/arch/module_arrows.py ${PROJECT_SOURCE_DIR})
+add_test(NAME "analysis: no committed result names a machine path (docs/, README.md)"
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/analysis/no_machine_paths.py ${PROJECT_SOURCE_DIR})
 add_test(NAME "analysis: findings verdicts on synthetic ensembles"
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/analysis/findings_test.py ${PROJECT_SOURCE_DIR})
 add_test(NAME "campaign: study on an ensemble of 2 samples, paired errors with standard errors"

@@ -18,7 +18,7 @@
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
 #include "mhbs/core/units.hpp"
-#include "mhbs/dem/simd.hpp"
+#include "mhbs/core/simd.hpp"
 #include "mhbs/io/json.hpp"
 #include "mhbs/scenes/bench.hpp"
 #include "mhbs/scenes/props.hpp"
@@ -206,7 +206,7 @@ int main(int argc, char** argv) {
   try {
     // MHBS_DEM_SIMD is read on first use, which may be inside a threaded loop or after a
     // sample is prepared: check it before any work.
-    mhbs::dem::vector_isa();
+    mhbs::simd::vector_isa();
     for (const auto& act : actions)
       if (const int rc = act(); rc >= 0) return rc;
   } catch (const ConfigError& e) {

@@ -14,8 +14,6 @@
 #include "mhbs/core/config.hpp"
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/log.hpp"
-#include "mhbs/dem/serialize.hpp"
-#include "mhbs/models/phase.hpp"
 #include "mhbs/scenes/scene.hpp"
 
 namespace fs = std::filesystem;
@@ -24,10 +22,11 @@ namespace mhbs::campaign {
 
 namespace {
 
-// Measured wall time per particle per simulated second of loading, one core, the default CU
-// settings (cu_clean 224 s, cu_reference 581 s at 10 %/s, 6000 disks); the bonded DEM step is ~3x
-// shorter (bond stiffness). Only for the a-priori estimate; finished cases replace it.
-constexpr double kCostClean = 0.025, kCostBonded = 0.065;
+// Measured wall time per particle per simulated second of loading on this 2-core machine, two
+// cases at a time, the default CU settings: bonded 0.024 (1 MPa) to 0.042 (3 MPa) s (the
+// reference test at 10 %/s), clean ~0.017 s. Only the a-priori estimate: finished cases replace
+// it. The bond stiffness rule EBt/h (2.3x) and stiffer contacts shorten the DEM step further.
+constexpr double kCostClean = 0.017, kCostBonded = 0.032;
 
 std::string fmt_g(double v) { return fmt::format("{:.10g}", v); }
 
@@ -74,16 +73,16 @@ CampaignSpec read_campaign(const std::string& path) {
   sp.fit.sr_normaliser = f.choice("sr_normaliser", {"void_ratio", "porosity"}, "void_ratio");
   cfg.check_unknown();
 
-  // what the base config, with the campaign's overrides, says about the sample and the hydrate
-  // (a campaign that sets dem.bonds.T_ratio_kelvin fits eq. 30 with that reading's q_max,c)
-  Config base = Config::from_file(sp.base);
-  for (const auto& s : sp.set) base.apply_override(s);
-  Section sm = base.section("sample");
-  sp.sample_checkpoint = sm.string("checkpoint", "");
-  sp.sample_prepare = sm.string("prepare", "");
-  Section b = base.section("dem").sub("bonds");
-  sp.fit.hydrate_density = b.number("hydrate_density", 0.8, Range::positive());
-  sp.fit.T_ratio_kelvin = b.boolean("T_ratio_kelvin", false);
+  // what the base case (with the campaign's overrides) is, asked of its scene: the sample and
+  // the hydrate reading (a campaign that sets dem.bonds.T_ratio_kelvin fits eq. 30 with that
+  // reading's q_max,c)
+  const io::Json base = scenes::load_scene(sp.base, sp.set).scene->describe();
+  if (!io::find(base, "hydrate_density_ratio") || !io::find(base, "sample_checkpoint"))
+    c.fail("base", "config file '" + sp.base + "' is not a CU test (a biaxial scene with a sample and bonds)");
+  sp.sample_checkpoint = io::string_or(base, "sample_checkpoint", "");
+  sp.sample_prepare = io::string_or(base, "sample_prepare", "");
+  sp.fit.hydrate_density = io::number_or(base, "hydrate_density_ratio", NAN);
+  sp.fit.T_ratio_kelvin = io::bool_or(base, "T_ratio_kelvin", false);
   if (sp.sample_checkpoint.empty())
     throw ConfigError(sp.base + ": sample.checkpoint is empty; a campaign starts every case from one prepared sample");
   if (sp.samples > 1) {
@@ -91,8 +90,7 @@ CampaignSpec read_campaign(const std::string& path) {
       throw ConfigError(path + ": [campaign] samples = " + std::to_string(sp.samples) + " needs the base config's sample.prepare (" +
                         (sp.sample_prepare.empty() ? std::string("empty") : "'" + sp.sample_prepare + "' does not exist") +
                         "): each sample of the ensemble is prepared from it with its own seed");
-    Config prep = Config::from_file(sp.sample_prepare);
-    sp.first_seed = prep.section("sample").integer("seed", 1, 0, 4294967295L);
+    sp.first_seed = static_cast<long>(io::number_or(scenes::load_scene(sp.sample_prepare, {}).scene->describe(), "seed", 1));
   }
   return sp;
 }
@@ -159,44 +157,39 @@ std::vector<Job> campaign_jobs(const CampaignSpec& sp, const SampleSet& samples,
       if (samples.seeds[is] >= 0) j.meta["seed"] = samples.seeds[is];
       jobs.push_back(std::move(j));
       }
-  // a-priori cost: particles x loading time x measured cost per particle-second
-  Config base = Config::from_file(sp.base);
-  for (const auto& s : sp.set) base.apply_override(s);
-  Section sh = base.section("stages").sub("shear");
-  const double rate = sh.quantity("strain_rate", units::Dim::Rate, 0.1, Range::positive());
-  const double eps = sh.number("max_strain", 0.15, Range::positive());
-  // the hydrate's stability margin of each case (models/phase.hpp); bonded cases outside the
-  // stability field are warned about before anything runs
-  const double salinity = base.section("fluid").quantity("salinity", units::Dim::Salinity, 35.0, Range::closed(0.0, 50.0));
+  // Each case as its scene reads it: the a-priori cost (particles x loading time x measured cost
+  // per particle-second) and the hydrate's stability margin, with bonded cases outside the
+  // stability field warned about before anything runs.
   std::set<std::string> warned;
   for (auto& j : jobs) {
-    const double k = io::number_or(j.meta, "S_Hb", 0) > 0 ? sp.cost_per_particle_second_bonded : sp.cost_per_particle_second_clean;
-    j.estimate_s = static_cast<double>(particles) * (eps / rate) * k;
-    const double T = io::number_or(j.meta, "T_K", 0), P = io::number_or(j.meta, "back_pressure_Pa", 0);
-    if (T < models::kPhaseTMin_K || T > models::kPhaseTMax_K || salinity > models::kPhaseSalinityMax_g_kg) continue;
-    const double margin = P - models::hydrate_equilibrium_pressure(T, salinity);
+    io::Json d = io::Json::object();
+    try {
+      d = scenes::load_scene(j.config, j.overrides).scene->describe();
+    } catch (const ConfigError& e) {  // said now; the case runs and fails alone, the others go on
+      log::warn("campaign: case " + j.name + " will fail: " + e.what());
+      d["bonded"] = io::number_or(j.meta, "S_Hb", 0) > 0;
+    }
+    const double k = io::bool_or(d, "bonded", false) ? sp.cost_per_particle_second_bonded : sp.cost_per_particle_second_clean;
+    j.estimate_s = io::number_or(d, "particles", static_cast<double>(particles)) * io::number_or(d, "loading_time_s", 0.5) * k;
+    const io::Json* m = io::find(d, "hydrate_stability_margin_Pa");
+    if (!m) continue;
+    const double margin = m->get<double>();
     j.meta["hydrate_stability_margin_Pa"] = margin;
     const std::string cond = io::string_or(j.meta, "condition", j.name);
-    if (margin < 0 && io::number_or(j.meta, "S_Hb", 0) > 0 && warned.insert(cond).second)
-      log::warn(fmt::format("campaign: condition {} ({:g} K, {:.4g} MPa) is outside the hydrate stability field by {:.4g} MPa "
-                            "(models/phase.hpp, {:g} g/kg): its bonds assume stable hydrate", cond, T, P * 1e-6,
-                            -margin * 1e-6, salinity));
+    if (margin < 0 && io::bool_or(d, "bonded", false) && warned.insert(cond).second)
+      log::warn(fmt::format("campaign: condition {} ({:g} K, {:.4g} MPa) is outside the hydrate stability field by {:.4g} MPa: "
+                            "its bonds assume stable hydrate", cond, io::number_or(j.meta, "T_K", 0),
+                            io::number_or(j.meta, "back_pressure_Pa", 0) * 1e-6, -margin * 1e-6));
   }
   return jobs;
 }
 
 namespace {
 
-size_t count_particles(const CampaignSpec& sp, const std::string& ckpt) {
-  if (fs::exists(ckpt)) {
-    const Checkpoint ck = read_checkpoint(ckpt);
-    if (const std::string* b = ck.blob("dem")) return dem::saved_particle_count(*b, ckpt);
-  }
-  if (!sp.sample_prepare.empty() && fs::exists(sp.sample_prepare)) {
-    Config p = Config::from_file(sp.sample_prepare);
-    return static_cast<size_t>(p.section("sample").integer("particles", 6000, 1, 100000000));
-  }
-  return 6000;
+// The particles of a case whose sample is not prepared yet: those of its prepare config.
+size_t count_particles(const CampaignSpec& sp) {
+  if (sp.sample_prepare.empty() || !fs::exists(sp.sample_prepare)) return 6000;
+  return static_cast<size_t>(io::number_or(scenes::load_scene(sp.sample_prepare, {}).scene->describe(), "particles", 6000));
 }
 
 // The samples every case runs on: one prepared sample (the base config's, else prepared into
@@ -272,7 +265,7 @@ int run_campaign(const std::string& file, const RunSetOptions& opt) {
   SampleSet ss;
   bool prepare = false;
   if (const int rc = campaign_samples(sp, out, opt, ss, prepare)) return rc;
-  const std::vector<Job> jobs = campaign_jobs(sp, ss, count_particles(sp, ss.checkpoints[0]));
+  const std::vector<Job> jobs = campaign_jobs(sp, ss, count_particles(sp));
   const RunnerOptions ro = opt.runner("campaign", file, out);
   if (opt.task >= 0) return run_task(jobs, static_cast<size_t>(opt.task), ro);
   if (opt.dry_run) check_reruns(jobs, opt.rerun);

@@ -161,14 +161,6 @@ void check_reruns(const std::vector<Job>& jobs, const std::vector<std::string>& 
 void prepare_reruns(const std::string& dir, const std::vector<Job>& jobs, const std::vector<std::string>& names) {
   check_reruns(jobs, names);
   if (names.empty()) return;
-  std::set<std::string> valid;
-  std::string list;
-  for (const auto& j : jobs) {
-    valid.insert(j.name);
-    list += (list.empty() ? "" : ", ") + j.name;
-  }
-  for (const auto& n : names)
-    if (!valid.count(n)) throw ConfigError("--rerun " + n + ": no such case; the cases are: " + list);
   std::string stamp = now_iso();
   stamp.erase(std::remove(stamp.begin(), stamp.end(), ':'), stamp.end());
   for (const auto& n : names) {

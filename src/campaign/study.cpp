@@ -11,7 +11,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
-#include "mhbs/analysis/fits.hpp"
+#include "mhbs/analysis/strength_fits.hpp"
 #include "mhbs/campaign/campaign.hpp"
 #include "mhbs/campaign/runner.hpp"
 #include "mhbs/core/config.hpp"

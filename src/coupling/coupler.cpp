@@ -7,7 +7,7 @@
 #include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
-#include "mhbs/dem/simd.hpp"
+#include "mhbs/core/simd.hpp"
 #include "mhbs/models/porosity.hpp"
 
 namespace mhbs::coupling {

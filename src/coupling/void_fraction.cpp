@@ -4,7 +4,7 @@
 #include <array>
 #include <cmath>
 
-#include "mhbs/dem/simd.hpp"
+#include "mhbs/core/simd.hpp"
 
 namespace mhbs::coupling {
 namespace {

@@ -15,7 +15,7 @@
 #include "mhbs/dem/bonds.hpp"
 #include "mhbs/dem/psd.hpp"
 #include "mhbs/dem/sample.hpp"
-#include "mhbs/dem/simd.hpp"
+#include "mhbs/core/simd.hpp"
 #include "mhbs/io/output.hpp"
 #include "mhbs/scenes/scene.hpp"
 
@@ -217,7 +217,7 @@ io::Json bench_dem(const BenchDemOptions& o) {
   j["particles"] = o.particles;
   j["steps"] = o.steps;
   j["threads"] = o.threads;
-  j["dem_vector_isa"] = dem::isa_name(dem::vector_isa());  // MHBS_DEM_SIMD chooses another
+  j["dem_vector_isa"] = simd::isa_name(simd::vector_isa());  // MHBS_DEM_SIMD chooses another
   j["timestep_s"] = s.dt;
   j["settle_steps"] = st.settle_steps;
   put_timing(j, t, o);
@@ -244,7 +244,7 @@ io::Json bench_cu(const BenchCuOptions& o) {
   auto num = [&](const io::Json& j, const char* k) { return j.contains(k) && j[k].is_number() ? j[k].get<double>() : NAN; };
   io::Json j = io::Json::object();
   j["benchmark"] = "cu";
-  j["dem_vector_isa"] = dem::isa_name(dem::vector_isa());
+  j["dem_vector_isa"] = simd::isa_name(simd::vector_isa());
   j["config"] = o.config;
   j["run"] = dir;
   j["max_strain"] = o.strain;

@@ -19,9 +19,21 @@ class BiaxialScene final : public Scene {
     const Section sc = cfg.section("scene");
     sc.choice("type", scenes().names(), "biaxial");
     read_checkpoint_settings(sc);
-    const TestConditions cond = TestConditions::read(cfg.section("conditions"));
-    const double sigma3 = add_sample_stages(cfg, cond, stages_);
-    stages_.push_back(std::make_unique<ShearStage>(cfg, cond, sigma3));
+    cond_ = TestConditions::read(cfg.section("conditions"));
+    sigma3_ = add_sample_stages(cfg, cond_, stages_);
+    stages_.push_back(std::make_unique<ShearStage>(cfg, cond_, sigma3_));
+  }
+
+  io::Json describe() const override {
+    io::Json j = io::Json::object();
+    j["T_K"] = cond_.temperature;
+    j["back_pressure_Pa"] = cond_.back_pressure;
+    j["S_Hb"] = cond_.hydrate_saturation;
+    j["confining_pressure_eff_Pa"] = sigma3_;
+    j["bonded"] = cond_.hydrate_saturation > 0;
+    for (const auto& st : stages_)
+      if (const auto* d = dynamic_cast<const Describes*>(st.get())) d->describe(j);
+    return j;
   }
 
   void declare_outputs(sim::Simulation& sim) const override {
@@ -33,6 +45,10 @@ class BiaxialScene final : public Scene {
   }
 
   std::vector<std::string> headline_keys() const override { return ShearStage::headline(); }
+
+ private:
+  TestConditions cond_;
+  double sigma3_ = 0;
 };
 
 }  // namespace

@@ -108,6 +108,18 @@ void LoadSampleStage::run(sim::Simulation& sim) {
 
 void LoadSampleStage::resume(sim::Simulation& sim) { dem::apply_dem(dem_, sim.dem); }
 
+void LoadSampleStage::describe(io::Json& j) const {
+  j["sample_checkpoint"] = checkpoint_;
+  j["sample_prepare"] = prepare_;
+  if (std::filesystem::exists(checkpoint_)) {
+    const Checkpoint ck = read_checkpoint(checkpoint_);
+    if (const std::string* b = ck.blob("dem")) j["particles"] = static_cast<long>(dem::saved_particle_count(*b, checkpoint_));
+  } else if (!prepare_.empty() && std::filesystem::exists(prepare_)) {
+    const io::Json p = load_scene(prepare_, {}).scene->describe();
+    if (const io::Json* n = io::find(p, "particles")) j["particles"] = *n;
+  }
+}
+
 // ---------------------------------------------------------------------------------------- bond
 BondStage::BondStage(Config& cfg, const TestConditions& c, const dem::TimestepConfig& ts) : cond_(c), timestep_(ts) {
   const Section bd = cfg.section("dem").sub("bonds");
@@ -156,6 +168,12 @@ void BondStage::run(sim::Simulation& sim) {
   hydrate_ = hp;
   // Bonds stiffen the contacts: the step follows (fixed from here on, also across restarts).
   s.dt = dem::choose_timestep(timestep_, s.critical_timestep());
+}
+
+void BondStage::describe(io::Json& j) const {
+  j["hydrate_density_ratio"] = hydrate_density_;
+  j["T_ratio_kelvin"] = kelvin_ratio_;
+  if (!std::isnan(p_eq_)) j["hydrate_stability_margin_Pa"] = cond_.back_pressure - p_eq_;
 }
 
 void BondStage::save(BinaryWriter& w) const {

@@ -7,7 +7,7 @@
 
 #include <fmt/format.h>
 
-#include "mhbs/analysis/fits.hpp"
+#include "mhbs/analysis/strength_fits.hpp"
 #include "mhbs/analysis/terzaghi.hpp"
 #include "mhbs/coupling/void_fraction.hpp"
 #include "mhbs/dem/sample.hpp"

@@ -18,6 +18,8 @@ class SamplePrepScene final : public Scene {
     auto p = std::make_shared<Preparation>();
     p->config = SamplePrepConfig::read(cfg);
     p->dem = dem::read_dem(cfg.section("dem"));
+    particles_ = p->config.particles;
+    seed_ = static_cast<long>(p->config.seed);
     stages_.push_back(std::make_unique<GenerateStage>(p));
     stages_.push_back(std::make_unique<CompactStage>(p));
     stages_.push_back(std::make_unique<Consolidate1dStage>(p));
@@ -25,6 +27,15 @@ class SamplePrepScene final : public Scene {
   }
   void declare_outputs(sim::Simulation& sim) const override { sim.add_vtk("particles", "vtp"); }
   std::vector<std::string> headline_keys() const override { return {"void_ratio_compacted", "void_ratio"}; }
+  io::Json describe() const override {
+    io::Json j = io::Json::object();
+    j["particles"] = particles_;
+    j["seed"] = seed_;
+    return j;
+  }
+
+ private:
+  long particles_ = 0, seed_ = 0;
 };
 
 }  // namespace

@@ -89,6 +89,13 @@ ShearStage::ShearStage(Config& cfg, const TestConditions& c, double sigma3) : co
 
 ShearStage::~ShearStage() = default;
 
+void ShearStage::describe(io::Json& j) const {
+  j["strain_rate_1_s"] = strain_rate_;
+  j["max_strain"] = max_strain_;
+  j["loading_time_s"] = max_strain_ / strain_rate_;
+  j["drainage"] = undrained_ ? "undrained" : "drained";
+}
+
 void ShearStage::run(sim::Simulation& sim) {
   dem::DemSystem& s = sim.dem;
   const bool resumed = started_;

@@ -67,7 +67,7 @@ mkdir -p "$work/published"
 "$py" -c "import json, sys; f = json.load(open(sys.argv[1])); f['sample_seeds'] = [1, 2, 3]; json.dump(f, open(sys.argv[2], 'w'))" \
   "$work/base/fits.json" "$work/published/fits.json"
 out2=$("$py" "$src/analysis/compare_campaigns.py" "$work/published" "$work/var" 2>&1) || fail "published base: $out2"
-cmp -s <(echo "$out2" | sed "s#$work/published#B#") <(sed "s#$work/base#B#" "$work/c.md") || fail "published base pairs differently"
+cmp -s <(echo "$out2" | tail -n +2) <(tail -n +2 "$work/c.md") || fail "published base pairs differently (the tables below the header line)"
 rm "$work/published/fits.json"; echo '{"peaks": []}' > "$work/published/fits.json"
 if "$py" "$src/analysis/compare_campaigns.py" "$work/published" "$work/var" 2>"$work/err"; then fail "unpairable base accepted"; fi
 grep -q "has no sample_seeds" "$work/err" || fail "no clear error for a base without seeds"

@@ -34,7 +34,8 @@ def flat(x, p=""):
 a, b = dict(flat(P)), dict(flat(S))
 bad = [k for k in a if a[k] != b.get(k) and not k.endswith("hydrate_stability_margin_Pa_se")]
 assert not bad, bad[:5]
-assert S["fit_settings"]["sr_normaliser"] == "void_ratio" and S["refitted_from"] == pub
+import os
+assert S["fit_settings"]["sr_normaliser"] == "void_ratio" and S["refitted_from"] == os.path.basename(os.path.normpath(pub))  # the name, not a machine path
 sr = Q["santamarina_ruppel"]
 assert sr["normaliser_n"] == "porosity" and Q["fit_settings"]["sr_normaliser"] == "porosity"
 assert Q["envelopes"] == P["envelopes"], "the normaliser moved an envelope"

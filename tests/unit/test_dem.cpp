@@ -5,13 +5,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 
 #include "mhbs/core/parallel.hpp"
 #include "mhbs/dem/bonds.hpp"
 #include "mhbs/dem/psd.hpp"
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/dem/serialize.hpp"
-#include "mhbs/dem/simd.hpp"
+#include "mhbs/core/simd.hpp"
 #include "mhbs/dem/stress.hpp"
 #include "mhbs/scenes/biaxial_stages.hpp"
 #include "mhbs/core/checkpoint.hpp"
@@ -19,6 +20,7 @@
 
 using namespace mhbs;
 using namespace mhbs::dem;
+using namespace mhbs::simd;
 using namespace mhbs::models;
 
 namespace {
@@ -321,9 +323,15 @@ DemSystem pushed_hex_scene(ContactModel model) {
 }
 }  // namespace
 
-TEST_CASE("dem: the contact pass gives the same bits on every vector instruction set and thread count") {
-  auto run = [](DemSystem s, VectorIsa isa, int threads, long& sliding, long& events) {
-    set_vector_isa(isa);
+// One instruction set against the SSE2 baseline on one thread, on one and two threads. A set the
+// CPU lacks is a CTest skip (the test prints MHBS-SKIP, tests/CMakeLists.txt), not a pass.
+void same_bits_as_baseline(VectorIsa isa) {
+  if (!cpu_has(isa)) {
+    std::cout << "MHBS-SKIP: this CPU has no " << isa_name(isa) << "\n";
+    return;
+  }
+  auto run = [](DemSystem s, VectorIsa set, int threads, long& sliding, long& events) {
+    set_vector_isa(set);
     parallel::set_threads(threads);
     sliding = 0;
     for (int k = 0; k < 1500; ++k) {
@@ -345,27 +353,136 @@ TEST_CASE("dem: the contact pass gives the same bits on every vector instruction
     const DemSystem ref = run(s0, VectorIsa::Baseline, 1, slid_ref, broke_ref);
     CHECK(slid_ref > 0);
     CHECK(broke_ref > 0);
-    for (VectorIsa isa : {VectorIsa::Baseline, VectorIsa::Avx2, VectorIsa::Avx512}) {
-      if (!cpu_has(isa)) {
-        MESSAGE("this CPU has no " << isa_name(isa) << ": not compared");
-        continue;
-      }
-      for (int threads : {1, 2}) {
-        CAPTURE(isa_name(isa));
-        CAPTURE(threads);
-        long slid = 0, broke = 0;
-        const DemSystem s = run(s0, isa, threads, slid, broke);
-        CHECK(s.particles.x == ref.particles.x);
-        CHECK(s.particles.y == ref.particles.y);
-        CHECK(s.particles.vx == ref.particles.vx);
-        CHECK(s.particles.omega == ref.particles.omega);
-        CHECK(slid == slid_ref);
-        CHECK(broke == broke_ref);
-      }
+    for (int threads : {1, 2}) {
+      CAPTURE(threads);
+      long slid = 0, broke = 0;
+      const DemSystem s = run(s0, isa, threads, slid, broke);
+      CHECK(s.particles.x == ref.particles.x);
+      CHECK(s.particles.y == ref.particles.y);
+      CHECK(s.particles.vx == ref.particles.vx);
+      CHECK(s.particles.omega == ref.particles.omega);
+      CHECK(slid == slid_ref);
+      CHECK(broke == broke_ref);
     }
   }
   set_vector_isa(best);
 }
+
+TEST_CASE("dem: the contact pass gives the same bits on the SSE2 baseline on one and two threads") {
+  same_bits_as_baseline(VectorIsa::Baseline);
+}
+TEST_CASE("dem: the contact pass gives the same bits on AVX2 as on the baseline, on one and two threads") {
+  same_bits_as_baseline(VectorIsa::Avx2);
+}
+TEST_CASE("dem: the contact pass gives the same bits on AVX-512 as on the baseline, on one and two threads") {
+  same_bits_as_baseline(VectorIsa::Avx512);
+}
+
+// The pair pass against the law itself: each pair's force, torques and springs after one step,
+// written here from models/contact.hpp and models/hydrate.hpp as physics.md §1 and §3.6 state it
+// (the grain contact; the bond in parallel with it, failing on its springs), compared with what
+// the vector lanes give on every instruction set the CPU has, for unbonded and bonded pairs. The
+// lanes are compared with each other bit for bit above; here with an independent evaluation (the
+// same operations, so round-off apart: 1e-9 relative).
+void lanes_against_law(VectorIsa isa) {
+  if (!cpu_has(isa)) {
+    std::cout << "MHBS-SKIP: this CPU has no " << isa_name(isa) << "\n";
+    return;
+  }
+  const DemSystem s0 = [] {  // the state just before a step in which bonds break (springs loaded)
+    DemSystem s = pushed_hex_scene(ContactModel::JiangRolling);
+    for (int k = 0; k < 5000; ++k) {
+      DemSystem next = s;
+      next.step();
+      if (next.bond_events.size() > s.bond_events.size() && next.stats.rebuilds == s.stats.rebuilds && k > 50) break;
+      s = std::move(next);
+    }
+    return s;
+  }();
+  const auto& P0 = s0.particles;
+  const auto& L0 = s0.pairs();
+  const double h = s0.dt, hk = 0.5 * s0.dt;
+  auto close = [](double a, double b) { return std::abs(a - b) <= 1e-9 * std::max({std::abs(a), std::abs(b), 1e-3}); };
+  const VectorIsa best = vector_isa();
+  {
+    set_vector_isa(isa);
+    DemSystem s = s0;
+    s.step();
+    REQUIRE(s.stats.rebuilds == s0.stats.rebuilds);  // the same pair list: pair k is pair k
+    const auto& P = s.particles;
+    const auto& L = s.pairs();
+    long unbonded = 0, bonded = 0, broken_now = 0, touching = 0, mismatches = 0;
+    for (size_t k = 0; k < L.size(); ++k) {
+      const uint32_t a = L.i[k], b = L.j[k];
+      // the state the pass saw: positions after the drift, velocities after the opening half kick
+      auto vh = [&](const std::vector<double>& v, const std::vector<double>& f, const std::vector<double>& m, uint32_t q) {
+        return v[q] + hk * f[q] * (1.0 / m[q]);
+      };
+      const double wa = P0.omega[a] + hk * P0.tq[a] / P0.inertia[a], wb = P0.omega[b] + hk * P0.tq[b] / P0.inertia[b];
+      const double dx = P.x[b] - P.x[a], dy = P.y[b] - P.y[a];
+      const double dvx = vh(P0.vx, P0.fx, P0.mass, b) - vh(P0.vx, P0.fx, P0.mass, a);
+      const double dvy = vh(P0.vy, P0.fy, P0.mass, b) - vh(P0.vy, P0.fy, P0.mass, a);
+      const double ra = P.r[a], rb = P.r[b], dist = std::sqrt(dx * dx + dy * dy);
+      const double nx = dx / dist, ny = dy / dist, overlap = ra + rb - dist;
+      const double vn = dvx * nx + dvy * ny, vt = -dvx * ny + dvy * nx - (wa * ra + wb * rb), wr = wa - wb;
+      const ContactParams& c = s0.contact;
+      const double cn = L0.cn[k], cs = cn * std::sqrt(c.ks / c.kn), B = L0.B[k];
+      double fn = 0, fs = 0, m = 0, spring_s = L0.fs[k], spring_r = L0.mr[k];
+      bool slid = false;
+      if (overlap > 0) {  // physics.md §1
+        ++touching;
+        fn = normal_force(c.kn, cn, overlap, vn);
+        fs = tangential_force(c.ks, cs, c.friction * fn, vt, h, spring_s, slid);
+        m = rolling_moment(rolling_stiffness(c.kn, B), rolling_stiffness(cn, B), rolling_limit(fn, B), wr, h, spring_r);
+      } else {
+        spring_s = spring_r = 0;
+      }
+      const int32_t bi = L0.bond[k];
+      uint8_t state = 0;
+      if (bi >= 0 && s0.bonds[static_cast<size_t>(bi)].state == 0) {  // physics.md §3.6
+        ++bonded;
+        const Bond& bd = s0.bonds[static_cast<size_t>(bi)];
+        const double z2 = 2.0 * c.damping_ratio;
+        const double cbn = z2 * std::sqrt(L0.meff[k] * bd.kn), cbs = z2 * std::sqrt(L0.meff[k] * bd.ks);
+        const double fnb_spring = bd.kn * (overlap - bd.un0);
+        const double fsb_spring = bd.fs - bd.ks * vt * h, mb_spring = bd.m - bd.kr * wr * h;
+        const double Fn = (overlap > 0 ? c.kn * overlap : 0.0) + fnb_spring;  // the springs decide
+        const BondFailure mode = bond_failure(Fn, fsb_spring, mb_spring, bd.Rtb, bd.Rcb, bd.h_min,
+                                              s0.rolling_length_factor * bd.B, s0.envelope);
+        state = static_cast<uint8_t>(mode);
+        if (mode == BondFailure::None) {
+          fn += fnb_spring - cbn * vn;
+          fs += fsb_spring - cbs * vt;
+          m += mb_spring - rolling_stiffness(cbn, bd.B) * wr;
+        } else {
+          ++broken_now;
+        }
+        CHECK(s.bonds[static_cast<size_t>(bi)].state == state);
+      } else {
+        ++unbonded;
+      }
+      const double fx = fn * nx - fs * ny, fy = fn * ny + fs * nx;
+      const double ti = -fs * ra + m, tj = -fs * rb - m;
+      const bool ok = close(L.fn[k], fn) && close(L.fx[k], fx) && close(L.fy[k], fy) && close(L.ti[k], ti) &&
+                      close(L.tj[k], tj) && (bi >= 0 || (close(L.fs[k], spring_s) && close(L.mr[k], spring_r)));
+      if (!ok && mismatches++ < 3)
+        MESSAGE("pair " << k << " (bond " << bi << "): fn " << L.fn[k] << " vs " << fn << ", fx " << L.fx[k] << " vs " << fx
+                        << ", ti " << L.ti[k] << " vs " << ti);
+    }
+    CHECK(mismatches == 0);
+    CHECK(unbonded > 1000);  // the comparison covers both kinds of pair, touching or not
+    CHECK(bonded > 100);
+    CHECK(touching > 100);
+    CHECK(broken_now > 0);
+    MESSAGE(isa_name(isa) << ": " << unbonded << " unbonded and " << bonded << " bonded pairs, " << broken_now
+                          << " bonds breaking in this step, " << touching << " touching");
+  }
+  set_vector_isa(best);
+}
+
+TEST_CASE("dem: the SSE2 lanes give the scalar contact and bond laws of models/") { lanes_against_law(VectorIsa::Baseline); }
+TEST_CASE("dem: the AVX2 lanes give the scalar contact and bond laws of models/") { lanes_against_law(VectorIsa::Avx2); }
+TEST_CASE("dem: the AVX-512 lanes give the scalar contact and bond laws of models/") { lanes_against_law(VectorIsa::Avx512); }
 
 // advance(n) fuses each step's closing half kick with the next step's opening one: the same
 // bits as n calls of step() on one thread, on one or two threads, with the servo wall acting

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <random>
 
-#include "mhbs/analysis/fits.hpp"
+#include "mhbs/analysis/strength_fits.hpp"
 #include "mhbs/core/error.hpp"
 #include "mhbs/io/json.hpp"
 

@@ -5,7 +5,7 @@
 #pragma once
 #include <vector>
 
-#include "mhbs/analysis/fits.hpp"  // fit_line
+#include "mhbs/analysis/strength_fits.hpp"  // fit_line
 
 namespace mhbs::analysis {
 

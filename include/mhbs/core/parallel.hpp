@@ -15,9 +15,9 @@ int threads();
 constexpr long kMinItems = 2048;
 
 template <class F>
-inline void parallel_for(long n, F&& body) {
+inline void parallel_for(long n, F&& body, long min_items = kMinItems) {
 #ifdef MHBS_HAVE_OPENMP
-  if (threads() > 1 && n > kMinItems) {
+  if (threads() > 1 && n > min_items) {
 #pragma omp parallel for schedule(static) num_threads(threads())
     for (long k = 0; k < n; ++k) body(k);
     return;

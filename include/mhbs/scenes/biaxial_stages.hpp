@@ -17,6 +17,13 @@
 
 namespace mhbs::scenes {
 
+/// A stage that adds what it knows of its case to Scene::describe().
+class Describes {
+ public:
+  virtual ~Describes() = default;
+  virtual void describe(io::Json& j) const = 0;
+};
+
 /// [conditions]: the test conditions every stage of a CU test shares.
 struct TestConditions {
   double temperature = 268.15;    ///< [K]
@@ -51,9 +58,12 @@ void flush_bond_events(sim::Simulation& sim, double axial_strain);
 
 /// The prepared sample ([sample] checkpoint, prepared from [sample] prepare when missing) and
 /// the [dem] settings applied to it.
-class LoadSampleStage final : public sim::Stage {
+class LoadSampleStage final : public sim::Stage, public Describes {
  public:
   explicit LoadSampleStage(Config& cfg);
+  /// sample_checkpoint, sample_prepare and particles: the checkpoint's count when it exists,
+  /// else the prepare config's (its scene's describe()), else absent.
+  void describe(io::Json& j) const override;
   std::string name() const override { return "load_sample"; }
   void run(sim::Simulation& sim) override;
   void resume(sim::Simulation& sim) override;
@@ -67,9 +77,12 @@ class LoadSampleStage final : public sim::Stage {
 
 /// MH bonds of [dem.bonds] at the test conditions (physics.md §2-3); the DEM step follows
 /// the bond stiffness from here on.
-class BondStage final : public sim::Stage {
+class BondStage final : public sim::Stage, public Describes {
  public:
   BondStage(Config& cfg, const TestConditions& c, const dem::TimestepConfig& ts);
+  /// hydrate_density_ratio, T_ratio_kelvin, hydrate_stability_margin_Pa (absent outside the
+  /// phase correlation).
+  void describe(io::Json& j) const override;
   std::string name() const override { return "bond"; }
   void run(sim::Simulation& sim) override;
   void resume(sim::Simulation& sim) override { sim.dem.bond_failure_on_springs = failure_on_springs_; }
@@ -111,9 +124,11 @@ class ConsolidateStage final : public sim::Stage {
 
 /// Biaxial compression ([stages.shear]): the platens at +-eps_dot H0 / 2, the lateral walls at
 /// sigma_3 (the total sigma_3' + back pressure when undrained). Records timeseries.csv.
-class ShearStage final : public sim::Stage {
+class ShearStage final : public sim::Stage, public Describes {
  public:
   ShearStage(Config& cfg, const TestConditions& c, double sigma3);
+  /// loading_time_s (max_strain / strain_rate), strain_rate_1_s, max_strain, drainage.
+  void describe(io::Json& j) const override;
   ~ShearStage() override;
   std::string name() const override { return "shear"; }
   void run(sim::Simulation& sim) override;

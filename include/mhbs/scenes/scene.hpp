@@ -25,6 +25,11 @@ class Scene {
   virtual void declare_outputs(sim::Simulation& sim) const { (void)sim; }
   /// The summary keys that studies and campaigns compare (known without a config).
   virtual std::vector<std::string> headline_keys() const = 0;
+  /// What a configured case is, for campaigns and studies, from its stages (each key is read
+  /// once, by its stage, with its one default): the test conditions, the sample (checkpoint,
+  /// prepare config, seed, particles), the hydrate reading and the cost inputs (loading time,
+  /// bonded). Keys a scene does not know are absent.
+  virtual io::Json describe() const { return io::Json::object(); }
   sim::StageList& stages() { return stages_; }
   /// [scene] checkpoint settings; scenes that write none refuse --restart.
   const sim::CheckpointSettings& checkpoint_settings() const { return checkpoint_; }

@@ -1,4 +1,4 @@
-#include "mhbs/dem/simd.hpp"
+#include "mhbs/core/simd.hpp"
 
 #include <atomic>
 #include <cstdlib>
@@ -7,7 +7,7 @@
 
 #include "mhbs/core/error.hpp"
 
-namespace mhbs::dem {
+namespace mhbs::simd {
 namespace {
 
 VectorIsa from_environment() {
@@ -32,6 +32,7 @@ std::atomic<int>& current() {
 }  // namespace
 
 bool cpu_has(VectorIsa isa) {
+#if MHBS_X86_64
   __builtin_cpu_init();  // needed if the first call runs before the constructors (GCC manual)
   switch (isa) {
     case VectorIsa::Baseline: return true;
@@ -40,6 +41,9 @@ bool cpu_has(VectorIsa isa) {
       return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
   }
   return false;
+#else
+  return isa == VectorIsa::Baseline;  // the portable build only
+#endif
 }
 
 VectorIsa vector_isa() { return static_cast<VectorIsa>(current().load(std::memory_order_relaxed)); }
@@ -57,4 +61,4 @@ std::string isa_name(VectorIsa isa) {
   }
 }
 
-}  // namespace mhbs::dem
+}  // namespace mhbs::simd

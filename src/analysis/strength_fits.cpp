@@ -1,4 +1,5 @@
-#include "mhbs/analysis/fits.hpp"
+#include "mhbs/analysis/strength_fits.hpp"
+#include "mhbs/models/hydrate.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -188,6 +189,10 @@ SantamarinaRuppel fit_santamarina_ruppel(const std::vector<double>& sigma3_eff, 
   for (size_t i = 0; i < n; ++i) fit[i] = y[i] + gsl_vector_get(f, i);
   r.r2 = r_squared(y, fit);
   return r;
+}
+
+double reference_q_maxc(double T_K, double p_Pa, double density_ratio, bool kelvin_ratio) {
+  return models::hydrate_properties(p_Pa, T_K, density_ratio, kelvin_ratio).q_c;
 }
 
 }  // namespace mhbs::analysis

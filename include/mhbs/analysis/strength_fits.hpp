@@ -44,6 +44,11 @@ struct SantamarinaRuppel {
   int iterations = 0;
   bool converged = false;
 };
+/// q_max,c of eq. 30: the pure hydrate's compressive strength (physics.md §2, models/hydrate.hpp)
+/// at the fit's reference temperature [K] and pore pressure [Pa], with the hydrate density ratio
+/// and the T/T0 reading of the programme [Pa].
+double reference_q_maxc(double T_K, double p_Pa, double density_ratio, bool kelvin_ratio);
+
 SantamarinaRuppel fit_santamarina_ruppel(const std::vector<double>& sigma3_eff, const std::vector<double>& s,
                                          const std::vector<double>& sigma_peak, double q_maxc);
 

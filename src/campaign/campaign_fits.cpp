@@ -8,10 +8,9 @@
 
 #include <fmt/format.h>
 
-#include "mhbs/analysis/fits.hpp"
+#include "mhbs/analysis/strength_fits.hpp"
 #include "mhbs/campaign/campaign.hpp"
 #include "mhbs/core/error.hpp"
-#include "mhbs/models/hydrate.hpp"
 
 namespace fs = std::filesystem;
 
@@ -320,12 +319,12 @@ io::Json envelopes_json(const std::vector<Peak>& peaks, FitsCsv& csv) {
 
 // Santamarina-Ruppel ([M] eq. 30) over the saturation series.
 io::Json santamarina_ruppel_json(const std::vector<Peak>& peaks, const FitSettings& f, FitsCsv& csv) {
-  const models::HydrateProps hp = models::hydrate_properties(f.qc_back_pressure_Pa, f.qc_T_K, f.hydrate_density, f.T_ratio_kelvin);
+  const double q_maxc = analysis::reference_q_maxc(f.qc_T_K, f.qc_back_pressure_Pa, f.hydrate_density, f.T_ratio_kelvin);
   io::Json sr = io::Json::object();
   sr["form"] = "sigma_peak = a sigma3' + b q_maxc (S_Hb/n)^c, sigma_peak = peak 2D q";
   sr["series"] = f.sr_series;
   sr["normaliser_n"] = f.sr_normaliser;
-  sr["q_maxc_Pa"] = hp.q_c;
+  sr["q_maxc_Pa"] = q_maxc;
   sr["q_maxc_source"] = fmt::format("hydrate property model (physics.md §2) at T = {:g} K, p_c = {:g} MPa, rho/rho_w = {:g}, {}",
                                     f.qc_T_K, f.qc_back_pressure_Pa * 1e-6, f.hydrate_density,
                                     f.T_ratio_kelvin ? "T/T0 in kelvin" : "T/T0 in degC");
@@ -360,12 +359,12 @@ io::Json santamarina_ruppel_json(const std::vector<Peak>& peaks, const FitSettin
       y.push_back(p->q);
     }
     try {
-      fits.push_back(analysis::fit_santamarina_ruppel(s3, s, y, hp.q_c));
+      fits.push_back(analysis::fit_santamarina_ruppel(s3, s, y, q_maxc));
       const auto& r = fits.back();
       io::Json j = io::Json::object();
       j["sample"] = k;
       for (auto [key, v] : {std::pair{"a", r.a}, {"b", r.b}, {"c", r.c}, {"r2", r.r2}}) j[key] = v;
-      j["b_q_maxc_Pa"] = r.b * hp.q_c;
+      j["b_q_maxc_Pa"] = r.b * q_maxc;
       j["converged"] = r.converged;
       per.push_back(j);
     } catch (const Error& e) {
@@ -400,15 +399,15 @@ io::Json santamarina_ruppel_json(const std::vector<Peak>& peaks, const FitSettin
     sr["per_sample"] = per;
   }
   for (auto [k, v] : {std::pair{"a", a}, {"se_a", se_a}, {"b", b}, {"se_b", se_b}, {"c", c}, {"se_c", se_c}, {"r2", r2}}) sr[k] = v;
-  sr["b_q_maxc_Pa"] = b * hp.q_c;
-  sr["se_b_q_maxc_Pa"] = se_b * hp.q_c;
+  sr["b_q_maxc_Pa"] = b * q_maxc;
+  sr["se_b_q_maxc_Pa"] = se_b * q_maxc;
   sr["converged"] = converged;
   sr["iterations"] = iterations;
   csv.row("santamarina_ruppel", f.sr_series, "a", a, se_a, "1", r2, n);
   csv.row("santamarina_ruppel", f.sr_series, "b", b, se_b, "1", r2, n);
   csv.row("santamarina_ruppel", f.sr_series, "c", c, se_c, "1", r2, n);
-  csv.row("santamarina_ruppel", f.sr_series, "q_maxc", hp.q_c, 0.0, "Pa", r2, n);
-  csv.row("santamarina_ruppel", f.sr_series, "b_q_maxc", b * hp.q_c, se_b * hp.q_c, "Pa", r2, n);
+  csv.row("santamarina_ruppel", f.sr_series, "q_maxc", q_maxc, 0.0, "Pa", r2, n);
+  csv.row("santamarina_ruppel", f.sr_series, "b_q_maxc", b * q_maxc, se_b * q_maxc, "Pa", r2, n);
   return sr;
 }
 
@@ -458,7 +457,7 @@ FitSettings published_fit_settings(const io::Json& fj, const std::string& file) 
   if (!sr) return f;
   f.sr_series = io::string_or(*sr, "series", f.sr_series);
   f.sr_normaliser = io::string_or(*sr, "normaliser_n", f.sr_normaliser);
-  const double qc = models::hydrate_properties(f.qc_back_pressure_Pa, f.qc_T_K, f.hydrate_density, f.T_ratio_kelvin).q_c;
+  const double qc = analysis::reference_q_maxc(f.qc_T_K, f.qc_back_pressure_Pa, f.hydrate_density, f.T_ratio_kelvin);
   const double published = io::number_or(*sr, "q_maxc_Pa", NAN);
   if (!(std::abs(qc - published) <= 1e-9 * std::abs(qc)))
     throw Error(fmt::format("{}: has no fit_settings, and its q_max,c ({:.6g} Pa) is not the default settings' ({:.6g} Pa): "
@@ -488,8 +487,12 @@ io::Json fit_campaign(const std::string& dir, const FitOptions& o) {
   const fs::path out_dir = o.output.empty() ? d : fs::path(o.output);
   fs::create_directories(out_dir);
   io::Json out = io::Json::object();
-  out["campaign"] = campaign ? dir : io::string_or(published, "campaign", dir);
-  if (!o.output.empty()) out["refitted_from"] = dir;
+  // the folder's name, not its path: committed results must not name the machine they ran on
+  const std::string name = fs::path(dir).lexically_normal().filename().string().empty()
+                               ? fs::path(dir).lexically_normal().parent_path().filename().string()
+                               : fs::path(dir).lexically_normal().filename().string();
+  out["campaign"] = campaign ? name : io::string_or(published, "campaign", name);
+  if (!o.output.empty()) out["refitted_from"] = name;
   out["finished_cases"] = static_cast<long>(peaks.size());
   out["unfinished_cases"] = skipped;
   std::map<int, int> samples;
