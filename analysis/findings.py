@@ -52,9 +52,9 @@ LEVERS = [
     ("strain softening", "the clean skeleton's dilatancy: rolling resistance (dem.contact.rolling_coefficient), "
      "the sample's density (e_p of sample_prep.toml), damping_ratio; bonded: the bond strength (rho_MH, T_ratio_kelvin)"),
     ("excess pore pressure rises to its maximum", "the pressure transfer: the wall caps u at σ3' (walls cannot pull), "
-     "stages.shear.pressure_transfer = \"membrane\" lets bonds hold tension (docs/studies/transfer.md)"),
+     "stages.shear.pressure_transfer = \"membrane\" lets bonds hold tension (docs/studies/transfer/README.md)"),
     ("peak q increases with σ3'", "the bond order: dem.bonds.formed = \"after_consolidation\" (+7.0 ± 1.5 % from 1 to 3 MPa "
-     "on T268, 3 samples, docs/studies/transfer.md; [M] §5.2's order breaks 18–19 % of the bonds at 3 MPa); "
+     "on T268, 3 samples, docs/studies/transfer/README.md; [M] §5.2's order breaks 18–19 % of the bonds at 3 MPa); "
      "R_cb (rho_MH, T_ratio_kelvin), envelope_reading B, bond_stiffness_rule; the membrane transfer at 1 MPa"),
     ("maximum excess pore pressure increases with σ3'", "the pressure transfer (wall: u stops near σ3')"),
     ("residual q is close to the clean sand's", "broken bonds leave no debris in the model; rolling_length (B) of the "

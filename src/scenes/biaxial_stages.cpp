@@ -47,7 +47,7 @@ double add_sample_stages(Config& cfg, const TestConditions& cond, sim::StageList
   auto bond = std::make_unique<BondStage>(cfg, cond, dem.timestep);
   // dem.bonds.formed: the bonds of the prepared sample consolidated with it (default), or
   // grown at the consolidated state (hydrate formed under sigma_3': the bonds start unloaded
-  // and the consolidation cannot break them; docs/studies/transfer.md).
+  // and the consolidation cannot break them; docs/studies/transfer/README.md).
   const bool after = bond->formed_after_consolidation();
   stages.push_back(std::move(load));
   if (!after) stages.push_back(std::move(bond));

@@ -5,7 +5,7 @@ namespace mhbs::scenes {
 std::vector<FidelityPreset> fidelity_presets(const std::string& scene) {
   if (scene != "biaxial") return {};
   // Error bands: configs/studies/cu_presets_ensemble_full.toml and cu_presets_ensemble.toml
-  // (docs/studies/presets_ensemble.md): mean +- standard error over 3 samples of the paired
+  // (docs/studies/presets/README.md): mean +- standard error over 3 samples of the paired
   // difference to "reference", to 15 %.
   return {
       {"reference", {"dem.timestep_factor=0.05", "fluid.integrator.rtol=1e-8", "coupling.dem_substeps=0"},

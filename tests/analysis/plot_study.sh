@@ -33,7 +33,7 @@ assert float(by["coupling_10"]["terminal_velocity_m_s_rel_error"]) == 0.0
 assert float(by["reference"]["terminal_velocity_m_s_rel_error"]) == 0.0
 e = abs(float(by["coupling_100"]["terminal_velocity_m_s_rel_error"]))
 # the settling study moves the terminal velocity by <= 0.02 % with the coupling interval
-# (docs/studies/settling.md): a 1 % bound on a knob that changes it at all
+# (docs/studies/settling/README.md): a 1 % bound on a knob that changes it at all
 assert 0 < e < 0.01, e
 for r in rows:
     assert float(r["wall_time_s"]) > 0 and float(r["speedup_vs_reference"]) > 0, r

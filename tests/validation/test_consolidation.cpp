@@ -3,7 +3,7 @@
 // comparison to mean anything; the agreement of U(T_v) with Terzaghi itself is NOT asserted:
 // it misses (max |dU| ~ 0.7 here): at 2 mPa s the consolidation lasts only ~6 transits of the
 // skeleton's stress wave, and the pore pressure after the load is well below Terzaghi's
-// u(z, 0) = p0 (docs/studies/consolidation.md); the quasi-static column below meets it.
+// u(z, 0) = p0 (docs/studies/consolidation/README.md); the quasi-static column below meets it.
 #include <doctest/doctest.h>
 
 #include <algorithm>
