@@ -28,7 +28,7 @@ if(MHBS_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# The modules, each linked only to those below it (DESIGN.md §1):
+# The modules, each linked only to those below it (design.md §1):
 #   core <- models <- dem, fluid (siblings) <- coupling <- io <- analysis <- sim <- scenes <- campaign <- app
 # mhbs_module() gives each module an include folder that holds only its own headers and those
 # of the modules it names, so an #include against this order fails to compile.

@@ -5,7 +5,7 @@ A switch variant (e.g. configs/campaign_table1_bonds_after.toml) reruns some of 
 conditions with one setting changed and the programme's seeds, so each variant case pairs with
 the base case of the same condition, sigma_3' and sample seed (campaign.json's sample_seeds).
 For each (condition, sigma_3') the paired difference variant - base, mean +- standard error over
-the common samples (DESIGN.md §9), of peak q, max excess u and residual q (relative, %) and of
+the common samples (design.md §9), of peak q, max excess u and residual q (relative, %) and of
 Skempton's A at the peak (absolute); per condition the sigma_3' trend of peak q (lowest to highest
 sigma_3', relative) in both and its paired change; and the Mohr-Coulomb envelopes of both (the
 per-sample fits of fits.json, or, where the two ran different sigma_3' for a condition, both

@@ -2,7 +2,7 @@
 
 Every case of a campaign runs on the same N samples, so an effect between two cases is taken
 sample by sample (a paired difference) and averaged: its mean ± standard error (sd/√N) over
-the samples decides the verdict (DESIGN.md §9), beyond the two-sided 95 % t-quantile for N
+the samples decides the verdict (design.md §9), beyond the two-sided 95 % t-quantile for N
 samples (t95: 4.30 at N = 3, 2.78 at N = 5):
   reproduced    the manuscript's direction beyond t95 standard errors
   contradicted  the opposite direction beyond t95 standard errors
@@ -46,7 +46,7 @@ def t95(n):
     return _T95[max(k for k in _T95 if k <= dof)]
 
 
-# What in the model or in [M]'s reading would move each finding (physics.md §8's switches and
+# What in the model or in [M]'s reading would move each finding (model.md §8's switches and
 # the scene's), for the report's disagreements; measured effects are cited where a study has them.
 LEVERS = [
     ("strain softening", "the clean skeleton's dilatancy: rolling resistance (dem.contact.rolling_coefficient), "
@@ -61,11 +61,11 @@ LEVERS = [
      "bonded contacts"),
     ("lower temperature", "T_ratio_kelvin (T/T0 in kelvin flattens the temperature dependence of q_t, q_c, E), rho_MH"),
     ("temperature has a small impact", "the pressure transfer (with the wall every bonded peak comes at u ≈ σ3')"),
-    ("higher back pressure", "p_c = back pressure in the hydrate fits (physics.md §2); T_ratio_kelvin, rho_MH"),
+    ("higher back pressure", "p_c = back pressure in the hydrate fits (model.md §2); T_ratio_kelvin, rho_MH"),
     ("pore-pressure histories of similar magnitude", "the pressure transfer (wall: u ≈ σ3' at the peak)"),
     ("total φ and c increase", "the envelopes of peaks capped at u = σ3' (pressure transfer) and of the bond "
      "order's consolidation damage at 3 MPa (dem.bonds.formed)"),
-    ("peak strength enhanced by S_Hb", "the bond widths from S_Hb (physics.md §3.1), bond_stiffness_rule"),
+    ("peak strength enhanced by S_Hb", "the bond widths from S_Hb (model.md §3.1), bond_stiffness_rule"),
     ("maximum excess pore pressure enhanced by S_Hb", "the pressure transfer (wall: u ≈ σ3' at the peak)"),
     ("φ' and φ fall from S_Hb", "dem.bonds.formed (the falling σ3' trend gives a low or negative φ'), the pressure transfer"),
     ("φ' rises again", "dem.bonds.bond_stiffness_rule = \"EBt/h\" (φ'(50 %) − φ'(25 %) −5.2 ± 1.5° → −0.2 ± 1.1° on "

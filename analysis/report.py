@@ -30,9 +30,9 @@ import findings as fd
 import mhbs_run as mr
 from mhbs_run import fail
 
-# [M]'s numbers the report puts ours beside (manuscript §6.1-6.3, physics.md §6)
+# [M]'s numbers the report puts ours beside (manuscript §6.1-6.3, model.md §10)
 MANUSCRIPT = {
-    "phi_eff_deg": {0.0: 21.1, 0.25: 17.3, 0.5: 23.0},   # 50 %: "about 23°" (OCR "23 % 8", physics.md §6 [U])
+    "phi_eff_deg": {0.0: 21.1, 0.25: 17.3, 0.5: 23.0},   # 50 %: "about 23°" (OCR "23 % 8", model.md §10 [U])
     "phi_total_deg": {0.0: 16.8, 0.25: 7.36, 0.5: 8.0},
     "sr": {"a": 0.18, "b": 0.08, "c": 1.15, "q_maxc_Pa": 11.45e6},
 }
@@ -426,7 +426,7 @@ def build_html(campaign, man, fits, cases, figs, found, variants=()):
         parts.append(f"<p>Santamarina–Ruppel (eq. 30), σ_peak = a σ3' + b q_max,c (S_Hb/n)^c over the "
                      f"'{e(sr.get('series', ''))}' series, {sr.get('points')} points, n = {e(sr.get('normaliser_n', ''))}, "
                      f"ours with q_max,c = {fmt(mpa(sr['q_maxc_Pa']), 4)} MPa from {e(sr.get('q_maxc_source', ''))}; "
-                     f"[M]'s with 11.45 MPa ({e(sr.get('manuscript', {}).get('q_maxc_source', 'physics.md §2'))}). "
+                     f"[M]'s with 11.45 MPa ({e(sr.get('manuscript', {}).get('q_maxc_source', 'model.md §2'))}). "
                      f"The data identify only the product b·q_max,c, so that is what is compared.</p>")
         parts.append(table(SR_HEADERS, sr_rows(sr)))
     else:

@@ -75,7 +75,7 @@ MohrCoulomb fit_mohr_coulomb(const std::vector<double>& p, const std::vector<dou
   MohrCoulomb m;
   m.n = l.n;
   m.r2 = l.r2;
-  m.phi = std::asin(l.c1);  // q = p sin(phi) + c cos(phi)  (physics.md §0)
+  m.phi = std::asin(l.c1);  // q = p sin(phi) + c cos(phi)  (model.md §0)
   const double cphi = std::cos(m.phi);
   m.c = l.c0 / cphi;
   // first-order propagation: dphi/dm = 1/cos(phi); dc/db = 1/cos(phi); dc/dm = b sin(phi)/cos^3(phi)

@@ -1,4 +1,4 @@
-// `mhbs fit`: the strength fits over a campaign folder's finished cases (physics.md §0, §6;
+// `mhbs fit`: the strength fits over a campaign folder's finished cases (model.md §0, §6;
 // [M] §6, eq. 30): Mohr-Coulomb envelopes per condition and the Santamarina-Ruppel relation
 // over the saturation series, to fits.json and fits.csv.
 #include <cmath>
@@ -231,7 +231,7 @@ io::Json envelope_json(const analysis::MohrCoulomb& m) {
   return j;
 }
 
-// Mohr-Coulomb per condition: q_f = p_f sin(phi) + c cos(phi), effective and total (physics.md §0).
+// Mohr-Coulomb per condition: q_f = p_f sin(phi) + c cos(phi), effective and total (model.md §0).
 // With an ensemble each sample's peaks get their own envelope and phi, c are the mean +- standard
 // error over the samples (the sample scatter, not the regression's); one sample keeps the
 // regression's standard errors.
@@ -325,7 +325,7 @@ io::Json santamarina_ruppel_json(const std::vector<Peak>& peaks, const FitSettin
   sr["series"] = f.sr_series;
   sr["normaliser_n"] = f.sr_normaliser;
   sr["q_maxc_Pa"] = q_maxc;
-  sr["q_maxc_source"] = fmt::format("hydrate property model (physics.md §2) at T = {:g} K, p_c = {:g} MPa, rho/rho_w = {:g}, {}",
+  sr["q_maxc_source"] = fmt::format("hydrate property model (model.md §2) at T = {:g} K, p_c = {:g} MPa, rho/rho_w = {:g}, {}",
                                     f.qc_T_K, f.qc_back_pressure_Pa * 1e-6, f.hydrate_density,
                                     f.T_ratio_kelvin ? "T/T0 in kelvin" : "T/T0 in degC");
   sr["manuscript"] = io::Json::object();
@@ -336,7 +336,7 @@ io::Json santamarina_ruppel_json(const std::vector<Peak>& peaks, const FitSettin
   // only the product b q_max,c is identified by the data: compare it, not b
   sr["manuscript"]["b_q_maxc_Pa"] = 0.08 * 11.45e6;
   sr["manuscript"]["q_maxc_source"] = "[M] §6.3: 11.45 MPa 'at 283 K and 10 MPa', reproduced only with T/T0 in kelvin "
-                                      "(physics.md §2)";
+                                      "(model.md §2)";
   // the series' peaks, by sample; each sample fitted alone, the parameters then averaged over
   // the samples (mean +- standard error) when there are several
   std::vector<const Peak*> in_series;

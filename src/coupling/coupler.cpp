@@ -562,7 +562,7 @@ void Coupler::measure_exchange() {
 }
 
 namespace {
-// F_drag = c (u_f - v_p) [N] (physics.md §4), plus the frozen -V_p grad P and the boundary
+// F_drag = c (u_f - v_p) [N] (model.md §4), plus the frozen -V_p grad P and the boundary
 // share bx, by (null when there is none); restrict lets the loop vectorize.
 void fluid_forces(size_t n, const double* __restrict coef, const double* __restrict ux, const double* __restrict uy,
                   const double* __restrict vx, const double* __restrict vy, const double* __restrict gx,

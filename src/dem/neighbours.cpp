@@ -1,4 +1,4 @@
-// Neighbour lists of the DEM (DESIGN.md §5): a cell grid with a skin finds the candidate pairs
+// Neighbour lists of the DEM (design.md §5): a cell grid with a skin finds the candidate pairs
 // and grain-wall contacts; intact bonds keep their pair listed at any distance; contact
 // histories are carried over by key (both lists sorted); the gather tables list each
 // particle's pair entries in ascending order (the fixed summation order of the forces).

@@ -1,5 +1,5 @@
 // The DEM pair pass's kernel, shared by its files (dem/ only, not a public header): the pair
-// data, the scalar contact and bond laws of one pair (physics.md §1, §3.6, through
+// data, the scalar contact and bond laws of one pair (model.md §1, §3.6, through
 // models/contact.hpp), the block of pairs the vector lanes (pair_lanes.cpp) work on, and the
 // per-chunk loop of the per-particle passes.
 #pragma once
@@ -74,7 +74,7 @@ struct ContactForce {
   bool slid = false;
 };
 
-// The unbonded grain contact of physics.md §1 for a touching pair k; updates its springs.
+// The unbonded grain contact of model.md §1 for a touching pair k; updates its springs.
 template <bool Rolling>
 inline ContactForce grain_contact(const PairData& d, long k, const Kinematics& q) {
   const double kn = d.c.kn;
@@ -100,7 +100,7 @@ inline void store(const PairData& d, long k, uint32_t a, uint32_t b, const Kinem
   d.TJ[k] = -f.fs * d.R[b] - f.m;
 }
 
-// A bonded pair: the grain contact (if touching) in parallel with the bond (physics.md §3.6).
+// A bonded pair: the grain contact (if touching) in parallel with the bond (model.md §3.6).
 // Returns the same flags as one_pair, plus kBondBroke when the bond fails now.
 template <bool Rolling>
 inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, const Kinematics& q) {
@@ -124,7 +124,7 @@ inline long bonded_pair(const PairData& d, long k, uint32_t a, uint32_t b, const
   const double fnb = fnb_spring - cbn * q.vn;
   const double fsb = bd.fs - cbs * q.vt;
   const double mb = bd.m - models::rolling_stiffness(cbn, bd.B) * q.wr;
-  // The failure test of physics.md §3.6 on the springs: F_n = K_n u_n + K_n^b (u_n - u_n0),
+  // The failure test of model.md §3.6 on the springs: F_n = K_n u_n + K_n^b (u_n - u_n0),
   // F_s^b, M^b (dem.bonds.failure_forces = "springs"); or on springs + dashpots, which makes
   // the strength depend on the loading rate.
   const double fn_grain_spring = q.overlap > 0 ? d.c.kn * q.overlap : 0.0;

@@ -170,7 +170,7 @@ struct WideIndices {
   }
 };
 
-// The unbonded grain contact of physics.md §1 on pairs [begin, end), in vector lanes, one pair
+// The unbonded grain contact of model.md §1 on pairs [begin, end), in vector lanes, one pair
 // per lane. Pairs with a bond index are only read here; their lanes are finished by
 // pair_block's scalar loop. A pair out of touch gets zero springs and forces (+0.0).
 // Returns touching + (sliding << 32) over the unbonded pairs; *with_bond: the pairs left to

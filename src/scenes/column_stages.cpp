@@ -381,7 +381,7 @@ std::vector<std::string> ColumnConsolidateStage::columns(long ny) {
                                 "fluid_mass_out_kg", "pore_volume_change_m3",
                                 "base_sigma_eff_change_Pa"};
   for (long j = 0; j < ny; ++j) cols.push_back(fmt::format("u_excess_cell{:02d}_Pa", j));
-  // Terzaghi's u (physics.md §5.2) at the same cell centres (0 above the column): the isochrones.
+  // Terzaghi's u (model.md §5.2) at the same cell centres (0 above the column): the isochrones.
   for (long j = 0; j < ny; ++j) cols.push_back(fmt::format("u_terzaghi_cell{:02d}_Pa", j));
   return cols;
 }

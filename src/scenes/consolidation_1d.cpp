@@ -1,4 +1,4 @@
-// Scene "consolidation_1d": Terzaghi one-dimensional consolidation ([M] §3.2, physics.md §5.2)
+// Scene "consolidation_1d": Terzaghi one-dimensional consolidation ([M] §3.2, model.md §5.2)
 // of a column of grains, the stages build_column -> compressibility -> permeability ->
 // consolidate (scenes/column_stages.hpp).
 //   mhbs run configs/consolidation_1d.toml --output runs/consol

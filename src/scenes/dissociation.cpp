@@ -2,7 +2,7 @@
 // q_hold below its peak, then held at constant q (stress-controlled platens, the lateral servo
 // on sigma_3) while the back pressure falls (depressurisation) or the temperature rises
 // (thermal stimulation). Each bond follows the current conditions: its strengths scale with
-// q_t, q_c and its stiffness with E of physics.md §2 at (P, T); outside the stability field
+// q_t, q_c and its stiffness with E of model.md §2 at (P, T); outside the stability field
 // (models/phase.hpp) the hydrate dissociates and the bond loses width, at once or by
 //   d f / d t = -(P_eq - P) / (P_eq tau_d)            (f = B / B_0, P < P_eq)
 // a relaxation linear in the undersaturation like Kim-Bishnoi's rate (whose constant and

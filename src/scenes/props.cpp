@@ -27,7 +27,7 @@ io::Json properties_json(const PropsInput& in) {
   j["input"] = input;
   const models::TaitEos eos(in.reference_density, in.reference_pressure, in.temperature_K, in.salinity_g_kg);
   io::Json f = io::Json::object();
-  f["eos"] = "Tait (Li 1967), physics.md 4.2, manuscript density form";
+  f["eos"] = "Tait (Li 1967), model.md 4.2, manuscript density form";
   f["density_kg_m3"] = eos.density(in.pressure_Pa);
   f["bulk_modulus_Pa"] = eos.bulk_modulus(in.pressure_Pa);
   f["sound_speed_m_s"] = std::sqrt(eos.dP_drho(eos.density(in.pressure_Pa)));
@@ -36,7 +36,7 @@ io::Json properties_json(const PropsInput& in) {
   if (!(in.hydrate_density_ratio > 0)) throw ConfigError("--hydrate-density must be > 0 (rho_MH / rho_w)");
   const auto hp = models::hydrate_properties(in.pressure_Pa, in.temperature_K, in.hydrate_density_ratio, in.kelvin_ratio);
   io::Json h = io::Json::object();
-  h["fits"] = "physics.md 2 (Hyodo et al. fits, p_a = 0.1 MPa, T0 = 1 degC)";
+  h["fits"] = "model.md 2 (Hyodo et al. fits, p_a = 0.1 MPa, T0 = 1 degC)";
   h["confining_pressure_Pa"] = in.pressure_Pa;
   h["density_ratio"] = in.hydrate_density_ratio;
   h["T_ratio_kelvin"] = in.kelvin_ratio;
@@ -66,7 +66,7 @@ io::Json properties_json(const PropsInput& in) {
   const double tC = in.temperature_K - 273.15;
   if (tC < -1.9)
     w.push_back(fmt::format("seawater at {:.2f} degC is below its freezing point (about -1.9 degC at S = 35): "
-                       "the Tait fit is extrapolated (physics.md 4.2)", tC));
+                       "the Tait fit is extrapolated (model.md 4.2)", tC));
   if (tC > 40) w.push_back("temperature above 40 degC: outside the Tait fit's oceanographic range");
   j["warnings"] = w;
   return j;

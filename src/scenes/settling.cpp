@@ -1,5 +1,5 @@
 // Scene "settling": one grain released at rest in still water (manuscript §3.1), the stages
-// place_grain -> settle. Validates the drag-law terminal velocity (physics.md §5.1, 0.1256 m/s
+// place_grain -> settle. Validates the drag-law terminal velocity (model.md §5.1, 0.1256 m/s
 // for d = 1 mm, rho_p = 2650, rho_f = 1000, mu = 2e-3 Pa s) and the transient to it.
 //   mhbs run configs/settling.toml --output runs/settling
 //   mhbs run configs/settling.toml --set particle.diameter="2 mm" --set fluid.viscosity=1e-3
@@ -146,7 +146,7 @@ void SettleStage::run(sim::Simulation& sim) {
                                                                                       : fluid_.reference_pressure;
   cf.start_hydrostatic(P_top, 0.0, fluid_.integrator);
   cpl.report_rules_of_thumb();
-  // Analytical answers (physics.md §5.1), at n = 1 and at the grain's own cell porosity.
+  // Analytical answers (model.md §5.1), at n = 1 and at the grain's own cell porosity.
   const double rho_f = fluid_.reference_density;
   tv_ = analysis::terminal_velocity(k.diameter, k.density, rho_f, fluid_.viscosity, k.gravity);
   n_cell_ = cpl.at.n[0];

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The module arrows that skip levels (DESIGN.md §1; the build's include folders check only the
+"""The module arrows that skip levels (design.md §1; the build's include folders check only the
 order): the command line and the campaigns reach the physics through the scenes, so app/ and
 campaign/ include no model, DEM, fluid, coupling or simulation header.
 usage: module_arrows.py <source dir>"""

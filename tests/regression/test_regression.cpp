@@ -1,4 +1,4 @@
-// Golden regression tests (DESIGN.md §8e), in the style of LAMMPS's unittest/force-styles:
+// Golden regression tests (design.md §8e), in the style of LAMMPS's unittest/force-styles:
 // a reduced case of each scene (tests/regression/cases.toml) is run with the mhbs binary and
 // its outputs are compared with the reference files under tests/regression/golden/<case>/:
 //  - every number (and boolean) of the summary JSON, by key path, except wall times, dates,

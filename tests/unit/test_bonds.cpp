@@ -1,4 +1,4 @@
-// Two bonded disks driven kinematically (huge masses) fail at the strengths of physics.md §3;
+// Two bonded disks driven kinematically (huge masses) fail at the strengths of model.md §3;
 // bond sizing reaches the target saturation; broken bonds never heal; restarts keep bonds.
 #include <doctest/doctest.h>
 

@@ -219,7 +219,7 @@ TEST_CASE("cli: props prints the Tait density and bulk modulus as JSON") {
     REQUIRE(at != std::string::npos);
     return std::stod(out.substr(at + key.size() + 4));
   };
-  CHECK(number("q_c_max_Pa") == doctest::Approx(10.408e6).epsilon(1e-3));  // physics.md §2 table
+  CHECK(number("q_c_max_Pa") == doctest::Approx(10.408e6).epsilon(1e-3));  // model.md §2 table
   CHECK(number("q_t_max_Pa") == doctest::Approx(5.776e6).epsilon(1e-3));
   CHECK(number("E_Pa") == doctest::Approx(244.9e6).epsilon(1e-3));
   CHECK(run_mhbs("props --temperature \"283 K\"", out) == 0);

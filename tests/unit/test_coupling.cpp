@@ -52,7 +52,7 @@ TEST_CASE("void fraction: cell solid volumes add up to the particle volumes") {
   CHECK(solid == doctest::Approx(vp).epsilon(1e-12));
 }
 
-TEST_CASE("terminal velocity: physics.md §5.1 value 0.1256 m/s") {
+TEST_CASE("terminal velocity: model.md §5.1 value 0.1256 m/s") {
   const auto tv = analysis::terminal_velocity(1e-3, 2650, 1000, 2e-3, 9.81);
   CHECK(tv.v == doctest::Approx(0.1256).epsilon(5e-4));
   CHECK(tv.Re == doctest::Approx(62.8).epsilon(2e-3));
@@ -62,7 +62,7 @@ TEST_CASE("terminal velocity: physics.md §5.1 value 0.1256 m/s") {
   CHECK(st.v == doctest::Approx(1650 * 9.81 * 1e-10 / (18 * 2e-3)).epsilon(1e-3));
 }
 
-// DESIGN.md §3: per face the fluid receives the negative of what its grains receive. A
+// design.md §3: per face the fluid receives the negative of what its grains receive. A
 // polydisperse packing (d 2-8 mm) with random grain velocities in a fluid with random face
 // velocities and cell pressures: the grains' total drag plus the fluid's total drag reaction
 // vanishes to round-off, and so does the grains' pressure force minus the solid share of

@@ -379,7 +379,7 @@ TEST_CASE("dem: the contact pass gives the same bits on AVX-512 as on the baseli
 }
 
 // The pair pass against the law itself: each pair's force, torques and springs after one step,
-// written here from models/contact.hpp and models/hydrate.hpp as physics.md §1 and §3.6 state it
+// written here from models/contact.hpp and models/hydrate.hpp as model.md §1 and §3.6 state it
 // (the grain contact; the bond in parallel with it, failing on its springs), compared with what
 // the vector lanes give on every instruction set the CPU has, for unbonded and bonded pairs. The
 // lanes are compared with each other bit for bit above; here with an independent evaluation (the
@@ -429,7 +429,7 @@ void lanes_against_law(VectorIsa isa) {
       const double cn = L0.cn[k], cs = cn * std::sqrt(c.ks / c.kn), B = L0.B[k];
       double fn = 0, fs = 0, m = 0, spring_s = L0.fs[k], spring_r = L0.mr[k];
       bool slid = false;
-      if (overlap > 0) {  // physics.md §1
+      if (overlap > 0) {  // model.md §1
         ++touching;
         fn = normal_force(c.kn, cn, overlap, vn);
         fs = tangential_force(c.ks, cs, c.friction * fn, vt, h, spring_s, slid);
@@ -439,7 +439,7 @@ void lanes_against_law(VectorIsa isa) {
       }
       const int32_t bi = L0.bond[k];
       uint8_t state = 0;
-      if (bi >= 0 && s0.bonds[static_cast<size_t>(bi)].state == 0) {  // physics.md §3.6
+      if (bi >= 0 && s0.bonds[static_cast<size_t>(bi)].state == 0) {  // model.md §3.6
         ++bonded;
         const Bond& bd = s0.bonds[static_cast<size_t>(bi)];
         const double z2 = 2.0 * c.damping_ratio;

@@ -1,4 +1,4 @@
-// Drag closures against the table of physics.md §4.4 and the Xu-Yu check of §4.3.
+// Drag closures against the table of model.md §4.4 and the Xu-Yu check of §4.3.
 #include <doctest/doctest.h>
 
 #include <string>
@@ -8,7 +8,7 @@
 
 using namespace mhbs::models;
 
-TEST_CASE("drag: Gidaspow beta against physics.md §4.4 table") {
+TEST_CASE("drag: Gidaspow beta against model.md §4.4 table") {
   struct Row { double n, d, du, beta; };
   const Row rows[] = {{0.36, 7.6e-3, 1e-3, 6056.88}, {0.50, 7.6e-3, 1e-2, 3748.27},
                       {0.79999, 2e-3, 0.05, 12500.9}, {0.80, 2e-3, 0.05, 9400.3},

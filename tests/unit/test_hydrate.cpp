@@ -1,4 +1,4 @@
-// Pure-MH properties, bond area and strength envelopes against physics.md §2-§3.
+// Pure-MH properties, bond area and strength envelopes against model.md §2-§3.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -7,7 +7,7 @@
 
 using namespace mhbs::models;
 
-TEST_CASE("hydrate: strength and modulus fits against physics.md §2 table") {
+TEST_CASE("hydrate: strength and modulus fits against model.md §2 table") {
   struct Row { double pc_MPa, tC, rho, qt, qc, E; };
   const Row rows[] = {{10, -5, 0.80, 5.776, 10.408, 244.9}, {10, -5, 0.90, 6.793, 12.249, 294.4},
                       {10, 1, 0.80, 5.086, 9.160, 243.7},   {10, 10, 0.80, 4.051, 7.288, 241.9},
@@ -30,14 +30,14 @@ TEST_CASE("hydrate: strength and modulus fits against physics.md §2 table") {
   CHECK(hydrate_properties(10e6, 283.15, 0.925, true).q_c / 1e6 == doctest::Approx(11.45).epsilon(2e-3));
 }
 
-TEST_CASE("bond: MH area between two disks, physics.md §3.1") {
+TEST_CASE("bond: MH area between two disks, model.md §3.1") {
   CHECK(bond_area(2e-3, 0.1e-3, 3.8e-3) == doctest::Approx(3.773077e-7).epsilon(1e-6));
   // Small-B limit h B + B^3 / (12 Rbar).
   const double B = 1e-4, h = 1e-5, R = 3.8e-3;
   CHECK(bond_area(B, h, R) == doctest::Approx(h * B + B * B * B / (12 * R)).epsilon(1e-6));
 }
 
-TEST_CASE("bond: shear and rolling envelopes, readings A and B, physics.md §3.4") {
+TEST_CASE("bond: shear and rolling envelopes, readings A and B, model.md §3.4") {
   const double B = 3e-3, h = 1e-4;
   const auto hp = hydrate_properties(10e6, 268.15, 0.8);
   const double Rtb = hp.q_t * B, Rcb = hp.q_c * B;
@@ -51,7 +51,7 @@ TEST_CASE("bond: shear and rolling envelopes, readings A and B, physics.md §3.4
   const Row rows[] = {{-8664, 8464.65, 50.973, 18938.6, 70.675},
                       {0, 12497.2, 75.257, 30770.5, 92.922},
                       {15611.7, 13350.9, 80.398, 39425.4, 79.655}};
-  // The table was computed with the rounded R_tb, R_cb of physics.md.
+  // The table was computed with the rounded R_tb, R_cb of model.md.
   for (const auto& r : rows) {
     CAPTURE(r.Fn);
     const auto a = bond_envelope(r.Fn, 17328, 31223.4, h, B, EnvelopeReading::A);

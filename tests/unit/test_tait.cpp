@@ -1,4 +1,4 @@
-// Seawater Tait EOS against the tables of physics.md §4.2.
+// Seawater Tait EOS against the tables of model.md §4.2.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -8,7 +8,7 @@
 
 using mhbs::models::TaitEos;
 
-TEST_CASE("tait: B* at S = 35 against physics.md table") {
+TEST_CASE("tait: B* at S = 35 against model.md table") {
   // B* (bar) at S = 35: -5 C 2821.2, 1 C 2928.1, 10 C 3058.4.
   CHECK(mhbs::models::tait_bstar_Pa(35, -5) / 1e5 == doctest::Approx(2821.2).epsilon(1e-4));
   CHECK(mhbs::models::tait_bstar_Pa(35, 1) / 1e5 == doctest::Approx(2928.1).epsilon(1e-4));

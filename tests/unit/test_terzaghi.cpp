@@ -1,4 +1,4 @@
-// The Terzaghi series against the reference table of physics.md §5.2, and the line fit.
+// The Terzaghi series against the reference table of model.md §5.2, and the line fit.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -8,7 +8,7 @@
 
 using namespace mhbs::analysis;
 
-TEST_CASE("terzaghi: degree of consolidation and isochrones match physics.md §5.2") {
+TEST_CASE("terzaghi: degree of consolidation and isochrones match model.md §5.2") {
   struct Row { double Tv, U, u_half, u_bottom; };
   const Row rows[] = {{0.05, 0.2523, 0.8862, 0.9969}, {0.10, 0.3568, 0.7357, 0.9493},
                       {0.20, 0.5041, 0.5532, 0.7723}, {0.30, 0.6132, 0.4298, 0.6068},

@@ -1,5 +1,5 @@
 // Validation: single-grain settling (manuscript §3.1) reaches the drag-law terminal velocity
-// of physics.md §5.1 (0.1256 m/s) within 1 %, with CVODE and with ARKODE.
+// of model.md §5.1 (0.1256 m/s) within 1 %, with CVODE and with ARKODE.
 #include <doctest/doctest.h>
 
 #include "helpers.hpp"
@@ -22,7 +22,7 @@ TEST_CASE("settling: terminal velocity within 1% of the drag law (CVODE BDF)") {
   CHECK(std::abs(num(s, "terminal_velocity_rel_error")) < 0.01);
   // The slip (grain relative to the local fluid) is what the drag law predicts.
   CHECK(std::abs(num(s, "terminal_slip_rel_error")) < 0.01);
-  // The transient: 99 % of v_t between physics.md §5.1's 0.068 s without added mass (any water
+  // The transient: 99 % of v_t between model.md §5.1's 0.068 s without added mass (any water
   // the grain drags along only slows it) and the time with a cylinder's added mass (C_a = 1,
   // the potential-flow value of a disk: the averaged water cannot add more).
   CHECK(num(s, "time_to_99pct_analytic_s") == doctest::Approx(0.068).epsilon(0.01));

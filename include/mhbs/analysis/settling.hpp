@@ -1,7 +1,7 @@
-// The single-particle settling transient (physics.md §5.1):
+// The single-particle settling transient (model.md §5.1):
 //   (rho_p + C_a rho_f) V dv/dt = (rho_p - rho_f) V g - drag(v),
 // with the drag of the Wen-Yu closure at porosity n and an added-mass coefficient C_a (0: none,
-// as physics.md; 1: a circular cylinder in potential flow, the 2D disk's upper bound).
+// as model.md; 1: a circular cylinder in potential flow, the 2D disk's upper bound).
 // Integrated by RK4; used to report the analytical time to reach a fraction of v_t.
 #pragma once
 

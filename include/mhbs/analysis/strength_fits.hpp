@@ -1,4 +1,4 @@
-// Strength fits of a CU test programme (physics.md §0, §6; [M] §6, eq. 30), by least squares
+// Strength fits of a CU test programme (model.md §0, §6; [M] §6, eq. 30), by least squares
 // with GSL. Stresses in Pa, angles in radians.
 #pragma once
 #include <cstddef>
@@ -44,7 +44,7 @@ struct SantamarinaRuppel {
   int iterations = 0;
   bool converged = false;
 };
-/// q_max,c of eq. 30: the pure hydrate's compressive strength (physics.md §2, models/hydrate.hpp)
+/// q_max,c of eq. 30: the pure hydrate's compressive strength (model.md §2, models/hydrate.hpp)
 /// at the fit's reference temperature [K] and pore pressure [Pa], with the hydrate density ratio
 /// and the T/T0 reading of the programme [Pa].
 double reference_q_maxc(double T_K, double p_Pa, double density_ratio, bool kelvin_ratio);

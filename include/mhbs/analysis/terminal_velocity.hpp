@@ -1,4 +1,4 @@
-// Drag-law terminal velocity of a single sphere (physics.md §5.1, [M] eq. 17-18 corrected):
+// Drag-law terminal velocity of a single sphere (model.md §5.1, [M] eq. 17-18 corrected):
 //   (pi/6) d^3 (rho_p - rho_f) g = C_D(Re) (pi/4) d^2 rho_f v^2 / 2,   Re = rho_f d v / mu,
 // solved for v by Brent root finding (GSL). With porosity n the Wen-Yu form of the
 // simulation applies: drag x n^-1.65 and Re x n (n = 1 recovers the single sphere).

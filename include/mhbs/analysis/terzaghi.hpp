@@ -1,4 +1,4 @@
-// Terzaghi one-way drainage (physics.md §5.2, [M] eq. 19-25 corrected), z from the drained face:
+// Terzaghi one-way drainage (model.md §5.2, [M] eq. 19-25 corrected), z from the drained face:
 //   u(z,t)/p0 = sum_m (2/M) sin(M z/H) exp(-M^2 T_v),   U(T_v) = 1 - sum_m (2/M^2) exp(-M^2 T_v),
 //   M = (2m+1) pi/2,  T_v = C_v t / H^2.
 // Summed with GSL special functions until the terms are below `tol` (at least `min_terms`).

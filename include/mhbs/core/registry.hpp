@@ -1,4 +1,4 @@
-// The one name -> factory table behind every swappable model (DESIGN.md §1): a TOML
+// The one name -> factory table behind every swappable model (design.md §1): a TOML
 // `type = "..."` string selects an entry; unknown names are refused with the valid ones.
 //   const Registry<std::unique_ptr<DragLaw>, Args...> kDragLaws{"drag law", {{"gidaspow", make}, ...}};
 #pragma once

@@ -1,4 +1,4 @@
-// The one builder of the coupled pore water (DESIGN.md §3) every coupled stage uses: the drag
+// The one builder of the coupled pore water (design.md §3) every coupled stage uses: the drag
 // law, the Tait EOS, the fluid model on a grid and the coupler to the DEM.
 #pragma once
 #include <array>

@@ -1,4 +1,4 @@
-// The operator-split CFD-DEM loop of DESIGN.md §3 (Model A of physics.md §4.1):
+// The operator-split CFD-DEM loop of design.md §3 (Model A of model.md §4.1):
 //   1. map DEM -> grid: porosity (ramped to the positions predicted at the interval end),
 //      mean particle velocity and diameter per cell;
 //   2. advance the fluid over the interval with SUNDIALS, stop time at the interval end;
@@ -6,7 +6,7 @@
 //   4. run dem_substeps DEM steps; each computes the drag with the particle's current
 //      velocity:  f_i = c_i (U(x_i) - v_i)  -  V_p grad P   (buoyancy is in grad P),
 //      c_i = beta_i V_p / (1 - n_i) frozen over the interval.
-// The drag exchange is equal and opposite (DESIGN.md §3): before the fluid step the grains'
+// The drag exchange is equal and opposite (design.md §3): before the fluid step the grains'
 // c_i are gathered onto the faces with the weights that interpolate U to them, and the fluid
 // takes -(C_f U_f - D_f) (SolidFields::drag_c, drag_d), exactly minus the grains' drag at the
 // interval's state; the imbalance is measured every interval.

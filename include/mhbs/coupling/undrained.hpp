@@ -1,6 +1,6 @@
 // The pore water of an undrained biaxial test ([M] §4, §5.4): a fluid grid that covers the
 // sample and stretches with its four walls, no flow through any of them, initial pressure
-// equal to the back pressure; the coupler of DESIGN.md §3 between it and the DEM.
+// equal to the back pressure; the coupler of design.md §3 between it and the DEM.
 #pragma once
 #include <cmath>
 #include <memory>

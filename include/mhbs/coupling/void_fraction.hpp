@@ -1,5 +1,5 @@
 // DEM -> grid mapping: porosity, mean particle velocity and diameter per cell, from the
-// exact area of overlap of each disk with each cell (physics.md §4.3; 2D area fraction).
+// exact area of overlap of each disk with each cell (model.md §4.3; 2D area fraction).
 #pragma once
 #include <algorithm>
 #include <vector>

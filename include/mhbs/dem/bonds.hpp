@@ -1,4 +1,4 @@
-// Bond activation ([M] §5.2, physics.md §3.1): after the 1D consolidation every contact or
+// Bond activation ([M] §5.2, model.md §3.1): after the 1D consolidation every contact or
 // near-contact with a gap below `gap_fraction` x the mean diameter is bonded; the widths
 // B_i = lambda 2 Rbar_i are sized by bisection on lambda so that the bond area reaches the
 // target S_Hb of the void area.

@@ -1,6 +1,6 @@
 // Disk particles, struct of arrays. 2D plane strain: each disk is a cylinder of the
 // out-of-plane thickness t; its volume V_p (disk pi r^2 t, or a sphere pi d^3/6 for quasi-2D
-// slabs) serves the mass, the void fraction and the fluid forces alike (physics.md §4.3).
+// slabs) serves the mass, the void fraction and the fluid forces alike (model.md §4.3).
 #pragma once
 #include <cstddef>
 #include <string>

@@ -24,7 +24,7 @@ class ForceField {
   virtual void add_forces(Particles& p, double t) = 0;
 };
 
-/// A methane-hydrate bond between two grains (physics.md §3.6), in parallel with their
+/// A methane-hydrate bond between two grains (model.md §3.6), in parallel with their
 /// contact: F_n = F_n^p + F_n^b with F_n^b = K_n^b (u_n - u_n0) (tension allowed), incremental
 /// F_s^b and M^b from the bonding instant. Broken bonds stay in the list with their mode.
 struct Bond {
@@ -104,7 +104,7 @@ class DemSystem {
   std::vector<Bond> bonds;
   models::EnvelopeReading envelope = models::EnvelopeReading::A;
   double rolling_length_factor = 1.0;  ///< moment arm of R_r = factor x B ("rolling_length")
-  /// The bond failure test on the spring forces (physics.md §3.6; default) or on springs and
+  /// The bond failure test on the spring forces (model.md §3.6; default) or on springs and
   /// dashpots (dem.bonds.failure_forces).
   bool bond_failure_on_springs = true;
   std::vector<BondEvent> bond_events;  ///< breakages since the last take_bond_events()

@@ -1,5 +1,5 @@
 // Semi-discrete locally averaged Navier-Stokes equations for the pore water
-// (physics.md §4.1, "Model A"), finite volumes on the staggered grid of grid.hpp:
+// (model.md §4.1, "Model A"), finite volumes on the staggered grid of grid.hpp:
 //   d(m)/dt  + div(J) = 0,                           m = n rho_f,  J = n rho_f U
 //   d(J)/dt  + div(J U) = -n grad P - beta (U - v_s) + n mu lap U + m g
 // with P = P_Tait(m/n). The particle fields (n, v_s, d) come from the DEM and are frozen over
@@ -51,7 +51,7 @@ struct SolidFields {
   /// Solid volume per face [m^3], gathered from the grains with the weights that interpolate
   /// the face pressure gradients to them (frozen over the interval): the face porosity is
   /// n_f = 1 - face_solid / V_f, so -n_f grad P is -grad P plus the reaction of the grains'
-  /// -V_p grad P (physics.md §4.1, F^f; §4.5), exactly. Empty: n_f is the mean of its cells' n.
+  /// -V_p grad P (model.md §4.1, F^f; §4.5), exactly. Empty: n_f is the mean of its cells' n.
   std::array<std::vector<double>, 2> face_solid;
   void resize(int nc);
 };

@@ -1,4 +1,4 @@
-// Unbonded contact law of physics.md §1 (Jiang, Yu & Harris 2005 style, 2D):
+// Unbonded contact law of model.md §1 (Jiang, Yu & Harris 2005 style, 2D):
 //   normal    F_n = K_n u_n - C_n du_n/dt >= 0                       (no tension)
 //   tangent   dF_s = -K_s du_s,  |F_s| <= mu F_n                      (Coulomb slip)
 //   rolling   dM = -K_r dtheta_r,  |M| <= F_n B / 6,  K_r = K_n B^2 / 12
@@ -28,7 +28,7 @@ enum class ContactModel { JiangRolling, Linear };
 /// `dem.contact.type`: "rolling_resistance" (default) | "linear".
 const Registry<ContactModel>& contact_models();
 
-/// Common radius rbar = 2 r1 r2 / (r1 + r2) (physics.md §1).
+/// Common radius rbar = 2 r1 r2 / (r1 + r2) (model.md §1).
 inline double common_radius(double r1, double r2) { return 2.0 * r1 * r2 / (r1 + r2); }
 /// Rolling stiffness K_r = K_n B^2 / 12 [N m / rad] (and the rolling dashpot C_r = C_n B^2 / 12
 /// from C_n): uniform springs over the contact width B.

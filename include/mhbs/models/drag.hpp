@@ -1,4 +1,4 @@
-// Fluid-particle drag closures (physics.md §4.4).
+// Fluid-particle drag closures (model.md §4.4).
 // beta [kg/(m^3 s)] is the interphase momentum coefficient per unit mixture volume:
 // force density on the fluid -beta (U - v); force on particle i beta V_p (U - v_i)/(1 - n).
 #pragma once
@@ -17,7 +17,7 @@ double drag_coefficient(double Re);
 /// C_D * Re, finite at Re -> 0 (24 in the Stokes limit).
 double drag_coefficient_times_re(double Re);
 
-/// Ergun (physics.md §4.4, n < 0.8): 150 (1-n)^2 mu/(n d^2) + 1.75 (1-n) rho |du|/d.
+/// Ergun (model.md §4.4, n < 0.8): 150 (1-n)^2 mu/(n d^2) + 1.75 (1-n) rho |du|/d.
 double beta_ergun(double n, double d, double rho_f, double mu, double slip);
 /// Wen-Yu (n >= 0.8): 0.75 C_D Re mu (1-n) n^-2.65 / d^2, Re = n rho d |du| / mu.
 double beta_wen_yu(double n, double d, double rho_f, double mu, double slip);

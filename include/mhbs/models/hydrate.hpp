@@ -1,4 +1,4 @@
-// Methane-hydrate properties and MH bond formulas (physics.md §2-§3, [M] eq. 7-12 corrected).
+// Methane-hydrate properties and MH bond formulas (model.md §2-§3, [M] eq. 7-12 corrected).
 // All pure functions of scalars in SI units unless stated.
 #pragma once
 #include <cmath>
@@ -7,7 +7,7 @@
 
 namespace mhbs::models {
 
-/// Pure-MH strength and stiffness fits (physics.md §2, [M] eq. 8, 10), p_a = 0.1 MPa:
+/// Pure-MH strength and stiffness fits (model.md §2, [M] eq. 8, 10), p_a = 0.1 MPa:
 ///   q_t/p_a = 0.45 p_c/p_a - 1.15 T/T0 + 101.75 rho/rho_w - 74.39
 ///   q_c/p_a = 0.81 p_c/p_a - 2.08 T/T0 + 184.16 rho/rho_w - 134.65
 ///   E/p_a   = 3.00 p_c/p_a - 1.98 T/T0 + 4950.50 rho/rho_w - 1821.78
@@ -19,11 +19,11 @@ struct HydrateProps {
 };
 HydrateProps hydrate_properties(double p_c_Pa, double T_K, double rho_ratio, bool kelvin_ratio = false);
 
-/// MH area between two disks within |y| <= B/2 (physics.md §3.1), B in (0, 2 Rbar]:
+/// MH area between two disks within |y| <= B/2 (model.md §3.1), B in (0, 2 Rbar]:
 ///   A_b = h_min B + 2 Rbar B - B sqrt(Rbar^2 - B^2/4) - 2 Rbar^2 asin(B / (2 Rbar))
 double bond_area(double B, double h_min, double Rbar);
 
-/// Fitting functions of h_min [m] (physics.md §3.3), dimensionless.
+/// Fitting functions of h_min [m] (model.md §3.3), dimensionless.
 double bond_fs(double h_min);
 double bond_fr(double h_min);
 inline double bond_kappa_s(double h) { return 0.41 - 61.07 * h; }
@@ -31,7 +31,7 @@ inline double bond_kappa_r(double h) { return 0.83 - 146.36 * h; }
 
 enum class EnvelopeReading { A, B };
 /// Shear and rolling strengths of a bond at total normal force F_n (compression positive),
-/// physics.md §3.4. `length` is the moment arm of R_r (the bond width B). Zero outside
+/// model.md §3.4. `length` is the moment arm of R_r (the bond width B). Zero outside
 /// (-R_tb, R_cb).
 struct BondEnvelope {
   double Rs = 0;  ///< [N]
@@ -76,11 +76,11 @@ inline bool bond_intact_by_tighter_bounds(double Fn, double Fs, double M, double
   const double lgl = 2.0 * (L - x) / (L + x);  // <= ln(L/x)
   const double r = std::sqrt(lgl);
   const double pl = lgl >= 1.0 ? r : r * std::sqrt(r);
-  const double z = 1000 * h - 1.15, e = 1.0 / (1.0 + z * z);  // physics.md §3.3: f = 2.05 - c exp(-z^2)
+  const double z = 1000 * h - 1.15, e = 1.0 / (1.0 + z * z);  // model.md §3.3: f = 2.05 - c exp(-z^2)
   return bond_inside_lower_bounds(Fs, M, x, bond_kappa_s(h), bond_kappa_r(h), length, pl, 2.05 - 0.89 * e,
                                   2.05 - 0.92 * e);
 }
-/// Failure test of physics.md §3.6 (the corrected [M] eq. 12); inline for the DEM's
+/// Failure test of model.md §3.6 (the corrected [M] eq. 12); inline for the DEM's
 /// every-step test: most bonds end at the screens, without the pow and log of the envelope.
 inline BondFailure bond_failure(double Fn, double Fs, double M, double Rtb, double Rcb, double h_min, double length,
                                 EnvelopeReading reading) {
@@ -91,7 +91,7 @@ inline BondFailure bond_failure(double Fn, double Fs, double M, double Rtb, doub
   return bond_failure_by_envelope(Fn, Fs, M, Rtb, Rcb, h_min, length, reading);
 }
 const char* bond_failure_name(BondFailure f);
-/// [M]'s two-way label of a broken bond (physics.md §3.6, [M] Fig. 11): tension (black) or
+/// [M]'s two-way label of a broken bond (model.md §3.6, [M] Fig. 11): tension (black) or
 /// compression (red); a shear/rolling failure is labelled by the sign of its F_n.
 enum class ManuscriptLabel { Tension = 1, Compression = 2 };
 ManuscriptLabel manuscript_label(BondFailure mode, double Fn);

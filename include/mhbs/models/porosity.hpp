@@ -1,4 +1,4 @@
-// 2D disk porosity to a 3D-equivalent porosity for the drag laws (physics.md §4.3).
+// 2D disk porosity to a 3D-equivalent porosity for the drag laws (model.md §4.3).
 #pragma once
 
 namespace mhbs::models {

@@ -1,5 +1,5 @@
 // Seawater Tait equation of state, Li (1967) form as used by the manuscript
-// (physics.md §4.2, [M] eq. 3-4):
+// (model.md §4.2, [M] eq. 3-4):
 //   (rho - rho0)/rho0 = C' log10[(B* + P)/(B* + P0)],   C' = 0.315 (1 - S/1000)
 //   B*(S,t) = (2670 + 6.89656 S) + (19.39 - 0.0703178 S) t - 0.223 t^2   [bar]
 // P, P0 and B* in bar inside the formula (Pa at the interface), S in g/kg, t in degC.
@@ -8,7 +8,7 @@
 
 namespace mhbs::models {
 
-/// B*(S, t) of physics.md §4.2 in Pa. S in g/kg, t in degC.
+/// B*(S, t) of model.md §4.2 in Pa. S in g/kg, t in degC.
 double tait_bstar_Pa(double salinity_g_kg, double t_C);
 /// C' = 0.315 (1 - S/1000), dimensionless.
 double tait_C(double salinity_g_kg);

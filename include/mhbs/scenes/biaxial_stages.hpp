@@ -27,7 +27,7 @@ class Describes {
 /// [conditions]: the test conditions every stage of a CU test shares.
 struct TestConditions {
   double temperature = 268.15;    ///< [K]
-  double back_pressure = 10e6;    ///< [Pa] absolute pore pressure of the test (p_c of physics.md §2)
+  double back_pressure = 10e6;    ///< [Pa] absolute pore pressure of the test (p_c of model.md §2)
   double hydrate_saturation = 0;  ///< S_Hb
   static TestConditions read(const Section& conditions);
 };
@@ -75,7 +75,7 @@ class LoadSampleStage final : public sim::Stage, public Describes {
   dem::DemConfig dem_;
 };
 
-/// MH bonds of [dem.bonds] at the test conditions (physics.md §2-3); the DEM step follows
+/// MH bonds of [dem.bonds] at the test conditions (model.md §2-3); the DEM step follows
 /// the bond stiffness from here on.
 class BondStage final : public sim::Stage, public Describes {
  public:

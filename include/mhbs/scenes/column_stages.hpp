@@ -1,4 +1,4 @@
-// The stages of the consolidation_1d scene ([M] §3.2, physics.md §5.2): a column of submerged
+// The stages of the consolidation_1d scene ([M] §3.2, model.md §5.2): a column of submerged
 // grains in a container split into 1 x N fluid cells, drained (fixed pressure) at the top:
 //   build_column     settle under the buoyant weight and preload (DEM only)
 //   compressibility  m_v from the settlement under drained load increments, alpha = m_v (1 + e0)

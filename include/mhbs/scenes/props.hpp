@@ -11,7 +11,7 @@ struct PropsInput {
   double reference_density = 1000.0;
   double reference_pressure = 101325.0;
   double hydrate_density_ratio = 0.8;  ///< rho_MH / rho_w of the pure-hydrate fits
-  bool kelvin_ratio = false;           ///< T/T0 in kelvin (physics.md §2 switch)
+  bool kelvin_ratio = false;           ///< T/T0 in kelvin (model.md §2 switch)
 };
 
 io::Json properties_json(const PropsInput& in);

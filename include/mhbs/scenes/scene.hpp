@@ -1,4 +1,4 @@
-// Scenes (DESIGN.md §2): a config's [scene] type selects one. A scene is a short list of stages
+// Scenes (design.md §2): a config's [scene] type selects one. A scene is a short list of stages
 // (sim/stage.hpp) plus the outputs it declares; configure() builds the stages, each reading
 // its own sections, so every key is declared (and unknown keys caught) before anything runs.
 #pragma once

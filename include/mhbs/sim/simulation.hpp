@@ -1,4 +1,4 @@
-// A Simulation (DESIGN.md §2): the DEM system every stage of a scene runs on, the run folder
+// A Simulation (design.md §2): the DEM system every stage of a scene runs on, the run folder
 // and summary, the named outputs (time series, VTK series), the wall-time split and the
 // checkpoints. Stages (sim/stage.hpp) add an optional coupled fluid of their own.
 #pragma once

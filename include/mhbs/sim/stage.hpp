@@ -1,4 +1,4 @@
-// A scene is a pipeline of stages (DESIGN.md §2). A Stage reads its own config section (in its
+// A scene is a pipeline of stages (design.md §2). A Stage reads its own config section (in its
 // constructor), runs on a Simulation, saves and restores its state in the checkpoint under its
 // own name, adds its results to the summary and names its headline results. run_stages() runs
 // the list, resumes at the checkpoint's stage, writes a checkpoint at every stage end and, on a
