@@ -76,19 +76,15 @@ BondReport activate_bonds(DemSystem& s, const BondSettings& b) {
     Bond bd;
     bd.i = c.i;
     bd.j = c.j;
-    bd.B = lambda * 2 * c.Rbar;
     bd.h_min = c.h;
     bd.un0 = c.overlap;
-    bd.Rtb = b.props.q_t * bd.B * t;  // [M] eq. 7c,d
-    bd.Rcb = b.props.q_c * bd.B * t;
-    if (b.stiffness == BondStiffnessRule::TwoEt) {
-      bd.kn = 2.0 * b.props.E * t;
-    } else {
-      const double hbar = models::bond_area(bd.B, c.h, c.Rbar) / bd.B;  // mean thickness
-      bd.kn = b.props.E * bd.B * t / hbar;
-    }
-    bd.ks = 2.0 / 3.0 * bd.kn;
-    bd.kr = models::rolling_stiffness(bd.kn, bd.B);
+    const models::BondParams bp = models::bond_params(lambda * 2 * c.Rbar, c.h, c.Rbar, t, b.props, b.stiffness);
+    bd.B = bp.B;
+    bd.Rtb = bp.Rtb;
+    bd.Rcb = bp.Rcb;
+    bd.kn = bp.kn;
+    bd.ks = bp.ks;
+    bd.kr = bp.kr;
     s.bonds.push_back(bd);
     rep.B_mean += bd.B;
     rep.B_min = std::min(rep.B_min, bd.B);

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "mhbs/core/error.hpp"
+#include "mhbs/models/contact.hpp"
 
 namespace mhbs::models {
 
@@ -79,6 +80,28 @@ const char* bond_failure_name(BondFailure f) {
     case BondFailure::Dissociated: return "dissociated";
     default: return "none";
   }
+}
+
+BondParams bond_params(double B, double h_min, double Rbar, double thickness, const HydrateProps& hp,
+                       BondStiffnessRule rule) {
+  BondParams b;
+  b.B = B;
+  b.Rtb = hp.q_t * B * thickness;  // [M] eq. 7c,d
+  b.Rcb = hp.q_c * B * thickness;
+  if (rule == BondStiffnessRule::TwoEt) {
+    b.kn = 2.0 * hp.E * thickness;
+  } else {
+    const double hbar = bond_area(B, h_min, Rbar) / B;  // mean thickness
+    b.kn = hp.E * B * thickness / hbar;
+  }
+  b.ks = 2.0 / 3.0 * b.kn;
+  b.kr = rolling_stiffness(b.kn, B);
+  return b;
+}
+
+double dissociation_rate(double P_Pa, double P_eq_Pa, double tau_d_s) {
+  if (!(tau_d_s > 0)) throw ConfigError(fmt::format("dissociation time {:g} s: must be > 0", tau_d_s));
+  return P_Pa < P_eq_Pa ? (P_eq_Pa - P_Pa) / (P_eq_Pa * tau_d_s) : 0.0;
 }
 
 }  // namespace mhbs::models

@@ -37,6 +37,15 @@ double hydrate_equilibrium_pressure(double T_K, double salinity_g_kg) {
   return 1e6 * std::exp(ln_p);
 }
 
+bool hydrate_equilibrium_defined(double T_K, double salinity_g_kg) {
+  return T_K >= kPhaseTMin_K && T_K <= kPhaseTMax_K && salinity_g_kg >= 0 && salinity_g_kg <= kPhaseSalinityMax_g_kg;
+}
+
+double hydrate_stability_margin(double P_Pa, double T_K, double salinity_g_kg) {
+  if (!hydrate_equilibrium_defined(T_K, salinity_g_kg)) return std::nan("");
+  return P_Pa - hydrate_equilibrium_pressure(T_K, salinity_g_kg);
+}
+
 const char* hydrate_equilibrium_branch(double T_K, double salinity_g_kg) {
   return shifted(T_K, salinity_g_kg) >= kBranchT_K ? "liquid water" : "ice";
 }

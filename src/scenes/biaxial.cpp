@@ -20,7 +20,7 @@ class BiaxialScene final : public Scene {
     sc.choice("type", scenes().names(), "biaxial");
     read_checkpoint_settings(sc);
     cond_ = TestConditions::read(cfg.section("conditions"));
-    sigma3_ = add_sample_stages(cfg, cond_, stages_);
+    sigma3_ = add_sample_stages(cfg, cond_, stages_).sigma3;
     stages_.push_back(std::make_unique<ShearStage>(cfg, cond_, sigma3_));
   }
 

@@ -39,7 +39,7 @@ void flush_bond_events(sim::Simulation& sim, double ea) {
   sim.dem.bond_events.clear();
 }
 
-double add_sample_stages(Config& cfg, const TestConditions& cond, sim::StageList& stages) {
+SampleStages add_sample_stages(Config& cfg, const TestConditions& cond, sim::StageList& stages) {
   auto load = std::make_unique<LoadSampleStage>(cfg);
   const dem::DemConfig dem = load->dem_config();
   auto consolidate = std::make_unique<ConsolidateStage>(cfg, dem.local_damping);
@@ -49,11 +49,12 @@ double add_sample_stages(Config& cfg, const TestConditions& cond, sim::StageList
   // grown at the consolidated state (hydrate formed under sigma_3': the bonds start unloaded
   // and the consolidation cannot break them; docs/studies/transfer/README.md).
   const bool after = bond->formed_after_consolidation();
+  const SampleStages out{sigma3, bond.get()};
   stages.push_back(std::move(load));
   if (!after) stages.push_back(std::move(bond));
   stages.push_back(std::move(consolidate));
   if (after) stages.push_back(std::move(bond));
-  return sigma3;
+  return out;
 }
 
 // ---------------------------------------------------------------------------------------- load_sample
@@ -130,16 +131,15 @@ BondStage::BondStage(Config& cfg, const TestConditions& c, const dem::TimestepCo
                                                                           : models::EnvelopeReading::B;
   bd.choice("rolling_length", {"B"}, "B");
   bonds_.rolling_length_factor = bd.number("rolling_length_factor", 1.0, Range::positive());
-  bonds_.stiffness = bd.choice("bond_stiffness_rule", {"2Et", "EBt/h"}, "2Et") == "2Et" ? dem::BondStiffnessRule::TwoEt
-                                                                                         : dem::BondStiffnessRule::EBtOverH;
+  bonds_.stiffness = bd.choice("bond_stiffness_rule", {"2Et", "EBt/h"}, "2Et") == "2Et" ? models::BondStiffnessRule::TwoEt
+                                                                                         : models::BondStiffnessRule::EBtOverH;
   s_h0_ = bd.number("S_H0", 0.26, Range::closed(0.0, 1.0));
   failure_on_springs_ = bd.choice("failure_forces", {"springs", "springs_and_dashpots"}, "springs") == "springs";
   after_consolidation_ =
       bd.choice("formed", {"before_consolidation", "after_consolidation"}, "before_consolidation") == "after_consolidation";
   bonds_.saturation = cond_.hydrate_saturation;
   salinity_ = cfg.section("fluid").quantity("salinity", Dim::Salinity, 35.0, Range::closed(0.0, 50.0));
-  if (cond_.temperature >= models::kPhaseTMin_K && cond_.temperature <= models::kPhaseTMax_K &&
-      salinity_ <= models::kPhaseSalinityMax_g_kg)
+  if (models::hydrate_equilibrium_defined(cond_.temperature, salinity_))
     p_eq_ = models::hydrate_equilibrium_pressure(cond_.temperature, salinity_);
 }
 
@@ -173,7 +173,8 @@ void BondStage::run(sim::Simulation& sim) {
 void BondStage::describe(io::Json& j) const {
   j["hydrate_density_ratio"] = hydrate_density_;
   j["T_ratio_kelvin"] = kelvin_ratio_;
-  if (!std::isnan(p_eq_)) j["hydrate_stability_margin_Pa"] = cond_.back_pressure - p_eq_;
+  const double margin = models::hydrate_stability_margin(cond_.back_pressure, cond_.temperature, salinity_);
+  if (!std::isnan(margin)) j["hydrate_stability_margin_Pa"] = margin;
 }
 
 void BondStage::save(BinaryWriter& w) const {
@@ -205,9 +206,10 @@ void BondStage::summarise(const sim::Simulation& sim, io::Json& summary) const {
   hj["T_ratio_kelvin"] = kelvin_ratio_;
   hj["salinity_g_kg"] = salinity_;
   hj["hydrate_equilibrium_pressure_Pa"] = p_eq_;  // models/phase.hpp; null outside the correlation
-  hj["hydrate_stability_margin_Pa"] = cond_.back_pressure - p_eq_;
+  const double margin = models::hydrate_stability_margin(cond_.back_pressure, cond_.temperature, salinity_);
+  hj["hydrate_stability_margin_Pa"] = margin;
   summary["hydrate"] = hj;
-  summary["hydrate_stability_margin_Pa"] = cond_.back_pressure - p_eq_;
+  summary["hydrate_stability_margin_Pa"] = margin;
   io::Json bj = io::Json::object();
   bj["bonds_initial"] = static_cast<long>(s.bonds.size());
   bj["saturation_achieved"] = report_.saturation;

@@ -11,11 +11,14 @@
 //   mhbs run configs/dissociation_depressurisation.toml
 //   mhbs run configs/dissociation_thermal.toml
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <set>
 
 #include <fmt/format.h>
 
 #include "mhbs/io/vtk.hpp"
+#include "mhbs/models/contact.hpp"
 #include "mhbs/models/hydrate.hpp"
 #include "mhbs/models/phase.hpp"
 #include "mhbs/scenes/biaxial_stages.hpp"
@@ -34,7 +37,7 @@ double box_stress(const dem::DemSystem& s, int w) {
 
 class HoldStage final : public sim::Stage {
  public:
-  HoldStage(Config& cfg, const TestConditions& c, double sigma3) : cond_(c), sigma3_(sigma3) {
+  HoldStage(Config& cfg, const TestConditions& c, double sigma3, const BondStage& bond) : cond_(c), sigma3_(sigma3) {
     const Section h = cfg.section("stages").sub("hold");
     q_hold_ = h.quantity("q_hold", Dim::Pressure, std::nullopt, Range::positive());
     load_rate_ = h.quantity("loading_strain_rate", Dim::Rate, 0.05, Range::positive());
@@ -60,10 +63,10 @@ class HoldStage final : public sim::Stage {
     if (out_dt_ == 0) out_dt_ = (ramp_time_ + hold_time_) / 400;
     // VTK frames during the hold (0: none)
     vtk_dt_ = cfg.section("scene").quantity("vtk_interval", Dim::Time, (ramp_time_ + hold_time_) / 10, Range::non_negative());
-    const Section bd = cfg.section("dem").sub("bonds");
-    density_ = bd.number("hydrate_density", 0.8, Range{0.0, 1.2, true, false});
-    kelvin_ = bd.boolean("T_ratio_kelvin", false);
-    salinity_ = cfg.section("fluid").quantity("salinity", Dim::Salinity, 35.0, Range::closed(0.0, 50.0));
+    density_ = bond.hydrate_density();  // the bond stage read them: one reading of each key
+    kelvin_ = bond.kelvin_ratio();
+    salinity_ = bond.salinity();
+    rule_ = bond.stiffness_rule();
     // the correlation must cover the whole ramp (its range is checked here, before any run)
     for (double T : {cond_.temperature, T1_})
       if (!(T >= models::kPhaseTMin_K && T <= models::kPhaseTMax_K))
@@ -94,10 +97,14 @@ class HoldStage final : public sim::Stage {
       W0_ = d.box_width();
       hp0_ = models::hydrate_properties(cond_.back_pressure, cond_.temperature, density_, kelvin_);
       base_.resize(d.bonds.size());
-      for (size_t k = 0; k < d.bonds.size(); ++k) {
+      for (size_t k = 0; k < d.bonds.size(); ++k) {  // each bond's width and geometry at the hold's start
         const auto& b = d.bonds[k];
-        base_[k] = {b.Rtb, b.Rcb, b.kn, b.ks, b.kr, 1.0};
+        base_[k] = {b.B, b.h_min, models::common_radius(d.particles.r[b.i], d.particles.r[b.j]), 1.0};
       }
+      // where the ramp leaves the hydrate fits' range (model.md §2), said before it runs
+      for (const auto& w : models::hydrate_properties(P1_, T1_, density_, kelvin_).warnings)
+        log::warn("dissociation: at the ramp's end (" + fmt::format("{:.4g} MPa, {:.5g} K", P1_ * 1e-6, T1_) + "): " + w +
+                  "; the bonds follow the fits there (model.md §2)");
       if (d.bonds.empty()) log::warn("dissociation: the sample has no bonds (conditions.hydrate_saturation = 0)");
       started_ = true;
     }
@@ -119,7 +126,11 @@ class HoldStage final : public sim::Stage {
     w.put<int64_t>(dissociated_);
     w.put<uint64_t>(base_.size());
     for (const auto& b : base_)
-      for (double v : {b.Rtb, b.Rcb, b.kn, b.ks, b.kr, b.f}) w.put(v);
+      for (double v : {b.B0, b.h_min, b.Rbar, b.f}) w.put(v);
+    for (const auto* set : {&warned_, &warned_kinds_}) {
+      w.put<uint64_t>(set->size());
+      for (const auto& x : *set) w.put_str(x);
+    }
   }
   void restore(BinaryReader& r) override {
     started_ = r.get<int32_t>() != 0;
@@ -131,7 +142,11 @@ class HoldStage final : public sim::Stage {
     dissociated_ = r.get<int64_t>();
     base_.resize(r.get<uint64_t>());
     for (auto& b : base_)
-      for (double* v : {&b.Rtb, &b.Rcb, &b.kn, &b.ks, &b.kr, &b.f}) *v = r.get<double>();
+      for (double* v : {&b.B0, &b.h_min, &b.Rbar, &b.f}) *v = r.get<double>();
+    for (auto* set : {&warned_, &warned_kinds_}) {
+      set->clear();
+      for (uint64_t k = r.get<uint64_t>(); k > 0; --k) set->insert(r.get_str());
+    }
   }
 
   void summarise(const sim::Simulation& s, io::Json& summary) const override {
@@ -144,10 +159,13 @@ class HoldStage final : public sim::Stage {
     summary["back_pressure_final_Pa"] = P1_;
     summary["temperature_final_K"] = T1_;
     summary["hydrate_equilibrium_pressure_final_Pa"] = models::hydrate_equilibrium_pressure(T1_, salinity_);
-    summary["hydrate_stability_margin_final_Pa"] = P1_ - models::hydrate_equilibrium_pressure(T1_, salinity_);
+    summary["hydrate_stability_margin_final_Pa"] = models::hydrate_stability_margin(P1_, T1_, salinity_);
     summary["dissociation"] = instant_ ? "instant" : "kinetic";
     summary["dissociation_time_s"] = tau_d_;
     summary["bonds_dissociated"] = dissociated_;
+    io::Json warns = io::Json::array();  // where the hold left the hydrate fits' range (model.md §2)
+    for (const auto& x : warned_) warns.push_back(x);
+    summary["hydrate_fit_warnings"] = warns;
     summary["bonds_intact_final"] = d.intact_bonds();
     summary["failed"] = failure_time_ >= 0;
     summary["failure_time_s"] = failure_time_ >= 0 ? failure_time_ : NAN;
@@ -165,7 +183,7 @@ class HoldStage final : public sim::Stage {
 
  private:
   struct BondBase {
-    double Rtb, Rcb, kn, ks, kr, f;  ///< at bonding ([N], [N/m], [N m/rad]) and the width fraction B/B_0
+    double B0, h_min, Rbar, f;  ///< width at the hold's start [m], thickness at the centre [m], common radius [m], B/B0
   };
 
   double axial_strain(const dem::DemSystem& d) const { return H0_ > 0 ? 1.0 - d.box_height() / H0_ : 0.0; }
@@ -246,13 +264,23 @@ class HoldStage final : public sim::Stage {
     prog.finish(d.time - t_hold_);
   }
 
-  // bond strengths and stiffness at the current (P, T); dissociation outside the stability field
+  // Each bond at the current (P, T) and its current width f B0: strengths, stiffnesses and the
+  // arm of R_r and of the rolling dashpot from one law (models::bond_params, the bond stage's
+  // stiffness rule); outside the stability field the width shrinks (models::dissociation_rate).
   void update_bonds(dem::DemSystem& d, double dt) {
     const double P = P_at(d.time), T = T_at(d.time);
     const auto hp = models::hydrate_properties(P, T, density_, kelvin_);
-    const double ft = hp.q_t / hp0_.q_t, fc = hp.q_c / hp0_.q_c, fe = hp.E / hp0_.E;
+    for (const auto& w : hp.warnings) {  // the fits' range, or a strength clamped at 0: each kind said once
+      std::string kind;
+      for (char c : w)
+        if (!std::isdigit(static_cast<unsigned char>(c)) && c != '.' && c != '-' && c != '+') kind += c;
+      if (warned_kinds_.insert(kind).second) {
+        warned_.insert(fmt::format("from t = {:.4g} s ({:.4g} MPa, {:.5g} K): {}", d.time, P * 1e-6, T, w));
+        log::warn(fmt::format("dissociation: t = {:.4g} s ({:.4g} MPa, {:.5g} K): {}", d.time, P * 1e-6, T, w));
+      }
+    }
     const double peq = models::hydrate_equilibrium_pressure(T, salinity_);
-    const double df = P < peq ? (instant_ ? 1.0 : dt * (peq - P) / (peq * tau_d_)) : 0.0;
+    const double df = P < peq ? (instant_ ? 1.0 : dt * models::dissociation_rate(P, peq, tau_d_)) : 0.0;
     for (size_t k = 0; k < d.bonds.size(); ++k) {
       auto& b = d.bonds[k];
       auto& o = base_[k];
@@ -263,14 +291,15 @@ class HoldStage final : public sim::Stage {
         ++dissociated_;
         continue;
       }
-      // width B -> f B: strengths ([M] eq. 7c,d) and stiffness in proportion
-      b.Rtb = o.Rtb * ft * o.f;
-      b.Rcb = o.Rcb * fc * o.f;
-      b.kn = o.kn * fe * o.f;
-      b.ks = o.ks * fe * o.f;
-      b.kr = o.kr * fe * o.f * o.f * o.f;  // K_r ~ K_n B^2
+      const models::BondParams bp = models::bond_params(o.f * o.B0, o.h_min, o.Rbar, d.thickness, hp, rule_);
+      b.B = bp.B;
+      b.Rtb = bp.Rtb;
+      b.Rcb = bp.Rcb;
+      b.kn = bp.kn;
+      b.ks = bp.ks;
+      b.kr = bp.kr;
     }
-    strength_factor_ = ft;
+    strength_factor_ = hp0_.q_t > 0 ? hp.q_t / hp0_.q_t : NAN;  // reported only
   }
 
   void step(sim::Simulation& s) {
@@ -296,7 +325,7 @@ class HoldStage final : public sim::Stage {
       if (d.bonds[k].state == 0) fsum += base_[k].f, ++n;
     const double s1 = 0.5 * (box_stress(d, 2) + box_stress(d, 3)), s3 = 0.5 * (box_stress(d, 0) + box_stress(d, 1));
     const double ev = 1.0 - (d.box_width() * d.box_height()) / (W0_ * H0_);
-    s.series("timeseries").add({d.time, static_cast<double>(phase_), P, T, peq, P - peq, axial_strain(d), ev,
+    s.series("timeseries").add({d.time, static_cast<double>(phase_), P, T, peq, models::hydrate_stability_margin(P, T, salinity_), axial_strain(d), ev,
                                 phase_ ? axial_strain(d) - eps_hold_ : 0.0, s1, s3, 0.5 * (s1 - s3),
                                 static_cast<double>(d.intact_bonds()),
                                 static_cast<double>(d.broken_bonds(models::BondFailure::Tension)),
@@ -327,6 +356,8 @@ class HoldStage final : public sim::Stage {
   long update_every_ = 50;
   double density_ = 0.8, salinity_ = 35;
   bool kelvin_ = false;
+  models::BondStiffnessRule rule_ = models::BondStiffnessRule::TwoEt;
+  std::set<std::string> warned_, warned_kinds_;  ///< the hydrate fits' warnings said so far (and their kinds)
   // state (checkpointed)
   bool started_ = false;
   int phase_ = 0;  ///< 0 loading to q_hold, 1 holding
@@ -347,8 +378,8 @@ class DissociationScene final : public Scene {
     sc.choice("type", scenes().names(), "dissociation");
     read_checkpoint_settings(sc);
     const TestConditions cond = TestConditions::read(cfg.section("conditions"));
-    const double sigma3 = add_sample_stages(cfg, cond, stages_);
-    stages_.push_back(std::make_unique<HoldStage>(cfg, cond, sigma3));
+    const SampleStages ss = add_sample_stages(cfg, cond, stages_);
+    stages_.push_back(std::make_unique<HoldStage>(cfg, cond, ss.sigma3, *ss.bond));
   }
 
   void declare_outputs(sim::Simulation& sim) const override {

@@ -45,11 +45,10 @@ io::Json properties_json(const PropsInput& in) {
   h["E_Pa"] = hp.E;
   // three-phase equilibrium (models/phase.hpp); the bonds of eq. 8 assume stable hydrate
   std::string phase_warning;
-  if (in.temperature_K >= models::kPhaseTMin_K && in.temperature_K <= models::kPhaseTMax_K &&
-      in.salinity_g_kg <= models::kPhaseSalinityMax_g_kg) {
+  if (models::hydrate_equilibrium_defined(in.temperature_K, in.salinity_g_kg)) {
     const double peq = models::hydrate_equilibrium_pressure(in.temperature_K, in.salinity_g_kg);
     h["hydrate_equilibrium_pressure_Pa"] = peq;
-    h["hydrate_stability_margin_Pa"] = in.pressure_Pa - peq;
+    h["hydrate_stability_margin_Pa"] = models::hydrate_stability_margin(in.pressure_Pa, in.temperature_K, in.salinity_g_kg);
     h["hydrate_equilibrium_branch"] = models::hydrate_equilibrium_branch(in.temperature_K, in.salinity_g_kg);
     h["hydrate_equilibrium_source"] = "Moridis (2003) pure water, seawater shift 1.1 K at 33.5 g/kg (Dickens & Quinby-Hunt 1994)";
     if (in.pressure_Pa < peq)

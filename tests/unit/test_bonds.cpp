@@ -12,6 +12,7 @@
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/dem/serialize.hpp"
 #include "mhbs/core/checkpoint.hpp"
+#include "mhbs/core/error.hpp"
 
 using namespace mhbs::dem;
 using namespace mhbs::models;
@@ -234,4 +235,57 @@ TEST_CASE("bonds: a checkpoint with a bond's particles out of order is refused")
   ck.set("dem", save_dem(s));
   mhbs::write_checkpoint(path, ck);
   CHECK_NOTHROW(load_dem(*mhbs::read_checkpoint(path).blob("dem"), b, path));
+}
+
+// One bond's parameters from its width and the hydrate at its (P, T) (models::bond_params),
+// the law activation and dissociation share: at f = 1 the activation's values; at f = 1/2 half
+// the strengths, the same normal stiffness under 2Et (which does not depend on the width), a
+// quarter of the rolling stiffness and half the arm; under EBt/h the column's E B t / h-bar;
+// towards f = 0 every strength and the rolling stiffness vanish.
+TEST_CASE("bonds: a bond's strengths, stiffnesses and arm from its width at f = 1, 1/2 and -> 0") {
+  const HydrateProps hp = hydrate_properties(10e6, 268.15, 0.8);
+  const double R = 3.8e-3, B0 = 4e-3, h = 1e-4, t = 1.0;
+  const BondParams one = bond_params(B0, h, R, t, hp, BondStiffnessRule::TwoEt);
+  CHECK(one.B == B0);
+  CHECK(one.Rtb == doctest::Approx(hp.q_t * B0 * t).epsilon(1e-15));  // [M] eq. 7c,d
+  CHECK(one.Rcb == doctest::Approx(hp.q_c * B0 * t).epsilon(1e-15));
+  CHECK(one.kn == doctest::Approx(2.0 * hp.E * t).epsilon(1e-15));
+  CHECK(one.ks == doctest::Approx(2.0 / 3.0 * one.kn).epsilon(1e-15));
+  CHECK(one.kr == doctest::Approx(one.kn * B0 * B0 / 12.0).epsilon(1e-14));
+  const BondParams half = bond_params(0.5 * B0, h, R, t, hp, BondStiffnessRule::TwoEt);
+  CHECK(half.B == 0.5 * B0);
+  CHECK(half.Rtb == doctest::Approx(0.5 * one.Rtb).epsilon(1e-14));
+  CHECK(half.Rcb == doctest::Approx(0.5 * one.Rcb).epsilon(1e-14));
+  CHECK(half.kn == one.kn);                                         // 2Et: no width in it
+  CHECK(half.kr == doctest::Approx(0.25 * one.kr).epsilon(1e-14));  // K_n B^2/12
+  const BondParams col = bond_params(B0, h, R, t, hp, BondStiffnessRule::EBtOverH);
+  const double hbar = bond_area(B0, h, R) / B0;
+  CHECK(col.kn == doctest::Approx(hp.E * B0 * t / hbar).epsilon(1e-14));
+  CHECK(col.kn > one.kn);  // a thin column is stiffer than 2Et
+  const BondParams tiny = bond_params(1e-9 * B0, h, R, t, hp, BondStiffnessRule::TwoEt);
+  CHECK(tiny.Rtb < 1e-8 * one.Rtb);
+  CHECK(tiny.kr < 1e-16 * one.kr);
+  // the dissociating scene's bond: the same call with its width (the arm of R_r is the width)
+  const BondEnvelope e1 = bond_envelope(0.0, one.Rtb, one.Rcb, h, one.B, EnvelopeReading::A);
+  const BondEnvelope e2 = bond_envelope(0.0, half.Rtb, half.Rcb, h, half.B, EnvelopeReading::A);
+  CHECK(e2.Rs == doctest::Approx(0.5 * e1.Rs).epsilon(1e-12));   // R_s ~ x: half
+  CHECK(e2.Rr == doctest::Approx(0.25 * e1.Rr).epsilon(1e-12));  // R_r ~ B x: a quarter
+}
+
+// The dissociation rate of model.md §9: with P and P_eq held, f decays linearly and vanishes at
+// t = tau_d P_eq / (P_eq - P), the closed form of d f/d t = -(P_eq - P)/(P_eq tau_d); none inside
+// the stability field; a non-positive tau_d is refused.
+TEST_CASE("bonds: the dissociation rate law against its closed form at fixed P and T") {
+  const double Peq = 8.03e6, P = 4e6, tau = 0.05;
+  CHECK(dissociation_rate(P, Peq, tau) == doctest::Approx((Peq - P) / (Peq * tau)).epsilon(1e-15));
+  CHECK(dissociation_rate(9e6, Peq, tau) == 0.0);
+  CHECK_THROWS_AS(dissociation_rate(P, Peq, 0.0), mhbs::ConfigError);
+  const double dt = 1e-5, t_zero = tau * Peq / (Peq - P);
+  double f = 1.0, t = 0;
+  while (f > 0) {
+    f = std::max(0.0, f - dt * dissociation_rate(P, Peq, tau));
+    t += dt;
+    if (t < 0.5 * t_zero) CHECK(f == doctest::Approx(1.0 - t / t_zero).epsilon(1e-9));
+  }
+  CHECK(t == doctest::Approx(t_zero).epsilon(dt / t_zero + 1e-9));
 }

@@ -40,12 +40,17 @@ TEST_CASE("dissociation: held below the clean sand's strength the sample survive
   CHECK(eps < 0.05);   // ... but a finite amount
   CHECK(testing::num(low, "hydrate_stability_margin_Pa") > 0);        // stable at the start
   CHECK(testing::num(low, "hydrate_stability_margin_final_Pa") < 0);  // outside the field at the end
-  // every dissociated bond is in bonds_broken.csv with mode 4 (it was lost when the neighbour
-  // lists were rebuilt before any bond failed mechanically)
-  long dissociated_rows = 0;
-  for (const auto& r : testing::csv_rows(kWork / "low" / "bonds_broken.csv")) dissociated_rows += r[4] == 4.0;
-  CHECK(testing::num(low, "bonds_dissociated") > 0);
-  CHECK(dissociated_rows == testing::num(low, "bonds_dissociated"));
+  // every bond lost is in bonds_broken.csv, by its mode: a loaded bond whose width shrinks fails
+  // mechanically (its strengths ~ f, R_r ~ f^2) before its width reaches 0; one that reaches it
+  // is "dissociated" (mode 4)
+  long rows_by_mode[5] = {0, 0, 0, 0, 0}, rows_all = 0;
+  for (const auto& r : testing::csv_rows(kWork / "low" / "bonds_broken.csv")) {
+    ++rows_all;
+    if (r[4] >= 1 && r[4] <= 4) ++rows_by_mode[static_cast<int>(r[4])];
+  }
+  CHECK(rows_all == testing::num(low, "bonds_initial"));
+  CHECK(rows_by_mode[4] == testing::num(low, "bonds_dissociated"));
+  CHECK(rows_by_mode[1] + rows_by_mode[2] + rows_by_mode[3] + rows_by_mode[4] == rows_all);
   // the bonds weaken as the margin shrinks (q_t follows the falling back pressure), before any dissociation
   const auto rows = testing::csv_rows(kWork / "low" / "timeseries.csv");
   REQUIRE(rows.size() > 50);
@@ -76,6 +81,14 @@ TEST_CASE("dissociation: thermal stimulation dissociates the bonds as the temper
   CHECK(t["failed"] == false);
   CHECK(testing::num(t, "bonds_intact_final") == 0);
   CHECK(testing::num(t, "hydrate_stability_margin_final_Pa") < 0);
+  // 283 K -> 290 K (10 -> 16.9 degC) runs past the hydrate fits' +5 degC: said, not silent
+  const io::Json* w = io::find(t, "hydrate_fit_warnings");
+  REQUIRE(w != nullptr);
+  REQUIRE(w->is_array());
+  bool range = false;
+  for (const auto& x : *w) range |= x.get<std::string>().find("C") != std::string::npos;
+  CHECK(w->size() > 0);
+  CHECK(range);
 }
 
 TEST_CASE("dissociation: reversed ramps, an unreachable q_hold and a salinity outside the correlation are refused") {

@@ -10,13 +10,11 @@
 
 namespace mhbs::dem {
 
-enum class BondStiffnessRule { TwoEt, EBtOverH };  // "2Et" (PFC2D, default) | "EBt/h"
-
 struct BondSettings {
   double saturation = 0.25;       ///< target S_Hb (fraction of the void area)
   double gap_fraction = 0.05;     ///< activation gap / mean diameter
   models::EnvelopeReading reading = models::EnvelopeReading::A;
-  BondStiffnessRule stiffness = BondStiffnessRule::TwoEt;
+  models::BondStiffnessRule stiffness = models::BondStiffnessRule::TwoEt;
   double rolling_length_factor = 1.0;
   models::HydrateProps props;             ///< q_t, q_c, E at the test conditions
 };

@@ -23,6 +23,27 @@ HydrateProps hydrate_properties(double p_c_Pa, double T_K, double rho_ratio, boo
 ///   A_b = h_min B + 2 Rbar B - B sqrt(Rbar^2 - B^2/4) - 2 Rbar^2 asin(B / (2 Rbar))
 double bond_area(double B, double h_min, double Rbar);
 
+/// The bond stiffness rule of model.md §3.5: "2Et" (the PFC2D convention, K_n^b = 2 E t, which
+/// does not depend on the width) or "EBt/h" (a column of area B t and mean thickness A_b/B).
+enum class BondStiffnessRule { TwoEt, EBtOverH };
+
+/// One bond's strengths, stiffnesses and moment arm from its width B [m], its thickness at the
+/// centre line h_min [m], the grains' common radius Rbar [m], the disks' thickness t [m] and the
+/// hydrate's properties at the bond's (P, T): R_tb = q_t B t, R_cb = q_c B t ([M] eq. 7c,d),
+/// K_n^b by the rule, K_s^b = (2/3) K_n^b, K_r^b = K_n^b B^2/12 (model.md §3.2, §3.5). The width
+/// is also the arm of R_r and of the rolling dashpot. Used at activation and while the hydrate
+/// dissociates (the width shrinks), so the bond is one consistent object.
+struct BondParams {
+  double B = 0, Rtb = 0, Rcb = 0, kn = 0, ks = 0, kr = 0;
+};
+BondParams bond_params(double B, double h_min, double Rbar, double thickness, const HydrateProps& hp,
+                       BondStiffnessRule rule);
+
+/// The dissociation rate of a bond's width fraction f = B/B0 [1/s] (model.md §9): outside the
+/// stability field (P < P_eq) d f/d t = -(P_eq - P)/(P_eq tau_d), linear in the undersaturation;
+/// 0 inside it. tau_d [s] > 0.
+double dissociation_rate(double P_Pa, double P_eq_Pa, double tau_d_s);
+
 /// Fitting functions of h_min [m] (model.md §3.3), dimensionless.
 double bond_fs(double h_min);
 double bond_fr(double h_min);

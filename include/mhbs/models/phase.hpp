@@ -18,6 +18,13 @@ constexpr double kPhaseSalinityMax_g_kg = 40.0;
 /// P_eq [Pa] at T [K] and salinity [g/kg]; ConfigError outside the ranges above.
 double hydrate_equilibrium_pressure(double T_K, double salinity_g_kg);
 
+/// True where the correlation applies: T in [kPhaseTMin_K, kPhaseTMax_K], S in [0, kPhaseSalinityMax_g_kg].
+bool hydrate_equilibrium_defined(double T_K, double salinity_g_kg);
+
+/// The hydrate's stability margin P - P_eq(T, S) [Pa]: > 0 inside the stability field; NaN where
+/// the correlation does not apply.
+double hydrate_stability_margin(double P_Pa, double T_K, double salinity_g_kg);
+
 /// The branch used at T (after the salinity shift): "liquid water" or "ice".
 const char* hydrate_equilibrium_branch(double T_K, double salinity_g_kg);
 

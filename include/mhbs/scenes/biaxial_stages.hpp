@@ -47,10 +47,17 @@ struct BoxStresses {
 BoxStresses box_stresses(const std::array<double, 4>& contact, const std::array<double, 4>& load,
                          const std::array<double, 4>& pore);
 
+class BondStage;
+
 /// The stages before the test proper, shared by the biaxial and dissociation scenes: the
 /// prepared sample, MH bonds at `cond`, isotropic consolidation (load_sample -> bond ->
-/// consolidate), appended to `stages`. Returns sigma_3' [Pa].
-double add_sample_stages(Config& cfg, const TestConditions& cond, sim::StageList& stages);
+/// consolidate), appended to `stages`. Returns sigma_3' [Pa] and the bond stage (owned by
+/// `stages`), whose hydrate settings later stages share instead of reading them again.
+struct SampleStages {
+  double sigma3 = 0;
+  const BondStage* bond = nullptr;
+};
+SampleStages add_sample_stages(Config& cfg, const TestConditions& cond, sim::StageList& stages);
 
 /// Columns of bonds_broken.csv; flush_bond_events() appends the DEM's new breakages to it.
 std::vector<std::string> bond_event_columns();
@@ -90,6 +97,10 @@ class BondStage final : public sim::Stage, public Describes {
   void restore(BinaryReader& r) override;
   void summarise(const sim::Simulation& sim, io::Json& summary) const override;
   bool formed_after_consolidation() const { return after_consolidation_; }
+  double hydrate_density() const { return hydrate_density_; }  ///< rho_MH / rho_w
+  bool kelvin_ratio() const { return kelvin_ratio_; }          ///< T/T0 in kelvin (dem.bonds.T_ratio_kelvin)
+  double salinity() const { return salinity_; }               ///< [g/kg] (fluid.salinity)
+  models::BondStiffnessRule stiffness_rule() const { return bonds_.stiffness; }
 
  private:
   TestConditions cond_;
