@@ -74,3 +74,44 @@ TEST_CASE("phase: outside the correlation's range is an error naming the range")
   CHECK_THROWS_WITH_AS(hydrate_equilibrium_pressure(280.0, 45), doctest::Contains("salinity"), ConfigError);
   CHECK_THROWS_AS(hydrate_equilibrium_pressure(280.0, -1), ConfigError);
 }
+
+// The two branches meet at the quadruple point: Q1 = 272.9 K, 2.563 MPa in pure water (Sloan &
+// Koh 2008), and in seawater near the brine's freezing point, which UNESCO's formula puts at
+// -0.0575 S + 1.710523e-3 S^1.5 - 2.154996e-4 S^2 degC (-1.92 degC at 35 g/kg): the
+// equilibrium pressure is continuous there and rises monotonically from 250 to 300 K (a fine
+// grid of 0.001 K; Moridis' branches switched at 273.2 K, where it fell by 2.1 %).
+TEST_CASE("phase: the branches meet at the quadruple point and P_eq rises monotonically from 250 to 300 K") {
+  CHECK(hydrate_equilibrium_pressure(272.9, 0) == doctest::Approx(2.563e6).epsilon(1e-12));
+  CHECK(hydrate_equilibrium_pressure(272.9 - 1e-9, 0) == doctest::Approx(2.563e6).epsilon(1e-8));
+  CHECK(std::string(models::hydrate_equilibrium_branch(272.9 - 1e-6, 0)) == "ice");
+  CHECK(std::string(models::hydrate_equilibrium_branch(272.9, 0)) == "liquid water");
+  for (double S : {20.0, 35.0, 40.0}) {
+    CAPTURE(S);
+    const double freezing = 273.15 - 0.0575 * S + 1.710523e-3 * std::pow(S, 1.5) - 2.154996e-4 * S * S;
+    const double Tq = models::hydrate_quadruple_point_K(S);
+    CHECK(std::abs(Tq - freezing) < 0.5);
+    CHECK(hydrate_equilibrium_pressure(Tq - 1e-9, S) == doctest::Approx(hydrate_equilibrium_pressure(Tq, S)).epsilon(1e-7));
+  }
+  for (double S : {0.0, 20.0, 35.0, 40.0}) {
+    CAPTURE(S);
+    double prev = 0;
+    long falls = 0;
+    for (long k = 0; k <= 50000; ++k) {
+      const double p = hydrate_equilibrium_pressure(250.0 + 0.001 * static_cast<double>(k), S);
+      falls += p <= prev;
+      prev = p;
+    }
+    CHECK(falls == 0);
+  }
+}
+
+// Over ice the ice fixes the water's activity, so the salt (which goes into the brine) does not
+// move the equilibrium: the seawater shift of Dickens & Quinby-Hunt (measured over liquid water,
+// 2.5-12 MPa) is applied on the liquid branch only.
+TEST_CASE("phase: the seawater shift applies over liquid water, not over ice") {
+  for (double T : {255.0, 262.0, 268.15, 270.0}) {
+    CAPTURE(T);
+    CHECK(hydrate_equilibrium_pressure(T, 35) == hydrate_equilibrium_pressure(T, 0));
+  }
+  CHECK(hydrate_equilibrium_pressure(283.0, 35) == doctest::Approx(8.026e6).epsilon(1e-3));  // configs/dissociation_*.toml
+}

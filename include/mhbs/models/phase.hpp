@@ -1,13 +1,15 @@
 // Methane-hydrate three-phase equilibrium (hydrate + water or ice + methane gas): the pressure
-// below which hydrate is not stable, P_eq(T, S) [Pa], T [K], salinity S [g/kg].
+// below which hydrate is not stable, P_eq(T, S) [Pa], T [K], salinity S [g/kg] (model.md §9).
 //
 //   pure water: Moridis (2003, SPE J. 8(4); the TOUGH+HYDRATE correlation), ln(P_eq / MPa) a
-//     quintic in T: liquid-water branch (L-H-V) for T >= 273.2 K, ice branch (I-H-V) below;
-//     valid 250-300 K here (checked against Kamath's (1984) correlation and Dickens &
-//     Quinby-Hunt's 2.56 MPa at the ice point, tests/unit/test_phase.cpp).
-//   salinity: the dissociation temperature at a given pressure falls by 1.1 K in seawater of
-//     33.5 g/kg (Dickens & Quinby-Hunt 1994, GRL 21, measured 2.5-12 MPa), taken linear in S:
-//     P_eq(T, S) = P_eq,pure(T + 1.1 K S / 33.5 g/kg), S in [0, 40] g/kg.
+//     quintic in T, one over liquid water (L-H-V) and one over ice (I-H-V), both pulled onto the
+//     quadruple point Q1 = 272.9 K, 2.563 MPa (Sloan & Koh 2008), where they meet; P_eq rises
+//     monotonically from 250 to 300 K. Checked against Kamath's (1984) correlation and Q1
+//     (tests/unit/test_phase.cpp).
+//   salinity, over liquid water: the dissociation temperature at a given pressure falls by 1.1 K
+//     in seawater of 33.5 g/kg (Dickens & Quinby-Hunt 1994, GRL 21, measured 2.5-12 MPa), taken
+//     linear in S, S in [0, 40] g/kg. Over ice the ice sets the water's activity: pure water's
+//     branch. The branches meet at the seawater's quadruple point (271.5 K at 35 g/kg).
 #pragma once
 
 namespace mhbs::models {
@@ -25,7 +27,11 @@ bool hydrate_equilibrium_defined(double T_K, double salinity_g_kg);
 /// the correlation does not apply.
 double hydrate_stability_margin(double P_Pa, double T_K, double salinity_g_kg);
 
-/// The branch used at T (after the salinity shift): "liquid water" or "ice".
+/// The branch used at T: "liquid water" or "ice".
 const char* hydrate_equilibrium_branch(double T_K, double salinity_g_kg);
+
+/// The quadruple point's temperature [K] at salinity S: where the two branches meet (272.9 K in
+/// pure water).
+double hydrate_quadruple_point_K(double salinity_g_kg);
 
 }  // namespace mhbs::models
