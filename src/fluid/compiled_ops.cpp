@@ -273,6 +273,20 @@ void use_compiled_vector_ops(N_Vector v) {
   o->nvinvtestlocal = inv_test;
 }
 
+bool has_compiled_vector_ops(N_Vector v) {
+  const N_Vector_Ops o = v->ops;
+  return o->nvlinearsum == linear_sum && o->nvconst == constant && o->nvprod == prod && o->nvdiv == divide &&
+         o->nvscale == scale && o->nvabs == abs_value && o->nvinv == inverse && o->nvaddconst == add_const &&
+         o->nvdotprod == dot && o->nvdotprodlocal == dot && o->nvmaxnorm == max_norm && o->nvmaxnormlocal == max_norm &&
+         o->nvwrmsnorm == wrms_norm && o->nvwsqrsumlocal == wsqr_sum && o->nvmin == min_value &&
+         o->nvminlocal == min_value && o->nvcompare == compare && o->nvinvtest == inv_test && o->nvinvtestlocal == inv_test;
+}
+
+bool has_compiled_sparse_ops(SUNMatrix A) {
+  return A->ops->zero == zero_csc && A->ops->copy == copy_csc && A->ops->scaleaddi == scale_add_identity_csc &&
+         A->ops->clone == clone_csc;
+}
+
 void use_compiled_sparse_ops(SUNMatrix A) {
   if (!plain_csc(A)) return;
   A->ops->zero = zero_csc;

@@ -31,6 +31,7 @@ T* check_ptr(T* p, const char* call) {
 // Owns the SUNDIALS objects in creation order; the destructor frees in reverse, context last.
 class SundialsIntegrator : public FluidIntegrator {
  public:
+  bool compiled_ops_installed() const override { return has_compiled_vector_ops(y_) && has_compiled_sparse_ops(A_); }
   SundialsIntegrator(const IntegratorSettings& s, FluidModel& model, double t0,
                      const std::vector<double>& y0)
       : settings_(s), model_(model), t_(t0) {

@@ -18,6 +18,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -56,10 +57,21 @@ std::string replace_all(std::string s, const std::string& from, const std::strin
   return s;
 }
 
-// Summary keys that differ between identical runs.
+// Summary keys that differ between identical runs, named exactly: a key path is volatile when
+// one of its components ("a.b[2].c" -> a, b, c) is one of these (a part of a name is not: the
+// fits' finished_cases and unfinished_cases are compared).
 bool volatile_key(const std::string& path) {
-  for (const char* k : {"wall_time", "started", "finished", "memory_bytes", "versions", "estimate"})
-    if (path.find(k) != std::string::npos) return true;
+  static const std::set<std::string> names = {"wall_time_s", "wall_time_split", "started", "finished", "versions",
+                                              "dem_memory_bytes", "memory_bytes", "peak_rss_bytes", "estimate_s"};
+  size_t b = 0;
+  while (b <= path.size()) {
+    size_t e = path.find('.', b);
+    if (e == std::string::npos) e = path.size();
+    std::string part = path.substr(b, e - b);
+    if (const size_t br = part.find('['); br != std::string::npos) part.resize(br);
+    if (names.count(part)) return true;
+    b = e + 1;
+  }
   return false;
 }
 

@@ -289,3 +289,51 @@ TEST_CASE("bonds: the dissociation rate law against its closed form at fixed P a
   }
   CHECK(t == doctest::Approx(t_zero).epsilon(dt / t_zero + 1e-9));
 }
+
+// The failure test reads the bond's springs (model.md §3.6, dem.bonds.failure_forces =
+// "springs"): two bonded disks driven together at 1 cm/s with a damping ratio of 0.05 have a
+// normal dashpot force of ~2e7 N, 500 times R_cb, from the first step, while the springs build
+// 4.9 N per step. The bond must hold until its spring force reaches R_cb (about 6400 steps);
+// with the dashpots in the test (the rule before) it crushes at once.
+TEST_CASE("bond: a dashpot force alone does not break a bond; the springs do") {
+  for (bool springs : {true, false}) {
+    CAPTURE(springs);
+    DemSystem s = bonded_pair();
+    s.contact.damping_ratio = 0.05;
+    s.bond_failure_on_springs = springs;
+    for (int k = 0; k < 100 && s.bond_events.empty(); ++k) {
+      s.particles.vx = {0.0, -0.01};
+      s.particles.vy = {0.0, 0.0};
+      s.particles.omega = {0.0, 0.0};
+      s.step();
+    }
+    if (springs) {
+      CHECK(s.bond_events.empty());
+      CHECK(s.bonds[0].state == 0);
+      CHECK(std::abs(s.bonds[0].fn) > 100 * s.bonds[0].Rcb);  // the dashpot acts on the grains all the same
+    } else {
+      REQUIRE(s.bond_events.size() == 1);
+      CHECK(s.bond_events[0].mode == static_cast<uint8_t>(BondFailure::Compression));
+    }
+  }
+  DemSystem s = bonded_pair();  // the default rule: the springs
+  CHECK(s.bond_failure_on_springs);
+}
+
+// [M] Fig. 11 labels a broken bond by the sign of its normal force (tension black, compression
+// red): a bond that fails by shear under compression is "compression", under tension "tension".
+TEST_CASE("bond: [M]'s label of a shear failure follows the sign of F_n") {
+  for (double sign : {+1.0, -1.0}) {
+    CAPTURE(sign);
+    DemSystem s = bonded_pair();
+    // formed at an overlap 3e-5 m away from the present one: F_n^b = K_n^b (u_n - u_n0) = ~ +-15 kN
+    s.bonds[0].un0 = -sign * 3e-5;
+    const auto e = drive(s, 0.0, 0.01, 0.0, 0.0);
+    CHECK(e.mode == static_cast<uint8_t>(BondFailure::Shear));
+    CHECK(sign * e.fn > 0.2 * s.bonds[0].Rtb);
+    CHECK(manuscript_label(BondFailure::Shear, e.fn) ==
+          (sign > 0 ? ManuscriptLabel::Compression : ManuscriptLabel::Tension));
+  }
+  CHECK(manuscript_label(BondFailure::Tension, 1.0) == ManuscriptLabel::Tension);  // a mode's own label stands
+  CHECK(manuscript_label(BondFailure::Compression, -1.0) == ManuscriptLabel::Compression);
+}

@@ -32,6 +32,9 @@ struct Set {
     if (compiled) use_compiled_vector_ops(v[0]);
     v[1] = N_VClone(v[0]);  // a clone inherits the operations, as CVODE's work vectors do
     v[2] = N_VClone(v[0]);
+    // the comparison means something only if the operations differ in fact (else it would compare
+    // the library with itself)
+    for (auto* w : v) REQUIRE(has_compiled_vector_ops(w) == compiled);
     for (int k = 0; k < 3; ++k) std::memcpy(N_VGetArrayPointer(v[k]), d[k].data(), d[k].size() * sizeof(double));
   }
   ~Set() {
@@ -133,6 +136,7 @@ SUNMatrix twin(SUNMatrix A, bool compiled) {
   SUNMatrix B = SUNMatClone(A);
   SUNMatCopy(A, B);
   if (compiled) use_compiled_sparse_ops(B);
+  REQUIRE(has_compiled_sparse_ops(B) == compiled);
   return B;
 }
 // the whole storage: shape, capacity, pointers, rows and values

@@ -232,7 +232,7 @@ namespace {
 // interval (the kinks of the coupler's source), and the pore water equalises between cells.
 // Returns the cells' pressures after `intervals` intervals of h seconds.
 std::vector<double> compact_in_intervals(const IntegratorSettings& s, int intervals, double h,
-                                         IntegratorStats* stats = nullptr, bool darcy = false) {
+                                         IntegratorStats* stats = nullptr, bool darcy = false, bool* compiled = nullptr) {
   Box box(5, 10, 0.4, 0.8, false, darcy);
   auto& sf = box.model->solid();
   for (int c = 0; c < box.grid.ncells(); ++c) {
@@ -251,6 +251,7 @@ std::vector<double> compact_in_intervals(const IntegratorSettings& s, int interv
     integ->advance((k + 1) * h);
   }
   if (stats) *stats = integ->stats();
+  if (compiled) *compiled = integ->compiled_ops_installed();
 
   const double* y = integ->state();
   box.model->evaluate(intervals * h, y);
@@ -328,10 +329,13 @@ TEST_CASE("fluid: the compiled vector operations leave the integrators' results 
     IntegratorSettings s;
     s.type = type;
     IntegratorStats lib_stats, our_stats;
+    bool lib_compiled = true, our_compiled = false;
     s.compiled_ops = false;
-    const auto P_lib = compact_in_intervals(s, 30, 2e-5, &lib_stats);
+    const auto P_lib = compact_in_intervals(s, 30, 2e-5, &lib_stats, false, &lib_compiled);
     s.compiled_ops = true;
-    const auto P_our = compact_in_intervals(s, 30, 2e-5, &our_stats);
+    const auto P_our = compact_in_intervals(s, 30, 2e-5, &our_stats, false, &our_compiled);
+    CHECK(!lib_compiled);  // the two runs do differ in their operations
+    CHECK(our_compiled);
     REQUIRE(P_lib.size() == P_our.size());
     CHECK(std::memcmp(P_lib.data(), P_our.data(), P_lib.size() * sizeof(double)) == 0);
     CHECK(lib_stats.steps == our_stats.steps);

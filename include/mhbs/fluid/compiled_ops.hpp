@@ -20,4 +20,8 @@ void use_compiled_vector_ops(N_Vector v);
 /// diagonal, too little storage, other shapes) is handed to the library's own.
 void use_compiled_sparse_ops(SUNMatrix A);
 
+/// Whether a vector's (a matrix's) operations are the compiled ones: every one replaced above.
+bool has_compiled_vector_ops(N_Vector v);
+bool has_compiled_sparse_ops(SUNMatrix A);
+
 }  // namespace mhbs::fluid

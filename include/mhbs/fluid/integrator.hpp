@@ -64,6 +64,9 @@ class FluidIntegrator {
   virtual double time() const = 0;
   virtual IntegratorStats stats() const = 0;
   virtual std::string name() const = 0;
+  /// Whether its state vector (and the Jacobian, if it has one) run the compiled operations of
+  /// compiled_ops.hpp; every work vector is cloned from the state vector.
+  virtual bool compiled_ops_installed() const = 0;
 };
 
 /// `fluid.integrator.type`: "cvode_bdf" (default) | "arkode_dirk" | "arkode_imex" |
