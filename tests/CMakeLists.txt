@@ -60,8 +60,8 @@ add_test(NAME "io: VTK files in 3 formats read back by a real VTK reader"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/vtk_read.sh $<TARGET_FILE:mhbs> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/io_vtk)
 set_tests_properties("io: VTK files in 3 formats read back by a real VTK reader" PROPERTIES SKIP_RETURN_CODE 77)
-# Every shipped campaign and study file dry-runs with the case count it implies (seconds).
-add_test(NAME "campaign: every shipped campaign and study file dry-runs"
+# Every shipped scene config, campaign and study file dry-runs (campaigns with the case count they imply; seconds).
+add_test(NAME "campaign: every shipped config, campaign and study file dry-runs"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/shipped_dry_run.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign_shipped_dry_run)
 add_test(NAME "arch: app and campaign include no module below the scenes (module arrows that skip levels)"

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # DEM throughput of mhbs against LAMMPS on the same workload, side by side on this machine.
 #   analysis/bench/dem_vs_lammps.sh [repeats] [mhbs binary] [disks] [steps] [settled|deposition]
-# mhbs writes its settled state (default 6000 disks; settled below 1e-6 J per grain at every
-# size) and a LAMMPS input (pair gran/hooke/history, 2d, the same stiffness, friction, dt, walls,
+# mhbs writes its settled state (default 6000 disks, a column 0.83 m tall at every size;
+# settled below 1e-5 J per grain and an unbalanced force ratio of 1e-2) and a LAMMPS input (pair gran/hooke/history, 2d, the same stiffness, friction, dt, walls,
 # velocities and moving top wall); both run `steps` steps (default 20 000), alternately,
 # `repeats` times; the medians and their ratio are printed as JSON. "deposition" times a loose
 # lattice falling under gravity instead (lists rebuilt every few steps), from rest in both.

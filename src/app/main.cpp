@@ -4,6 +4,7 @@
 //   mhbs run configs/settling.toml --output runs/settling
 //   mhbs run configs/settling.toml --set particle.diameter="2 mm" --set fluid.viscosity=1e-3
 //   mhbs props --temperature "274 K" --pressure "10 MPa" --salinity 35
+#include <cmath>
 #include <functional>
 #include <iostream>
 #if defined(__GLIBC__)
@@ -36,6 +37,25 @@ double parse_cli(const std::string& flag, const std::string& text, units::Dim d)
   }
 }
 
+// `mhbs run --dry-run`: the config as its scene reads it (every key checked), what it describes,
+// and the a-priori wall time on one core (campaign::estimate_run's cost model).
+int dry_run(const std::string& config, const std::vector<std::string>& overrides) {
+  const scenes::LoadedScene ls = scenes::load_scene(config, overrides);
+  io::Json j = io::Json::object();
+  j["config"] = config;
+  j["scene"] = ls.type;
+  j["describe"] = ls.scene->describe();
+  const campaign::RunEstimate e = campaign::estimate_run(j["describe"]);
+  if (std::isfinite(e.test_s)) j["estimated_wall_time_s"] = e.test_s;
+  else j["estimated_wall_time_s"] = "no cost model for this scene (the CU tests only)";
+  j["sample_to_prepare_first"] = e.prepare;
+  if (e.prepare) j["estimated_prepare_wall_time_s"] = e.prepare_s;
+  j["cost_model"] = "the 2-core development machine, two runs at a time: particles x loading time x measured cost per "
+                    "particle-second, x (N/6000)^0.23 above 6 000 disks (the DEM's measured loss of throughput)";
+  fmt::print("{}\n", io::dump(j));
+  return 0;
+}
+
 /// A subcommand's action, run after parsing when the subcommand was given.
 using Action = std::function<int()>;
 
@@ -50,9 +70,16 @@ Action add_run(CLI::App& app) {
                   "like \"2 mm\" need quotes)")->take_all()->allow_extra_args(false);
   run->add_flag("-f,--force", ro->force, "Overwrite an existing run folder");
   run->add_flag("-r,--restart", ro->restart, "Continue the run in --output from its checkpoint.ckpt");
+  auto dry = std::make_shared<bool>(false);
+  run->add_flag("--dry-run", *dry, "Read and check the config, print what it runs and its estimated cost (JSON); run nothing");
   run->footer("Example:\n  mhbs run configs/settling.toml --output runs/settling\n"
               "  mhbs run configs/settling.toml --set particle.diameter=\"2 mm\" --set fluid.viscosity=1e-3");
-  return [run, config, ro] { return *run ? (scenes::run_config(*config, *ro), 0) : -1; };
+  return [run, config, ro, dry] {
+    if (!*run) return -1;
+    if (*dry) return dry_run(*config, ro->overrides);
+    scenes::run_config(*config, *ro);
+    return 0;
+  };
 }
 
 // The options campaigns and studies share: jobs, reruns, the backend and its Slurm options.

@@ -27,10 +27,32 @@ namespace {
 // reference test at 10 %/s), clean ~0.017 s. Only the a-priori estimate: finished cases replace
 // it. The bond stiffness rule EBt/h (2.3x) and stiffer contacts shorten the DEM step further.
 constexpr double kCostClean = 0.017, kCostBonded = 0.032;
+// The 6 000-disk preparation (configs/sample_prep.toml): 13.2 s for 250 000 steps [s per disk].
+constexpr double kCostPrepare = 2.2e-3;
+
+// The DEM's throughput against its 6 000-disk rate (mhbs bench dem, settled workload, one core):
+// 0.68 at 24 000 disks and 0.53 at 96 000 (docs/studies/scaling): the cost per particle-step
+// grows as (N / 6000)^0.23 above 6 000 disks.
+double size_factor(double particles) { return particles > 6000 ? std::pow(particles / 6000.0, 0.23) : 1.0; }
 
 std::string fmt_g(double v) { return fmt::format("{:.10g}", v); }
 
 }  // namespace
+
+double estimate_prepare_s(double particles) { return particles * kCostPrepare * size_factor(particles); }
+
+RunEstimate estimate_run(const io::Json& d) { return estimate_run(d, kCostClean, kCostBonded); }
+
+RunEstimate estimate_run(const io::Json& d, double cost_clean, double cost_bonded) {
+  RunEstimate e;
+  const double n = io::number_or(d, "particles", NAN);
+  const double k = io::bool_or(d, "bonded", false) ? cost_bonded : cost_clean;
+  e.test_s = n * io::number_or(d, "loading_time_s", NAN) * k * size_factor(n);
+  const std::string ck = io::string_or(d, "sample_checkpoint", "");
+  e.prepare = !ck.empty() && !fs::exists(ck) && !io::string_or(d, "sample_prepare", "").empty();
+  if (e.prepare) e.prepare_s = estimate_prepare_s(n);
+  return e;
+}
 
 CampaignSpec read_campaign(const std::string& path) {
   using units::Dim;
@@ -180,8 +202,9 @@ std::vector<Job> campaign_jobs(const CampaignSpec& sp, const SampleSet& samples,
       log::warn("campaign: case " + j.name + " will fail: " + e.what());
       d["bonded"] = io::number_or(j.meta, "S_Hb", 0) > 0;
     }
-    const double k = io::bool_or(d, "bonded", false) ? sp.cost_per_particle_second_bonded : sp.cost_per_particle_second_clean;
-    j.estimate_s = io::number_or(d, "particles", static_cast<double>(particles)) * io::number_or(d, "loading_time_s", 0.5) * k;
+    if (!io::find(d, "particles")) d["particles"] = static_cast<double>(particles);
+    if (!io::find(d, "loading_time_s")) d["loading_time_s"] = 0.5;
+    j.estimate_s = estimate_run(d, sp.cost_per_particle_second_clean, sp.cost_per_particle_second_bonded).test_s;
     const io::Json* m = io::find(d, "hydrate_stability_margin_Pa");
     if (!m) continue;
     const double margin = m->get<double>();

@@ -3,6 +3,7 @@
 // histories are carried over by key (both lists sorted); the gather tables list each
 // particle's pair entries in ascending order (the fixed summation order of the forces).
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -33,8 +34,16 @@ Bounds bounds_of(const Particles& p) {
 
 // Pairs (a, b), a < b, within r_a + r_b + skin, sorted by (a, b), from a cell grid of cells
 // one largest diameter plus the skin wide. `cell_start`, `cell_items`: scratch.
+double seconds_since(std::chrono::steady_clock::time_point& t) {
+  const auto now = std::chrono::steady_clock::now();
+  const double s = std::chrono::duration<double>(now - t).count();
+  t = now;
+  return s;
+}
+
 PairList candidate_pairs(const Particles& p, const Bounds& bb, double skin, size_t reserve,
-                         std::vector<uint32_t>& cell_start, std::vector<uint32_t>& cell_items) {
+                         std::vector<uint32_t>& cell_start, std::vector<uint32_t>& cell_items, RebuildTimes& times) {
+  auto t = std::chrono::steady_clock::now();
   PairList np;
   const size_t n = p.size();
   if (n <= 1) return np;
@@ -54,6 +63,7 @@ PairList candidate_pairs(const Particles& p, const Bounds& bb, double skin, size
   for (size_t c = 0; c < ncell; ++c) cell_start[c + 1] += cell_start[c];
   std::vector<uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
   for (size_t k = 0; k < n; ++k) cell_items[fill[cidx[k]]++] = static_cast<uint32_t>(k);
+  times.binning += seconds_since(t);
   std::vector<uint32_t> cand;
   np.i.reserve(reserve);
   np.j.reserve(reserve);
@@ -82,6 +92,7 @@ PairList candidate_pairs(const Particles& p, const Bounds& bb, double skin, size
       np.j.push_back(b);
     }
   }
+  times.search += seconds_since(t);
   return np;
 }
 
@@ -182,20 +193,27 @@ void DemSystem::rebuild_lists() {
   const Bounds bb = bounds_of(p);
   cutoff_skin_ = skin > 0 ? skin : (n ? 0.3 * bb.rmin : 0.0);
   check_contained();
-  PairList np = candidate_pairs(p, bb, cutoff_skin_, pairs_.size() + n, cell_start_, cell_items_);
+  RebuildTimes& rt = rebuild_times;
+  PairList np = candidate_pairs(p, bb, cutoff_skin_, pairs_.size() + n, cell_start_, cell_items_, rt);
+  auto t = std::chrono::steady_clock::now();
   merge_bonded_pairs(np, bonds);
   np.resize(np.i.size());
+  rt.bonds += seconds_since(t);
   carry_history(np, pairs_, [](const PairList& l, size_t k) { return pair_key(l.i[k], l.j[k]); });
   pairs_ = std::move(np);
+  rt.history += seconds_since(t);
   WallPairs nw = candidate_wall_pairs(p, walls, cutoff_skin_);
+  rt.walls += seconds_since(t);
   carry_history(nw, wpairs_, [](const WallPairs& l, size_t k) { return pair_key(l.w[k], l.p[k]); });
   wpairs_ = std::move(nw);
+  rt.history += seconds_since(t);
   build_gather_tables();
   pair_constants();
   ref_x_ = p.x;
   ref_y_ = p.y;
   ref_wall_.resize(2 * walls.size());
   for (size_t w = 0; w < walls.size(); ++w) { ref_wall_[2 * w] = walls[w].x0; ref_wall_[2 * w + 1] = walls[w].y0; }
+  rt.tables += seconds_since(t);
   lists_valid_ = true;
 }
 

@@ -99,9 +99,9 @@ long relax(DemSystem& s, double ratio, long max_steps, double stress_tol,
       if (w.servo.active && std::abs(w.normal_stress(s.thickness) + w.servo.extra_stress - w.servo.target_stress) >
                                 stress_tol * w.servo.target_stress)
         ok = false;
-    if (ok) break;
+    if (ok) return k + 1;
   }
-  return k + 1;
+  return max_steps;
 }
 
 }  // namespace mhbs::dem

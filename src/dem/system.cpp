@@ -419,7 +419,9 @@ double DemSystem::kinetic_energy() const {
 double DemSystem::unbalanced_force_ratio() const {
   const Particles& p = particles;
   double fu = 0, fc = 0;
-  for (size_t k = 0; k < p.size(); ++k) fu += std::hypot(p.fx[k] - p.mass[k] * gx, p.fy[k] - p.mass[k] * gy);
+  // The net force on each grain, gravity included (fx holds m g + pairs + walls + loads + fluid):
+  // a grain at rest on others has fu = 0, not m g.
+  for (size_t k = 0; k < p.size(); ++k) fu += std::hypot(p.fx[k], p.fy[k]);
   long nc = 0;
   for (size_t k = 0; k < pairs_.size(); ++k)
     if (pairs_.fn[k] > 0) { fc += std::hypot(pairs_.fx[k], pairs_.fy[k]); ++nc; }

@@ -171,6 +171,27 @@ void BuildColumnStage::place(dem::DemSystem& s) const {
   s.walls[static_cast<size_t>(s.box[0])].y0 = s.walls[static_cast<size_t>(s.box[1])].y1 = 2 * hh + 0.1 * W;
 }
 
+namespace {
+
+// The column's DEM-only relaxations stop at this unbalanced force ratio (mean |net force, weight
+// included| / mean |contact force|). Before the ratio counted the weight, no column ever reached
+// 1e-4 and each relaxation ran to its step limit (700 000 steps in all); at 1e-4 the column still
+// creeps in the test (quasi-static max |dU| 0.061 against 0.050 at 1e-6). At 1e-6 the quasi-static
+// column's preload takes 5 000 steps and its unload 6 000.
+constexpr double kSettleRatio = 1e-6;
+
+// dem::relax, warning when it stops at its step limit rather than at kSettleRatio
+long relax_column(dem::DemSystem& s, long max_steps, const char* what) {
+  const long n = dem::relax(s, kSettleRatio, max_steps, 0.01);
+  if (n >= max_steps)
+    log::warn(fmt::format("consolidation: the column {} for {} steps without reaching an unbalanced force ratio of {:.0e} "
+                          "(at {:.3g}): the test starts from a column still moving",
+                          what, max_steps, kSettleRatio, s.unbalanced_force_ratio()));
+  return n;
+}
+
+}  // namespace
+
 void BuildColumnStage::settle_and_preload(dem::DemSystem& s) const {
   const ColumnTest& t = *t_;
   // DEM-only stages at 0.3 of the critical step: the coupled stages' step (dem.timestep_factor,
@@ -181,9 +202,9 @@ void BuildColumnStage::settle_and_preload(dem::DemSystem& s) const {
   s.gy = -t.gravity * (1.0 - t.fluid.reference_density / t.density);  // buoyant weight
   s.local_damping = 0.7;
   s.contact.friction = t.settle_friction;
-  dem::relax(s, 1e-4, 400000, 0.01);
+  relax_column(s, 400000, "settled");
   s.contact.friction = t.dem.contact.friction;
-  dem::relax(s, 1e-4, 100000, 0.01);
+  relax_column(s, 100000, "settled with friction");
   // Preload (DEM only): a concentrated surcharge on the top grains first rearranges the loose
   // top of a freshly settled column (mm of plastic settlement); loading to preload x p0 and
   // unloading leaves a column that responds elastically to the test load, as Terzaghi assumes.
@@ -198,9 +219,9 @@ void BuildColumnStage::settle_and_preload(dem::DemSystem& s) const {
   dbg("settled", 0);
   if (t.preload > 0) {
     t.apply_surcharge(s, t.preload * t.p0);
-    dbg("preloaded", dem::relax(s, 1e-4, 200000, 0.01));
+    dbg("preloaded", relax_column(s, 200000, "preloaded"));
     t.apply_surcharge(s, 0.0);
-    dbg("unloaded", dem::relax(s, 1e-4, 200000, 0.01));
+    dbg("unloaded", relax_column(s, 200000, "unloaded"));
   }
   s.local_damping = t.dem.local_damping;  // the coupled stages: dem.local_damping
   s.dt = dt_coupled;

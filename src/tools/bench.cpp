@@ -88,6 +88,7 @@ struct SettledState {
   long settle_steps = 0;
   double settle_wall_s = 0;
   double coordination0 = 0, ke0 = 0, ke0_translation = 0;  // after the settling [J]
+  double ufr0 = 0, height = 0;  // the unbalanced force ratio, the column's height [m]
 };
 
 constexpr double kBenchWallSpeed = 0.05;  // [m/s]
@@ -95,18 +96,20 @@ constexpr double kBenchWallSpeed = 0.05;  // [m/s]
 // of the top wall's speed (1.5e-4 J per grain at 5 cm/s), so the timed steps start from a state
 // at rest against the motion they time, at every size, not from a column still falling.
 constexpr double kSettledKePerGrain = 1e-5;
+constexpr double kSettledForceRatio = 1e-2;  // mean |net force| / mean |contact force|
 constexpr long kMaxSettleSteps = 2000000;
 
 // o.particles disks of the manuscript's PSD on a hexagonal lattice of spacing `spacing` x the
-// largest diameter, in a box 400 mm wide at 6 000 disks and widened as sqrt(N) (the same height
-// at every size: a 400 mm column of 24 000 disks stands 5 m tall and was still collapsing after
-// 350 000 steps), at rest; dt = 0.2 of the critical step.
+// largest diameter, in a box 400 mm wide at 6 000 disks and widened as N, so the column stands
+// the same 1.3 m at every size and each grain carries the same overburden (a box widened as
+// sqrt(N) doubles the height at 24 000 disks: a looser, more mobile state after the same settle,
+// and 4x the settle steps), at rest; dt = 0.2 of the critical step.
 void lattice_state(dem::DemSystem& s, const BenchDemOptions& o, double spacing) {
   s.rng.seed(o.seed);
   s.contact = models::ContactParams{};  // Kn 6e7, Ks 4e7, mu 0.5, beta 0.5, zeta 0.05
   const dem::Psd psd = manuscript_psd();
   auto d = dem::sample_diameters(psd, static_cast<size_t>(o.particles), s.rng);
-  const double W = 0.4 * std::sqrt(static_cast<double>(o.particles) / 6000.0), dmax = psd.diameter.back(),
+  const double W = 0.4 * static_cast<double>(o.particles) / 6000.0, dmax = psd.diameter.back(),
                a = spacing * dmax;
   const int per_row = static_cast<int>(W / a - 0.5);
   const int rows = static_cast<int>((o.particles + per_row - 1) / per_row);
@@ -128,39 +131,45 @@ SettledState settled_state(const BenchDemOptions& o) {
   dem::DemSystem& s = st.s;
   // Dense start: the lattice at the largest diameter, then settle.
   lattice_state(s, o, 1.01);
-  // Settle (untimed, reported apart): 30 000 steps at 10 g with strong contact damping, then at
-  // 1 g with local damping, at least 10 000 steps and on in blocks of 5 000 until the kinetic
-  // energy per grain is below kSettledKePerGrain (6 000 disks: 8e-7 J after the first 10 000;
-  // 24 000: 2.2e-5 J after 200 000 steps, 5e-6 after 250 000).
+  // Settle (untimed, reported apart): 30 000 steps at 10 g, then at 1 g, both with strong viscous
+  // contact damping (zeta = 0.5) and no local damping, at least 10 000 steps and on in blocks of
+  // 5 000 until the kinetic energy per grain is below kSettledKePerGrain and the unbalanced force
+  // ratio below kSettledForceRatio. Not with local damping: it holds a column up to 70 % out of
+  // balance at little kinetic energy (6 000 disks: ratio 0.07 at 1e-7 J per grain), and once it is
+  // off the column springs out of its 10 g compression and bounces through the timed steps
+  // (contacts per grain 3.0 at the first timed step, 0.2 after 2 500).
   const auto t0 = std::chrono::steady_clock::now();
   s.contact.damping_ratio = 0.5;
   s.gy = -98.1;
   s.advance(30000);
   s.gy = -9.81;
-  s.local_damping = 0.7;
   s.advance(10000);
   st.settle_steps = 40000;
   const double n = static_cast<double>(s.particles.size());
-  while (s.kinetic_energy() / n > kSettledKePerGrain) {
+  while (s.kinetic_energy() / n > kSettledKePerGrain || s.unbalanced_force_ratio() > kSettledForceRatio) {
     if (st.settle_steps >= kMaxSettleSteps)
       throw SolverError(fmt::format("bench dem: {} disks not settled after {} steps (kinetic energy {:.3g} J per grain, "
-                                    "the benchmark starts below {:.3g} J)",
-                                    o.particles, st.settle_steps, s.kinetic_energy() / n, kSettledKePerGrain));
+                                    "the benchmark starts below {:.3g} J",
+                                    o.particles, st.settle_steps, s.kinetic_energy() / n, kSettledKePerGrain)
+                                    + fmt::format(", unbalanced force ratio {:.3g}, below {:.3g})", s.unbalanced_force_ratio(), kSettledForceRatio));
     s.advance(5000);
     st.settle_steps += 5000;
     if (st.settle_steps % 50000 == 0)
-      log::info(fmt::format("bench dem: settling {} disks: {} steps, kinetic energy {:.3g} J per grain", o.particles,
-                            st.settle_steps, s.kinetic_energy() / n));
+      log::info(fmt::format("bench dem: settling {} disks: {} steps, kinetic energy {:.3g} J per grain, unbalanced "
+                            "force ratio {:.3g}", o.particles, st.settle_steps, s.kinetic_energy() / n,
+                            s.unbalanced_force_ratio()));
   }
   st.settle_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   s.local_damping = 0.0;
   s.contact.damping_ratio = 0.05;
   st.coordination0 = s.coordination_number();
+  st.ufr0 = s.unbalanced_force_ratio();
   st.ke0 = s.kinetic_energy();
   for (size_t k = 0; k < s.particles.size(); ++k)
     st.ke0_translation += 0.5 * s.particles.mass[k] * (s.particles.vx[k] * s.particles.vx[k] + s.particles.vy[k] * s.particles.vy[k]);
   double ytop = 0;
   for (size_t k = 0; k < s.particles.size(); ++k) ytop = std::max(ytop, s.particles.y[k] + s.particles.r[k]);
+  st.height = ytop;
   auto& top = s.walls[static_cast<size_t>(s.box[3])];
   top.y0 = top.y1 = ytop;
   top.vy = -kBenchWallSpeed;
@@ -270,6 +279,7 @@ io::Json bench_dem(const BenchDemOptions& o) {
   dem::DemSystem bonded;
   if (o.bonded_saturation > 0) bonded = s;  // the same settled state, bonded in bonded_run
   const long rebuilds0 = s.stats.rebuilds;
+  const dem::RebuildTimes rt0 = s.rebuild_times;
   const TimedSteps t = time_steps(s, o.steps);
   io::Json j = io::Json::object();
   j["benchmark"] = "dem";
@@ -282,11 +292,27 @@ io::Json bench_dem(const BenchDemOptions& o) {
   j["settle_steps"] = st.settle_steps;
   j["settle_wall_time_s"] = st.settle_wall_s;  // untimed in the throughput
   j["settled_kinetic_energy_per_grain_J"] = kSettledKePerGrain;
+  j["settled_unbalanced_force_ratio"] = kSettledForceRatio;
+  j["unbalanced_force_ratio_at_start"] = st.ufr0;
+  j["column_height_at_start_m"] = st.height;
   put_timing(j, t, o);
   j["coordination_number_at_start"] = st.coordination0;
   j["kinetic_energy_at_start_J"] = st.ke0;
   j["kinetic_energy_translation_at_start_J"] = st.ke0_translation;  // what LAMMPS's thermo ke counts
   j["neighbour_rebuilds"] = s.stats.rebuilds - rebuilds0;
+  // where the rebuilds' time goes, in the timed steps (dem::RebuildTimes)
+  const dem::RebuildTimes& rt = s.rebuild_times;
+  io::Json rj = io::Json::object();
+  rj["binning_s"] = rt.binning - rt0.binning;
+  rj["search_s"] = rt.search - rt0.search;
+  rj["bonds_s"] = rt.bonds - rt0.bonds;
+  rj["history_s"] = rt.history - rt0.history;
+  rj["walls_s"] = rt.walls - rt0.walls;
+  rj["tables_s"] = rt.tables - rt0.tables;
+  const double rebuild_s = rt.total() - rt0.total();
+  j["rebuild_wall_time_s"] = rebuild_s;
+  j["rebuild_wall_time_split"] = rj;
+  j["rebuild_share_of_wall_time"] = rebuild_s / t.wall;
   // grains that left the box during the timed steps (LAMMPS stops on such a grain)
   long outside = 0;
   for (size_t k = 0; k < s.particles.size(); ++k) outside += !s.inside_box(k);

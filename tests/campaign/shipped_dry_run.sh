@@ -1,12 +1,33 @@
 #!/bin/bash
-# Every shipped campaign and study file is accepted: --dry-run lists its cases (the count the
-# file implies: conditions x confining pressures x samples) and the cost, and writes no run.
+# Every shipped scene config, campaign and study file is accepted: `mhbs run --dry-run` prints
+# what a config runs (and, for a CU test, its cost: more for more disks); campaign and study
+# --dry-run list their cases (the count the file implies: conditions x confining pressures x
+# samples) and the cost, and write no run.
 #   usage: shipped_dry_run.sh <mhbs> <source dir> <work dir>
 set -euo pipefail
 mhbs=$1; src=$2; work=$3
 rm -rf "$work"; mkdir -p "$work"
 cd "$src"
 fail() { echo "FAIL: $*" >&2; exit 1; }
+for f in configs/*.toml; do
+  case "$f" in configs/campaign_*) continue ;; esac
+  n=run_$(basename "$f" .toml)
+  "$mhbs" run "$f" --output "$work/$n" --dry-run > "$work/$n.json" 2> "$work/$n.log" || fail "$f: $(tail -3 "$work/$n.log")"
+  grep -q '"scene": "' "$work/$n.json" || fail "$f: run --dry-run printed no scene"
+  [ ! -d "$work/$n" ] || fail "$f: run --dry-run wrote a run folder"
+done
+est() { grep -o '"estimated_wall_time_s": [0-9.e+]*' "$work/run_$1.json" | awk '{print $2}'; }
+for c in cu_reference cu_reference_24k cu_reference_96k; do [ -n "$(est $c)" ] || fail "configs/$c.toml: no cost estimate"; done
+grep -q '"particles": 24000' "$work/run_cu_reference_24k.json" || fail "cu_reference_24k.toml does not describe 24 000 disks"
+grep -q '"particles": 96000' "$work/run_cu_reference_96k.json" || fail "cu_reference_96k.toml does not describe 96 000 disks"
+awk -v a="$(est cu_reference)" -v b="$(est cu_reference_24k)" -v c="$(est cu_reference_96k)" 'BEGIN { exit !(a > 0 && b > 4 * a && c > 4 * b) }' ||
+  fail "the CU test's estimate does not grow with the disks: $(est cu_reference) / $(est cu_reference_24k) / $(est cu_reference_96k) s"
+# a bad key is refused, by name, with a non-zero exit
+if "$mhbs" run configs/cu_reference.toml --dry-run --set sample.no_such_key=1 > "$work/bad.json" 2> "$work/bad.log"; then
+  fail "run --dry-run accepted an unknown key"
+fi
+grep -q "no_such_key" "$work/bad.log" || fail "the unknown key's error does not name it: $(cat "$work/bad.log")"
+echo "run --dry-run: every scene config; CU test estimates $(est cu_reference) / $(est cu_reference_24k) / $(est cu_reference_96k) s at 6 000 / 24 000 / 96 000 disks"
 for f in configs/campaign_*.toml; do
   n=$(basename "$f" .toml)
   "$mhbs" campaign "$f" --output "$work/$n" --dry-run > "$work/$n.log" 2>&1 || fail "$f: $(tail -3 "$work/$n.log")"

@@ -145,6 +145,30 @@ TEST_CASE("dem: rolling resistance stops a rolling disk in the distance the law 
   CHECK(s2.particles.vx[0] == doctest::Approx(v0).epsilon(0.01));
 }
 
+TEST_CASE("dem: two disks at rest on a floor under gravity are balanced (the ratio counts their weight)") {
+  // A stack of two disks: at rest each one's weight is carried by its contacts, so the net force
+  // is zero. Counting the contact forces alone (leaving m g out) gives fu = m g per disk and a
+  // ratio of about 1 in any column at rest, and dem::relax would never stop.
+  const double r = 0.004, g = 9.81;
+  DemSystem s;
+  Wall w = make_wall("floor", -1.0, 0.0, 1.0, 0.0);
+  w.damping_ratio = 0.5;
+  s.walls.push_back(w);
+  s.particles.add(0.0, r, r, 2600, 1.0, VolumeModel::Disk);
+  s.particles.add(0.0, 3 * r, r, 2600, 1.0, VolumeModel::Disk);
+  s.gy = -g;
+  s.contact.damping_ratio = 0.5;
+  s.dt = 0.1 * s.critical_timestep();
+  s.step();
+  const double falling = s.unbalanced_force_ratio();
+  for (int k = 0; k < 20000; ++k) s.step();
+  CHECK(std::abs(s.particles.vy[1]) < 1e-9);
+  CHECK(s.unbalanced_force_ratio() < 1e-6);  // at rest
+  CHECK(falling > 0.5);                        // not yet touching: unbalanced
+  // and dem::relax stops on it, at its first check
+  CHECK(mhbs::dem::relax(s, 1e-4, 100000, 0.01) == 100);
+}
+
 TEST_CASE("dem: servo walls reach and hold 200 kPa and 3 MPa, wall and Love-Weber stresses agree") {
   for (double target : {2e5, 3e6}) {
     CAPTURE(target);

@@ -71,6 +71,20 @@ std::string ensemble_checkpoint(const std::string& output, int k);
 int prepare_ensemble(const std::vector<Job>& sample_jobs, const std::string& prepare_config, const std::string& output,
                      const RunSetOptions& opt);
 
+/// The a-priori wall time [s] of one run on one core of the development machine, from its scene's
+/// describe(): the test, particles x loading time x the measured cost per particle-second
+/// (cost_clean or cost_bonded), and the sample's preparation (estimate_prepare_s) when its
+/// checkpoint does not exist yet. Both scaled by the DEM's measured loss of throughput above
+/// 6 000 disks. A scene without a loading time (not a CU test) gives NaN for the test.
+struct RunEstimate {
+  double test_s = 0, prepare_s = 0;
+  bool prepare = false;  ///< the sample must be prepared first
+};
+RunEstimate estimate_run(const io::Json& described, double cost_clean, double cost_bonded);
+RunEstimate estimate_run(const io::Json& described);
+/// The multilayer preparation of `particles` disks (configs/sample_prep.toml's protocol) [s].
+double estimate_prepare_s(double particles);
+
 /// Parse and validate a campaign file (errors name the file, key and expectation).
 CampaignSpec read_campaign(const std::string& path);
 

@@ -87,6 +87,16 @@ struct DemStats {
   long sliding = 0;        ///< contacts at the Coulomb limit
 };
 
+/// Wall time of the neighbour-list rebuilds by phase [s], summed since the system was made (a
+/// measurement, not state: not saved in checkpoints). binning: the cell grid; search: the
+/// candidate pairs from it, sorted; bonds: the intact bonds merged in; history: the springs
+/// carried over (pairs and walls); walls: the grain-wall candidates; tables: the gather tables,
+/// the pair constants and the reference positions.
+struct RebuildTimes {
+  double binning = 0, search = 0, bonds = 0, history = 0, walls = 0, tables = 0;
+  double total() const { return binning + search + bonds + history + walls + tables; }
+};
+
 class DemSystem {
  public:
   Particles particles;
@@ -120,6 +130,7 @@ class DemSystem {
   /// set, each wall's loaded length is the current distance between the two walls across it.
   std::array<int, 4> box{-1, -1, -1, -1};
   DemStats stats;
+  RebuildTimes rebuild_times;
 
   /// Critical step 2 sqrt(m_eff/k_eff): lightest pair (m/2), stiffest spring including the
   /// rotational coupling of the tangential spring (k_s (1 + m r^2 / I)) and the walls.
