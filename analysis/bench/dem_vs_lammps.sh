@@ -25,8 +25,16 @@ for r in $(seq "$repeats"); do
 done
 median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
 m=$(median "${mh[@]}"); l=$(median "${lm[@]}")
-awk -v m="$m" -v l="$l" -v n="$n" -v s="$steps" -v w="$workload" -v mr="${mh[*]}" -v lr="${lm[*]}" 'BEGIN {
+# the last mhbs run's workload and memory, to read the ratio by
+field() { grep -o "\"$1\": [0-9.e+-]*" "$work/mhbs.json" | head -1 | awk '{print $2}'; }
+extra=""
+for k in settle_steps settle_wall_time_s contacts_per_particle neighbour_rebuilds rebuild_share_of_wall_time \
+         column_height_at_start_m dem_memory_bytes peak_rss_bytes; do
+  v=$(field "$k"); [ -n "$v" ] && extra="$extra  \"mhbs_$k\": $v,\n"
+done
+awk -v m="$m" -v l="$l" -v n="$n" -v s="$steps" -v w="$workload" -v mr="${mh[*]}" -v lr="${lm[*]}" -v x="$extra" 'BEGIN {
   printf "{\n  \"workload\": \"%s, %d disks, %d steps\",\n", w, n, s;
+  printf "%s", x;
   printf "  \"mhbs_wall_s\": %.4f,\n  \"lammps_wall_s\": %.4f,\n", m, l;
   printf "  \"mhbs_particle_steps_per_s\": %.4g,\n  \"lammps_particle_steps_per_s\": %.4g,\n", n*s/m, n*s/l;
   printf "  \"speedup_mhbs_over_lammps\": %.3f,\n  \"mhbs_runs_s\": \"%s\",\n  \"lammps_runs_s\": \"%s\"\n}\n", l/m, mr, lr }'
