@@ -46,12 +46,14 @@ int dry_run(const std::string& config, const std::vector<std::string>& overrides
   j["scene"] = ls.type;
   j["describe"] = ls.scene->describe();
   const campaign::RunEstimate e = campaign::estimate_run(j["describe"]);
-  if (std::isfinite(e.test_s)) j["estimated_wall_time_s"] = e.test_s;
-  else j["estimated_wall_time_s"] = "no cost model for this scene (the CU tests only)";
+  if (ls.type == "sample_prep") j["estimated_wall_time_s"] = campaign::estimate_prepare_s(io::number_or(j["describe"], "particles", NAN));
+  else if (std::isfinite(e.test_s)) j["estimated_wall_time_s"] = e.test_s;
+  else j["estimated_wall_time_s"] = "no cost model for this scene (the CU tests and sample preparations only)";
   j["sample_to_prepare_first"] = e.prepare;
   if (e.prepare) j["estimated_prepare_wall_time_s"] = e.prepare_s;
-  j["cost_model"] = "the 2-core development machine, two runs at a time: particles x loading time x measured cost per "
-                    "particle-second, x (N/6000)^0.23 above 6 000 disks (the DEM's measured loss of throughput)";
+  j["cost_model"] = "the 2-core development machine, two runs at a time. CU test: particles x loading time x measured "
+                    "cost per particle-second; preparation: 2.2 ms per disk x sqrt(N/6000) (its steps grow with the "
+                    "sample's height); both x (N/6000)^0.23 above 6 000 disks (the DEM's measured loss of throughput)";
   fmt::print("{}\n", io::dump(j));
   return 0;
 }

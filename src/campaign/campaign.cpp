@@ -28,6 +28,8 @@ namespace {
 // it. The bond stiffness rule EBt/h (2.3x) and stiffer contacts shorten the DEM step further.
 constexpr double kCostClean = 0.017, kCostBonded = 0.032;
 // The 6 000-disk preparation (configs/sample_prep.toml): 13.2 s for 250 000 steps [s per disk].
+// Its steps grow with the sample's height at the same aspect, as sqrt(N / 6000): 565 590 steps at
+// 24 000 disks (2.27x; 185 s measured, 146 s estimated with the DEM's size factor).
 constexpr double kCostPrepare = 2.2e-3;
 
 // The DEM's throughput against its 6 000-disk rate (mhbs bench dem, settled workload, one core):
@@ -39,7 +41,9 @@ std::string fmt_g(double v) { return fmt::format("{:.10g}", v); }
 
 }  // namespace
 
-double estimate_prepare_s(double particles) { return particles * kCostPrepare * size_factor(particles); }
+double estimate_prepare_s(double particles) {
+  return particles * kCostPrepare * std::sqrt(particles / 6000.0) * size_factor(particles);
+}
 
 RunEstimate estimate_run(const io::Json& d) { return estimate_run(d, kCostClean, kCostBonded); }
 

@@ -18,6 +18,9 @@ for f in configs/*.toml; do
 done
 est() { grep -o '"estimated_wall_time_s": [0-9.e+]*' "$work/run_$1.json" | awk '{print $2}'; }
 for c in cu_reference cu_reference_24k cu_reference_96k; do [ -n "$(est $c)" ] || fail "configs/$c.toml: no cost estimate"; done
+for c in sample_prep sample_prep_24k sample_prep_96k; do [ -n "$(est $c)" ] || fail "configs/$c.toml: no cost estimate"; done
+awk -v a="$(est sample_prep)" -v b="$(est sample_prep_24k)" 'BEGIN { exit !(a > 0 && b > 4 * a) }' ||
+  fail "the preparation's estimate does not grow with the disks: $(est sample_prep) / $(est sample_prep_24k) s"
 grep -q '"particles": 24000' "$work/run_cu_reference_24k.json" || fail "cu_reference_24k.toml does not describe 24 000 disks"
 grep -q '"particles": 96000' "$work/run_cu_reference_96k.json" || fail "cu_reference_96k.toml does not describe 96 000 disks"
 awk -v a="$(est cu_reference)" -v b="$(est cu_reference_24k)" -v c="$(est cu_reference_96k)" 'BEGIN { exit !(a > 0 && b > 4 * a && c > 4 * b) }' ||
