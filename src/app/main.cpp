@@ -38,7 +38,7 @@ double parse_cli(const std::string& flag, const std::string& text, units::Dim d)
 }
 
 // `mhbs run --dry-run`: the config as its scene reads it (every key checked), what it describes,
-// and the a-priori wall time on one core (campaign::estimate_run's cost model).
+// and the a-priori wall time (campaign::estimate_run's cost model).
 int dry_run(const std::string& config, const std::vector<std::string>& overrides) {
   const scenes::LoadedScene ls = scenes::load_scene(config, overrides);
   io::Json j = io::Json::object();
@@ -46,8 +46,7 @@ int dry_run(const std::string& config, const std::vector<std::string>& overrides
   j["scene"] = ls.type;
   j["describe"] = ls.scene->describe();
   const campaign::RunEstimate e = campaign::estimate_run(j["describe"]);
-  if (ls.type == "sample_prep") j["estimated_wall_time_s"] = campaign::estimate_prepare_s(io::number_or(j["describe"], "particles", NAN));
-  else if (std::isfinite(e.test_s)) j["estimated_wall_time_s"] = e.test_s;
+  if (std::isfinite(e.run_s)) j["estimated_wall_time_s"] = e.run_s;
   else j["estimated_wall_time_s"] = "no cost model for this scene (the CU tests and sample preparations only)";
   j["sample_to_prepare_first"] = e.prepare;
   if (e.prepare) j["estimated_prepare_wall_time_s"] = e.prepare_s;

@@ -51,7 +51,8 @@ RunEstimate estimate_run(const io::Json& d, double cost_clean, double cost_bonde
   RunEstimate e;
   const double n = io::number_or(d, "particles", NAN);
   const double k = io::bool_or(d, "bonded", false) ? cost_bonded : cost_clean;
-  e.test_s = n * io::number_or(d, "loading_time_s", NAN) * k * size_factor(n);
+  e.run_s = io::bool_or(d, "sample_preparation", false) ? estimate_prepare_s(n)
+                                                         : n * io::number_or(d, "loading_time_s", NAN) * k * size_factor(n);
   const std::string ck = io::string_or(d, "sample_checkpoint", "");
   e.prepare = !ck.empty() && !fs::exists(ck) && !io::string_or(d, "sample_prepare", "").empty();
   if (e.prepare) e.prepare_s = estimate_prepare_s(n);
@@ -208,7 +209,7 @@ std::vector<Job> campaign_jobs(const CampaignSpec& sp, const SampleSet& samples,
     }
     if (!io::find(d, "particles")) d["particles"] = static_cast<double>(particles);
     if (!io::find(d, "loading_time_s")) d["loading_time_s"] = 0.5;
-    j.estimate_s = estimate_run(d, sp.cost_per_particle_second_clean, sp.cost_per_particle_second_bonded).test_s;
+    j.estimate_s = estimate_run(d, sp.cost_per_particle_second_clean, sp.cost_per_particle_second_bonded).run_s;
     const io::Json* m = io::find(d, "hydrate_stability_margin_Pa");
     if (!m) continue;
     const double margin = m->get<double>();

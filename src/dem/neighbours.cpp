@@ -32,8 +32,7 @@ Bounds bounds_of(const Particles& p) {
   return b;
 }
 
-// Pairs (a, b), a < b, within r_a + r_b + skin, sorted by (a, b), from a cell grid of cells
-// one largest diameter plus the skin wide. `cell_start`, `cell_items`: scratch.
+// Seconds from t to now; t moves to now (the rebuild's phase timers).
 double seconds_since(std::chrono::steady_clock::time_point& t) {
   const auto now = std::chrono::steady_clock::now();
   const double s = std::chrono::duration<double>(now - t).count();
@@ -41,6 +40,9 @@ double seconds_since(std::chrono::steady_clock::time_point& t) {
   return s;
 }
 
+// Pairs (a, b), a < b, within r_a + r_b + skin, sorted by (a, b), from a cell grid of cells
+// one largest diameter plus the skin wide. `cell_start`, `cell_items`: scratch; the binning and
+// the search add to `times`.
 PairList candidate_pairs(const Particles& p, const Bounds& bb, double skin, size_t reserve,
                          std::vector<uint32_t>& cell_start, std::vector<uint32_t>& cell_items, RebuildTimes& times) {
   auto t = std::chrono::steady_clock::now();

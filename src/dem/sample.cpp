@@ -89,8 +89,7 @@ double planar_void_ratio(const DemSystem& s) {
 
 long relax(DemSystem& s, double ratio, long max_steps, double stress_tol,
            const std::function<void()>& each) {
-  long k = 0;
-  for (; k < max_steps; ++k) {
+  for (long k = 0; k < max_steps; ++k) {
     s.step();
     if (each) each();
     if (k % 100 != 99) continue;

@@ -31,6 +31,7 @@ class SamplePrepScene final : public Scene {
     io::Json j = io::Json::object();
     j["particles"] = particles_;
     j["seed"] = seed_;
+    j["sample_preparation"] = true;  // campaign::estimate_run's cost model for it
     return j;
   }
 

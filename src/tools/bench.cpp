@@ -81,8 +81,8 @@ void write_lammps(const dem::DemSystem& s, const std::string& dir, const std::st
   write_file_atomic(dir + "/in.bench", in);
 }
 
-// The benchmark state: o.particles disks of the manuscript's PSD settled in a box of the same height at every size, the
-// top wall just above the highest grain and moving down at wall_speed.
+// The benchmark state: o.particles disks of the manuscript's PSD settled in a column of the same
+// height at every size, the top wall just above the highest grain and moving down at wall_speed.
 struct SettledState {
   dem::DemSystem s;
   long settle_steps = 0;
@@ -100,8 +100,8 @@ constexpr double kSettledForceRatio = 1e-2;  // mean |net force| / mean |contact
 constexpr long kMaxSettleSteps = 2000000;
 
 // o.particles disks of the manuscript's PSD on a hexagonal lattice of spacing `spacing` x the
-// largest diameter, in a box 400 mm wide at 6 000 disks and widened as N, so the column stands
-// the same 1.3 m at every size and each grain carries the same overburden (a box widened as
+// largest diameter, in a box 400 mm wide at 6 000 disks and widened as N, so the column has the
+// same height at every size (settled: 0.82-0.84 m) and each grain the same overburden (a box widened as
 // sqrt(N) doubles the height at 24 000 disks: a looser, more mobile state after the same settle,
 // and 4x the settle steps), at rest; dt = 0.2 of the critical step.
 void lattice_state(dem::DemSystem& s, const BenchDemOptions& o, double spacing) {
@@ -149,9 +149,9 @@ SettledState settled_state(const BenchDemOptions& o) {
   while (s.kinetic_energy() / n > kSettledKePerGrain || s.unbalanced_force_ratio() > kSettledForceRatio) {
     if (st.settle_steps >= kMaxSettleSteps)
       throw SolverError(fmt::format("bench dem: {} disks not settled after {} steps (kinetic energy {:.3g} J per grain, "
-                                    "the benchmark starts below {:.3g} J",
-                                    o.particles, st.settle_steps, s.kinetic_energy() / n, kSettledKePerGrain)
-                                    + fmt::format(", unbalanced force ratio {:.3g}, below {:.3g})", s.unbalanced_force_ratio(), kSettledForceRatio));
+                                    "unbalanced force ratio {:.3g}; the benchmark starts below {:.3g} J and {:.3g})",
+                                    o.particles, st.settle_steps, s.kinetic_energy() / n, s.unbalanced_force_ratio(),
+                                    kSettledKePerGrain, kSettledForceRatio));
     s.advance(5000);
     st.settle_steps += 5000;
     if (st.settle_steps % 50000 == 0)
@@ -160,7 +160,6 @@ SettledState settled_state(const BenchDemOptions& o) {
                             s.unbalanced_force_ratio()));
   }
   st.settle_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  s.local_damping = 0.0;
   s.contact.damping_ratio = 0.05;
   st.coordination0 = s.coordination_number();
   st.ufr0 = s.unbalanced_force_ratio();
@@ -184,8 +183,6 @@ SettledState deposition_state(const BenchDemOptions& o) {
   SettledState st;
   lattice_state(st.s, o, 1.5);
   st.s.gy = -9.81;
-  st.coordination0 = 0;
-  st.ke0 = st.ke0_translation = 0;
   return st;
 }
 

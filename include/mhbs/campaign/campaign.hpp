@@ -71,13 +71,14 @@ std::string ensemble_checkpoint(const std::string& output, int k);
 int prepare_ensemble(const std::vector<Job>& sample_jobs, const std::string& prepare_config, const std::string& output,
                      const RunSetOptions& opt);
 
-/// The a-priori wall time [s] of one run on one core of the development machine, from its scene's
-/// describe(): the test, particles x loading time x the measured cost per particle-second
-/// (cost_clean or cost_bonded), and the sample's preparation (estimate_prepare_s) when its
-/// checkpoint does not exist yet. Both scaled by the DEM's measured loss of throughput above
-/// 6 000 disks. A scene without a loading time (not a CU test) gives NaN for the test.
+/// The a-priori wall time [s] of one run, as one of two side by side on the 2-core development
+/// machine, from its scene's describe(): a CU test, particles x loading time x the measured cost
+/// per particle-second (cost_clean or cost_bonded); a sample preparation ("sample_preparation"),
+/// estimate_prepare_s; and, for a test whose sample checkpoint does not exist yet, its
+/// preparation too. All scaled by the DEM's measured loss of throughput above 6 000 disks. A
+/// scene with neither (not a CU test, not a preparation) gives NaN for the run.
 struct RunEstimate {
-  double test_s = 0, prepare_s = 0;
+  double run_s = 0, prepare_s = 0;
   bool prepare = false;  ///< the sample must be prepared first
 };
 RunEstimate estimate_run(const io::Json& described, double cost_clean, double cost_bonded);

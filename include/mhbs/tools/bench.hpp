@@ -1,7 +1,8 @@
 // `mhbs bench dem`: DEM throughput on a fixed workload: N disks (6000 by default) of the
 // manuscript's PSD (d50 = 7.6 mm, Cu = 1.3) in a box 400 mm wide at 6000 disks and widened as
-// N (a column 1.3 m tall at every size), settled dense under gravity until at rest (not timed, reported apart), then `steps`
-// steps with the top wall moving down (timed).
+// N (a column 0.82-0.84 m tall at every size once settled), settled under gravity until at rest
+// and balanced (not timed, reported apart), then `steps` steps with the top wall moving down
+// (timed); or the deposition of a loose lattice (workload "deposition").
 #pragma once
 #include <string>
 #include <vector>
