@@ -56,6 +56,7 @@ mhbs_module(scenes core models dem fluid coupling io analysis sim)
 # tools: the commands beside the scenes (bench, props), which only the command line uses
 mhbs_module(tools core models dem fluid coupling io analysis sim scenes)
 mhbs_module(campaign core models dem fluid coupling io analysis sim scenes)
+target_link_libraries(mhbs_campaign PUBLIC ${MHBS_NLOPT_TARGET})
 
 add_executable(mhbs src/app/main.cpp)
 target_include_directories(mhbs PRIVATE ${MHBS_MODULE_INCLUDE_ROOT}/campaign ${MHBS_MODULE_INCLUDE_ROOT}/tools)

@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 
 PACKAGES=(cmake ninja-build g++ pkg-config
           libsundials-dev libsuitesparse-dev libeigen3-dev libgsl-dev doctest-dev
-          libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libfmt-dev zlib1g-dev python3-matplotlib python3-numpy)
+          libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libfmt-dev zlib1g-dev libnlopt-cxx-dev python3-matplotlib python3-numpy)
 # only for the test suite: a real Slurm for the cluster backend, a real browser for the report,
 # a real VTK reader for the binary VTK files; clang and its OpenMP for the second, sanitized build;
 # LAMMPS for the benchmark state it must run

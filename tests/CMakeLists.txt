@@ -55,6 +55,14 @@ set_tests_properties("campaign: smoke campaign killed, resumed, fitted" PROPERTI
 add_test(NAME "campaign: ensemble of 2 samples, means and standard errors, resumed"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/ensemble.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign_ensemble)
+# mhbs calibrate: bad files refused naming the key (seconds); the synthetic check with a known
+# answer, interrupted and resumed, its report rendered (docs/calibration/README.md §1, ~3 min).
+add_test(NAME "calibrate: bad calibration files are refused naming the key"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate/bad_input.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/calibrate_bad_input)
+add_test(NAME "campaign: mhbs calibrate recovers known parameters (synthetic check), interrupted and resumed"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate/synthetic.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/calibrate_synthetic)
 # Binary, zlib and ASCII VTK of a small CU run read back by VTK 9 (python3-vtk9), identical (~30 s).
 add_test(NAME "io: VTK files in 3 formats read back by a real VTK reader"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/vtk_read.sh $<TARGET_FILE:mhbs> ${PROJECT_SOURCE_DIR}

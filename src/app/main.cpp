@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "mhbs/campaign/calibrate.hpp"
 #include "mhbs/campaign/campaign.hpp"
 #include "mhbs/campaign/study.hpp"
 #include "mhbs/core/error.hpp"
@@ -132,6 +133,28 @@ Action add_study(CLI::App& app) {
   return [study, file, o] { return *study ? campaign::run_study(*file, *o) : -1; };
 }
 
+Action add_calibrate(CLI::App& app) {
+  auto* cal = app.add_subcommand("calibrate", "Fit free parameters to target results: every evaluation an ensemble campaign "
+                                              "on the same samples, searched by NLopt");
+  auto file = std::make_shared<std::string>();
+  auto o = std::make_shared<campaign::RunSetOptions>();
+  auto poll = std::make_shared<double>(30.0);
+  cal->add_option("file", *file, "Calibration file (TOML), e.g. configs/calibration_smoke.toml")->required()->check(CLI::ExistingFile);
+  add_run_set_options(cal, *o, "Calibration");
+  cal->add_option("--poll", *poll, "Slurm backend: seconds between queue checks while an evaluation runs")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cal->footer("Writes <output>/calibration.json (every evaluation, the best parameters and their uncertainty, the\n"
+              "held-out predictions), history.csv, predictions.csv and report.html. Rerunning resumes: the search\n"
+              "replays its recorded evaluations and continues where it stopped.");
+  return [cal, file, o, poll] {
+    if (!*cal) return -1;
+    if (o->status || o->task >= 0 || o->finalize || !o->rerun.empty())
+      throw ConfigError("calibrate: --status, --task, --finalize and --rerun are for campaigns; run them on an "
+                        "evaluation's folder (<output>/evaluations/eNNN) with mhbs campaign");
+    return campaign::run_calibration(*file, *o, *poll);
+  };
+}
+
 Action add_fit(CLI::App& app) {
   auto* fit = app.add_subcommand("fit", "Strength fits (Mohr-Coulomb envelopes, Santamarina-Ruppel) of a campaign folder");
   auto dir = std::make_shared<std::string>();
@@ -191,6 +214,16 @@ Action add_bench(CLI::App& app) {
   dem->add_option("--bonded", bo->bonded_saturation, "Also time the same state with hydrate bonds at this S_Hb (e.g. 0.25)")
       ->check(CLI::Range(0.0, 0.9));
   dem->add_option("--write-lammps", bo->lammps_dir, "Also write the settled state and a LAMMPS input into this folder");
+  auto* opt = bench->add_subcommand("calibrate", "mhbs calibrate's optimisers on a cheap synthetic misfit with ensemble-like "
+                                                  "noise: error against the known optimum, evaluations used");
+  auto oo = std::make_shared<campaign::OptimiserBenchOptions>();
+  opt->add_option("--dims", oo->dims, "Continuous parameters")->capture_default_str();
+  opt->add_option("--targets", oo->targets, "Residuals (targets)")->capture_default_str();
+  opt->add_option("--noise", oo->noise, "Roughness of each residual [its standard uncertainty]")->capture_default_str();
+  opt->add_option("--budget", oo->budget, "Evaluations per search")->capture_default_str();
+  opt->add_option("--trials", oo->trials, "Problems (random optimum, start and noise) per optimiser")->capture_default_str();
+  opt->add_option("--seed", oo->seed, "Random seed")->capture_default_str();
+  opt->add_option("--x-tolerance", oo->x_tolerance, "Stop when steps are below this fraction of each range")->capture_default_str();
   auto* cu = bench->add_subcommand("cu", "A CU test to a fixed strain (the reference by default): wall time, split, "
                                           "DEM and CVODE steps, headline values");
   auto co = std::make_shared<tools::BenchCuOptions>();
@@ -199,8 +232,9 @@ Action add_bench(CLI::App& app) {
   cu->add_option("--output", co->output, "Run folder (overwritten)")->capture_default_str();
   cu->add_option("--set", co->overrides, "Override a config key (key=value), repeatable");
   bench->require_subcommand(1);
-  return [dem, bo, cu, co] {
+  return [dem, bo, cu, co, opt, oo] {
     if (*dem) std::cout << io::dump(tools::bench_dem(*bo)) << "\n";
+    else if (*opt) std::cout << io::dump(campaign::bench_optimisers(*oo)) << "\n";
     else if (*cu) std::cout << io::dump(tools::bench_cu(*co)) << "\n";
     else return -1;
     return 0;
@@ -225,7 +259,7 @@ int main(int argc, char** argv) {
   bool quiet = false, verbose = false;
   app.add_flag("-q,--quiet", quiet, "Only warnings and errors");
   app.add_flag("-v,--verbose", verbose, "Debug messages (solver warnings too)");
-  const std::vector<Action> actions{add_run(app), add_campaign(app), add_study(app), add_fit(app), add_props(app),
+  const std::vector<Action> actions{add_run(app), add_campaign(app), add_study(app), add_calibrate(app), add_fit(app), add_props(app),
                                     add_bench(app)};
   try {
     app.parse(argc, argv);

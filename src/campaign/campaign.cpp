@@ -74,6 +74,8 @@ CampaignSpec read_campaign(const std::string& path) {
   sp.cost_per_particle_second_clean = c.number("cost_clean", kCostClean, Range::positive());
   sp.cost_per_particle_second_bonded = c.number("cost_bonded", kCostBonded, Range::positive());
   sp.samples = static_cast<int>(c.integer("samples", 1, 1, 1000));
+  sp.samples_from = c.string("samples_from", "");
+  const long first_seed = c.integer("first_seed", -1, -1, 2147483647L);
 
   Section conds = cfg.section("conditions");
   const auto names = conds.keys();
@@ -115,7 +117,7 @@ CampaignSpec read_campaign(const std::string& path) {
   if (sp.samples > 1) {
     const EnsembleSource src = ensemble_source(base, sp.samples);
     if (!src.error.empty()) throw ConfigError(path + ": [campaign] " + src.error);
-    sp.first_seed = src.first_seed;
+    sp.first_seed = first_seed >= 0 ? first_seed : src.first_seed;
   }
   return sp;
 }
@@ -233,9 +235,11 @@ size_t count_particles(const CampaignSpec& sp) {
 
 // The samples every case runs on: one prepared sample (the base config's, else prepared into
 // <out>/sample), or an ensemble prepared into <out>/samples/cases/s<k> with seeds first_seed +
+// (<out> is [campaign] samples_from when given: campaigns sharing one ensemble)
 // k - 1; prepared here with the local backend. `prepare` stays true when a preparation is still
 // due (Slurm, or a dry run). Returns 0, or 130 when the preparation was interrupted.
 int campaign_samples(const CampaignSpec& sp, const std::string& out, const RunSetOptions& opt, SampleSet& ss, bool& prepare) {
+  const std::string samples_dir = sp.samples_from.empty() ? out : sp.samples_from;
   if (opt.task >= 0) {  // an array task: the submission fixed the samples
     const io::Json cj = io::read_json((fs::path(out) / "campaign.json").string());
     if (const io::Json* a = io::find(cj, "sample_checkpoints"); a && a->is_array())
@@ -243,7 +247,7 @@ int campaign_samples(const CampaignSpec& sp, const std::string& out, const RunSe
     else ss.checkpoints.push_back(io::string_or(cj, "sample_checkpoint", sp.sample_checkpoint));
   } else if (sp.samples > 1) {
     for (int k = 1; k <= sp.samples; ++k) {
-      fs::path ck = ensemble_checkpoint(out, k);
+      fs::path ck = ensemble_checkpoint(samples_dir, k);
       if (opt.backend == "slurm") ck = fs::absolute(ck);
       ss.checkpoints.push_back(ck.string());
       prepare |= !fs::exists(ck);
@@ -253,7 +257,7 @@ int campaign_samples(const CampaignSpec& sp, const std::string& out, const RunSe
     if (!fs::exists(ss.checkpoints[0])) {
       if (sp.sample_prepare.empty())
         throw ConfigError(sp.base + ": sample checkpoint " + ss.checkpoints[0] + " does not exist and sample.prepare is empty");
-      ss.checkpoints[0] = (fs::path(out) / "sample" / "sample.ckpt").string();
+      ss.checkpoints[0] = (fs::path(samples_dir) / "sample" / "sample.ckpt").string();
       if (opt.backend == "slurm") ss.checkpoints[0] = fs::absolute(ss.checkpoints[0]).string();
       prepare = !fs::exists(ss.checkpoints[0]);
     }
@@ -262,14 +266,15 @@ int campaign_samples(const CampaignSpec& sp, const std::string& out, const RunSe
   if (!prepare || opt.backend != "local") return 0;
   if (sp.samples > 1) {
     log::info(fmt::format("campaign: preparing {} samples from {} (seeds {}..{}) in {}", sp.samples, sp.sample_prepare,
-                          sp.first_seed, sp.first_seed + sp.samples - 1, (fs::path(out) / "samples").string()));
-    if (const int rc = prepare_ensemble(sample_jobs(sp), sp.sample_prepare, out, opt)) return rc;
+                          sp.first_seed, sp.first_seed + sp.samples - 1, (fs::path(samples_dir) / "samples").string()));
+    if (const int rc = prepare_ensemble(sample_jobs(sp), sp.sample_prepare, samples_dir, opt)) return rc;
     if (opt.dry_run) log::info("campaign: the cases below run once these samples exist");
     else prepare = false;
   } else if (!opt.dry_run) {
-    log::info("campaign: preparing the sample once from " + sp.sample_prepare + " into " + (fs::path(out) / "sample").string());
+    log::info("campaign: preparing the sample once from " + sp.sample_prepare + " into " +
+              (fs::path(samples_dir) / "sample").string());
     scenes::RunOptions ro;
-    ro.output = (fs::path(out) / "sample").string();
+    ro.output = (fs::path(samples_dir) / "sample").string();
     ro.force = true;
     scenes::run_config(sp.sample_prepare, ro);
     if (!fs::exists(ss.checkpoints[0])) throw Error(sp.sample_prepare + " did not write " + ss.checkpoints[0]);
@@ -340,7 +345,7 @@ int run_campaign(const std::string& file, const RunSetOptions& opt) {
       }
     } else if (prepare) {
       sub.prepare = "'" + self_executable() + "' run '" + fs::absolute(sp.sample_prepare).string() +
-                    "' --output '" + fs::absolute(fs::path(out) / "sample").string() + "' --force";
+                    "' --output '" + fs::absolute(fs::path(ss.checkpoints[0]).parent_path()).string() + "' --force";
     }
     return slurm_submit(sub, opt.slurm);
   }

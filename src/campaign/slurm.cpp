@@ -203,6 +203,14 @@ int slurm_submit(const Submission& sub, const SlurmOptions& opt) {
   return 0;
 }
 
+bool slurm_job_queued(const std::string& job_id) {
+  if (!have("squeue")) return false;
+  std::string out;
+  // a job that has left the queue is an error or an empty listing, depending on MinJobAge
+  if (capture("squeue -h -j " + quote(job_id) + " -o %i", out) != 0) return false;
+  return out.find_first_not_of(" \n") != std::string::npos;
+}
+
 int print_status(const std::string& dir) {
   const fs::path p = fs::path(dir) / "manifest.json";
   if (!fs::exists(p)) throw Error(p.string() + " not found: nothing was run or submitted into " + dir);

@@ -126,6 +126,7 @@ BondStage::BondStage(Config& cfg, const TestConditions& c, const dem::TimestepCo
   const Section bd = cfg.section("dem").sub("bonds");
   bonds_.gap_fraction = bd.number("activation_gap", 0.05, Range::closed(0.0, 1.0));
   hydrate_density_ = bd.number("hydrate_density", 0.8, Range{0.0, 1.2, true, false});
+  strength_factor_ = bd.number("strength_factor", 1.0, Range{0.0, 100.0, false, true});
   kelvin_ratio_ = bd.boolean("T_ratio_kelvin", false);
   bonds_.reading = bd.choice("envelope_reading", {"A", "B"}, "A") == "A" ? models::EnvelopeReading::A
                                                                           : models::EnvelopeReading::B;
@@ -146,8 +147,11 @@ BondStage::BondStage(Config& cfg, const TestConditions& c, const dem::TimestepCo
 void BondStage::run(sim::Simulation& sim) {
   dem::DemSystem& s = sim.dem;
   s.bond_failure_on_springs = failure_on_springs_;
-  const auto hp = models::hydrate_properties(cond_.back_pressure, cond_.temperature, hydrate_density_, kelvin_ratio_);
+  auto hp = models::hydrate_properties(cond_.back_pressure, cond_.temperature, hydrate_density_, kelvin_ratio_);
   for (const auto& w : hp.warnings) log::warn("hydrate: " + w);
+  // a calibration factor on q_t and q_c of physics.md §2 (not on E): 1 is the model as published
+  hp.q_t *= strength_factor_;
+  hp.q_c *= strength_factor_;
   if (cond_.hydrate_saturation > 0 && std::isnan(p_eq_))
     log::warn(fmt::format("hydrate: no equilibrium pressure at {:.5g} K, {:g} g/kg (the correlation covers {:g}-{:g} K): "
                           "the stability of the bonds is not checked", cond_.temperature, salinity_, models::kPhaseTMin_K,
@@ -173,6 +177,7 @@ void BondStage::run(sim::Simulation& sim) {
 void BondStage::describe(io::Json& j) const {
   j["hydrate_density_ratio"] = hydrate_density_;
   j["T_ratio_kelvin"] = kelvin_ratio_;
+  j["bond_strength_factor"] = strength_factor_;
   const double margin = models::hydrate_stability_margin(cond_.back_pressure, cond_.temperature, salinity_);
   if (!std::isnan(margin)) j["hydrate_stability_margin_Pa"] = margin;
 }

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Every shipped scene config, campaign and study file is accepted: `mhbs run --dry-run` prints
+# Every shipped scene config, campaign, study and calibration file is accepted: `mhbs run --dry-run` prints
 # what a config runs (and, for a CU test, its cost: more for more disks); campaign and study
 # --dry-run list their cases (the count the file implies: conditions x confining pressures x
 # samples) and the cost, and write no run.
@@ -31,7 +31,7 @@ if "$mhbs" run configs/cu_reference.toml --dry-run --set sample.no_such_key=1 > 
 fi
 grep -q "no_such_key" "$work/bad.log" || fail "the unknown key's error does not name it: $(cat "$work/bad.log")"
 echo "run --dry-run: every scene config; CU test estimates $(est cu_reference) / $(est cu_reference_24k) / $(est cu_reference_96k) s at 6 000 / 24 000 / 96 000 disks"
-for f in configs/campaign_*.toml; do
+for f in configs/campaign_*.toml configs/calibration/*_campaign.toml configs/calibration/*_truth.toml; do
   n=$(basename "$f" .toml)
   "$mhbs" campaign "$f" --output "$work/$n" --dry-run > "$work/$n.log" 2>&1 || fail "$f: $(tail -3 "$work/$n.log")"
   # the expected count from the file itself
@@ -48,6 +48,14 @@ for f in configs/studies/*.toml; do
   n=study_$(basename "$f" .toml)
   "$mhbs" study "$f" --output "$work/$n" --dry-run > "$work/$n.log" 2>&1 || fail "$f: $(tail -3 "$work/$n.log")"
   grep -q "estimated cost" "$work/$n.log" || fail "$f: no cost estimate"
+  echo "$f: ok"
+done
+for f in configs/calibration/*.toml; do
+  case "$f" in *_campaign.toml|*_truth.toml) continue ;; esac
+  n=calibration_$(basename "$f" .toml)
+  "$mhbs" calibrate "$f" --output "$work/$n" --dry-run > "$work/$n.json" 2> "$work/$n.log" || fail "$f: $(tail -3 "$work/$n.log")"
+  grep -q '"estimated_wall_time_at_most_s": [0-9]' "$work/$n.json" || fail "$f: no cost estimate"
+  [ ! -d "$work/$n" ] || fail "$f: --dry-run wrote its folder"
   echo "$f: ok"
 done
 echo ok

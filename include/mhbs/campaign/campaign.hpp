@@ -38,7 +38,10 @@ struct CampaignSpec {
   std::string sample_checkpoint, sample_prepare;  ///< from the base config
   double cost_per_particle_second_clean = 0, cost_per_particle_second_bonded = 0;  ///< [s wall / (particle s)]
   int samples = 1;       ///< ensemble size: samples prepared with seeds first_seed, first_seed + 1, ...
-  long first_seed = 1;   ///< the prepare config's sample.seed
+  long first_seed = 1;   ///< [campaign] first_seed, else the prepare config's sample.seed
+  /// [campaign] samples_from: the folder whose sample/ (one sample) or samples/ (an ensemble) the
+  /// cases run on, prepared there if missing (campaigns on common samples); empty: the output
+  std::string samples_from;
 };
 
 /// The prepared samples every case runs on: one checkpoint per sample (1-based index k is

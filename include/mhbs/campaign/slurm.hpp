@@ -30,6 +30,9 @@ struct Submission {
 /// Submit the cases that are not finished (nor still queued). Returns the exit code.
 int slurm_submit(const Submission& sub, const SlurmOptions& opt);
 
+/// Whether a Slurm job is still in the queue (pending or running); false without squeue.
+bool slurm_job_queued(const std::string& job_id);
+
 /// Print done / running / pending / failed of a campaign or study folder (either backend).
 int print_status(const std::string& dir);
 

@@ -9,7 +9,7 @@ namespace mhbs::scenes {
 class BondStage final : public sim::Stage, public Describes {
  public:
   BondStage(Config& cfg, const TestConditions& c, const dem::TimestepConfig& ts);
-  /// hydrate_density_ratio, T_ratio_kelvin, hydrate_stability_margin_Pa (absent outside the
+  /// hydrate_density_ratio, T_ratio_kelvin, bond_strength_factor, hydrate_stability_margin_Pa (absent outside the
   /// phase correlation).
   void describe(io::Json& j) const override;
   std::string name() const override { return "bond"; }
@@ -30,6 +30,7 @@ class BondStage final : public sim::Stage, public Describes {
   bool failure_on_springs_ = true;
   dem::BondSettings bonds_;
   double hydrate_density_ = 0.8, s_h0_ = 0.26;
+  double strength_factor_ = 1.0;  ///< dem.bonds.strength_factor: x q_t, q_c (calibration)
   bool kelvin_ratio_ = false;
   dem::BondReport report_;
   models::HydrateProps hydrate_;

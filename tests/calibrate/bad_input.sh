@@ -1,0 +1,52 @@
+#!/bin/bash
+# Bad calibration files are refused before anything runs, with exit code 2 and a message naming
+# the file's key: an unknown parameter key, empty or reversed bounds, a target without its
+# uncertainty, a held-out condition the campaign does not have, an unknown quantity.
+#   usage: bad_input.sh <mhbs> <source dir> <work dir>
+set -euo pipefail
+mhbs=$1; src=$2; work=$3
+rm -rf "$work"; mkdir -p "$work"
+cd "$src"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+good="$work/good.toml"
+cat > "$good" <<'TOML'
+[calibration]
+campaign = "configs/calibration/smoke_campaign.toml"
+held_out = ["S50"]
+[parameters.strength_factor]
+key = "dem.bonds.strength_factor"
+min = 0.5
+max = 2.0
+[targets.peak]
+condition = "S25"
+confining_pressure = "1 MPa"
+quantity = "peak_q_Pa"
+value = 1.1e6
+uncertainty = 5e4
+TOML
+"$mhbs" -q calibrate "$good" --dry-run --output "$work/good" > "$work/good.json" || fail "the good file is refused"
+grep -q '"cases_per_evaluation": 4' "$work/good.json" || fail "the dry run does not list 4 cases per evaluation: $(cat "$work/good.json")"
+grep -q '"estimated_wall_time_at_most_s"' "$work/good.json" || fail "the dry run gives no cost"
+[ ! -e "$work/good" ] || fail "the dry run wrote its output folder"
+
+# expect <name> <sed expression> <text the message must hold>
+expect() {
+  sed "$2" "$good" > "$work/$1.toml"
+  set +e
+  "$mhbs" -q calibrate "$work/$1.toml" --dry-run > "$work/$1.out" 2>&1
+  rc=$?
+  set -e
+  [ $rc -eq 2 ] || fail "$1: exit code $rc, expected 2: $(cat "$work/$1.out")"
+  grep -qF -- "$3" "$work/$1.out" || fail "$1: the message does not say '$3': $(cat "$work/$1.out")"
+  echo "ok $1: $(head -c 300 "$work/$1.out")"
+}
+expect unknown_key 's/dem.bonds.strength_factor/dem.bonds.strenght_factor/' "strenght_factor"
+expect reversed 's/^max = 2.0/max = 0.4/' "min < max"
+expect empty 's/^max = 2.0/max = 0.5/' "min < max"
+expect no_uncertainty '/^uncertainty/d' "targets.peak.uncertainty"
+expect held_out 's/held_out = \["S50"\]/held_out = ["S75"]/' "S75"
+expect quantity 's/peak_q_Pa/peak_p_Pa/' "targets.peak.quantity"
+expect pressure 's/"1 MPa"/"3 MPa"/' "confining_pressure"
+expect no_min '/^min = 0.5/d' "strength_factor.min"
+echo "bad calibration files refused"
