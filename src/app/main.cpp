@@ -223,6 +223,7 @@ Action add_bench(CLI::App& app) {
   opt->add_option("--budget", oo->budget, "Evaluations per search")->capture_default_str();
   opt->add_option("--trials", oo->trials, "Problems (random optimum, start and noise) per optimiser")->capture_default_str();
   opt->add_option("--seed", oo->seed, "Random seed")->capture_default_str();
+  opt->add_option("--step", oo->step, "The curvature's step and the local model's region (uncertainty_step)")->capture_default_str();
   opt->add_option("--x-tolerance", oo->x_tolerance, "Stop when steps are below this fraction of each range")->capture_default_str();
   auto* cu = bench->add_subcommand("cu", "A CU test to a fixed strain (the reference by default): wall time, split, "
                                           "DEM and CVODE steps, headline values");

@@ -78,7 +78,7 @@ CalibrationSpec read_calibration(const std::string& path) {
   sp.max_evaluations = static_cast<int>(c.integer("max_evaluations", 30, 1, 100000));
   sp.initial_step = c.number("initial_step", 0.25, Range{0.0, 1.0, true, false});
   sp.x_tolerance = c.number("x_tolerance", 0.01, Range{0.0, 1.0, true, false});
-  sp.uncertainty_step = c.number("uncertainty_step", 0.1, Range{0.0, 0.5, true, false});
+  sp.uncertainty_step = c.number("uncertainty_step", 0.2, Range{0.0, 0.5, true, false});
   sp.missing_residual = c.number("missing_residual", 10.0, Range::positive());
   sp.held_out = c.strings("held_out", std::vector<std::string>{});
   const std::vector<std::string> held_series = c.strings("held_out_series", std::vector<std::string>{});

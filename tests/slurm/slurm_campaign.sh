@@ -124,4 +124,52 @@ f = json.load(open(sys.argv[1] + "/fits.json"))
 assert f["samples"] == 2 and f["finished_cases"] == 4, (f["samples"], f["finished_cases"])
 print("slurm ensemble ok")
 PY
+# 5. mhbs calibrate through Slurm: every evaluation an array (and, first, the samples' job); the
+#    calibration waits for each and gives the local backend's evaluations bit for bit
+cat > "$work/cal.toml" <<'TOML'
+[calibration]
+campaign = "configs/calibration/smoke_campaign.toml"
+max_evaluations = 3
+held_out = ["S50"]
+[parameters.strength_factor]
+key = "dem.bonds.strength_factor"
+min = 0.5
+max = 2.0
+start = 1.0
+[targets.peak_1]
+condition = "S25"
+confining_pressure = "1 MPa"
+quantity = "peak_q_Pa"
+value = 1.12e6
+uncertainty = 5e4
+[targets.peak_2]
+condition = "S25"
+confining_pressure = "2 MPa"
+quantity = "peak_q_Pa"
+value = 1.18e6
+uncertainty = 5e4
+[targets.held]
+condition = "S50"
+confining_pressure = "1 MPa"
+quantity = "peak_q_Pa"
+value = 1.39e6
+uncertainty = 5e4
+TOML
+"$mhbs" -q calibrate "$work/cal.toml" --output "$work/cal_local" --jobs 2 || fail "local calibration failed"
+"$mhbs" calibrate "$work/cal.toml" --output "$work/cal_slurm" --backend slurm --job-prefix t6 --poll 1 > "$work/cal_slurm.log" 2>&1 \
+  || fail "Slurm calibration failed: $(tail -5 "$work/cal_slurm.log")"
+grep -q "case array job" "$work/cal_slurm.log" || fail "the calibration submitted no array"
+$py - "$work/cal_local" "$work/cal_slurm" <<'PY'
+import json, sys
+a, b = (json.load(open(d + "/calibration.json")) for d in sys.argv[1:3])
+strip = lambda e: {k: v for k, v in e.items() if k != "wall_time_s"}
+assert a["state"] == b["state"] == "finished"
+assert len(a["evaluations"]) == len(b["evaluations"]) >= 6, (len(a["evaluations"]), len(b["evaluations"]))
+for x, y in zip(a["evaluations"], b["evaluations"]):
+    assert strip(x) == strip(y), (x["name"], "differs between the backends")
+assert a["best"]["parameters"] == b["best"]["parameters"]
+m = json.load(open(sys.argv[2] + "/evaluations/e001/manifest.json"))
+assert m["slurm"]["array_job_id"] and m["slurm"]["finalize_job_id"], m.get("slurm")
+print("slurm calibration ok:", len(b["evaluations"]), "evaluations, estimate", b["best"]["parameters"])
+PY
 echo "slurm campaign ok"

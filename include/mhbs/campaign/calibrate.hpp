@@ -45,7 +45,7 @@ struct CalibrationSpec {
   int max_evaluations = 30;      ///< per combination of the categorical choices
   double initial_step = 0.25;    ///< first step of the optimiser [fraction of each range]
   double x_tolerance = 0.01;     ///< stop when steps are below this [fraction of each range]
-  double uncertainty_step = 0.1; ///< central-difference step of the curvature [fraction of each range]
+  double uncertainty_step = 0.2; ///< the curvature's step and the local model's region [fraction of each range]
   double missing_residual = 10;  ///< the residual of a target its evaluation could not give
   std::vector<std::string> held_out;  ///< conditions predicted, not fitted
   std::vector<CalParameter> parameters;
@@ -113,7 +113,7 @@ struct OptimiserBenchOptions {
   int dims = 2, trials = 40, budget = 30;
   double noise = 1.0;  ///< roughness of each residual [its standard uncertainty]
   double x_tolerance = 0.01;  ///< as [calibration] x_tolerance
-  double step = 0.1;          ///< as [calibration] uncertainty_step
+  double step = 0.2;          ///< as [calibration] uncertainty_step
   int targets = 6;
   long seed = 1;
 };
