@@ -13,7 +13,6 @@
 #include <set>
 #include <sstream>
 #include <thread>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -935,16 +934,7 @@ int Calibration::dry_run() {
 
 }  // namespace
 
-void run_calibration_report(const std::string& dir) {
-  const std::string src = MHBS_SOURCE_DIR;
-  const std::string cmd = "py=$('" + src + "/scripts/python-with-matplotlib') || exit 3; \"$py\" '" + src +
-                          "/analysis/calibration_report.py' '" + dir + "'";
-  const int st = std::system(cmd.c_str());
-  if (st == 0) log::info("calibrate: report in " + (fs::path(dir) / "report.html").string());
-  else if (WIFEXITED(st) && WEXITSTATUS(st) == 3)
-    log::warn("calibrate: no python3 with matplotlib; run analysis/calibration_report.py " + dir + " yourself");
-  else log::warn("calibrate: analysis/calibration_report.py " + dir + " failed");
-}
+void run_calibration_report(const std::string& dir) { run_analysis_script("calibration_report.py", dir, "calibrate"); }
 
 int run_calibration(const std::string& file, const RunSetOptions& opt, double slurm_poll_s) {
   const CalibrationSpec sp = read_calibration(file);

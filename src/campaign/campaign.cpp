@@ -368,16 +368,18 @@ int run_campaign(const std::string& file, const RunSetOptions& opt) {
   return r.failed ? 1 : 0;
 }
 
-void run_report(const std::string& dir) {
-  // analysis/report.py with the interpreter that has matplotlib, if there is one
+void run_analysis_script(const std::string& script, const std::string& dir, const std::string& who) {
+  // with the interpreter that has matplotlib, if there is one
   const std::string src = MHBS_SOURCE_DIR;
-  const std::string cmd = "py=$('" + src + "/scripts/python-with-matplotlib') || exit 3; \"$py\" '" + src +
-                          "/analysis/report.py' '" + dir + "'";
+  const std::string cmd = "py=$('" + src + "/scripts/python-with-matplotlib') || exit 3; \"$py\" '" + src + "/analysis/" +
+                          script + "' '" + dir + "'";
   const int st = std::system(cmd.c_str());
-  if (st == 0) log::info("campaign: report in " + (fs::path(dir) / "report.html").string());
+  if (st == 0) log::info(who + ": report in " + (fs::path(dir) / "report.html").string());
   else if (WIFEXITED(st) && WEXITSTATUS(st) == 3)
-    log::warn("campaign: no python3 with matplotlib; run analysis/report.py " + dir + " yourself");
-  else log::warn("campaign: analysis/report.py " + dir + " failed");
+    log::warn(who + ": no python3 with matplotlib; run analysis/" + script + " " + dir + " yourself");
+  else log::warn(who + ": analysis/" + script + " " + dir + " failed");
 }
+
+void run_report(const std::string& dir) { run_analysis_script("report.py", dir, "campaign"); }
 
 }  // namespace mhbs::campaign

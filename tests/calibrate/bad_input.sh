@@ -30,6 +30,15 @@ grep -q '"cases_per_evaluation": 4' "$work/good.json" || fail "the dry run does 
 grep -q '"estimated_wall_time_at_most_s"' "$work/good.json" || fail "the dry run gives no cost"
 [ ! -e "$work/good" ] || fail "the dry run wrote its output folder"
 
+# a categorical parameter (a switch): the search runs once per choice
+{ cat "$good"; printf '[parameters.reading]\nkey = "dem.bonds.envelope_reading"\nchoices = ["A", "B"]\n'; } > "$work/cat.toml"
+"$mhbs" -q calibrate "$work/cat.toml" --dry-run --output "$work/cat" > "$work/cat.json" || fail "the categorical file is refused"
+grep -q '"categorical_combinations": 2' "$work/cat.json" || fail "two choices are not two searches: $(cat "$work/cat.json")"
+grep -q '"evaluations_at_most": 62' "$work/cat.json" || fail "2 x 30 searches + 2 curvature evaluations expected: $(cat "$work/cat.json")"
+sed 's/choices = \["A", "B"\]/choices = ["A", "C"]/' "$work/cat.toml" > "$work/cat_bad.toml"
+if "$mhbs" -q calibrate "$work/cat_bad.toml" --dry-run > "$work/cat_bad.out" 2>&1; then fail "a choice the key does not accept was taken"; fi
+grep -q "parameters.reading.key" "$work/cat_bad.out" || fail "the bad choice's error does not name the key: $(cat "$work/cat_bad.out")"
+
 # expect <name> <sed expression> <text the message must hold>
 expect() {
   sed "$2" "$good" > "$work/$1.toml"

@@ -115,6 +115,9 @@ io::Json fit_settings_json(const FitSettings& f);
 
 /// analysis/report.py on a campaign folder, when a python3 with matplotlib exists.
 void run_report(const std::string& dir);
+/// analysis/<script> <dir> with the python3 that has matplotlib; a warning from `who` when there
+/// is none or the script fails (a report never fails the run that made its data).
+void run_analysis_script(const std::string& script, const std::string& dir, const std::string& who);
 
 /// The fits as a short text table (what `mhbs fit` prints).
 std::string fits_text(const io::Json& fits);
