@@ -403,10 +403,6 @@ void wait_slurm(const std::string& dir, double poll_s) {
   while (slurm_job_queued(fin)) std::this_thread::sleep_for(std::chrono::duration<double>(poll_s));
 }
 
-struct Record {
-  io::Json j = io::Json::object();
-};
-
 class Calibration {
  public:
   Calibration(const CalibrationSpec& sp, const RunSetOptions& opt, double poll_s)
@@ -421,7 +417,8 @@ class Calibration {
   }
 
   int run();
-  int dry_run();
+  int dry_run() const;
+  io::Json estimate() const;  ///< what --dry-run prints: the cases per evaluation and the a-priori cost
 
  private:
   // the combinations of the categorical choices, in order
@@ -641,6 +638,11 @@ void Calibration::write_history() const {
 }
 
 int Calibration::run() {
+  const io::Json cost = estimate();
+  log::info(fmt::format("calibrate: {} cases per evaluation, at most {:g} evaluations: estimated {} at most (mhbs calibrate "
+                        "--dry-run for the detail)", cost["cases_per_evaluation"].get<size_t>(),
+                        cost["evaluations_at_most"].get<double>(),
+                        format_duration(cost["estimated_wall_time_at_most_s"].get<double>())));
   fs::create_directories(out_);
   const auto cbs = combos();
   const size_t n = cont_.size();
@@ -886,7 +888,7 @@ int Calibration::run() {
   return 0;
 }
 
-int Calibration::dry_run() {
+io::Json Calibration::estimate() const {
   // the start point's campaign, written to a scratch folder, as the campaign runner reads it
   const fs::path tmp = fs::temp_directory_path() / fmt::format("mhbs_calibrate_dry_{}", static_cast<long>(getpid()));
   std::vector<double> u0;
@@ -928,7 +930,11 @@ int Calibration::dry_run() {
   j["estimated_wall_time_at_most_s"] = evals * per_eval + (sp_.held_out.empty() ? 0.0 : pred_eval - per_eval);
   j["cost_model"] = "each case's a-priori estimate (campaign::estimate_run), --jobs at a time; the search may stop "
                     "before its budget; the samples' preparation is extra when they do not exist yet";
-  fmt::print("{}\n", io::dump(j));
+  return j;
+}
+
+int Calibration::dry_run() const {
+  fmt::print("{}\n", io::dump(estimate()));
   return 0;
 }
 
@@ -951,9 +957,9 @@ namespace {
 // xi_i(x), xi ~ N(0, 1) hashed from x's bits. A is scaled so that the optimum's standard
 // uncertainty, sqrt(diag (A^T A)^-1), is about 0.05 of each range.
 struct Synthetic {
-  int n, m;
-  double noise;
-  uint64_t salt;
+  int n = 0, m = 0;
+  double noise = 0;
+  uint64_t salt = 0;
   std::vector<double> xstar;
   std::vector<std::vector<double>> A;
   std::vector<double> sigma;
@@ -984,7 +990,11 @@ struct Synthetic {
 };
 
 Synthetic make_synthetic(const OptimiserBenchOptions& o, std::mt19937_64& g) {
-  Synthetic s{o.dims, o.targets, o.noise, g(), {}, {}, {}};
+  Synthetic s;
+  s.n = o.dims;
+  s.m = o.targets;
+  s.noise = o.noise;
+  s.salt = g();
   std::uniform_real_distribution<double> ud(0.2, 0.8);
   std::normal_distribution<double> nd;
   for (int j = 0; j < o.dims; ++j) s.xstar.push_back(ud(g));
