@@ -139,7 +139,7 @@ Action add_calibrate(CLI::App& app) {
   auto file = std::make_shared<std::string>();
   auto o = std::make_shared<campaign::RunSetOptions>();
   auto poll = std::make_shared<double>(30.0);
-  cal->add_option("file", *file, "Calibration file (TOML), e.g. configs/calibration_smoke.toml")->required()->check(CLI::ExistingFile);
+  cal->add_option("file", *file, "Calibration file (TOML), e.g. configs/calibration/smoke.toml")->required()->check(CLI::ExistingFile);
   add_run_set_options(cal, *o, "Calibration");
   cal->add_option("--poll", *poll, "Slurm backend: seconds between queue checks while an evaluation runs")
       ->capture_default_str()->check(CLI::PositiveNumber);
@@ -260,8 +260,8 @@ int main(int argc, char** argv) {
   bool quiet = false, verbose = false;
   app.add_flag("-q,--quiet", quiet, "Only warnings and errors");
   app.add_flag("-v,--verbose", verbose, "Debug messages (solver warnings too)");
-  const std::vector<Action> actions{add_run(app), add_campaign(app), add_study(app), add_calibrate(app), add_fit(app), add_props(app),
-                                    add_bench(app)};
+  const std::vector<Action> actions{add_run(app),       add_campaign(app), add_study(app), add_calibrate(app),
+                                    add_fit(app),       add_props(app),    add_bench(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

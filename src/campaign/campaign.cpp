@@ -118,6 +118,9 @@ CampaignSpec read_campaign(const std::string& path) {
     const EnsembleSource src = ensemble_source(base, sp.samples);
     if (!src.error.empty()) throw ConfigError(path + ": [campaign] " + src.error);
     sp.first_seed = first_seed >= 0 ? first_seed : src.first_seed;
+  } else if (first_seed >= 0) {
+    c.fail("first_seed", "sets the first seed of an ensemble; this campaign has samples = 1 (its sample is the base "
+                         "config's sample.checkpoint)");
   }
   return sp;
 }
@@ -234,9 +237,9 @@ size_t count_particles(const CampaignSpec& sp) {
 }
 
 // The samples every case runs on: one prepared sample (the base config's, else prepared into
-// <out>/sample), or an ensemble prepared into <out>/samples/cases/s<k> with seeds first_seed +
-// (<out> is [campaign] samples_from when given: campaigns sharing one ensemble)
-// k - 1; prepared here with the local backend. `prepare` stays true when a preparation is still
+// <dir>/sample), or an ensemble prepared into <dir>/samples/cases/s<k> with seeds first_seed +
+// k - 1, <dir> being [campaign] samples_from (campaigns on common samples) or else the campaign's
+// output; prepared here with the local backend. `prepare` stays true when a preparation is still
 // due (Slurm, or a dry run). Returns 0, or 130 when the preparation was interrupted.
 int campaign_samples(const CampaignSpec& sp, const std::string& out, const RunSetOptions& opt, SampleSet& ss, bool& prepare) {
   const std::string samples_dir = sp.samples_from.empty() ? out : sp.samples_from;

@@ -6,7 +6,7 @@
 // whole ensembles at +-a step of each parameter and the search's points nearby; held-out
 // conditions are predicted at the estimate, never fitted.
 //
-//   mhbs calibrate configs/calibration_smoke.toml --output runs/cal --jobs 2
+//   mhbs calibrate configs/calibration/smoke.toml --output runs/cal_smoke --jobs 2
 #pragma once
 #include <string>
 #include <utility>

@@ -9,8 +9,8 @@ namespace mhbs::scenes {
 class BondStage final : public sim::Stage, public Describes {
  public:
   BondStage(Config& cfg, const TestConditions& c, const dem::TimestepConfig& ts);
-  /// hydrate_density_ratio, T_ratio_kelvin, bond_strength_factor, hydrate_stability_margin_Pa (absent outside the
-  /// phase correlation).
+  /// hydrate_density_ratio, T_ratio_kelvin, bond_strength_factor, hydrate_stability_margin_Pa
+  /// (absent outside the phase correlation).
   void describe(io::Json& j) const override;
   std::string name() const override { return "bond"; }
   void run(sim::Simulation& sim) override;
