@@ -51,6 +51,10 @@ add_test(NAME "campaign: smoke campaign killed, resumed, fitted"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/smoke.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign_smoke)
 set_tests_properties("campaign: smoke campaign killed, resumed, fitted" PROPERTIES FIXTURES_SETUP smoke_campaign)
+# A binary rebuilt while a campaign runs: no further case from the old process, resumed (~25 s).
+add_test(NAME "campaign: a binary replaced mid-campaign starts no further case, the rerun continues"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/rebuilt_binary.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign_rebuilt_binary)
 # An ensemble: 2 samples x 2 cases, means and standard errors, resume, bad sample counts (~1 min).
 add_test(NAME "campaign: ensemble of 2 samples, means and standard errors, resumed"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/ensemble.sh $<TARGET_FILE:mhbs>

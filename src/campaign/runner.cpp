@@ -132,11 +132,28 @@ void edit_manifest(const std::string& dir, const std::function<void(io::Json&)>&
   ::close(fd);
 }
 
-std::string self_executable() {
+namespace {
+constexpr const char* kDeleted = " (deleted)";  // what the kernel appends to /proc/self/exe once the file is replaced
+std::string proc_self_exe() {
   std::error_code ec;
   const fs::path p = fs::read_symlink("/proc/self/exe", ec);
   if (ec) throw Error("cannot find the mhbs executable (/proc/self/exe): " + ec.message());
   return p.string();
+}
+}  // namespace
+
+bool executable_replaced() {
+  const std::string p = proc_self_exe();
+  return p.size() > std::strlen(kDeleted) && p.compare(p.size() - std::strlen(kDeleted), std::string::npos, kDeleted) == 0;
+}
+
+std::string self_executable() {
+  std::string p = proc_self_exe();
+  if (executable_replaced())
+    throw Error("the running mhbs (" + p.substr(0, p.size() - std::strlen(kDeleted)) +
+                ") was replaced on disk (rebuilt?) since it started: the runs it would start now would use another "
+                "binary; rerun the command to continue with the new one (finished runs are kept)");
+  return p;
 }
 
 std::string format_duration(double s) {
@@ -246,13 +263,22 @@ class Runner {
     sigaction(SIGTERM, &sa, &old_term);
     const double t_start = now_s();
     double last_progress = t_start;
+    bool replaced = false;
     write_manifest(t_start);
     for (;;) {
-      while (!g_stop && running() < opt_.jobs) {
+      while (!g_stop && !replaced && running() < opt_.jobs) {
         Case* next = nullptr;
         for (auto& c : cases_)
           if (c.state == "pending") { next = &c; break; }
         if (!next) break;
+        // a rebuilt binary would run the rest of the set: results of two programs in one table
+        if (opt_.exe.empty() && executable_replaced()) {
+          replaced = true;
+          log::warn(opt_.kind + ": the mhbs binary " + exe_ + " was replaced on disk (rebuilt?) since this run set " +
+                    "started; no further case is started (it would run another binary). Rerun the command to continue " +
+                    "with the new binary: finished cases are kept");
+          break;
+        }
         start(*next);
         write_manifest(t_start);
         progress(t_start);

@@ -50,8 +50,11 @@ int run_task(const std::vector<Job>& jobs, size_t index, const RunnerOptions& op
 /// Edit <dir>/manifest.json under an exclusive lock (array tasks write it concurrently).
 void edit_manifest(const std::string& dir, const std::function<void(io::Json&)>& edit);
 
-/// The path of the running mhbs binary (what the cases and Slurm tasks run).
+/// The path of the running mhbs binary (what the cases and Slurm tasks run); throws, saying so,
+/// when that file was replaced since the process started (a rebuild during a long run).
 std::string self_executable();
+/// Whether the file this process was started from has been replaced or deleted since.
+bool executable_replaced();
 
 /// --rerun: for each named job, move its case folder and log aside (to
 /// <name>.replaced-<UTC time>, nothing is deleted) and drop its manifest entry, so the next
