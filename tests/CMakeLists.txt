@@ -55,6 +55,10 @@ set_tests_properties("campaign: smoke campaign killed, resumed, fitted" PROPERTI
 add_test(NAME "campaign: a binary replaced mid-campaign starts no further case, the rerun continues"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/rebuilt_binary.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign_rebuilt_binary)
+# A base config edited between two runs of a campaign: refused naming the key (~10 s).
+add_test(NAME "campaign: a rerun after the base config changed a value is refused, naming the key"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/base_changed.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign_base_changed)
 # An ensemble: 2 samples x 2 cases, means and standard errors, resume, bad sample counts (~1 min).
 add_test(NAME "campaign: ensemble of 2 samples, means and standard errors, resumed"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/ensemble.sh $<TARGET_FILE:mhbs>

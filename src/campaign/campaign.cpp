@@ -4,7 +4,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
+#include <sstream>
 #include <sys/wait.h>
 
 #include <fmt/format.h>
@@ -13,6 +15,7 @@
 #include "mhbs/core/checkpoint.hpp"
 #include "mhbs/core/config.hpp"
 #include "mhbs/core/error.hpp"
+#include "mhbs/core/files.hpp"
 #include "mhbs/core/log.hpp"
 #include "mhbs/scenes/scene.hpp"
 
@@ -142,7 +145,7 @@ std::vector<Job> sample_jobs(const CampaignSpec& sp) {
   std::vector<Job> jobs;
   for (int k = 1; k <= sp.samples; ++k) {
     Job j;
-    j.name = "s" + std::to_string(k);
+    j.name = fmt::format("s{}", k);  // not "s" + to_string: GCC 12 warns falsely (-Wrestrict) on that
     j.config = sp.sample_prepare;
     j.overrides.push_back("sample.seed=" + std::to_string(sp.first_seed + k - 1));
     j.meta["sample"] = k;
@@ -288,6 +291,54 @@ int campaign_samples(const CampaignSpec& sp, const std::string& out, const RunSe
 
 }  // namespace
 
+namespace {
+
+// dotted key -> value text of every leaf of a TOML table
+void flatten(const toml::table& t, const std::string& prefix, std::map<std::string, std::string>& out) {
+  for (const auto& [k, v] : t) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (const toml::table* sub = v.as_table()) {
+      flatten(*sub, key, out);
+    } else {
+      std::ostringstream os;
+      if (const auto d = v.value_exact<double>()) os << fmt::format("{}", *d);  // shortest form, as the user wrote it
+      else v.visit([&](auto&& x) { os << x; });
+      out[key] = os.str();
+    }
+  }
+}
+
+// The base config's resolved values (with the campaign's set) when the campaign first ran are
+// kept in <out>/base.resolved.toml. A rerun whose base now reads a key differently is refused:
+// finishing the campaign would put two models in one table. A key only one side has is a key
+// the program added or dropped since (its default), not an edit, and is not compared.
+void check_base_unchanged(const CampaignSpec& sp, const std::string& file, const std::string& out) {
+  const std::string now = scenes::load_scene(sp.base, sp.set).config.resolved_toml();
+  const fs::path kept = fs::path(out) / "base.resolved.toml";
+  if (!fs::exists(kept)) {
+    fs::create_directories(out);
+    write_file_atomic(kept.string(), now);
+    return;
+  }
+  std::map<std::string, std::string> a, b;
+  try {
+    flatten(toml::parse(read_file(kept.string())), "", a);
+  } catch (const toml::parse_error& e) {
+    throw Error(kept.string() + " is not valid TOML (" + std::string(e.description()) + "); delete it to accept the base as it is now");
+  }
+  flatten(toml::parse(now), "", b);
+  for (const auto& [k, v] : a) {
+    const auto it = b.find(k);
+    if (it == b.end() || it->second == v) continue;
+    throw ConfigError(fmt::format("{}: the base config {} now gives {} = {}, where this campaign's cases so far ran with {} "
+                                  "({}); finishing it would put two models in one table. Restore the config, or run the "
+                                  "campaign into a new --output (or delete {} to accept the change knowingly)",
+                                  file, sp.base, k, it->second, v, kept.string(), kept.filename().string()));
+  }
+}
+
+}  // namespace
+
 io::Json fit_settings_json(const FitSettings& f) {
   io::Json j = io::Json::object();
   j["q_maxc_T_K"] = f.qc_T_K;
@@ -317,6 +368,7 @@ int run_campaign(const std::string& file, const RunSetOptions& opt) {
   if (opt.task >= 0) return run_task(jobs, static_cast<size_t>(opt.task), ro);
   if (opt.dry_run) check_reruns(jobs, opt.rerun);
   else prepare_reruns(out, jobs, opt.rerun);
+  if (!opt.dry_run) check_base_unchanged(sp, file, out);
   if (!opt.dry_run) {
     fs::create_directories(out);
     io::Json extra = io::Json::object();
