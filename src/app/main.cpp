@@ -141,16 +141,18 @@ Action add_calibrate(CLI::App& app) {
   auto poll = std::make_shared<double>(30.0);
   cal->add_option("file", *file, "Calibration file (TOML), e.g. configs/calibration/smoke.toml")->required()->check(CLI::ExistingFile);
   add_run_set_options(cal, *o, "Calibration");
+  for (const char* name : {"--rerun", "--status"}) cal->remove_option(cal->get_option(name));  // an evaluation's, not the search's
   cal->add_option("--poll", *poll, "Slurm backend: seconds between queue checks while an evaluation runs")
       ->capture_default_str()->check(CLI::PositiveNumber);
-  cal->footer("Writes <output>/calibration.json (every evaluation, the best parameters and their uncertainty, the\n"
-              "held-out predictions), history.csv, predictions.csv and report.html. Rerunning resumes: the search\n"
-              "replays its recorded evaluations and continues where it stopped.");
+  cal->footer("Writes <output>/calibration.json (every evaluation, the estimate and its uncertainty, the held-out\n"
+              "predictions), history.csv, predictions.csv and report.html; each evaluation is a campaign folder in\n"
+              "<output>/evaluations (mhbs campaign <its campaign.toml> --output <it> --status shows its cases).\n"
+              "Rerunning resumes: the search replays its recorded evaluations and continues where it stopped.");
   return [cal, file, o, poll] {
     if (!*cal) return -1;
-    if (o->status || o->task >= 0 || o->finalize || !o->rerun.empty())
-      throw ConfigError("calibrate: --status, --task, --finalize and --rerun are for campaigns; run them on an "
-                        "evaluation's folder (<output>/evaluations/eNNN) with mhbs campaign");
+    if (o->task >= 0 || o->finalize)
+      throw ConfigError("calibrate: --task and --finalize are for campaigns; run them on an evaluation's folder "
+                        "(<output>/evaluations/eNNN) with mhbs campaign");
     return campaign::run_calibration(*file, *o, *poll);
   };
 }
