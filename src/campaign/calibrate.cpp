@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstring>
 #include <cmath>
 #include <exception>
@@ -365,6 +366,11 @@ namespace {
 
 struct Interrupted {};
 
+// SIGINT / SIGTERM between evaluations (the runner handles them during one): the calibration
+// stops at the next evaluation, its record saved, instead of dying where it is.
+volatile std::sig_atomic_t g_cal_stop = 0;
+extern "C" void on_cal_signal(int) { g_cal_stop = 1; }
+
 // One evaluation's folder and its campaign file: the base campaign with the parameters
 // appended to [campaign] set, the calibration's samples (samples_from) and, unless `all`,
 // the held-out conditions left out.
@@ -400,7 +406,10 @@ void wait_slurm(const std::string& dir, double poll_s) {
   const std::string fin = s ? io::string_or(*s, "finalize_job_id", "") : "";
   if (fin.empty()) return;
   log::info("calibrate (slurm): waiting for " + dir + " (finalize job " + fin + ")");
-  while (slurm_job_queued(fin)) std::this_thread::sleep_for(std::chrono::duration<double>(poll_s));
+  while (slurm_job_queued(fin)) {
+    if (g_cal_stop) throw Interrupted{};  // the jobs go on in the queue; a rerun picks their results up
+    std::this_thread::sleep_for(std::chrono::duration<double>(poll_s));
+  }
 }
 
 class Calibration {
@@ -544,6 +553,7 @@ const io::Json& Calibration::evaluate(const std::string& purpose, const std::vec
                               "calibration file or the program changed since it started; use a new --output",
                               record_path_, name, io::dump(e["parameters"]), purpose, parameters_json(combo, u).dump()));
   } else {
+    if (g_cal_stop) throw Interrupted{};
     e = run_evaluation(name, combo, u, purpose == "prediction");
     e["purpose"] = purpose;
     e["state"] = "done";
@@ -638,6 +648,20 @@ void Calibration::write_history() const {
 }
 
 int Calibration::run() {
+  g_cal_stop = 0;
+  struct sigaction sa {};
+  sa.sa_handler = on_cal_signal;
+  sigemptyset(&sa.sa_mask);
+  struct sigaction old_int {}, old_term {};
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+  struct Restore {  // the process's own handlers back, however run() ends
+    struct sigaction i, t;
+    ~Restore() {
+      sigaction(SIGINT, &i, nullptr);
+      sigaction(SIGTERM, &t, nullptr);
+    }
+  } restore{old_int, old_term};
   const io::Json cost = estimate();
   log::info(fmt::format("calibrate: {} cases per evaluation, at most {:g} evaluations: estimated {} at most (mhbs calibrate "
                         "--dry-run for the detail)", cost["cases_per_evaluation"].get<size_t>(),
