@@ -180,13 +180,18 @@ namespace {
 // column's preload takes 5 000 steps and its unload 6 000.
 constexpr double kSettleRatio = 1e-6;
 
-// dem::relax, warning when it stops at its step limit rather than at kSettleRatio
-long relax_column(dem::DemSystem& s, long max_steps, const char* what) {
+// dem::relax, warning when it stops at its step limit rather than at kSettleRatio. `more`: a
+// later stage relaxes the column again (only the last one decides the state the test starts
+// from: a wide frictionless column may keep creeping until friction is switched on).
+long relax_column(dem::DemSystem& s, long max_steps, const char* what, bool more = false) {
   const long n = dem::relax(s, kSettleRatio, max_steps, 0.01);
-  if (n >= max_steps)
-    log::warn(fmt::format("consolidation: the column {} for {} steps without reaching an unbalanced force ratio of {:.0e} "
-                          "(at {:.3g}): the test starts from a column still moving",
-                          what, max_steps, kSettleRatio, s.unbalanced_force_ratio()));
+  if (n >= max_steps) {
+    const std::string msg = fmt::format("consolidation: the column {} for {} steps without reaching an unbalanced force "
+                                        "ratio of {:.0e} (at {:.3g})", what, max_steps, kSettleRatio,
+                                        s.unbalanced_force_ratio());
+    if (more) log::info(msg + "; the next stage relaxes it further");
+    else log::warn(msg + ": the test starts from a column still moving");
+  }
   return n;
 }
 
@@ -202,9 +207,9 @@ void BuildColumnStage::settle_and_preload(dem::DemSystem& s) const {
   s.gy = -t.gravity * (1.0 - t.fluid.reference_density / t.density);  // buoyant weight
   s.local_damping = 0.7;
   s.contact.friction = t.settle_friction;
-  relax_column(s, 400000, "settled");
+  relax_column(s, 400000, "settled", true);
   s.contact.friction = t.dem.contact.friction;
-  relax_column(s, 100000, "settled with friction");
+  relax_column(s, 100000, "settled with friction", t.preload > 0);
   // Preload (DEM only): a concentrated surcharge on the top grains first rearranges the loose
   // top of a freshly settled column (mm of plastic settlement); loading to preload x p0 and
   // unloading leaves a column that responds elastically to the test load, as Terzaghi assumes.
@@ -219,7 +224,7 @@ void BuildColumnStage::settle_and_preload(dem::DemSystem& s) const {
   dbg("settled", 0);
   if (t.preload > 0) {
     t.apply_surcharge(s, t.preload * t.p0);
-    dbg("preloaded", relax_column(s, 200000, "preloaded"));
+    dbg("preloaded", relax_column(s, 200000, "preloaded", true));
     t.apply_surcharge(s, 0.0);
     dbg("unloaded", relax_column(s, 200000, "unloaded"));
   }
