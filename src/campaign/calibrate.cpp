@@ -53,6 +53,12 @@ std::string join(const std::vector<std::string>& v) {
 
 std::string g17(double v) { return fmt::format("{:.17g}", v); }
 
+// a condition's confining pressures [Pa] and one case's name, as the campaign makes them
+const std::vector<double>& condition_pressures(const CampaignSpec& sp, const Condition& k) {
+  return k.confining_pressures_Pa.empty() ? sp.confining_pressures_Pa : k.confining_pressures_Pa;
+}
+std::string case_name(const std::string& condition, double p) { return fmt::format("{}_{:.10g}MPa", condition, p * 1e-6); }
+
 }  // namespace
 
 double CalParameter::at(double u) const {
@@ -90,9 +96,34 @@ CalibrationSpec read_calibration(const std::string& path) {
   }
   std::vector<std::string> conds;
   for (const auto& k : sp.base.conditions) conds.push_back(k.name);
-  for (const auto& h : sp.held_out)
-    if (std::find(conds.begin(), conds.end(), h) == conds.end())
-      c.fail("held_out", "condition '" + h + "' is not in " + sp.campaign + " (its conditions: " + join(conds) + ")");
+  {  // each entry a condition (all its cases) or one case, named as the campaign names it
+    std::vector<std::string> held;
+    for (const auto& h : sp.held_out) {
+      if (std::find(conds.begin(), conds.end(), h) != conds.end()) {
+        held.push_back(h);
+        continue;
+      }
+      bool found = false;
+      for (const auto& k : sp.base.conditions)
+        for (double p : condition_pressures(sp.base, k))
+          if (h == case_name(k.name, p)) {
+            sp.held_cases.emplace_back(k.name, p);
+            found = true;
+          }
+      if (!found)
+        c.fail("held_out", "'" + h + "' is neither a condition nor a case of " + sp.campaign + " (its conditions: " +
+                               join(conds) + "; a case is <condition>_<p>MPa, e.g. " +
+                               case_name(conds[0], condition_pressures(sp.base, sp.base.conditions[0])[0]) + ")");
+    }
+    sp.held_out = held;
+    for (const auto& k : sp.base.conditions) {  // every case of a condition held: the condition is
+      size_t n = 0;
+      for (const auto& hc : sp.held_cases) n += hc.first == k.name;
+      if (n && n == condition_pressures(sp.base, k).size() &&
+          std::find(sp.held_out.begin(), sp.held_out.end(), k.name) == sp.held_out.end())
+        sp.held_out.push_back(k.name);
+    }
+  }
   for (const auto& s : held_series) {
     bool any = false;
     for (const auto& k : sp.base.conditions)
@@ -158,11 +189,21 @@ CalibrationSpec read_calibration(const std::string& path) {
     } else if (s.has("condition")) {
       s.fail("condition", "eq. 30's fit is over the campaign's [fit] sr_series, not one condition");
     }
+    const Condition* cond = nullptr;
+    for (const auto& k : sp.base.conditions) if (k.name == t.condition) cond = &k;
     if (!is_fit) {
       t.confining_Pa = s.quantity("confining_pressure", units::Dim::Pressure, std::nullopt, Range::positive());
       bool in = false;
-      for (double p : sp.base.confining_pressures_Pa) in |= std::abs(p - t.confining_Pa) <= 1e-9 * p;
-      if (!in) s.fail("confining_pressure", fmt::format("{:g} MPa is not one of the campaign's confining pressures", t.confining_Pa * 1e-6));
+      for (double p : condition_pressures(sp.base, *cond)) in |= std::abs(p - t.confining_Pa) <= 1e-9 * p;
+      if (!in) s.fail("confining_pressure", fmt::format("{:g} MPa is not one of condition {}'s confining pressures",
+                                                        t.confining_Pa * 1e-6, t.condition));
+    } else if (cond) {  // an envelope over the cases left to calibrate on needs two of them
+      size_t held = 0;
+      for (const auto& hc : sp.held_cases) held += hc.first == t.condition;
+      const size_t left = condition_pressures(sp.base, *cond).size() - held;
+      if (held && left < 2)
+        s.fail("fit", fmt::format("condition {} keeps {} confining pressure(s) once its held-out cases are left out; an "
+                                  "envelope needs 2", t.condition, left));
     }
     if (!s.has("uncertainty")) s.fail("uncertainty", "missing: every target needs its standard uncertainty (> 0, in its units)");
     t.value = s.number("value", std::nullopt);
@@ -175,6 +216,8 @@ CalibrationSpec read_calibration(const std::string& path) {
       t.held_out = all_held;
     } else {
       t.held_out = std::find(sp.held_out.begin(), sp.held_out.end(), t.condition) != sp.held_out.end();
+      for (const auto& hc : sp.held_cases)  // a case target on a held-out case (a fit keeps the rest)
+        t.held_out |= !is_fit && hc.first == t.condition && std::abs(hc.second - t.confining_Pa) <= 1e-9 * hc.second;
     }
     sp.targets.push_back(t);
   }
@@ -389,8 +432,22 @@ std::string write_eval_campaign(const CalibrationSpec& sp, const std::string& di
   c.insert_or_assign("set", set);
   c.insert_or_assign("samples_from", samples_from);
   if (!all)
-    if (toml::table* conds = t["conditions"].as_table())
+    if (toml::table* conds = t["conditions"].as_table()) {
       for (const auto& h : sp.held_out) conds->erase(h);
+      for (const auto& k : sp.base.conditions) {  // a condition with held-out cases keeps its other pressures
+        if (std::find(sp.held_out.begin(), sp.held_out.end(), k.name) != sp.held_out.end()) continue;
+        toml::array keep;
+        bool held = false;
+        for (double p : condition_pressures(sp.base, k)) {
+          bool h = false;
+          for (const auto& hc : sp.held_cases) h |= hc.first == k.name && hc.second == p;
+          held |= h;
+          if (!h) keep.push_back(p);
+        }
+        if (held)
+          if (toml::table* ct = (*conds)[k.name].as_table()) ct->insert_or_assign("confining_pressures", keep);
+      }
+    }
   fs::create_directories(dir);
   const std::string file = (fs::path(dir) / "campaign.toml").string();
   std::ostringstream os;
@@ -613,6 +670,9 @@ void Calibration::save(const io::Json& extra) const {
   io::Json h = io::Json::array();
   for (const auto& c : sp_.held_out) h.push_back(c);
   r["held_out_conditions"] = h;
+  io::Json hcs = io::Json::array();
+  for (const auto& [c, p] : sp_.held_cases) hcs.push_back(case_name(c, p));
+  r["held_out_cases"] = hcs;
   r["evaluations"] = evals_;
   // a stopped calibration keeps the evaluations it has not replayed yet
   for (size_t k = evals_.size(); k < previous_.size(); ++k) r["evaluations"].push_back(previous_[k]);
@@ -838,7 +898,7 @@ int Calibration::run() {
 
     // ---- the held-out conditions, predicted at the estimate (its calibration cases are reused)
     io::Json pred = est;
-    if (!sp_.held_out.empty()) {
+    if (!sp_.held_out.empty() || !sp_.held_cases.empty()) {
       const size_t k = evals_.size();
       const fs::path pdir = fs::path(out_) / "evaluations" / fmt::format("e{:03d}", k + 1);
       fs::create_directories(pdir / "cases");
@@ -947,11 +1007,15 @@ io::Json Calibration::estimate() const {
   io::Json h = io::Json::array();
   for (const auto& c : sp_.held_out) h.push_back(c);
   j["held_out_conditions"] = h;
+  io::Json hc = io::Json::array();
+  for (const auto& [c, p] : sp_.held_cases) hc.push_back(case_name(c, p));
+  j["held_out_cases"] = hc;
   j["cases_per_evaluation"] = cases;
   j["estimated_wall_time_per_evaluation_s"] = per_eval;
   j["evaluations_at_most"] = evals;
-  j["prediction_cases"] = sp_.held_out.empty() ? 0 : pred_cases - cases;
-  j["estimated_wall_time_at_most_s"] = evals * per_eval + (sp_.held_out.empty() ? 0.0 : pred_eval - per_eval);
+  const bool held = !sp_.held_out.empty() || !sp_.held_cases.empty();
+  j["prediction_cases"] = held ? pred_cases - cases : 0;
+  j["estimated_wall_time_at_most_s"] = evals * per_eval + (held ? pred_eval - per_eval : 0.0);
   j["cost_model"] = "each case's a-priori estimate (campaign::estimate_run), --jobs at a time; the search may stop "
                     "before its budget; the samples' preparation is extra when they do not exist yet";
   return j;

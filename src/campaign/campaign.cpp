@@ -92,6 +92,8 @@ CampaignSpec read_campaign(const std::string& path) {
     k.back_pressure_Pa = s.quantity("back_pressure", Dim::Pressure, std::nullopt, Range::non_negative());
     k.S_Hb = s.number("hydrate_saturation", std::nullopt, Range::closed(0.0, 1.0));
     k.series = s.strings("series", std::vector<std::string>{});
+    if (s.has("confining_pressures"))  // this condition's own sigma_3' (e.g. a case held out of a calibration)
+      k.confining_pressures_Pa = s.list("confining_pressures", Dim::Pressure, std::nullopt, 1, Range::positive());
     k.set = s.strings("set", std::vector<std::string>{});
     for (const auto& x : k.set)
       if (x.find('=') == std::string::npos) s.fail("set", "each entry is key=value, got '" + x + "'");
@@ -178,7 +180,7 @@ std::vector<Job> campaign_jobs(const CampaignSpec& sp, const SampleSet& samples,
   // so every comparison it reports is paired, rather than some cases on all samples and the rest on none
   for (size_t is = 0; is < ns; ++is)
     for (const auto& k : sp.conditions)
-      for (double s3 : sp.confining_pressures_Pa) {
+      for (double s3 : k.confining_pressures_Pa.empty() ? sp.confining_pressures_Pa : k.confining_pressures_Pa) {
       Job j;
       j.name = k.name + "_" + fmt_g(s3 * 1e-6) + "MPa" + (ns > 1 ? "_s" + std::to_string(is + 1) : "");
       if (seen[j.name]++) throw ConfigError(sp.file + ": two cases are both named " + j.name);

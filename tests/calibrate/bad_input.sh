@@ -30,6 +30,12 @@ grep -q '"cases_per_evaluation": 4' "$work/good.json" || fail "the dry run does 
 grep -q '"estimated_wall_time_at_most_s"' "$work/good.json" || fail "the dry run gives no cost"
 [ ! -e "$work/good" ] || fail "the dry run wrote its output folder"
 
+# one case held out (not its condition): the evaluations run the others (S25 at 1 MPa, S50 at both: 3 x 2 samples)
+sed 's/held_out = \["S50"\]/held_out = ["S25_2MPa"]/' "$good" > "$work/case.toml"
+"$mhbs" -q calibrate "$work/case.toml" --dry-run --output "$work/case" > "$work/case.json" || fail "a held-out case is refused"
+grep -q '"cases_per_evaluation": 6' "$work/case.json" && grep -q '"prediction_cases": 2' "$work/case.json" \
+  && grep -q '"S25_2MPa"' "$work/case.json" || fail "a held-out case is not left out of the evaluations: $(cat "$work/case.json")"
+
 # a categorical parameter (a switch): the search runs once per choice
 { cat "$good"; printf '[parameters.reading]\nkey = "dem.bonds.envelope_reading"\nchoices = ["A", "B"]\n'; } > "$work/cat.toml"
 "$mhbs" -q calibrate "$work/cat.toml" --dry-run --output "$work/cat" > "$work/cat.json" || fail "the categorical file is refused"
@@ -55,6 +61,7 @@ expect reversed 's/^max = 2.0/max = 0.4/' "min < max"
 expect empty 's/^max = 2.0/max = 0.5/' "min < max"
 expect no_uncertainty '/^uncertainty/d' "targets.peak.uncertainty"
 expect held_out 's/held_out = \["S50"\]/held_out = ["S75"]/' "S75"
+expect held_case 's/held_out = \["S50"\]/held_out = ["S25_3MPa"]/' "neither a condition nor a case"
 expect quantity 's/peak_q_Pa/peak_p_Pa/' "targets.peak.quantity"
 expect pressure 's/"1 MPa"/"3 MPa"/' "confining_pressure"
 expect no_min '/^min = 0.5/d' "strength_factor.min"

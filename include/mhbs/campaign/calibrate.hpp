@@ -48,6 +48,7 @@ struct CalibrationSpec {
   double uncertainty_step = 0.2; ///< the curvature's step and the local model's region [fraction of each range]
   double missing_residual = 10;  ///< the residual of a target its evaluation could not give
   std::vector<std::string> held_out;  ///< conditions predicted, not fitted
+  std::vector<std::pair<std::string, double>> held_cases;  ///< single cases (condition, sigma_3' [Pa]) held out
   std::vector<CalParameter> parameters;
   std::vector<CalTarget> targets;
 };

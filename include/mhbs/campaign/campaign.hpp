@@ -19,6 +19,7 @@ struct Condition {
   double T_K = 0, back_pressure_Pa = 0, S_Hb = 0;
   std::vector<std::string> series;  ///< "temperature", "back_pressure", "saturation", ...
   std::vector<std::string> set;     ///< extra --set for this condition's cases
+  std::vector<double> confining_pressures_Pa;  ///< its own sigma_3' [Pa]; empty: the campaign's
 };
 
 struct FitSettings {
