@@ -479,7 +479,48 @@ class Calibration {
     if (fs::exists(record_path_)) {
       const io::Json r = io::read_json(record_path_);
       if (const io::Json* e = io::find(r, "evaluations"); e && e->is_array()) previous_ = *e;
+      // the record's misfits hold for its targets and settings only: a replay under others would
+      // retrace the old search and report its answer as the new one's
+      if (const io::Json* was = io::find(r, "settings"); was && !previous_.empty()) {
+        const io::Json now = settings();
+        for (const auto& [k, v] : now.items())
+          if (!was->contains(k) || (*was)[k] != v) {
+            if (k == "campaign_file")
+              throw ConfigError(fmt::format("{}: the campaign file {} changed since the calibration recorded in {} "
+                                            "started; its evaluations would be replayed under the old one. Use a new "
+                                            "--output (or restore the file)", sp_.file, sp_.campaign, record_path_));
+            throw ConfigError(fmt::format("{}: '{}' differs from the calibration recorded in {} (it was {}, now {}); its "
+                                          "evaluations would be replayed under the old one. Use a new --output (or "
+                                          "restore the file)", sp_.file, k, record_path_,
+                                          was->contains(k) ? (*was)[k].dump() : "absent", v.dump()));
+          }
+      }
     }
+  }
+
+  /// What the recorded evaluations depend on: the targets, the parameters, the search settings
+  /// and the campaign file's text.
+  io::Json settings() const {
+    io::Json j = io::Json::object();
+    j["campaign_file"] = read_file(sp_.campaign);
+    io::Json ps = io::Json::array();
+    for (const auto& p : sp_.parameters) {
+      io::Json x = io::Json::array({p.name, p.key, p.lo, p.hi, p.start, p.log});
+      for (const auto& c : p.choices) x.push_back(c.first);
+      ps.push_back(x);
+    }
+    j["parameters"] = ps;
+    io::Json ts = io::Json::array();
+    for (const auto& t : sp_.targets)
+      ts.push_back(io::Json::array({t.name, t.condition, t.quantity, t.fit, t.confining_Pa, t.value, t.uncertainty, t.held_out}));
+    j["targets"] = ts;
+    j["search"] = io::Json::array({sp_.optimiser, sp_.max_evaluations, sp_.initial_step, sp_.x_tolerance,
+                                   sp_.uncertainty_step, sp_.missing_residual});
+    io::Json h = io::Json::array();
+    for (const auto& c : sp_.held_out) h.push_back(c);
+    for (const auto& [c, p] : sp_.held_cases) h.push_back(case_name(c, p));
+    j["held_out"] = h;
+    return j;
   }
 
   int run();
@@ -630,6 +671,7 @@ void Calibration::save(const io::Json& extra) const {
   r["optimiser"] = "NLopt " + sp_.optimiser;
   r["misfit"] = "chi^2 = sum over the calibration targets of ((predicted - target) / sqrt(uncertainty^2 + se^2))^2, "
                 "se the standard error of the ensemble mean";
+  r["settings"] = settings();
   io::Json ps = io::Json::array();
   for (const auto& p : sp_.parameters) {
     io::Json x = io::Json::object();

@@ -38,6 +38,11 @@ cp "$work/cal/calibration.json" "$work/record_after_interrupt.json"
 "$mhbs" calibrate "$work/cal.toml" --output "$work/cal" --jobs 2 > "$work/run2.log" 2>&1 || fail "resumed calibration: $(tail -5 "$work/run2.log")"
 "$mhbs" calibrate "$work/cal.toml" --output "$work/cal" --jobs 2 > "$work/run3.log" 2>&1 || fail "replayed calibration: $(tail -5 "$work/run3.log")"
 if grep -q "calibrate: evaluation e" "$work/run3.log"; then fail "the third run ran evaluations instead of replaying them"; fi
+# a target changed under a finished record: refused (a replay would report the old answer)
+sed '0,/^value = /s/^value = .*/value = 1.0e6/' "$work/cal.toml" > "$work/cal_changed.toml"
+set +e; "$mhbs" -q calibrate "$work/cal_changed.toml" --output "$work/cal" > "$work/changed.log" 2>&1; rc=$?; set -e
+[ $rc -eq 2 ] && grep -q "'targets' differs from the calibration recorded" "$work/changed.log" \
+  || fail "a changed target was replayed under the old record (exit $rc): $(cat "$work/changed.log")"
 
 $py - "$work" <<'PY'
 import csv, json, math, sys
