@@ -4,6 +4,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstring>
+#include <optional>
 #include <ctime>
 #include <fcntl.h>
 #include <filesystem>
@@ -142,6 +143,19 @@ std::string proc_self_exe() {
 }
 }  // namespace
 
+SignalScope::SignalScope(void (*handler)(int)) {
+  struct sigaction sa {};
+  sa.sa_handler = handler;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old_int_);
+  sigaction(SIGTERM, &sa, &old_term_);
+}
+
+SignalScope::~SignalScope() {
+  sigaction(SIGINT, &old_int_, nullptr);
+  sigaction(SIGTERM, &old_term_, nullptr);
+}
+
 bool executable_replaced() {
   const std::string p = proc_self_exe();
   return p.size() > std::strlen(kDeleted) && p.compare(p.size() - std::strlen(kDeleted), std::string::npos, kDeleted) == 0;
@@ -255,12 +269,7 @@ class Runner {
       log::info(opt_.kind + ": " + std::to_string(r.skipped) + " of " + std::to_string(cases_.size()) +
                 " cases already finished; they are kept");
     g_stop = 0;
-    struct sigaction sa {};
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    struct sigaction old_int {}, old_term {};
-    sigaction(SIGINT, &sa, &old_int);
-    sigaction(SIGTERM, &sa, &old_term);
+    std::optional<SignalScope> signals(on_signal);
     const double t_start = now_s();
     double last_progress = t_start;
     bool replaced = false;
@@ -308,8 +317,7 @@ class Runner {
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
-    sigaction(SIGINT, &old_int, nullptr);
-    sigaction(SIGTERM, &old_term, nullptr);
+    signals.reset();
     r.wall_time_s = now_s() - t_start;
     for (const auto& c : cases_) {
       r.done += c.state == "done";
