@@ -13,6 +13,7 @@ import argparse
 import csv
 import math
 import os
+import re
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -38,6 +39,19 @@ def t_half(ts):
         if f[i] <= 0.5 < f[i - 1]:
             return t[i - 1] + (f[i - 1] - 0.5) / (f[i - 1] - f[i]) * (t[i] - t[i - 1])
     return math.nan
+
+
+UNREACHABLE = re.compile(r"is above what the sample carries: q reached at most ([0-9.eE+-]+) Pa")
+
+
+def unreachable_peak(folder):
+    """The drained loading's peak q [Pa] of a run stopped because q_hold is above what the
+    sample carries (README: reported as such), else None."""
+    path = os.path.join(folder, "summary.json")
+    if not os.path.exists(path):
+        return None
+    m = UNREACHABLE.search(mr.Run(folder).summary.get("error") or "")
+    return float(m.group(1)) if m else None
 
 
 def read_case(folder):
@@ -122,10 +136,12 @@ def main():
             nf = sum(1 for c in done if c["failed"])
             tf = fd.mean_se([c["t_f"] for c in done]) if done and nf == len(done) else (math.nan, math.nan, 0)
             t50 = fd.mean_se([c["t_50"] for c in done])
+            peaks = [unreachable_peak(os.path.join(args.out, case_name(mode, q, 1.0, k))) for k in SAMPLES]
+            ends = [fmt(c["strain_final"], 100) + " %" if c else
+                    f"not reached (peak q {fmt(p, 1e-6)} MPa)" if p is not None else "—" for c, p in zip(got, peaks)]
             rows.append([mode, f"{q:g}", f"{len(done)}/3", f"{nf}/{len(done)}",
                          fd.pm(tf[0], tf[1], tf[2], 1 / 3600, " h") if tf[2] else "—",
-                         fd.pm(t50[0], t50[1], t50[2], 1 / 3600, " h") if t50[2] else "—",
-                         " / ".join(fmt(c["strain_final"], 100) + " %" if c else "—" for c in got)])
+                         fd.pm(t50[0], t50[1], t50[2], 1 / 3600, " h") if t50[2] else "—", " / ".join(ends)])
     lines += ["## Time to failure against q_hold (a = 1)", "",
               mr.md_table(["stimulus", "q_hold [MPa]", "runs", "failed", "t_f (mean ± SE)", "t_50 (mean ± SE)",
                            "axial strain since the hold at the end, s1 / s2 / s3"], rows)]
@@ -138,8 +154,12 @@ def main():
                 if c0 and c1 and c0["failed"] and c1["failed"]:
                     d.append(c1["t_f"] - c0["t_f"])
             m, se, n = fd.mean_se(d)
+            beyond = any(unreachable_peak(os.path.join(args.out, case_name(mode, q1, 1.0, k))) is not None
+                         for k in SAMPLES)
             verdict = ("t_f falls with q_hold" if n >= 2 and m + fd.t95(n) * se < 0 else
-                       "not resolved" if n >= 2 else "not applicable (a sample survives or is missing)")
+                       "not resolved" if n >= 2 else
+                       f"not applicable ({q1:g} MPa is above the drained strength of a sample)" if beyond else
+                       "not applicable (a sample survives or is missing)")
             claims.append([mode, f"{q0:g} → {q1:g}", fd.pm(m, se, n, 1 / 3600, " h") if n else "—", verdict])
     lines += ["", "Paired differences of t_f (criterion 1):", "",
               mr.md_table(["stimulus", "q_hold [MPa]", "Δt_f (mean ± SE)", "verdict"], claims)]
