@@ -48,13 +48,17 @@ def main():
     a2.semilogx(tv, ts["U_sim"], ".", ms=3, label="simulation (pore pressure)")
     a2.semilogx(tv, ts["U_settlement"], ".", ms=2, label="simulation (settlement)")
     a2.semilogx(tv, ts["U_theory"], "k-", lw=1, label="Terzaghi")
+    if "U_column" in ts:  # the layered column's own solution (k and m_v per row)
+        a2.semilogx(tv, ts["U_column"], "k--", lw=1, label="the column's own layers (pore pressure)")
     a2.set_xlabel("time factor T_v")
     a2.set_ylabel("degree of consolidation U")
     a2.set_ylim(-0.1, 1.2)
     a2.legend(fontsize=7)
     a2.grid(alpha=0.3)
+    col = run.summary.get("max_abs_error_U_column")
     fig.suptitle(f"1D consolidation: C_v = {run.get('cv_m2_s'):.3g} m^2/s, "
-                 f"max |U - U_Terzaghi| = {run.get('max_abs_error_U'):.3f}")
+                 f"max |U - U_Terzaghi| = {run.get('max_abs_error_U'):.3f}"
+                 + (f", against its own layers {col:.3f}" if col is not None else ""))
     mr.save(fig, args.output or run.path("consolidation.png"))
 
 

@@ -50,4 +50,48 @@ SeriesResult terzaghi_degree(double Tv, int min_terms, double tol) {
   return r;
 }
 
+LayeredHistory layered_consolidation(const LayeredColumn& c, double t_end, int steps) {
+  const size_t n = c.h.size();
+  if (n == 0 || c.k.size() != n || c.mv.size() != n || !(t_end > 0) || steps < 1)
+    throw Error("layered_consolidation: one h, k and m_v per layer, t_end > 0 and steps >= 1");
+  for (size_t j = 0; j < n; ++j)
+    if (!(c.h[j] > 0) || !(c.k[j] > 0) || !(c.mv[j] > 0))
+      throw Error("layered_consolidation: every layer needs h, k and m_v > 0");
+  // Conductance between layer centres j and j+1 (k/gamma_w over the two half-thicknesses in
+  // series), and from the top layer's centre to the drained top face.
+  std::vector<double> g(n);  // g[j]: between j and j+1; g[n-1]: the top face
+  for (size_t j = 0; j + 1 < n; ++j) g[j] = 1.0 / (c.gamma_w * (0.5 * c.h[j] / c.k[j] + 0.5 * c.h[j + 1] / c.k[j + 1]));
+  g[n - 1] = 1.0 / (c.gamma_w * 0.5 * c.h[n - 1] / c.k[n - 1]);
+  double H = 0, S = 0;
+  for (size_t j = 0; j < n; ++j) { H += c.h[j]; S += c.mv[j] * c.h[j]; }
+  const double dt = t_end / steps;
+  // (C/dt + A) u_new = C/dt u_old, C = diag(m_v h), A tridiagonal: Thomas' algorithm.
+  std::vector<double> lo(n, 0.0), di(n), up(n, 0.0), u(n, 1.0), cp(n), dp(n);
+  for (size_t j = 0; j < n; ++j) {
+    di[j] = c.mv[j] * c.h[j] / dt + g[j] + (j > 0 ? g[j - 1] : 0.0);
+    if (j + 1 < n) up[j] = -g[j];
+    if (j > 0) lo[j] = -g[j - 1];
+  }
+  LayeredHistory out;
+  auto record = [&](double t) {
+    double a = 0, b = 0;
+    for (size_t j = 0; j < n; ++j) { a += c.h[j] * u[j]; b += c.mv[j] * c.h[j] * (1.0 - u[j]); }
+    out.t.push_back(t);
+    out.U_pressure.push_back(1.0 - a / H);
+    out.U_settlement.push_back(b / S);
+  };
+  record(0.0);
+  for (int s = 1; s <= steps; ++s) {
+    for (size_t j = 0; j < n; ++j) {
+      const double r = c.mv[j] * c.h[j] / dt * u[j];
+      const double m = di[j] - (j > 0 ? lo[j] * cp[j - 1] : 0.0);
+      cp[j] = up[j] / m;
+      dp[j] = (r - (j > 0 ? lo[j] * dp[j - 1] : 0.0)) / m;
+    }
+    for (size_t j = n; j-- > 0;) u[j] = dp[j] - (j + 1 < n ? cp[j] * u[j + 1] : 0.0);
+    record(dt * s);
+  }
+  return out;
+}
+
 }  // namespace mhbs::analysis

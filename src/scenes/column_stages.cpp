@@ -258,6 +258,20 @@ void CompressibilityStage::run(sim::Simulation& sim) {
   coupling::CoupledFluid c = t.couple(s, false);
   const std::vector<double> P_ref = c.model->P;
   const double y0 = t.surface(s);
+  // Each grain's row (of the fluid grid, below H) by its height before the load; per row the
+  // mean starting height and, per increment, the mean vertical displacement.
+  const fluid::Grid& g = c.model->grid();
+  const long rows = std::min<long>(g.ny, static_cast<long>(std::ceil((t.H - g.y0) / g.dy)));
+  const std::vector<double> y_start = s.particles.y;
+  std::vector<long> row_of(y_start.size());
+  std::vector<double> row_y(static_cast<size_t>(rows), 0.0), row_n(static_cast<size_t>(rows), 0.0);
+  for (size_t q = 0; q < y_start.size(); ++q) {
+    row_of[q] = std::clamp(static_cast<long>((y_start[q] - g.y0) / g.dy), 0L, rows - 1);
+    row_y[static_cast<size_t>(row_of[q])] += y_start[q];
+    row_n[static_cast<size_t>(row_of[q])] += 1;
+  }
+  for (long j = 0; j < rows; ++j) row_y[static_cast<size_t>(j)] /= std::max(1.0, row_n[static_cast<size_t>(j)]);
+  std::vector<std::vector<double>> row_strain(static_cast<size_t>(rows));  // per row, per increment
   for (long k = 1; k <= t.increments; ++k) {
     const double p = t.p0 * static_cast<double>(k) / static_cast<double>(t.increments);
     t.apply_surcharge(s, p);
@@ -274,6 +288,19 @@ void CompressibilityStage::run(sim::Simulation& sim) {
     }
     t.loads.push_back(p);
     t.settlements.push_back(y0 - t.surface(s));
+    // The strain of each row: the shortening between the previous row's mean height (the base
+    // for the first) and its own, over that distance (compression positive).
+    std::vector<double> w(static_cast<size_t>(rows), 0.0);
+    for (size_t q = 0; q < y_start.size(); ++q) w[static_cast<size_t>(row_of[q])] += s.particles.y[q] - y_start[q];
+    double w_below = 0, y_below = g.y0;
+    for (long j = 0; j < rows; ++j) {
+      const auto jj = static_cast<size_t>(j);
+      if (row_n[jj] == 0) { row_strain[jj].push_back(NAN); continue; }
+      w[jj] /= row_n[jj];
+      row_strain[jj].push_back((w_below - w[jj]) / (row_y[jj] - y_below));
+      w_below = w[jj];
+      y_below = row_y[jj];
+    }
     log::info(fmt::format("consolidation: surcharge {:.4g} Pa -> settlement {:.4g} m (max excess pore pressure {:.3g} Pa)",
                           p, t.settlements.back(), umax));
   }
@@ -282,6 +309,22 @@ void CompressibilityStage::run(sim::Simulation& sim) {
   t.mv = fit.c1 / t.H;
   t.mv_r2 = fit.r2;
   t.alpha = t.mv * (1.0 + t.e0);
+  // m_v per row: the slope of its strain against the load (a row without grains takes the
+  // column's m_v); noise can make a thin row's slope non-positive: floored, and counted.
+  t.row_mv.assign(static_cast<size_t>(rows), t.mv);
+  t.row_mv_floored = 0;
+  const std::vector<double> loads(t.loads.begin() + 1, t.loads.end());
+  for (long j = 0; j < rows; ++j) {
+    const auto& e = row_strain[static_cast<size_t>(j)];
+    if (e.empty() || !std::isfinite(e[0])) continue;
+    const double mv_j = analysis::fit_line(loads, e).c1;
+    if (mv_j > 0.05 * t.mv) {
+      t.row_mv[static_cast<size_t>(j)] = mv_j;
+    } else {
+      t.row_mv[static_cast<size_t>(j)] = 0.05 * t.mv;
+      ++t.row_mv_floored;
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------------------- permeability
@@ -314,6 +357,8 @@ double PermeabilityStage::darcy_limit_k(const fluid::FluidModel& m, const models
   const auto& g = m.grid();
   const auto& sf = m.solid();
   double resist = 0, len = 0;
+  t_->row_h.clear();
+  t_->row_k.clear();
   for (int j = 0; j < g.ny; ++j) {
     const double lo = g.y0 + j * g.dy, hi = std::min(lo + g.dy, t.H);
     if (hi <= lo) continue;
@@ -328,6 +373,8 @@ double PermeabilityStage::darcy_limit_k(const fluid::FluidModel& m, const models
     }
     resist += (hi - lo) / kj;
     len += hi - lo;
+    t_->row_h.push_back(hi - lo);
+    t_->row_k.push_back(kj);
   }
   return len / resist;
 }
@@ -405,7 +452,7 @@ ColumnConsolidateStage::ColumnConsolidateStage(Config& cfg, std::shared_ptr<Colu
 std::vector<std::string> ColumnConsolidateStage::columns(long ny) {
   std::vector<std::string> cols{"t_s", "T_v", "U_sim", "U_theory", "U_settlement", "settlement_m",
                                 "fluid_mass_out_kg", "pore_volume_change_m3",
-                                "base_sigma_eff_change_Pa"};
+                                "base_sigma_eff_change_Pa", "U_column", "U_settlement_column"};
   for (long j = 0; j < ny; ++j) cols.push_back(fmt::format("u_excess_cell{:02d}_Pa", j));
   // Terzaghi's u (model.md §5.2) at the same cell centres (0 above the column): the isochrones.
   for (long j = 0; j < ny; ++j) cols.push_back(fmt::format("u_terzaghi_cell{:02d}_Pa", j));
@@ -437,8 +484,18 @@ void ColumnConsolidateStage::record(sim::Simulation& sim, const coupling::Couple
   const double settle = y_top0 - t.surface(s);
   // The skeleton's share of the load at the base (Terzaghi: p0 - u(z = 0)).
   const double base = s.walls[static_cast<size_t>(s.box[2])].normal_stress(s.thickness) - base0_;
+  // The layered column's own solution at this time (linear between its steps).
+  double Uc = NAN, Usc = NAN;
+  if (!column_.t.empty()) {
+    const double tc = std::clamp(s.time - t0, 0.0, column_.t.back());
+    const auto it = std::lower_bound(column_.t.begin(), column_.t.end(), tc);
+    const size_t b = std::max<size_t>(1, static_cast<size_t>(it - column_.t.begin())), a = b - 1;
+    const double f = (tc - column_.t[a]) / (column_.t[b] - column_.t[a]);
+    Uc = column_.U_pressure[a] + f * (column_.U_pressure[b] - column_.U_pressure[a]);
+    Usc = column_.U_settlement[a] + f * (column_.U_settlement[b] - column_.U_settlement[a]);
+  }
   std::vector<double> row{s.time - t0, tv, U, Uth, settle / s_final, settle, y[c.model->offset_outflow()],
-                          pore0_ - pore_volume(*c.model), base};
+                          pore0_ - pore_volume(*c.model), base, Uc, Usc};
   row.insert(row.end(), ue.begin(), ue.end());
   row.insert(row.end(), uth.begin(), uth.end());
   sim.series("timeseries").add(row);
@@ -446,6 +503,8 @@ void ColumnConsolidateStage::record(sim::Simulation& sim, const coupling::Couple
   u_sim_.push_back(U);
   u_set_.push_back(settle / s_final);
   u_th_.push_back(Uth);
+  u_col_.push_back(Uc);
+  u_set_col_.push_back(Usc);
   profile_.push_back(ue);
 }
 
@@ -462,6 +521,12 @@ void ColumnConsolidateStage::run(sim::Simulation& sim) {
   const double t0 = s.time;
   const double t_final = t0 + final_tv_ * H * H / t.cv;
   const double s_final = t.mv * t.p0 * H;  // the final settlement m_v p0 H, for U from the settlement
+  column_ = layered_solution(final_tv_ * H * H / t.cv);
+  double y_row = 0;
+  for (size_t j = 0; j < sim_profile_.h.size(); ++j) {
+    sim.series("column_profile").add({y_row, sim_profile_.h[j], sim_profile_.k[j], sim_profile_.mv[j]});
+    y_row += sim_profile_.h[j];
+  }
   // The load rises linearly over T_v = ramp_tv (0: a step). A step sends a wave down the
   // column at ~2 km/s whose pore-pressure share follows the grains' inertia, not Terzaghi.
   const double t_ramp = t.ramp_tv * H * H / t.cv;
@@ -505,15 +570,44 @@ void ColumnConsolidateStage::run(sim::Simulation& sim) {
   grid_ = c.model->grid();
 }
 
+// The column's own consolidation (analysis::layered_consolidation): its rows' k from the
+// Darcy limit scaled so that their series is the measured k, and their m_v scaled so that
+// their settlement is the surface's m_v p0 H: the same C_v as Terzaghi's, layered as the column
+// is. The reference that tells the coupling's error from the column's heterogeneity.
+analysis::LayeredHistory ColumnConsolidateStage::layered_solution(double duration) {
+  ColumnTest& t = *t_;
+  if (t.row_h.empty() || t.row_h.size() != t.row_mv.size()) return {};
+  analysis::LayeredColumn col;
+  col.h = t.row_h;
+  col.gamma_w = t.fluid.reference_density * t.gravity;
+  double resist = 0, len = 0, settle = 0;
+  for (size_t j = 0; j < col.h.size(); ++j) {
+    resist += col.h[j] / t.row_k[j];
+    len += col.h[j];
+    settle += t.row_mv[j] * col.h[j];
+  }
+  k_scale_ = t.k_seepage / (len / resist);
+  mv_scale_ = t.mv * len / settle;
+  for (size_t j = 0; j < col.h.size(); ++j) {
+    col.k.push_back(t.row_k[j] * k_scale_);
+    col.mv.push_back(t.row_mv[j] * mv_scale_);
+  }
+  sim_profile_ = col;
+  return analysis::layered_consolidation(col, duration, static_cast<int>(std::ceil(1e4 * final_tv_)));
+}
+
 void ColumnConsolidateStage::summarise(const sim::Simulation& sim, io::Json& summary) const {
   const ColumnTest& t = *t_;
   const double H = t.H;
-  // Errors against Terzaghi: U from the excess pore pressure and from the settlement.
-  double max_err = 0, max_err_settle = 0;
+  // Errors against Terzaghi: U from the excess pore pressure and from the settlement; and
+  // against the layered column's own solution.
+  double max_err = 0, max_err_settle = 0, max_err_col = 0, max_err_settle_col = 0;
   for (size_t k = 0; k < tv_.size(); ++k)
     if (tv_[k] >= 0.02 && tv_[k] <= 2.0) {
       max_err = std::max(max_err, std::abs(u_sim_[k] - u_th_[k]));
       max_err_settle = std::max(max_err_settle, std::abs(u_set_[k] - u_th_[k]));
+      max_err_col = std::max(max_err_col, std::abs(u_sim_[k] - u_col_[k]));
+      max_err_settle_col = std::max(max_err_settle_col, std::abs(u_set_[k] - u_set_col_[k]));
     }
   io::Json rms = io::Json::object();
   for (double tv : {0.1, 0.2, 0.5}) {
@@ -551,6 +645,11 @@ void ColumnConsolidateStage::summarise(const sim::Simulation& sim, io::Json& sum
   summary["max_abs_error_U"] = max_err;                    // U from the excess pore pressure
   summary["max_abs_error_U_settlement"] = max_err_settle;  // U = settlement / (m_v p0 H)
   summary["rms_error_u_over_p0"] = rms;
+  summary["max_abs_error_U_column"] = max_err_col;                    // against the layered column's own U
+  summary["max_abs_error_U_settlement_column"] = max_err_settle_col;
+  summary["column_k_scale"] = k_scale_;    // its rows' Darcy-limit k, scaled to the measured series k
+  summary["column_mv_scale"] = mv_scale_;  // its rows' m_v, scaled to the surface's settlement
+  summary["column_mv_rows_floored"] = t.row_mv_floored;
   summary["U_final"] = u_sim_.empty() ? NAN : u_sim_.back();
   for (const char* k : {"fluid_mass_out_kg", "fluid_mass_balance_rel", "pore_volume_loss_m3", "mass_out_over_rho_pore_loss"})
     summary[k] = result_[k];

@@ -24,6 +24,8 @@ class Consolidation1dScene final : public Scene {
   }
   void declare_outputs(sim::Simulation& sim) const override {
     sim.add_series("timeseries", ColumnConsolidateStage::columns(ny_));
+    // The layered column of the reference solution: per fluid row below H, bottom to top.
+    sim.add_series("column_profile", {"y_bottom_m", "thickness_m", "k_m_s", "mv_1_Pa"});
     sim.add_vtk("particles", "vtp");
     sim.add_vtk("fluid", "vtr");
   }

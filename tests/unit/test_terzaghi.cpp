@@ -44,3 +44,60 @@ TEST_CASE("fit: a line through noisy data recovers slope and intercept within th
   CHECK(std::abs(f.c0 - 1.5) < 3 * f.se_c0);
   CHECK(f.r2 > 0.99);
 }
+
+TEST_CASE("layered consolidation: a uniform column gives Terzaghi's U(T_v)") {
+  LayeredColumn c;
+  const int n = 50;
+  const double H = 0.1, k = 1.5e-5, mv = 4e-8;
+  c.h.assign(n, H / n);
+  c.k.assign(n, k);
+  c.mv.assign(n, mv);
+  const double cv = k / (mv * c.gamma_w), T = H * H / cv;  // t at T_v = 1
+  const LayeredHistory r = layered_consolidation(c, 2.0 * T, 20000);
+  double worst = 0;
+  for (size_t s = 0; s < r.t.size(); ++s) {
+    const double tv = r.t[s] / T;
+    if (tv < 0.02) continue;
+    worst = std::max(worst, std::abs(r.U_pressure[s] - terzaghi_degree(tv).value));
+  }
+  // 50 layers and steps of T_v 1e-4: the implicit step lags by ~ dT dU/dT = 1e-4 x 4 at T_v
+  // 0.02, the half-layer at the drained face ~ (h / H)^2; measured 6.1e-4.
+  CHECK(worst < 1.5e-3);
+  MESSAGE("uniform layered column against Terzaghi: max |dU| = " << worst);
+}
+
+TEST_CASE("layered consolidation: two layers decay at the slowest mode of their transcendental equation") {
+  // Bottom half (1) and top half (2), each H/2: u = A cos(l1 z) below, B sin(l2 (H - z)) above,
+  // l_i^2 = w / c_i; u and k u' continuous at H/2: k1 l1 tan(l1 H/2) = k2 l2 cot(l2 H/2).
+  const double H = 0.1, gw = 9810, k1 = 1e-5, k2 = 4e-5, mv1 = 3e-8, mv2 = 6e-8;
+  const double c1 = k1 / (mv1 * gw), c2 = k2 / (mv2 * gw);
+  auto f = [&](double w) {
+    const double l1 = std::sqrt(w / c1), l2 = std::sqrt(w / c2);
+    return k1 * l1 * std::sin(l1 * H / 2) * std::sin(l2 * H / 2) - k2 * l2 * std::cos(l2 * H / 2) * std::cos(l1 * H / 2);
+  };
+  // The first root: f < 0 at w -> 0, and below the first pole of either tangent.
+  double a = 1e-9, b = std::min(c1 * std::pow(M_PI / H, 2), c2 * std::pow(M_PI / H, 2));
+  REQUIRE(f(a) < 0);
+  REQUIRE(f(b) > 0);
+  for (int it = 0; it < 200; ++it) {
+    const double m = 0.5 * (a + b);
+    (f(m) < 0 ? a : b) = m;
+  }
+  const double w = 0.5 * (a + b);
+  LayeredColumn c;
+  const int n = 100;
+  for (int j = 0; j < n; ++j) {
+    c.h.push_back(H / n);
+    c.k.push_back(j < n / 2 ? k1 : k2);
+    c.mv.push_back(j < n / 2 ? mv1 : mv2);
+  }
+  c.gamma_w = gw;
+  const double t_end = 3.0 / w;
+  const LayeredHistory r = layered_consolidation(c, t_end, 30000);
+  // Late decay of 1 - U between t = 2/w and 3/w (the next mode is down by more than e^-8 there).
+  const size_t s2 = 20000, s3 = 30000;
+  const double rate = std::log((1 - r.U_pressure[s2]) / (1 - r.U_pressure[s3])) / (r.t[s3] - r.t[s2]);
+  CHECK(rate == doctest::Approx(w).epsilon(5e-3));
+  MESSAGE("two layers: slowest mode " << w << " 1/s, layered_consolidation's decay " << rate << " 1/s");
+  CHECK_THROWS(layered_consolidation(LayeredColumn{{0.1}, {1e-5}, {0.0}, gw}, 1.0, 10));
+}

@@ -18,4 +18,21 @@ struct SeriesResult {
 SeriesResult terzaghi_u_over_p0(double z_over_H, double Tv, int min_terms = 50, double tol = 1e-15);
 SeriesResult terzaghi_degree(double Tv, int min_terms = 50, double tol = 1e-15);
 
+/// A column of layers, bottom to top: thickness h [m], hydraulic conductivity k [m/s] and
+/// compressibility m_v [1/Pa] per layer; drained at its top face (u = 0), impermeable base.
+struct LayeredColumn {
+  std::vector<double> h, k, mv;
+  double gamma_w = 9810;  ///< unit weight of the pore water [N/m^3]
+};
+
+/// U(t) of a layered column after a step load p0 (u = p0 everywhere at t = 0+): the equation of
+/// model.md §5.2 with k and m_v per layer, m_v,j du_j/dt = d/dz (k/gamma_w du/dz), in finite
+/// volumes (faces' k the distance-weighted harmonic mean) and implicit Euler steps of t_end /
+/// steps. U_pressure = 1 - sum h_j u_j / (p0 H), U_settlement = sum m_v,j h_j (p0 - u_j) / (p0
+/// sum m_v,j h_j); a uniform column gives Terzaghi's U(T_v).
+struct LayeredHistory {
+  std::vector<double> t, U_pressure, U_settlement;
+};
+LayeredHistory layered_consolidation(const LayeredColumn& c, double t_end, int steps);
+
 }  // namespace mhbs::analysis

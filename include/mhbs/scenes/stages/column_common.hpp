@@ -37,6 +37,11 @@ struct ColumnTest {
   double H = 0, W = 0, e0 = 0;  ///< column height, width [m], planar void ratio
   std::vector<double> loads{0.0}, settlements{0.0};
   double mv = 0, alpha = 0, mv_r2 = 0, k_seepage = 0, k_formula = 0, k_face_series = 0, cv = 0;
+  // The column layer by layer (the fluid rows below H, bottom to top): thickness [m], k from
+  // the Darcy limit of the drag law [m/s], m_v from the grains' displacements in the drained
+  // increments [1/Pa] (rows whose fitted strain is not positive are floored at 5 % of m_v).
+  std::vector<double> row_h, row_k, row_mv;
+  long row_mv_floored = 0;
 
   /// The settling surface: the platen, whose position is exact, or the top grains' mean.
   double surface(const dem::DemSystem& s) const;

@@ -1,5 +1,6 @@
 // The consolidation_1d scene: the column_consolidate stage.
 #pragma once
+#include "mhbs/analysis/terzaghi.hpp"
 #include "mhbs/scenes/stages/column_common.hpp"
 
 namespace mhbs::scenes {
@@ -17,10 +18,14 @@ class ColumnConsolidateStage final : public sim::Stage {
 
  private:
   void record(sim::Simulation& sim, const coupling::CoupledFluid& c, double t0, double y_top0, double s_final);
+  analysis::LayeredHistory layered_solution(double duration);
   std::shared_ptr<ColumnTest> t_;
   double final_tv_ = 2, output_tv_ = 0.005, vtk_tv_ = 0.25;
   // the record, for the errors against Terzaghi
-  std::vector<double> tv_, u_sim_, u_th_, u_set_;
+  std::vector<double> tv_, u_sim_, u_th_, u_set_, u_col_, u_set_col_;
+  analysis::LayeredHistory column_;  // the layered column's own U(t) (layered_solution)
+  analysis::LayeredColumn sim_profile_;
+  double k_scale_ = NAN, mv_scale_ = NAN;
   std::vector<std::vector<double>> profile_;
   std::vector<double> P_ref_;
   double pore0_ = 0, base0_ = 0;
