@@ -77,11 +77,21 @@ TEST_CASE("consolidation: reduced column: linear m_v, k against Ergun's Darcy li
 // measured before was seed 1 with a relaxation that never met its criterion (the unbalanced force
 // ratio left the weight out) and ran 700 000 steps. What is asserted holds by construction of the
 // method, not by luck of the draw: the base balance sigma' + u = p0, the fluid's mass, the
-// exchanged forces; and seed 1's k within 5 % of Ergun (2.2 %).
+// exchanged forces; and seed 1's k within 5 % of Ergun (2.2 %). Against the column's own layered
+// solution (k and m_v per row, analysis::layered_consolidation) seed 1 gives 0.034 / 0.033, seeds
+// 1-5 0.057 +- 0.017 / 0.087 +- 0.037: the registered 0.05 is missed there too (warned), and the
+// layers must be measured (every row's m_v fitted, the scales near 1).
 TEST_CASE("slow: Terzaghi: the quasi-static column against U(T_v) (warned: missed), k against Ergun, and sigma' + u carry the load at the base") {
   const auto s = run_column({"scene.vtk_tv=0"}, "quasistatic", "consolidation_1d_quasistatic.toml");
   WARN(num(s, "max_abs_error_U") <= 0.05);             // the known miss (0.050 here, 0.116 over 5 seeds), see above
   WARN(num(s, "max_abs_error_U_settlement") <= 0.05);  // the known miss (0.056 here, 0.19 over 5 seeds)
+  WARN(num(s, "max_abs_error_U_column") <= 0.05);             // 0.034 here, 0.057 over 5 seeds
+  WARN(num(s, "max_abs_error_U_settlement_column") <= 0.05);  // 0.033 here, 0.087 over 5 seeds
+  // The layered reference is built from this column: k scaled to the measured series k and m_v
+  // to the surface's settlement by factors near 1 (0.85-1.12 over 5 seeds), rows floored <= 3.
+  CHECK(num(s, "column_k_scale") == doctest::Approx(1.0).epsilon(0.2));
+  CHECK(num(s, "column_mv_scale") == doctest::Approx(1.0).epsilon(0.2));
+  CHECK(num(s, "column_mv_rows_floored") <= 5);
   // k against Ergun's Darcy limit, cells in series (independent of the discrete drag): within
   // 5 %, for what the limit leaves out (side-wall viscosity, each grain's own porosity; 2.2 %)
   CHECK(num(s, "k_m_s") == doctest::Approx(num(s, "k_darcy_limit_ergun_m_s")).epsilon(0.05));
@@ -113,5 +123,6 @@ TEST_CASE("slow: Terzaghi: the quasi-static column against U(T_v) (warned: misse
     CHECK(std::abs(sum / n - p0) < 0.01 * p0);
   }
   MESSAGE("max |U - U_Terzaghi|: pore pressure " << num(s, "max_abs_error_U") << ", settlement "
-          << num(s, "max_abs_error_U_settlement") << " (target 0.05 for both, missed: warned)");
+          << num(s, "max_abs_error_U_settlement") << " (target 0.05 for both, missed: warned); against the column's "
+          << "own layers " << num(s, "max_abs_error_U_column") << " / " << num(s, "max_abs_error_U_settlement_column"));
 }
