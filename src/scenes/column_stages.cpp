@@ -523,9 +523,9 @@ void ColumnConsolidateStage::run(sim::Simulation& sim) {
   const double s_final = t.mv * t.p0 * H;  // the final settlement m_v p0 H, for U from the settlement
   column_ = layered_solution(final_tv_ * H * H / t.cv);
   double y_row = 0;
-  for (size_t j = 0; j < sim_profile_.h.size(); ++j) {
-    sim.series("column_profile").add({y_row, sim_profile_.h[j], sim_profile_.k[j], sim_profile_.mv[j]});
-    y_row += sim_profile_.h[j];
+  for (size_t j = 0; j < layers_.h.size(); ++j) {
+    sim.series("column_profile").add({y_row, layers_.h[j], layers_.k[j], layers_.mv[j]});
+    y_row += layers_.h[j];
   }
   // The load rises linearly over T_v = ramp_tv (0: a step). A step sends a wave down the
   // column at ~2 km/s whose pore-pressure share follows the grains' inertia, not Terzaghi.
@@ -576,7 +576,9 @@ void ColumnConsolidateStage::run(sim::Simulation& sim) {
 // is. The reference that tells the coupling's error from the column's heterogeneity.
 analysis::LayeredHistory ColumnConsolidateStage::layered_solution(double duration) {
   ColumnTest& t = *t_;
-  if (t.row_h.empty() || t.row_h.size() != t.row_mv.size()) return {};
+  if (t.row_h.empty() || t.row_h.size() != t.row_mv.size() || t.row_k.size() != t.row_h.size())
+    throw SolverError(fmt::format("consolidation: the column's layers do not match ({} rows of k, {} of m_v)",
+                                  t.row_k.size(), t.row_mv.size()));
   analysis::LayeredColumn col;
   col.h = t.row_h;
   col.gamma_w = t.fluid.reference_density * t.gravity;
@@ -592,7 +594,7 @@ analysis::LayeredHistory ColumnConsolidateStage::layered_solution(double duratio
     col.k.push_back(t.row_k[j] * k_scale_);
     col.mv.push_back(t.row_mv[j] * mv_scale_);
   }
-  sim_profile_ = col;
+  layers_ = col;
   return analysis::layered_consolidation(col, duration, static_cast<int>(std::ceil(1e4 * final_tv_)));
 }
 

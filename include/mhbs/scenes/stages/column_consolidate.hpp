@@ -24,7 +24,7 @@ class ColumnConsolidateStage final : public sim::Stage {
   // the record, for the errors against Terzaghi
   std::vector<double> tv_, u_sim_, u_th_, u_set_, u_col_, u_set_col_;
   analysis::LayeredHistory column_;  // the layered column's own U(t) (layered_solution)
-  analysis::LayeredColumn sim_profile_;
+  analysis::LayeredColumn layers_;   // its layers (column_profile.csv)
   double k_scale_ = NAN, mv_scale_ = NAN;
   std::vector<std::vector<double>> profile_;
   std::vector<double> P_ref_;
