@@ -97,6 +97,18 @@ def regime(m, se, n):
     return "not resolved"
 
 
+def regime_verdict(cases, mode, a0, a1, m, se, n):
+    """Criterion 2's verdict on the pairs at q_hold = 0.7 MPa: the band of S once every sample has
+    both runs with a t_50; until then which runs are missing."""
+    pairs = [(cases.get((mode, 0.7, a0, k)), cases.get((mode, 0.7, a1, k))) for k in SAMPLES]
+    done = sum(1 for c0, c1 in pairs if c0 and c1)
+    if done == 0 and not any(c0 or c1 for c0, c1 in pairs):
+        return "not run yet"
+    if done < len(SAMPLES):
+        return f"incomplete ({done} of {len(SAMPLES)} samples run)"
+    return regime(m, se, n) if n == len(SAMPLES) else "not resolved (t_50 missing)"
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out", help="the study's folder (analysis/dissociation/run.sh)")
@@ -173,11 +185,15 @@ def main():
                 if c0 and c1 and math.isfinite(c0["t_50"]) and math.isfinite(c1["t_50"]):
                     S.append(math.log(c1["t_50"] / c0["t_50"]) / math.log(a1 / a0))
             m, se, n = fd.mean_se(S)
-            rrows.append([mode, f"{a0:g} → {a1:g}", f"{n}/3", fd.pm(m, se, n) if n else "—",
-                          regime(m, se, n) if n == 3 else ("not run yet" if not any(
-                              cases.get((mode, 0.7, a, k)) for a in (a0, a1) for k in SAMPLES) else "not resolved (t_50 missing)")])
+            gone = []  # descriptive, not the criterion: the hydrate gone by the end at each a
+            for a in (a0, a1):
+                g = fd.mean_se([c["dissociated"] for c in (cases.get((mode, 0.7, a, k)) for k in SAMPLES) if c])
+                gone.append(fmt(g[0], 100, 3) + " %" if g[2] else "—")
+            rrows.append([mode, f"{a0:g} → {a1:g}", f"{n}/3", fd.pm(m, se, n) if n else "—", " / ".join(gone),
+                          regime_verdict(cases, mode, a0, a1, m, se, n)])
     lines += ["", "## Regime at q_hold = 0.7 MPa (criterion 2: S = Δ ln t_50 / Δ ln a)", "",
-              mr.md_table(["stimulus", "a", "samples", "S (mean ± SE)", "regime"], rrows)]
+              mr.md_table(["stimulus", "a", "samples", "S (mean ± SE)",
+                           "hydrate gone by the end (mean; descriptive)", "regime"], rrows)]
     urows = []
     for mode in ("heating_undrained", "depressurisation_undrained"):
         for k in SAMPLES:
