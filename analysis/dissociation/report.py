@@ -99,13 +99,16 @@ def regime(m, se, n):
 
 def regime_verdict(cases, mode, a0, a1, m, se, n):
     """Criterion 2's verdict on the pairs at q_hold = 0.7 MPa: the band of S once every sample has
-    both runs with a t_50; until then which runs are missing."""
+    both runs, each passing the checks (criterion 3) and with a t_50; else what is missing."""
     pairs = [(cases.get((mode, 0.7, a0, k)), cases.get((mode, 0.7, a1, k))) for k in SAMPLES]
     done = sum(1 for c0, c1 in pairs if c0 and c1)
     if done == 0 and not any(c0 or c1 for c0, c1 in pairs):
         return "not run yet"
     if done < len(SAMPLES):
         return f"incomplete ({done} of {len(SAMPLES)} samples run)"
+    bad = sum(1 for c0, c1 in pairs for c in (c0, c1) if not c["ok"])
+    if bad:
+        return f"not resolved ({bad} run{'s' if bad > 1 else ''} excluded by the checks)"
     return regime(m, se, n) if n == len(SAMPLES) else "not resolved (t_50 missing)"
 
 
@@ -125,10 +128,15 @@ def main():
                     if c:
                         cases[(mode, q, a, k)] = c
     planned = 2 * (len(Q_LEVELS) * 3 + 2 * 3)
+    beyond_strength = sum(1 for mode in MODES for q in Q_LEVELS for k in SAMPLES
+                          if unreachable_peak(os.path.join(args.out, case_name(mode, q, 1.0, k))) is not None)
     lines = ["# Time to failure under dissociation, on physical time: results", "",
              f"The registered design and its criteria: [README.md](README.md). {len(cases)} of {planned} runs "
-             "completed; a missing run is shown as such.", ""]
-    bad = [case_name(*key) for key, c in cases.items() if not c["ok"]]
+             f"completed, {beyond_strength} stopped before the hold because q_hold is above what the sample "
+             "carries; a missing run is shown as such.", ""]
+    bad = [f"{case_name(*key)} (energy {c['energy']:.2g}, methane {c['methane']:.2g})"
+           for key, c in sorted(cases.items()) if not c["ok"]]
+    valid = {key: c for key, c in cases.items() if c["ok"]}  # criterion 3: the others are excluded
     lines += [f"**Checks** (energy < 1e-10, methane < 1e-12): "
               + (f"missed by {', '.join(bad)} (excluded)." if bad else "met by every completed run."), ""]
     with open(os.path.join(dest, "cases.csv"), "w", newline="") as f:
@@ -162,7 +170,7 @@ def main():
         for q0, q1 in zip(Q_LEVELS, Q_LEVELS[1:]):
             d = []
             for k in SAMPLES:
-                c0, c1 = cases.get((mode, q0, 1.0, k)), cases.get((mode, q1, 1.0, k))
+                c0, c1 = valid.get((mode, q0, 1.0, k)), valid.get((mode, q1, 1.0, k))
                 if c0 and c1 and c0["failed"] and c1["failed"]:
                     d.append(c1["t_f"] - c0["t_f"])
             m, se, n = fd.mean_se(d)
@@ -181,7 +189,7 @@ def main():
         for a0, a1 in ((0.01, 1.0), (1.0, 100.0)):
             S = []
             for k in SAMPLES:
-                c0, c1 = cases.get((mode, 0.7, a0, k)), cases.get((mode, 0.7, a1, k))
+                c0, c1 = valid.get((mode, 0.7, a0, k)), valid.get((mode, 0.7, a1, k))
                 if c0 and c1 and math.isfinite(c0["t_50"]) and math.isfinite(c1["t_50"]):
                     S.append(math.log(c1["t_50"] / c0["t_50"]) / math.log(a1 / a0))
             m, se, n = fd.mean_se(S)
