@@ -102,7 +102,7 @@ def regime_verdict(cases, mode, a0, a1, m, se, n):
     both runs, each passing the checks (criterion 3) and with a t_50; else what is missing."""
     pairs = [(cases.get((mode, 0.7, a0, k)), cases.get((mode, 0.7, a1, k))) for k in SAMPLES]
     done = sum(1 for c0, c1 in pairs if c0 and c1)
-    if done == 0 and not any(c0 or c1 for c0, c1 in pairs):
+    if not any(c0 or c1 for c0, c1 in pairs):
         return "not run yet"
     if done < len(SAMPLES):
         return f"incomplete ({done} of {len(SAMPLES)} samples run)"
@@ -128,8 +128,10 @@ def main():
                     if c:
                         cases[(mode, q, a, k)] = c
     planned = 2 * (len(Q_LEVELS) * 3 + 2 * 3)
-    beyond_strength = sum(1 for mode in MODES for q in Q_LEVELS for k in SAMPLES
-                          if unreachable_peak(os.path.join(args.out, case_name(mode, q, 1.0, k))) is not None)
+    # the runs stopped before the hold (q_hold above what the sample carries): their peak q
+    beyond = {(mode, q, k): p for mode in MODES for q in Q_LEVELS for k in SAMPLES
+              if (p := unreachable_peak(os.path.join(args.out, case_name(mode, q, 1.0, k)))) is not None}
+    beyond_strength = len(beyond)
     lines = ["# Time to failure under dissociation, on physical time: results", "",
              f"The registered design and its criteria: [README.md](README.md). {len(cases)} of {planned} runs "
              f"completed, {beyond_strength} stopped before the hold because q_hold is above what the sample "
@@ -156,7 +158,7 @@ def main():
             nf = sum(1 for c in done if c["failed"])
             tf = fd.mean_se([c["t_f"] for c in done]) if done and nf == len(done) else (math.nan, math.nan, 0)
             t50 = fd.mean_se([c["t_50"] for c in done])
-            peaks = [unreachable_peak(os.path.join(args.out, case_name(mode, q, 1.0, k))) for k in SAMPLES]
+            peaks = [beyond.get((mode, q, k)) for k in SAMPLES]
             ends = [fmt(c["strain_final"], 100) + " %" if c else
                     f"not reached (peak q {fmt(p, 1e-6)} MPa)" if p is not None else "—" for c, p in zip(got, peaks)]
             rows.append([mode, f"{q:g}", f"{len(done)}/3", f"{nf}/{len(done)}",
@@ -174,11 +176,10 @@ def main():
                 if c0 and c1 and c0["failed"] and c1["failed"]:
                     d.append(c1["t_f"] - c0["t_f"])
             m, se, n = fd.mean_se(d)
-            beyond = any(unreachable_peak(os.path.join(args.out, case_name(mode, q1, 1.0, k))) is not None
-                         for k in SAMPLES)
             verdict = ("t_f falls with q_hold" if n >= 2 and m + fd.t95(n) * se < 0 else
                        "not resolved" if n >= 2 else
-                       f"not applicable ({q1:g} MPa is above the drained strength of a sample)" if beyond else
+                       f"not applicable ({q1:g} MPa is above the drained strength of a sample)"
+                       if any((mode, q1, k) in beyond for k in SAMPLES) else
                        "not applicable (a sample survives or is missing)")
             claims.append([mode, f"{q0:g} → {q1:g}", fd.pm(m, se, n, 1 / 3600, " h") if n else "—", verdict])
     lines += ["", "Paired differences of t_f (criterion 1):", "",
