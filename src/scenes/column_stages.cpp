@@ -99,6 +99,10 @@ std::shared_ptr<ColumnTest> ColumnTest::read(Config& cfg) {
   return t;
 }
 
+long ColumnTest::rows_below_top(const fluid::Grid& g) const {
+  return std::min<long>(g.ny, static_cast<long>(std::ceil((H - g.y0) / g.dy)));
+}
+
 double ColumnTest::surface(const dem::DemSystem& s) const {
   return platen ? s.walls[static_cast<size_t>(s.box[3])].y0 : column_top(s);
 }
@@ -261,7 +265,7 @@ void CompressibilityStage::run(sim::Simulation& sim) {
   // Each grain's row (of the fluid grid, below H) by its height before the load; per row the
   // mean starting height and, per increment, the mean vertical displacement.
   const fluid::Grid& g = c.model->grid();
-  const long rows = std::min<long>(g.ny, static_cast<long>(std::ceil((t.H - g.y0) / g.dy)));
+  const long rows = t.rows_below_top(g);
   const std::vector<double> y_start = s.particles.y;
   std::vector<long> row_of(y_start.size());
   std::vector<double> row_y(static_cast<size_t>(rows), 0.0), row_n(static_cast<size_t>(rows), 0.0);
@@ -359,9 +363,8 @@ double PermeabilityStage::darcy_limit_k(const fluid::FluidModel& m, const models
   double resist = 0, len = 0;
   t_->row_h.clear();
   t_->row_k.clear();
-  for (int j = 0; j < g.ny; ++j) {
+  for (int j = 0; j < t.rows_below_top(g); ++j) {
     const double lo = g.y0 + j * g.dy, hi = std::min(lo + g.dy, t.H);
-    if (hi <= lo) continue;
     double kj = 0;
     for (int i = 0; i < g.nx; ++i) {
       const int c = g.cell(i, j);
@@ -521,11 +524,12 @@ void ColumnConsolidateStage::run(sim::Simulation& sim) {
   const double t0 = s.time;
   const double t_final = t0 + final_tv_ * H * H / t.cv;
   const double s_final = t.mv * t.p0 * H;  // the final settlement m_v p0 H, for U from the settlement
-  column_ = layered_solution(final_tv_ * H * H / t.cv);
+  const analysis::LayeredColumn layers = measured_layers();
+  column_ = analysis::layered_consolidation(layers, final_tv_ * H * H / t.cv, static_cast<int>(std::ceil(1e4 * final_tv_)));
   double y_row = 0;
-  for (size_t j = 0; j < layers_.h.size(); ++j) {
-    sim.series("column_profile").add({y_row, layers_.h[j], layers_.k[j], layers_.mv[j]});
-    y_row += layers_.h[j];
+  for (size_t j = 0; j < layers.h.size(); ++j) {
+    sim.series("column_profile").add({y_row, layers.h[j], layers.k[j], layers.mv[j]});
+    y_row += layers.h[j];
   }
   // The load rises linearly over T_v = ramp_tv (0: a step). A step sends a wave down the
   // column at ~2 km/s whose pore-pressure share follows the grains' inertia, not Terzaghi.
@@ -574,7 +578,7 @@ void ColumnConsolidateStage::run(sim::Simulation& sim) {
 // Darcy limit scaled so that their series is the measured k, and their m_v scaled so that
 // their settlement is the surface's m_v p0 H: the same C_v as Terzaghi's, layered as the column
 // is. The reference that tells the coupling's error from the column's heterogeneity.
-analysis::LayeredHistory ColumnConsolidateStage::layered_solution(double duration) {
+analysis::LayeredColumn ColumnConsolidateStage::measured_layers() {
   ColumnTest& t = *t_;
   if (t.row_h.empty() || t.row_h.size() != t.row_mv.size() || t.row_k.size() != t.row_h.size())
     throw SolverError(fmt::format("consolidation: the column's layers do not match ({} rows of k, {} of m_v)",
@@ -594,8 +598,7 @@ analysis::LayeredHistory ColumnConsolidateStage::layered_solution(double duratio
     col.k.push_back(t.row_k[j] * k_scale_);
     col.mv.push_back(t.row_mv[j] * mv_scale_);
   }
-  layers_ = col;
-  return analysis::layered_consolidation(col, duration, static_cast<int>(std::ceil(1e4 * final_tv_)));
+  return col;
 }
 
 void ColumnConsolidateStage::summarise(const sim::Simulation& sim, io::Json& summary) const {

@@ -43,6 +43,8 @@ struct ColumnTest {
   std::vector<double> row_h, row_k, row_mv;
   long row_mv_floored = 0;
 
+  /// The rows of grid g below the column top H (those with y0 + j dy < H), from the bottom.
+  long rows_below_top(const fluid::Grid& g) const;
   /// The settling surface: the platen, whose position is exact, or the top grains' mean.
   double surface(const dem::DemSystem& s) const;
   /// The load p [Pa] on the column: on the platen (servo) or on the top row of grains.
