@@ -375,6 +375,18 @@ void HydrateHeatSystem::advance(double t0, double t1) {
     std::copy(s + N, s + 2 * N, n_.begin());
     latent_heat_J = s[2 * N];
     boundary_heat_J = s[2 * N + 1];
+    // A cell whose hydrate runs out: its rate stays finite down to n = 0 (the last bridge's edge
+    // has the height h_min) and is 0 below, so the step that empties it ends at n < 0, by up to its
+    // absolute tolerance. That overshoot is hydrate that never existed: project it back to n = 0 and
+    // return its latent heat to the cell, so that methane and energy stay balanced to round-off.
+    for (int c = 0; c < N; ++c) {
+      const auto k = static_cast<size_t>(c);
+      if (n_[k] >= 0) continue;
+      const double heat = s_.latent_heat ? models::dissociation_enthalpy(T[k], s_.salinity) * -n_[k] : 0.0;  // [J]
+      latent_heat_J -= heat;
+      if (!s_.isothermal) T[k] += heat / C_[k];
+      n_[k] = 0;
+    }
   } catch (...) {
     cleanup();
     throw;

@@ -184,6 +184,32 @@ TEST_CASE("heat and kinetics: energy balanced to round-off, the latent heat equa
   CHECK(sys.latent_heat_J == doctest::Approx(models::kDissociationEnthalpyWater * (n0 - n)).epsilon(1e-12));
 }
 
+TEST_CASE("a cell whose hydrate runs out ends at none: no methane or latent heat from hydrate that never existed") {
+  // Its rate stays finite down to n = 0 (the last bridge's edge is h_min high), so CVODE's step
+  // that empties the cell overshoots below 0 by up to its absolute tolerance (measured without the
+  // projection: -1.1e-11 mol here, 2e-9 of the cell's hydrate).
+  HydrateHeatSettings s;
+  s.dx = s.dy = 0.05;
+  s.area_factor = 100;
+  HydrateHeatSystem sys(s, {temperature(289.0), adiabatic(), adiabatic(), adiabatic()});
+  sys.set_cells({2.2e6}, {2.0});
+  sys.set_bridges({{{2.0e-3, 0.1e-3, 3.9e-3}, {1.2e-3, 0.2e-3, 4.1e-3}}});
+  sys.T = {283.0};
+  sys.set_pressure([](double) { return 5e6; });
+  const double n0 = sys.hydrate_moles(0), E0 = sys.thermal_energy();
+  double t = 0;
+  for (double t1 : {30.0, 60.0, 120.0, 600.0}) {  // emptied near 72 s at 283 K, sooner as it warms
+    sys.advance(t, t1);
+    t = t1;
+    CHECK(sys.hydrate_moles(0) >= 0);
+  }
+  CHECK(sys.hydrate_moles(0) == 0);
+  CHECK(sys.width_loss(0) == doctest::Approx(2.0e-3).epsilon(1e-15));
+  CHECK(sys.latent_heat_J == doctest::Approx(models::kDissociationEnthalpyWater * n0).epsilon(1e-13));
+  const double imbalance = (sys.thermal_energy() - E0) + sys.latent_heat_J - sys.boundary_heat_J;
+  CHECK(std::abs(imbalance) < 1e-12 * std::max(sys.latent_heat_J, sys.boundary_heat_J));
+}
+
 TEST_CASE("an adiabatic cell cools to the equilibrium temperature and its dissociation stops") {
   HydrateHeatSettings s;
   s.dx = s.dy = 0.04;
