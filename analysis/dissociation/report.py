@@ -112,6 +112,48 @@ def regime_verdict(cases, mode, a0, a1, m, se, n):
     return regime(m, se, n) if n == len(SAMPLES) else "not resolved (t_50 missing)"
 
 
+def failure_claims(valid, beyond, levels, modes=MODES):
+    """Criterion 1's rows: the paired differences of t_f between adjacent levels of q_hold (a = 1),
+    over the samples failing at both, and the verdict."""
+    claims = []
+    for mode in modes:
+        for q0, q1 in zip(levels, levels[1:]):
+            d = []
+            for k in SAMPLES:
+                c0, c1 = valid.get((mode, q0, 1.0, k)), valid.get((mode, q1, 1.0, k))
+                if c0 and c1 and c0["failed"] and c1["failed"]:
+                    d.append(c1["t_f"] - c0["t_f"])
+            m, se, n = fd.mean_se(d)
+            verdict = ("t_f falls with q_hold" if n >= 2 and m + fd.t95(n) * se < 0 else
+                       "not resolved" if n >= 2 else
+                       f"not applicable ({q1:g} MPa is above the drained strength of a sample)"
+                       if any((mode, q1, k) in beyond for k in SAMPLES) else
+                       "not applicable (a sample survives or is missing)")
+            claims.append([mode, f"{q0:g} → {q1:g}", fd.pm(m, se, n, 1 / 3600, " h") if n else "—", verdict])
+    return claims
+
+
+def regime_rows(cases, valid, intervals, modes=MODES):
+    """Criterion 2's rows at q_hold = 0.7 MPa: S = Δ ln t_50 / Δ ln a per sample over each interval
+    (a0, a1), its mean ± SE, the hydrate gone by the end (descriptive) and the regime."""
+    rows = []
+    for mode in modes:
+        for a0, a1 in intervals:
+            S = []
+            for k in SAMPLES:
+                c0, c1 = valid.get((mode, 0.7, a0, k)), valid.get((mode, 0.7, a1, k))
+                if c0 and c1 and math.isfinite(c0["t_50"]) and math.isfinite(c1["t_50"]):
+                    S.append(math.log(c1["t_50"] / c0["t_50"]) / math.log(a1 / a0))
+            m, se, n = fd.mean_se(S)
+            gone = []  # descriptive, not the criterion: the hydrate gone by the end at each a
+            for a in (a0, a1):
+                g = fd.mean_se([c["dissociated"] for c in (cases.get((mode, 0.7, a, k)) for k in SAMPLES) if c])
+                gone.append(fmt(g[0], 100, 3) + " %" if g[2] else "—")
+            rows.append([mode, f"{a0:g} → {a1:g}", f"{n}/3", fd.pm(m, se, n) if n else "—", " / ".join(gone),
+                         regime_verdict(cases, mode, a0, a1, m, se, n)])
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out", help="the study's folder (analysis/dissociation/run.sh)")
@@ -167,39 +209,11 @@ def main():
     lines += ["## Time to failure against q_hold (a = 1)", "",
               mr.md_table(["stimulus", "q_hold [MPa]", "runs", "failed", "t_f (mean ± SE)", "t_50 (mean ± SE)",
                            "axial strain since the hold at the end, s1 / s2 / s3"], rows)]
-    claims = []
-    for mode in MODES:
-        for q0, q1 in zip(Q_LEVELS, Q_LEVELS[1:]):
-            d = []
-            for k in SAMPLES:
-                c0, c1 = valid.get((mode, q0, 1.0, k)), valid.get((mode, q1, 1.0, k))
-                if c0 and c1 and c0["failed"] and c1["failed"]:
-                    d.append(c1["t_f"] - c0["t_f"])
-            m, se, n = fd.mean_se(d)
-            verdict = ("t_f falls with q_hold" if n >= 2 and m + fd.t95(n) * se < 0 else
-                       "not resolved" if n >= 2 else
-                       f"not applicable ({q1:g} MPa is above the drained strength of a sample)"
-                       if any((mode, q1, k) in beyond for k in SAMPLES) else
-                       "not applicable (a sample survives or is missing)")
-            claims.append([mode, f"{q0:g} → {q1:g}", fd.pm(m, se, n, 1 / 3600, " h") if n else "—", verdict])
+    claims = failure_claims(valid, beyond, Q_LEVELS)
     lines += ["", "Paired differences of t_f (criterion 1):", "",
               mr.md_table(["stimulus", "q_hold [MPa]", "Δt_f (mean ± SE)", "verdict"], claims)]
     # criterion 2: the regime
-    rrows = []
-    for mode in MODES:
-        for a0, a1 in ((0.01, 1.0), (1.0, 100.0)):
-            S = []
-            for k in SAMPLES:
-                c0, c1 = valid.get((mode, 0.7, a0, k)), valid.get((mode, 0.7, a1, k))
-                if c0 and c1 and math.isfinite(c0["t_50"]) and math.isfinite(c1["t_50"]):
-                    S.append(math.log(c1["t_50"] / c0["t_50"]) / math.log(a1 / a0))
-            m, se, n = fd.mean_se(S)
-            gone = []  # descriptive, not the criterion: the hydrate gone by the end at each a
-            for a in (a0, a1):
-                g = fd.mean_se([c["dissociated"] for c in (cases.get((mode, 0.7, a, k)) for k in SAMPLES) if c])
-                gone.append(fmt(g[0], 100, 3) + " %" if g[2] else "—")
-            rrows.append([mode, f"{a0:g} → {a1:g}", f"{n}/3", fd.pm(m, se, n) if n else "—", " / ".join(gone),
-                          regime_verdict(cases, mode, a0, a1, m, se, n)])
+    rrows = regime_rows(cases, valid, ((0.01, 1.0), (1.0, 100.0)))
     lines += ["", "## Regime at q_hold = 0.7 MPa (criterion 2: S = Δ ln t_50 / Δ ln a)", "",
               mr.md_table(["stimulus", "a", "samples", "S (mean ± SE)",
                            "hydrate gone by the end (mean; descriptive)", "regime"], rrows)]
