@@ -259,14 +259,18 @@ MHBS_IVDEP
     const double Fs = blend(on_springs, bfs, fsb);
     const double Mb = blend(on_springs, bm, mb);
     // bond_failure(): Fn <= -R_tb, Fn >= R_cb, then bond_surely_intact's bounds, branch-free
+    // (reading A: l^0.59 >= min(l, sqrt(l)), strengths x kappa; B: l^kappa >= min(l, 1), kappa <= 1)
     const double x = Fn + bd.Rtb, L = bd.Rcb + bd.Rtb;
     const double lgl = 2.0 * (L - x) / (L + x);
     const double root = std::sqrt(lgl);  // taken always: a sqrt under a condition is a branch
-    const double pl = blend(mask_of(lgl >= 1.0), root, lgl);
-    const double kas = models::bond_kappa_s(bd.h_min), kar = models::bond_kappa_r(bd.h_min);
+    const uint64_t ra = mask_of(reading_a);
+    const double pl = blend(mask_of(lgl >= 1.0), blend(ra, root, 1.0), lgl);
+    const double kas0 = models::bond_kappa_s(bd.h_min), kar0 = models::bond_kappa_r(bd.h_min);
+    const double kas = blend(ra, kas0, 1.0), kar = blend(ra, kar0, 1.0);
     const double sa = Fs / (1.16 * kas * x * pl), sb = Mb / (1.13 * kar * (rlf * bd.B) * x * pl);
-    const bool inside = (kas > 0) & (kar > 0) & (pl > 0) & (sa * sa + sb * sb < 1.0 - 1e-9);
-    const bool decided = intact & reading_a & !(Fn <= -bd.Rtb) & !(Fn >= bd.Rcb) & inside;
+    const bool exponents_ok = reading_a | ((kas0 <= 1.0) & (kar0 <= 1.0));
+    const bool inside = (kas0 > 0) & (kar0 > 0) & exponents_ok & (pl > 0) & (sa * sa + sb * sb < 1.0 - 1e-9);
+    const bool decided = intact & !(Fn <= -bd.Rtb) & !(Fn >= bd.Rcb) & inside;
     // The forces: the grain contact plus the bond (bonded lanes), or the grain contact alone.
     const uint64_t own = mask_of(mine);
     const double fn_t = blend(own, q.fn, fn_sum);

@@ -150,62 +150,77 @@ TEST_CASE("bond: a broken bond never heals, and bonds survive a restart bitwise"
   CHECK(same == static_cast<long>(a.bonds.size()));
 }
 
-TEST_CASE("bonds: the cheap intact-bond screen never changes the failure verdict") {
-  std::mt19937 r(11);
-  std::uniform_real_distribution<double> u(0, 1);
-  long mismatches = 0, shear = 0, deep = 0, screened = 0;
-  for (long i = 0; i < 300000; ++i) {
-    const double Rtb = 1e4 * (0.1 + u(r)), Rcb = 2 * Rtb * (0.5 + u(r)), h = 3e-5 * u(r), len = 4e-3 * (0.5 + u(r));
-    const double Fn = -Rtb + (Rtb + Rcb) * u(r);
-    const auto e = bond_envelope(Fn, Rtb, Rcb, h, len, EnvelopeReading::A);
-    const double Fs = (u(r) - 0.5) * 2.4 * e.Rs, Mb = (u(r) - 0.5) * 2.4 * e.Rr;
-    const double a = Fs / e.Rs, c = Mb / e.Rr;
-    const auto full = a * a + c * c >= 1.0 ? BondFailure::Shear : BondFailure::None;
-    const auto got = bond_failure(Fn, Fs, Mb, Rtb, Rcb, h, len, EnvelopeReading::A);
-    mismatches += got != full;
-    shear += full == BondFailure::Shear;
-    // and it is a screen: most bonds well inside the envelope end there
-    if (a * a + c * c < 0.05) {
-      ++deep;
-      screened += bond_surely_intact(Fn, Fs, Mb, Rtb, Rcb, h, len, EnvelopeReading::A);
+TEST_CASE("bonds: the cheap intact-bond screen never changes the failure verdict, on either reading") {
+  for (const auto reading : {EnvelopeReading::A, EnvelopeReading::B}) {
+    std::mt19937 r(11);
+    std::uniform_real_distribution<double> u(0, 1);
+    long mismatches = 0, shear = 0, deep = 0, screened = 0;
+    for (long i = 0; i < 300000; ++i) {
+      const double Rtb = 1e4 * (0.1 + u(r)), Rcb = 2 * Rtb * (0.5 + u(r)), h = 3e-5 * u(r), len = 4e-3 * (0.5 + u(r));
+      const double Fn = -Rtb + (Rtb + Rcb) * u(r);
+      const auto e = bond_envelope(Fn, Rtb, Rcb, h, len, reading);
+      const double Fs = (u(r) - 0.5) * 2.4 * e.Rs, Mb = (u(r) - 0.5) * 2.4 * e.Rr;
+      const double a = Fs / e.Rs, c = Mb / e.Rr;
+      const auto full = a * a + c * c >= 1.0 ? BondFailure::Shear : BondFailure::None;
+      const auto got = bond_failure(Fn, Fs, Mb, Rtb, Rcb, h, len, reading);
+      mismatches += got != full;
+      shear += full == BondFailure::Shear;
+      // and it is a screen: most bonds well inside the envelope end there
+      if (a * a + c * c < 0.05) {
+        ++deep;
+        screened += bond_surely_intact(Fn, Fs, Mb, Rtb, Rcb, h, len, reading);
+      }
     }
+    const std::string name = reading == EnvelopeReading::A ? "A" : "B";
+    CAPTURE(name);
+    CHECK(mismatches == 0);
+    CHECK(shear > 10000);  // both verdicts were exercised
+    CHECK(deep > 1000);
+    MESSAGE("reading ", name, ": screened ", screened, " of ", deep, " deep inside the envelope");
+    CHECK(screened > deep / 2);
   }
-  CHECK(mismatches == 0);
-  CHECK(shear > 10000);  // both verdicts were exercised
-  CHECK(deep > 1000);
-  MESSAGE("screened ", screened, " of ", deep, " deep inside the envelope");
-  CHECK(screened > deep / 2);
 }
 
-TEST_CASE("bonds: the second screen never changes the verdict and takes most bonds the first leaves") {
+TEST_CASE("bonds: the second screen never changes the verdict and takes most bonds the first leaves, on either reading") {
   // Bond thicknesses up to 0.4 mm (gaps below 5 % of the mean diameter) and normal forces up to
   // the crushing strength: the compressed bonds (ln(L/x) < 1) are the ones the first screen leaves.
-  std::mt19937 r(12);
-  std::uniform_real_distribution<double> u(0, 1);
-  long mismatches = 0, wrong_intact = 0, left = 0, taken = 0, shear = 0;
-  for (long i = 0; i < 300000; ++i) {
-    const double Rtb = 1e4 * (0.1 + u(r)), Rcb = 8 * Rtb * (0.5 + u(r)), h = 4e-4 * u(r), len = 4e-3 * (0.5 + u(r));
-    const double Fn = -Rtb + (Rtb + Rcb) * (0.3 + 0.7 * u(r));
-    const auto e = bond_envelope(Fn, Rtb, Rcb, h, len, EnvelopeReading::A);
-    const double Fs = (u(r) - 0.5) * 2.4 * e.Rs, Mb = (u(r) - 0.5) * 2.4 * e.Rr;
-    const double a = Fs / e.Rs, c = Mb / e.Rr, use = a * a + c * c;
-    const auto full = use >= 1.0 ? BondFailure::Shear : BondFailure::None;
-    mismatches += bond_failure(Fn, Fs, Mb, Rtb, Rcb, h, len, EnvelopeReading::A) != full;
-    const bool second = bond_intact_by_tighter_bounds(Fn, Fs, Mb, Rtb, Rcb, h, len, EnvelopeReading::A);
-    wrong_intact += second && full != BondFailure::None;
-    shear += full == BondFailure::Shear;
-    if (use < 0.5 && !bond_surely_intact(Fn, Fs, Mb, Rtb, Rcb, h, len, EnvelopeReading::A)) {
-      ++left;
-      taken += second;
+  for (const auto reading : {EnvelopeReading::A, EnvelopeReading::B}) {
+    std::mt19937 r(12);
+    std::uniform_real_distribution<double> u(0, 1);
+    long mismatches = 0, wrong_intact = 0, left = 0, taken = 0, shear = 0;
+    for (long i = 0; i < 300000; ++i) {
+      const double Rtb = 1e4 * (0.1 + u(r)), Rcb = 8 * Rtb * (0.5 + u(r)), h = 4e-4 * u(r), len = 4e-3 * (0.5 + u(r));
+      const double Fn = -Rtb + (Rtb + Rcb) * (0.3 + 0.7 * u(r));
+      const auto e = bond_envelope(Fn, Rtb, Rcb, h, len, reading);
+      const double Fs = (u(r) - 0.5) * 2.4 * e.Rs, Mb = (u(r) - 0.5) * 2.4 * e.Rr;
+      const double a = Fs / e.Rs, c = Mb / e.Rr, use = a * a + c * c;
+      const auto full = use >= 1.0 ? BondFailure::Shear : BondFailure::None;
+      mismatches += bond_failure(Fn, Fs, Mb, Rtb, Rcb, h, len, reading) != full;
+      const bool second = bond_intact_by_tighter_bounds(Fn, Fs, Mb, Rtb, Rcb, h, len, reading);
+      wrong_intact += second && full != BondFailure::None;
+      shear += full == BondFailure::Shear;
+      if (use < 0.5 && !bond_surely_intact(Fn, Fs, Mb, Rtb, Rcb, h, len, reading)) {
+        ++left;
+        taken += second;
+      }
     }
+    const std::string name = reading == EnvelopeReading::A ? "A" : "B";
+    CAPTURE(name);
+    CHECK(mismatches == 0);
+    CHECK(wrong_intact == 0);
+    CHECK(shear > 10000);
+    CHECK(left > 10000);
+    MESSAGE("reading ", name, ": second screen took ", taken, " of ", left, " bonds at < 0.5 of the envelope that the first left");
+    CHECK(taken > left / 2);  // most, like the first screen's test
   }
-  CHECK(mismatches == 0);
-  CHECK(wrong_intact == 0);
-  CHECK(shear > 10000);
-  CHECK(left > 10000);
-  MESSAGE("second screen took ", taken, " of ", left, " bonds at < 0.5 of the envelope that the first left");
-  CHECK(taken > left / 2);  // most, like the first screen's test
-  CHECK_FALSE(bond_intact_by_tighter_bounds(0, 1, 1, 1e4, 2e4, 1e-4, 2e-3, EnvelopeReading::B));
+}
+
+TEST_CASE("bonds: the screens give up where their bounds do not hold: an exponent outside 0 to 1, or x = 0") {
+  // reading B's exponents kappa = 0.41 - 61.07 h and 0.83 - 146.36 h turn negative past h = 5.7 mm
+  CHECK_FALSE(bond_surely_intact(0, 1, 1, 1e4, 2e4, 8e-3, 2e-3, EnvelopeReading::B));
+  CHECK_FALSE(bond_intact_by_tighter_bounds(0, 1, 1, 1e4, 2e4, 8e-3, 2e-3, EnvelopeReading::B));
+  CHECK(bond_surely_intact(0, 1, 1, 1e4, 2e4, 1e-4, 2e-3, EnvelopeReading::B));  // far inside, valid h
+  CHECK_FALSE(bond_surely_intact(-1e4, 0, 0, 1e4, 2e4, 1e-4, 2e-3, EnvelopeReading::B));  // x = 0
 }
 
 TEST_CASE("bonds: a bond whose stiffness changes mid-run (dissociation) gets its new dashpots") {

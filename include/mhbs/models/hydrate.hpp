@@ -74,32 +74,45 @@ inline bool bond_inside_lower_bounds(double Fs, double M, double x, double ks, d
   const double a = Fs / (fs * ks * x * pl), b = M / (fr * kr * length * x * pl);
   return a * a + b * b < 1.0 - 1e-9;
 }
-/// The screen of bond_failure (reading A): true only for a bond that is intact by lower
-/// bounds of R_s and R_r (ln y >= 2(y-1)/(y+1) for y = L/x > 1, l^0.59 >= min(l, sqrt(l)),
-/// f_s >= 1.16, f_r >= 1.13), so it cannot change the answer; false: run the full test.
-/// For -R_tb < F_n < R_cb (bond_failure has decided tension and crushing before).
+/// The screen of bond_failure: true only for a bond that is intact by lower bounds of R_s and
+/// R_r, so it cannot change the answer; false: run the full test. ln y >= 2(y-1)/(y+1) = lgl for
+/// y = L/x > 1, and f_s >= 1.16, f_r >= 1.13. Reading A (R = f κ x l^0.59): l^0.59 >=
+/// min(l, sqrt(l)). Reading B (R = f x l^κ, κ_s, κ_r in (0, 1] for h_min below 5.7 mm):
+/// l^κ >= min(l, 1). For -R_tb < F_n < R_cb (bond_failure has decided tension and crushing before).
 inline bool bond_surely_intact(double Fn, double Fs, double M, double Rtb, double Rcb, double h, double length,
                                EnvelopeReading reading) {
-  if (reading != EnvelopeReading::A) return false;
   const double x = Fn + Rtb, L = Rcb + Rtb;
   const double lgl = 2.0 * (L - x) / (L + x);
-  const double pl = lgl >= 1.0 ? std::sqrt(lgl) : lgl;
-  return bond_inside_lower_bounds(Fs, M, x, bond_kappa_s(h), bond_kappa_r(h), length, pl, 1.16, 1.13);
+  if (reading == EnvelopeReading::A) {
+    const double pl = lgl >= 1.0 ? std::sqrt(lgl) : lgl;
+    return bond_inside_lower_bounds(Fs, M, x, bond_kappa_s(h), bond_kappa_r(h), length, pl, 1.16, 1.13);
+  }
+  const double ks = bond_kappa_s(h), kr = bond_kappa_r(h);
+  if (!(ks > 0 && ks <= 1 && kr > 0 && kr <= 1)) return false;
+  return bond_inside_lower_bounds(Fs, M, x, 1.0, 1.0, length, lgl >= 1.0 ? 1.0 : lgl, 1.16, 1.13);
 }
 /// The second screen, for the bonds the first leaves (mostly compressed ones, ln(L/x) < 1, where
-/// l^0.59 >= l is loose): tighter lower bounds of R_s and R_r at the cost of two square roots
-/// and a division — l^0.59 >= l^0.75 for l <= 1 (and >= l^0.5 above), and f_s, f_r from
-/// exp(-z^2) <= 1/(1+z^2). Still a lower bound, so it cannot change the answer.
+/// the first screen's l^p >= l is loose): tighter lower bounds of R_s and R_r at the cost of
+/// square roots and a division, f_s, f_r from exp(-z^2) <= 1/(1+z^2). Reading A: l^0.59 >= l^0.75
+/// for l <= 1 (and >= l^0.5 above). Reading B: l^κ_s >= min(l^0.5, 1) (κ_s <= 0.41) and l^κ_r >=
+/// min(l^0.875, 1) (κ_r <= 0.83). Still lower bounds, so it cannot change the answer.
 inline bool bond_intact_by_tighter_bounds(double Fn, double Fs, double M, double Rtb, double Rcb, double h,
                                           double length, EnvelopeReading reading) {
-  if (reading != EnvelopeReading::A) return false;
   const double x = Fn + Rtb, L = Rcb + Rtb;
   const double lgl = 2.0 * (L - x) / (L + x);  // <= ln(L/x)
   const double r = std::sqrt(lgl);
-  const double pl = lgl >= 1.0 ? r : r * std::sqrt(r);
   const double z = 1000 * h - 1.15, e = 1.0 / (1.0 + z * z);  // model.md §3.3: f = 2.05 - c exp(-z^2)
-  return bond_inside_lower_bounds(Fs, M, x, bond_kappa_s(h), bond_kappa_r(h), length, pl, 2.05 - 0.89 * e,
-                                  2.05 - 0.92 * e);
+  if (reading == EnvelopeReading::A) {
+    const double pl = lgl >= 1.0 ? r : r * std::sqrt(r);
+    return bond_inside_lower_bounds(Fs, M, x, bond_kappa_s(h), bond_kappa_r(h), length, pl, 2.05 - 0.89 * e,
+                                    2.05 - 0.92 * e);
+  }
+  const double ks = bond_kappa_s(h), kr = bond_kappa_r(h);
+  if (!(ks > 0 && ks <= 0.5 && kr > 0 && kr <= 0.875 && lgl > 0)) return false;
+  const double r2 = std::sqrt(r);
+  const double pls = lgl >= 1.0 ? 1.0 : r, plr = lgl >= 1.0 ? 1.0 : r * r2 * std::sqrt(r2);  // l^(1/2 + 1/4 + 1/8)
+  const double a = Fs / ((2.05 - 0.89 * e) * x * pls), b = M / ((2.05 - 0.92 * e) * length * x * plr);
+  return a * a + b * b < 1.0 - 1e-9;
 }
 /// Failure test of model.md §3.6 (the corrected [M] eq. 12); inline for the DEM's
 /// every-step test: most bonds end at the screens, without the pow and log of the envelope.
