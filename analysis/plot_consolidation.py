@@ -48,6 +48,8 @@ def main():
     a2.semilogx(tv, ts["U_sim"], ".", ms=3, label="simulation (pore pressure)")
     a2.semilogx(tv, ts["U_settlement"], ".", ms=2, label="simulation (settlement)")
     a2.semilogx(tv, ts["U_theory"], "k-", lw=1, label="Terzaghi")
+    if "U_theory_settlement" in ts and ts["U_theory_settlement"] != ts["U_theory"]:  # a ramped load
+        a2.semilogx(tv, ts["U_theory_settlement"], "k:", lw=1, label="Terzaghi (settlement, ramped load)")
     if "U_column" in ts:  # the layered column's own solution (k and m_v per row)
         a2.semilogx(tv, ts["U_column"], "k--", lw=1, label="the column's own layers (pore pressure)")
     a2.set_xlabel("time factor T_v")

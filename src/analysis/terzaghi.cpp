@@ -50,10 +50,77 @@ SeriesResult terzaghi_degree(double Tv, int min_terms, double tol) {
   return r;
 }
 
-LayeredHistory layered_consolidation(const LayeredColumn& c, double t_end, int steps) {
+namespace {
+// sum_m coef(M) exp(-M^2 T) (M = (2m+1) pi/2) until the envelope env(M) exp(-M^2 T) of every later
+// term is below tol (at least min_terms), and T = 0 summed the same way (the callers' closed
+// forms need it only for T > 0).
+template <class Coef, class Env>
+SeriesResult decaying_series(double T, int min_terms, double tol, Coef coef, Env env) {
+  SeriesResult r;
+  for (int m = 0; m < 100000; ++m) {
+    const double M = (2 * m + 1) * M_PI / 2;
+    const double term = coef(M);
+    r.value += term;
+    r.terms = m + 1;
+    r.last_term = std::abs(term);
+    if (m + 1 >= min_terms && env(M) * exp_neg(M * M * T) < tol) break;
+  }
+  return r;
+}
+
+void check_ramp(double Tv, double Tc) {
+  if (Tv < 0 || Tc < 0) throw Error("Terzaghi (ramped load): T_v and T_c must be >= 0");
+}
+}  // namespace
+
+SeriesResult terzaghi_ramp_u_over_p0(double zH, double Tv, double Tc, int min_terms, double tol) {
+  check_ramp(Tv, Tc);
+  if (Tc == 0) return terzaghi_u_over_p0(zH, Tv, min_terms, tol);
+  if (Tv == 0) return {};
+  SeriesResult r;
+  if (Tv <= Tc) {
+    r = decaying_series(Tv, min_terms, tol * Tc, [&](double M) { return 2.0 / (M * M * M) * gsl_sf_sin(M * zH) * exp_neg(M * M * Tv); },
+                        [](double M) { return 2.0 / (M * M * M); });
+    r.value = (zH - 0.5 * zH * zH - r.value) / Tc;
+  } else {
+    const double dT = Tv - Tc;
+    r = decaying_series(dT, min_terms, tol * Tc, [&](double M) {
+      return 2.0 / (M * M * M) * gsl_sf_sin(M * zH) * (exp_neg(M * M * dT) - exp_neg(M * M * Tv));
+    }, [](double M) { return 2.0 / (M * M * M); });
+    r.value /= Tc;
+  }
+  r.last_term /= Tc;
+  return r;
+}
+
+SeriesResult terzaghi_ramp_mean_u_over_p0(double Tv, double Tc, int min_terms, double tol) {
+  check_ramp(Tv, Tc);
+  if (Tc == 0) {
+    SeriesResult r = terzaghi_degree(Tv, min_terms, tol);
+    r.value = 1.0 - r.value;
+    return r;
+  }
+  if (Tv == 0) return {};
+  const auto quartic = [](double M) { return 2.0 / (M * M * M * M); };
+  SeriesResult r;
+  if (Tv <= Tc) {
+    r = decaying_series(Tv, min_terms, tol * Tc, [&](double M) { return quartic(M) * exp_neg(M * M * Tv); }, quartic);
+    r.value = (1.0 / 3.0 - r.value) / Tc;
+  } else {
+    const double dT = Tv - Tc;
+    r = decaying_series(dT, min_terms, tol * Tc,
+                        [&](double M) { return quartic(M) * (exp_neg(M * M * dT) - exp_neg(M * M * Tv)); }, quartic);
+    r.value /= Tc;
+  }
+  r.last_term /= Tc;
+  return r;
+}
+
+LayeredHistory layered_consolidation(const LayeredColumn& c, double t_end, int steps, double t_ramp) {
   const size_t n = c.h.size();
   if (n == 0 || c.k.size() != n || c.mv.size() != n || !(t_end > 0) || steps < 1)
     throw Error("layered_consolidation: one h, k and m_v per layer, t_end > 0 and steps >= 1");
+  if (!(t_ramp >= 0)) throw Error("layered_consolidation: t_ramp >= 0");
   for (size_t j = 0; j < n; ++j)
     if (!(c.h[j] > 0) || !(c.k[j] > 0) || !(c.mv[j] > 0))
       throw Error("layered_consolidation: every layer needs h, k and m_v > 0");
@@ -66,7 +133,9 @@ LayeredHistory layered_consolidation(const LayeredColumn& c, double t_end, int s
   for (size_t j = 0; j < n; ++j) { H += c.h[j]; S += c.mv[j] * c.h[j]; }
   const double dt = t_end / steps;
   // (C/dt + A) u_new = C/dt u_old, C = diag(m_v h), A tridiagonal: Thomas' algorithm.
-  std::vector<double> lo(n, 0.0), di(n), up(n, 0.0), u(n, 1.0), cp(n), dp(n);
+  // u and the load in units of p0; a ramp starts unloaded and adds m_v h dp each step
+  const auto load = [&](double t) { return t_ramp > 0 ? std::min(1.0, t / t_ramp) : 1.0; };
+  std::vector<double> lo(n, 0.0), di(n), up(n, 0.0), u(n, t_ramp > 0 ? 0.0 : 1.0), cp(n), dp(n);
   for (size_t j = 0; j < n; ++j) {
     di[j] = c.mv[j] * c.h[j] / dt + g[j] + (j > 0 ? g[j - 1] : 0.0);
     if (j + 1 < n) up[j] = -g[j];
@@ -75,15 +144,17 @@ LayeredHistory layered_consolidation(const LayeredColumn& c, double t_end, int s
   LayeredHistory out;
   auto record = [&](double t) {
     double a = 0, b = 0;
-    for (size_t j = 0; j < n; ++j) { a += c.h[j] * u[j]; b += c.mv[j] * c.h[j] * (1.0 - u[j]); }
+    const double p = load(t);
+    for (size_t j = 0; j < n; ++j) { a += c.h[j] * u[j]; b += c.mv[j] * c.h[j] * (p - u[j]); }
     out.t.push_back(t);
     out.U_pressure.push_back(1.0 - a / H);
     out.U_settlement.push_back(b / S);
   };
   record(0.0);
   for (int s = 1; s <= steps; ++s) {
+    const double dp_step = load(dt * s) - load(dt * (s - 1));
     for (size_t j = 0; j < n; ++j) {
-      const double r = c.mv[j] * c.h[j] / dt * u[j];
+      const double r = c.mv[j] * c.h[j] / dt * (u[j] + dp_step);
       const double m = di[j] - (j > 0 ? lo[j] * cp[j - 1] : 0.0);
       cp[j] = up[j] / m;
       dp[j] = (r - (j > 0 ? lo[j] * dp[j - 1] : 0.0)) / m;

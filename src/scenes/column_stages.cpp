@@ -453,7 +453,7 @@ ColumnConsolidateStage::ColumnConsolidateStage(Config& cfg, std::shared_ptr<Colu
 }
 
 std::vector<std::string> ColumnConsolidateStage::columns(long ny) {
-  std::vector<std::string> cols{"t_s", "T_v", "U_sim", "U_theory", "U_settlement", "settlement_m",
+  std::vector<std::string> cols{"t_s", "T_v", "U_sim", "U_theory", "U_settlement", "U_theory_settlement", "settlement_m",
                                 "fluid_mass_out_kg", "pore_volume_change_m3",
                                 "base_sigma_eff_change_Pa", "U_column", "U_settlement_column"};
   for (long j = 0; j < ny; ++j) cols.push_back(fmt::format("u_excess_cell{:02d}_Pa", j));
@@ -480,10 +480,15 @@ void ColumnConsolidateStage::record(sim::Simulation& sim, const coupling::Couple
     ue[static_cast<size_t>(j)] = u;
     const double lo = g.y0 + j * g.dy, hi = std::min(lo + g.dy, H);
     if (hi > lo) integral += u * (hi - lo);
-    if (g.yc(j) <= H) uth[static_cast<size_t>(j)] = t.p0 * analysis::terzaghi_u_over_p0((H - g.yc(j)) / H, tv).value;
+    if (g.yc(j) <= H) uth[static_cast<size_t>(j)] = t.p0 * analysis::terzaghi_ramp_u_over_p0((H - g.yc(j)) / H, tv, t.ramp_tv).value;
   }
+  // Terzaghi's (under a ramp, Olson's): U from the mean excess pore pressure, 1 - mean u / p0, and
+  // from the settlement, p/p0 - mean u / p0 (the same for a step load)
   const double U = 1.0 - integral / (t.p0 * H);
-  const double Uth = analysis::terzaghi_degree(tv).value;
+  const bool ramp = t.ramp_tv > 0;
+  const double ubar_th = ramp ? analysis::terzaghi_ramp_mean_u_over_p0(tv, t.ramp_tv).value : 0.0;
+  const double Uth = ramp ? 1.0 - ubar_th : analysis::terzaghi_degree(tv).value;
+  const double Uth_settle = ramp ? std::min(1.0, tv / t.ramp_tv) - ubar_th : Uth;
   const double settle = y_top0 - t.surface(s);
   // The skeleton's share of the load at the base (Terzaghi: p0 - u(z = 0)).
   const double base = s.walls[static_cast<size_t>(s.box[2])].normal_stress(s.thickness) - base0_;
@@ -497,7 +502,7 @@ void ColumnConsolidateStage::record(sim::Simulation& sim, const coupling::Couple
     Uc = column_.U_pressure[a] + f * (column_.U_pressure[b] - column_.U_pressure[a]);
     Usc = column_.U_settlement[a] + f * (column_.U_settlement[b] - column_.U_settlement[a]);
   }
-  std::vector<double> row{s.time - t0, tv, U, Uth, settle / s_final, settle, y[c.model->offset_outflow()],
+  std::vector<double> row{s.time - t0, tv, U, Uth, settle / s_final, Uth_settle, settle, y[c.model->offset_outflow()],
                           pore0_ - pore_volume(*c.model), base, Uc, Usc};
   row.insert(row.end(), ue.begin(), ue.end());
   row.insert(row.end(), uth.begin(), uth.end());
@@ -506,6 +511,7 @@ void ColumnConsolidateStage::record(sim::Simulation& sim, const coupling::Couple
   u_sim_.push_back(U);
   u_set_.push_back(settle / s_final);
   u_th_.push_back(Uth);
+  u_th_set_.push_back(Uth_settle);
   u_col_.push_back(Uc);
   u_set_col_.push_back(Usc);
   profile_.push_back(ue);
@@ -525,7 +531,8 @@ void ColumnConsolidateStage::run(sim::Simulation& sim) {
   const double t_final = t0 + final_tv_ * H * H / t.cv;
   const double s_final = t.mv * t.p0 * H;  // the final settlement m_v p0 H, for U from the settlement
   const analysis::LayeredColumn layers = measured_layers();
-  column_ = analysis::layered_consolidation(layers, final_tv_ * H * H / t.cv, static_cast<int>(std::ceil(1e4 * final_tv_)));
+  column_ = analysis::layered_consolidation(layers, final_tv_ * H * H / t.cv, static_cast<int>(std::ceil(1e4 * final_tv_)),
+                                            t.ramp_tv * H * H / t.cv);
   double y_row = 0;
   for (size_t j = 0; j < layers.h.size(); ++j) {
     sim.series("column_profile").add({y_row, layers.h[j], layers.k[j], layers.mv[j]});
@@ -610,7 +617,7 @@ void ColumnConsolidateStage::summarise(const sim::Simulation& sim, io::Json& sum
   for (size_t k = 0; k < tv_.size(); ++k)
     if (tv_[k] >= 0.02 && tv_[k] <= 2.0) {
       max_err = std::max(max_err, std::abs(u_sim_[k] - u_th_[k]));
-      max_err_settle = std::max(max_err_settle, std::abs(u_set_[k] - u_th_[k]));
+      max_err_settle = std::max(max_err_settle, std::abs(u_set_[k] - u_th_set_[k]));
       max_err_col = std::max(max_err_col, std::abs(u_sim_[k] - u_col_[k]));
       max_err_settle_col = std::max(max_err_settle_col, std::abs(u_set_[k] - u_set_col_[k]));
     }
@@ -625,7 +632,7 @@ void ColumnConsolidateStage::summarise(const sim::Simulation& sim, io::Json& sum
       const double yc = grid_.yc(j);
       if (yc > H) continue;
       const double d = profile_[best][static_cast<size_t>(j)] / t.p0 -
-                       analysis::terzaghi_u_over_p0((H - yc) / H, tv_[best]).value;
+                       analysis::terzaghi_ramp_u_over_p0((H - yc) / H, tv_[best], t.ramp_tv).value;
       sum += d * d;
       ++n;
     }
@@ -637,6 +644,7 @@ void ColumnConsolidateStage::summarise(const sim::Simulation& sim, io::Json& sum
   summary["grid_height_m"] = result_["grid_height_m"];
   summary["void_ratio_initial"] = t.e0;
   summary["surcharge_Pa"] = t.p0;
+  summary["load_ramp_Tv"] = t.ramp_tv;  // 0: a step; the references follow the ramp (Olson 1977)
   summary["mv_1_Pa"] = t.mv;
   summary["alpha_1_Pa"] = t.alpha;
   summary["mv_fit_r2"] = t.mv_r2;

@@ -101,3 +101,46 @@ TEST_CASE("layered consolidation: two layers decay at the slowest mode of their 
   MESSAGE("two layers: slowest mode " << w << " 1/s, layered_consolidation's decay " << rate << " 1/s");
   CHECK_THROWS(layered_consolidation(LayeredColumn{{0.1}, {1e-5}, {0.0}, gw}, 1.0, 10));
 }
+
+TEST_CASE("terzaghi, ramped load: its closed forms against their limits, each other and the layered solver") {
+  // a very short ramp is the step, late by half the ramp: |du| <= |du/dT| Tc / 2 ~ 1e-8
+  for (double tv : {0.05, 0.3, 1.0}) {
+    for (double z : {0.1, 0.5, 1.0})
+      CHECK(terzaghi_ramp_u_over_p0(z, tv, 1e-8).value == doctest::Approx(terzaghi_u_over_p0(z, tv).value).epsilon(1e-6));
+    CHECK(1.0 - terzaghi_ramp_mean_u_over_p0(tv, 1e-8).value == doctest::Approx(terzaghi_degree(tv).value).epsilon(1e-6));
+  }
+  // the mean is the integral of u over the layer (Simpson, 400 panels), on the ramp and after it,
+  // and the two branches meet at T = T_c
+  const double Tc = 0.2;
+  for (double tv : {0.01, 0.15, 0.2, 0.6}) {
+    const int n = 400;
+    double s = 0;
+    for (int k = 0; k <= n; ++k) s += terzaghi_ramp_u_over_p0(double(k) / n, tv, Tc).value * (k == 0 || k == n ? 1 : (k % 2 ? 4 : 2));
+    CHECK(s / (3.0 * n) == doctest::Approx(terzaghi_ramp_mean_u_over_p0(tv, Tc).value).epsilon(1e-9));
+  }
+  for (double z : {0.3, 1.0})
+    CHECK(terzaghi_ramp_u_over_p0(z, Tc * (1 + 1e-12), Tc).value == doctest::Approx(terzaghi_ramp_u_over_p0(z, Tc, Tc).value).epsilon(1e-9));
+  CHECK(terzaghi_ramp_u_over_p0(0.7, 0.0, Tc).value == 0.0);
+  CHECK(terzaghi_ramp_mean_u_over_p0(6.0, Tc).value < 1e-6);
+  CHECK_THROWS(terzaghi_ramp_mean_u_over_p0(0.1, -1.0));
+  // the uniform layered column under the same ramp (the step-load test's resolution and bound)
+  LayeredColumn c;
+  const int n = 50;
+  const double H = 0.1, k = 1.5e-5, mv = 4e-8;
+  c.h.assign(n, H / n);
+  c.k.assign(n, k);
+  c.mv.assign(n, mv);
+  const double cv = k / (mv * c.gamma_w), T = H * H / cv;
+  const LayeredHistory r = layered_consolidation(c, 2.0 * T, 20000, Tc * T);
+  double worst_p = 0, worst_s = 0;
+  for (size_t s = 0; s < r.t.size(); ++s) {
+    const double tv = r.t[s] / T;
+    if (tv < 0.02) continue;
+    const double ubar = terzaghi_ramp_mean_u_over_p0(tv, Tc).value;
+    worst_p = std::max(worst_p, std::abs((1.0 - r.U_pressure[s]) - ubar));
+    worst_s = std::max(worst_s, std::abs(r.U_settlement[s] - (std::min(tv / Tc, 1.0) - ubar)));
+  }
+  MESSAGE("uniform layered column under a ramp to T_c = 0.2: max |d mean u / p0| = " << worst_p << ", max |dU| = " << worst_s);
+  CHECK(worst_p < 1.5e-3);
+  CHECK(worst_s < 1.5e-3);
+}

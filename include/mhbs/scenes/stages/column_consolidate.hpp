@@ -22,7 +22,7 @@ class ColumnConsolidateStage final : public sim::Stage {
   std::shared_ptr<ColumnTest> t_;
   double final_tv_ = 2, output_tv_ = 0.005, vtk_tv_ = 0.25;
   // the record, for the errors against Terzaghi
-  std::vector<double> tv_, u_sim_, u_th_, u_set_, u_col_, u_set_col_;
+  std::vector<double> tv_, u_sim_, u_th_, u_th_set_, u_set_, u_col_, u_set_col_;
   analysis::LayeredHistory column_;  // the layered column's own U(t) (measured_layers)
   double k_scale_ = NAN, mv_scale_ = NAN;
   std::vector<std::vector<double>> profile_;
