@@ -125,13 +125,9 @@ def main():
         crows.append([mode, " / ".join(f"{x * 100:+.2f} %" for x in d) or "—", verdict])
     lines += ["", "## The 1 h step cap against the study's 10 min (criterion 4, a = 1, t_50)", "",
               mr.md_table(["stimulus", "paired difference, s1 / s2 / s3", "verdict"], crows)]
-    walls = [c["wall"] for cases, _ in sets.values() for c in cases.values() if math.isfinite(c["wall"])]
-    if walls:
-        lines += ["", f"Wall time per run: {min(walls):.0f}–{max(walls):.0f} s (a run resumed from a checkpoint "
-                  "counts only its last part), beside the reconciliation study's runs."]
-    with open(os.path.join(dest, "followup_results.md"), "w") as f:
-        f.write("\n".join(lines) + "\n")
-    print(os.path.join(dest, "followup_results.md"))
+    lines += rp.wall_time_note([c["wall"] for cases, _ in sets.values() for c in cases.values()],
+                               "one at a time beside the reconciliation study's runs")
+    rp.write_lines(os.path.join(dest, "followup_results.md"), lines)
     figure(c2, dest)
 
 

@@ -10,11 +10,8 @@ mhbs=${MHBS:-build/mhbs}
 jobs=${JOBS:-1}
 samples=${SAMPLES:-runs/dissociation/samples}
 mkdir -p "$out"
-for k in 1 2 3; do
-  [ -f "$samples/s$k/sample.ckpt" ] && continue
-  echo "$(date +%T) preparing sample $k" >&2
-  "$mhbs" -q run configs/sample_prep.toml --output "$samples/s$k" --force --set "sample.seed=$k" > "$out/prep_s$k.log" 2>&1
-done
+source analysis/dissociation/lib.sh
+prepare_samples
 cases=()  # SET MODE Q A K, in the registered order
 for k in 1 2 3; do for mode in heating depressurisation; do cases+=("F2 $mode 0.7 1 $k"); done; cases+=("F1 heating 0.7 1 $k"); done
 for k in 1 2 3; do for mode in heating depressurisation; do cases+=("F2 $mode 0.7 0.01 $k"); done; done
@@ -30,7 +27,6 @@ run_case_followup() {  # SET MODE Q A K
   run_case "$out/$set/${mode}_q${q}_a${a}_s${k}" "$mode" "$q" "$a" "$k" --set "stages.hold.hold_time=$hold" \
     --set "stages.hold.max_time_step=$cap" --set "scene.vtk_interval=$vtk"
 }
-source analysis/dissociation/lib.sh
 export -f run_case run_case_followup
 export out mhbs samples
 printf '%s\n' "${cases[@]}" | xargs -P "$jobs" -I{} bash -c 'run_case_followup {}'

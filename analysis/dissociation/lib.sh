@@ -1,5 +1,15 @@
-# The dissociation studies' one run (sourced by run.sh and followup.sh), resumable: a finished run
-# (summary.json status completed) is kept, a stopped one continues from its checkpoint.
+# The dissociation studies' samples and their one run (sourced by run.sh and followup.sh).
+# prepare_samples: seeds 1-3 of configs/sample_prep.toml into $samples/sK (kept when there).
+prepare_samples() {
+  local k
+  for k in 1 2 3; do
+    [ -f "$samples/s$k/sample.ckpt" ] && continue
+    echo "$(date +%T) preparing sample $k" >&2
+    "$mhbs" -q run configs/sample_prep.toml --output "$samples/s$k" --force --set "sample.seed=$k" > "$out/prep_s$k.log" 2>&1
+  done
+}
+# run_case, resumable: a finished run (summary.json status completed) is kept, a stopped one
+# continues from its checkpoint.
 #   run_case DIR MODE Q A K [--set key=value ...]
 # DIR the run's folder, MODE the config's suffix (configs/dissociation_physical_MODE.toml), Q the
 # held deviator [MPa], A the reacting-area factor, K the sample; env mhbs (the binary), samples.

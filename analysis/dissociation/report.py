@@ -231,15 +231,24 @@ def main():
     if urows:
         lines += ["", "## Sealed (set U, q_hold = 0.7 MPa; no criterion)", "",
                   mr.md_table(["stimulus", "sample", "outcome", "t_f", "reason", "max pore pressure", "dissociated"], urows)]
-    walls = [c["wall"] for c in cases.values() if math.isfinite(c["wall"])]
-    if walls:
-        med = sorted(walls)[len(walls) // 2]
-        lines += ["", f"Wall time per run: median {med:.0f} s ({min(walls):.0f}–{max(walls):.0f} s; a run resumed from a "
-                  "checkpoint counts only its last part, a run paused counts the pause), two runs side by side."]
-    with open(os.path.join(dest, "results.md"), "w") as f:
-        f.write("\n".join(lines) + "\n")
-    print(os.path.join(dest, "results.md"))
+    lines += wall_time_note([c["wall"] for c in cases.values()], "two runs side by side")
+    write_lines(os.path.join(dest, "results.md"), lines)
     figures(cases, dest)
+
+
+def wall_time_note(walls, context):
+    """The report's closing line on the runs' wall times [s] (none when no run has one)."""
+    walls = sorted(w for w in walls if math.isfinite(w))
+    if not walls:
+        return []
+    return ["", f"Wall time per run: median {walls[len(walls) // 2]:.0f} s ({walls[0]:.0f}–{walls[-1]:.0f} s; a run "
+            f"resumed from a checkpoint counts only its last part, a run paused counts the pause), {context}."]
+
+
+def write_lines(path, lines):
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print(path)
 
 
 def figures(cases, dest):

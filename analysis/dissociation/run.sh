@@ -10,11 +10,8 @@ mhbs=${MHBS:-build/mhbs}
 jobs=${JOBS:-1}
 samples=${SAMPLES:-$out/samples}
 mkdir -p "$out"
-for k in 1 2 3; do
-  [ -f "$samples/s$k/sample.ckpt" ] && continue
-  echo "$(date +%T) preparing sample $k" >&2
-  "$mhbs" -q run configs/sample_prep.toml --output "$samples/s$k" --force --set "sample.seed=$k" > "$out/prep_s$k.log" 2>&1
-done
+source analysis/dissociation/lib.sh
+prepare_samples
 cases=()  # sets H and D on every sample first (criterion 1), then HA and DA (criterion 2)
 for k in 1 2 3; do for mode in heating depressurisation; do for q in 0.5 0.7 0.9; do cases+=("$mode q$q a1 s$k"); done; done; done
 for k in 1 2 3; do for mode in heating depressurisation; do for q in 1.1 1.3; do cases+=("$mode q$q a1 s$k"); done; done; done  # H+, D+
@@ -24,7 +21,6 @@ run_case_study() {  # MODE qQ aA sK
   local mode=$1 q=${2#q} a=${3#a} k=${4#s}
   run_case "$out/${mode}_q${q}_a${a}_s${k}" "$mode" "$q" "$a" "$k" --set 'stages.hold.hold_time="8 h"'
 }
-source analysis/dissociation/lib.sh
 export -f run_case run_case_study
 export out mhbs samples
 printf '%s\n' "${cases[@]}" | xargs -P "$jobs" -I{} bash -c 'run_case_study {}'

@@ -45,14 +45,23 @@ TEST_CASE("fit: a line through noisy data recovers slope and intercept within th
   CHECK(f.r2 > 0.99);
 }
 
-TEST_CASE("layered consolidation: a uniform column gives Terzaghi's U(T_v)") {
+namespace {
+// 50 equal layers of 2 mm, k 1.5e-5 m/s, m_v 4e-8 1/Pa; *T the time of T_v = 1 [s].
+LayeredColumn uniform_column(double* T) {
   LayeredColumn c;
   const int n = 50;
   const double H = 0.1, k = 1.5e-5, mv = 4e-8;
   c.h.assign(n, H / n);
   c.k.assign(n, k);
   c.mv.assign(n, mv);
-  const double cv = k / (mv * c.gamma_w), T = H * H / cv;  // t at T_v = 1
+  *T = H * H / (k / (mv * c.gamma_w));
+  return c;
+}
+}  // namespace
+
+TEST_CASE("layered consolidation: a uniform column gives Terzaghi's U(T_v)") {
+  double T = 0;
+  const LayeredColumn c = uniform_column(&T);
   const LayeredHistory r = layered_consolidation(c, 2.0 * T, 20000);
   double worst = 0;
   for (size_t s = 0; s < r.t.size(); ++s) {
@@ -61,7 +70,7 @@ TEST_CASE("layered consolidation: a uniform column gives Terzaghi's U(T_v)") {
     worst = std::max(worst, std::abs(r.U_pressure[s] - terzaghi_degree(tv).value));
   }
   // 50 layers and steps of T_v 1e-4: the implicit step lags by ~ dT dU/dT = 1e-4 x 4 at T_v
-  // 0.02, the half-layer at the drained face ~ (h / H)^2; measured 6.1e-4.
+  // 0.02, the half-layer at the drained face ~ (h / H)^2; measured 3.0e-4.
   CHECK(worst < 1.5e-3);
   MESSAGE("uniform layered column against Terzaghi: max |dU| = " << worst);
 }
@@ -124,13 +133,8 @@ TEST_CASE("terzaghi, ramped load: its closed forms against their limits, each ot
   CHECK(terzaghi_ramp_mean_u_over_p0(6.0, Tc).value < 1e-6);
   CHECK_THROWS(terzaghi_ramp_mean_u_over_p0(0.1, -1.0));
   // the uniform layered column under the same ramp (the step-load test's resolution and bound)
-  LayeredColumn c;
-  const int n = 50;
-  const double H = 0.1, k = 1.5e-5, mv = 4e-8;
-  c.h.assign(n, H / n);
-  c.k.assign(n, k);
-  c.mv.assign(n, mv);
-  const double cv = k / (mv * c.gamma_w), T = H * H / cv;
+  double T = 0;
+  const LayeredColumn c = uniform_column(&T);
   const LayeredHistory r = layered_consolidation(c, 2.0 * T, 20000, Tc * T);
   double worst_p = 0, worst_s = 0;
   for (size_t s = 0; s < r.t.size(); ++s) {
