@@ -9,12 +9,19 @@
 namespace mhbs::coupling {
 namespace {
 
-// Integral of s(x) = sqrt(r^2 - x^2) from -r to a (|a| <= r).
-double chord_integral(double a, double r) {
-  a = std::clamp(a, -r, r);
+// asin(1), once: chord_integral's value at a = +-r (a disk whole on one side of a cell face).
+const double kAsinOne = std::asin(1.0);
+
+// 0.5 (a s + r^2 asin(a/r)), s = sqrt(r^2 - a^2), for a in [-r, r]: odd in a, bit for bit (the
+// products, asin and the sums are each odd), so -a needs no second asin.
+double chord_part(double a, double r) {
   const double s = std::sqrt(std::max(0.0, r * r - a * a));
-  return 0.5 * (a * s + r * r * std::asin(a / r)) + 0.25 * M_PI * r * r;
+  const double t = a == r ? kAsinOne : a == -r ? -kAsinOne : std::asin(a / r);
+  return 0.5 * (a * s + r * r * t);
 }
+
+// Integral of s(x) = sqrt(r^2 - x^2) from -r to a (|a| <= r).
+double chord_integral(double a, double r) { return chord_part(std::clamp(a, -r, r), r) + 0.25 * M_PI * r * r; }
 
 // Area of the centred disk in the quadrant {x <= X, y <= Y}. The vertical extent of the
 // disk at abscissa x is [-s, s]; below Y it is clamp(Y + s, 0, 2s).
@@ -24,14 +31,15 @@ double quadrant_area(double X, double Y, double r) {
   if (Y >= r) return 2.0 * chord_integral(X, r);
   const double xc = std::sqrt(r * r - Y * Y);  // where s(x) = |Y|
   auto lin = [&](double a, double b) { return std::max(0.0, b - a); };  // length of [a, b]
+  // the integrals at -xc and xc, from one chord_part (each is used up to twice)
+  const double pc = chord_part(std::clamp(xc, -r, r), r), q = 0.25 * M_PI * r * r;
+  const double c_lo = -pc + q, c_hi = pc + q;
   if (Y >= 0) {
-    // |x| >= xc: full chord 2s; |x| < xc: Y + s. (The integrals at -xc and xc are each
-    // needed twice: evaluated once, the same values.)
-    const double c_lo = chord_integral(-xc, r);
+    // |x| >= xc: full chord 2s; |x| < xc: Y + s.
     double A = 2.0 * (X <= -xc ? chord_integral(X, r) : c_lo);
     if (X > -xc) {
       const double b = std::min(X, xc);
-      const double c_b = chord_integral(b, r);  // b = xc when X >= xc
+      const double c_b = b == xc ? c_hi : chord_integral(b, r);
       A += Y * lin(-xc, b) + (c_b - c_lo);
       if (X > xc) A += 2.0 * (chord_integral(X, r) - c_b);
     }
@@ -40,7 +48,7 @@ double quadrant_area(double X, double Y, double r) {
   // Y < 0: only |x| < xc contributes, with Y + s.
   if (X <= -xc) return 0.0;
   const double b = std::min(X, xc);
-  return Y * lin(-xc, b) + (chord_integral(b, r) - chord_integral(-xc, r));
+  return Y * lin(-xc, b) + ((b == xc ? c_hi : chord_integral(b, r)) - c_lo);
 }
 
 // Porosity and solid-volume-weighted velocity and diameter per cell from the sums, per cell,
