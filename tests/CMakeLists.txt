@@ -29,7 +29,7 @@ if(MHBS_VALIDATION_TESTS)
     MHBS_BINARY="$<TARGET_FILE:mhbs>" MHBS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
   doctest_discover_tests(mhbs_validation_tests TEST_PREFIX "validation: "
                          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                         PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}" FIXTURES_REQUIRED test_tmpdir)
+                         PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}" FIXTURES_REQUIRED test_tmpdir COST 50)
 endif()
 
 # Analysis scripts, run with the interpreter that has matplotlib.
@@ -74,6 +74,8 @@ add_test(NAME "calibrate: bad calibration files are refused naming the key"
 add_test(NAME "campaign: mhbs calibrate recovers known parameters (synthetic check), interrupted and resumed"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate/synthetic.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/calibrate_synthetic)
+set_tests_properties("campaign: mhbs calibrate recovers known parameters (synthetic check), interrupted and resumed"
+                     PROPERTIES COST 187)
 # SIGINT at a known step of a short physical-time dissociation run (~10 s).
 add_test(NAME "io: Ctrl-C stops a run at a checkpoint, keeps its outputs, exits 130; --restart finishes it bit for bit"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/interrupt.sh $<TARGET_FILE:mhbs> ${PROJECT_SOURCE_DIR}
@@ -101,12 +103,15 @@ add_test(NAME "analysis: report.py on the smoke campaign"
                  ${CMAKE_CURRENT_BINARY_DIR}/campaign_smoke/c ${CMAKE_CURRENT_BINARY_DIR}/analysis_report)
 set_tests_properties("analysis: report.py on the smoke campaign" PROPERTIES FIXTURES_REQUIRED smoke_campaign)
 
+# COST: the longest tests (seconds measured in CI, 2 cores) start first, so that the suite does
+# not end on one of them alone (a fresh build has no CTest cost data; our names with spaces
+# defeat it anyway). The validation tests (COST 50) go before the unit tests.
 # Slurm: a single-node cluster started from Debian's slurm-wlm and munge (as root), the smoke
 # campaign through sbatch. Fails, saying why, where Slurm cannot be started.
 add_test(NAME "slurm: smoke campaign through a single-node Slurm cluster"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_campaign.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/slurm_campaign)
-set_tests_properties("slurm: smoke campaign through a single-node Slurm cluster" PROPERTIES RUN_SERIAL TRUE TIMEOUT 1500)
+set_tests_properties("slurm: smoke campaign through a single-node Slurm cluster" PROPERTIES TIMEOUT 1500 COST 220)
 add_test(NAME "analysis: plot_study.py on a tiny settling study"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/plot_study.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_plot_study)
@@ -142,4 +147,4 @@ doctest_discover_tests(mhbs_regression_tests TEST_PREFIX "regression: "
 # every grain kept, the same starting kinetic energy, at two sizes.
 add_test(NAME "bench: LAMMPS runs the written state at 1 500 and 6 000 disks, every grain kept"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/lammps_state.sh $<TARGET_FILE:mhbs> ${CMAKE_CURRENT_BINARY_DIR}/bench_lammps)
-set_tests_properties("bench: LAMMPS runs the written state at 1 500 and 6 000 disks, every grain kept" PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties("bench: LAMMPS runs the written state at 1 500 and 6 000 disks, every grain kept" PROPERTIES SKIP_RETURN_CODE 77 COST 86)
