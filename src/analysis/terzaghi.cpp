@@ -51,9 +51,8 @@ SeriesResult terzaghi_degree(double Tv, int min_terms, double tol) {
 }
 
 namespace {
-// sum_m coef(M) exp(-M^2 T) (M = (2m+1) pi/2) until the envelope env(M) exp(-M^2 T) of every later
-// term is below tol (at least min_terms), and T = 0 summed the same way (the callers' closed
-// forms need it only for T > 0).
+// sum_m coef(M) (M = (2m+1) pi/2), stopped once env(M) exp(-M^2 T), which bounds every later
+// term, is below tol (after at least min_terms): the callers' terms decay as exp(-M^2 T), T > 0.
 template <class Coef, class Env>
 SeriesResult decaying_series(double T, int min_terms, double tol, Coef coef, Env env) {
   SeriesResult r;
@@ -132,7 +131,7 @@ LayeredHistory layered_consolidation(const LayeredColumn& c, double t_end, int s
   double H = 0, S = 0;
   for (size_t j = 0; j < n; ++j) { H += c.h[j]; S += c.mv[j] * c.h[j]; }
   const double dt = t_end / steps;
-  // (C/dt + A) u_new = C/dt u_old, C = diag(m_v h), A tridiagonal: Thomas' algorithm.
+  // (C/dt + A) u_new = C/dt (u_old + dp), C = diag(m_v h), A tridiagonal: Thomas' algorithm.
   // u and the load in units of p0; a ramp starts unloaded and adds m_v h dp each step
   const auto load = [&](double t) { return t_ramp > 0 ? std::min(1.0, t / t_ramp) : 1.0; };
   std::vector<double> lo(n, 0.0), di(n), up(n, 0.0), u(n, t_ramp > 0 ? 0.0 : 1.0), cp(n), dp(n);
