@@ -66,7 +66,8 @@ case "$cmd" in
       if [ ! -f build-clang-asan/build.ninja ]; then
         CC=clang CXX=clang++ cmake -S . -B build-clang-asan -G Ninja -DCMAKE_BUILD_TYPE=Release -DMHBS_SANITIZE=ON
       fi
-      cmake --build build-clang-asan
+      # the targets the fast suite runs (the validation tests are left out below)
+      cmake --build build-clang-asan --target mhbs mhbs_unit_tests mhbs_regression_tests
       MHBS_REQUIRE_TEST_PACKAGES=1 ctest --test-dir build-clang-asan --output-on-failure -j2 \
         -E "validation|slow|campaign|slurm"
     fi

@@ -145,6 +145,6 @@ doctest_discover_tests(mhbs_regression_tests TEST_PREFIX "regression: "
 
 # LAMMPS (Debian's lammps) runs `mhbs bench dem --write-lammps`'s state as the same problem:
 # every grain kept, the same starting kinetic energy, at two sizes.
-add_test(NAME "bench: LAMMPS runs the written state at 1 500 and 6 000 disks, every grain kept"
+add_test(NAME "bench: slow: LAMMPS runs the written state at 1 500 and 6 000 disks, every grain kept"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/lammps_state.sh $<TARGET_FILE:mhbs> ${CMAKE_CURRENT_BINARY_DIR}/bench_lammps)
-set_tests_properties("bench: LAMMPS runs the written state at 1 500 and 6 000 disks, every grain kept" PROPERTIES SKIP_RETURN_CODE 77 COST 86)
+set_tests_properties("bench: slow: LAMMPS runs the written state at 1 500 and 6 000 disks, every grain kept" PROPERTIES SKIP_RETURN_CODE 77 COST 86)
