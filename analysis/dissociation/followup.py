@@ -153,7 +153,7 @@ def figure(cases, dest):
                         label=f"a = {a:g}" if k == 1 else None)
         ax.axhline(0.5, color="0.5", lw=0.8, ls="--")
         ax.set_xscale("log")
-        ax.set_title(f"{mode}, q_hold 0.7 MPa")
+        ax.set_title(f"{mode}, q_hold 0.7 MPa (F2; every sample run so far)")
         ax.set_xlabel("time since the stimulus began [h]")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("hydrate remaining [-]")

@@ -124,7 +124,9 @@ def failure_claims(valid, beyond, levels, modes=MODES):
                 if c0 and c1 and c0["failed"] and c1["failed"]:
                     d.append(c1["t_f"] - c0["t_f"])
             m, se, n = fd.mean_se(d)
-            verdict = ("t_f falls with q_hold" if n >= 2 and m + fd.t95(n) * se < 0 else
+            ran = any(valid.get((mode, q, 1.0, k)) or (mode, q, k) in beyond for q in (q0, q1) for k in SAMPLES)
+            verdict = ("not run yet" if not ran else
+                       "t_f falls with q_hold" if n >= 2 and m + fd.t95(n) * se < 0 else
                        "not resolved" if n >= 2 else
                        f"not applicable ({q1:g} MPa is above the drained strength of a sample)"
                        if any((mode, q1, k) in beyond for k in SAMPLES) else
