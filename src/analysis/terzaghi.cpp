@@ -1,5 +1,6 @@
 #include "mhbs/analysis/terzaghi.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gsl/gsl_fit.h>
@@ -70,26 +71,36 @@ SeriesResult decaying_series(double T, int min_terms, double tol, Coef coef, Env
 void check_ramp(double Tv, double Tc) {
   if (Tv < 0 || Tc < 0) throw Error("Terzaghi (ramped load): T_v and T_c must be >= 0");
 }
+
+
+// The ramped load's series for the mode weight w(M) (2/M^3 sin(M Z) for u, 2/M^4 for its mean),
+// whose sum over the modes is S (Z - Z^2/2, 1/3), and env(M) >= |w(M)|: on the ramp
+// [S - sum w exp(-M^2 T)] / T_c, after it sum w [exp(-M^2 (T - T_c)) - exp(-M^2 T)] / T_c.
+template <class W, class Env>
+SeriesResult ramp_series(double Tv, double Tc, double S, W w, Env env, int min_terms, double tol) {
+  SeriesResult r;
+  if (Tv <= Tc) {
+    r = decaying_series(Tv, min_terms, tol * Tc, [&](double M) { return w(M) * exp_neg(M * M * Tv); }, env);
+    r.value = (S - r.value) / Tc;
+  } else {
+    const double dT = Tv - Tc;
+    r = decaying_series(dT, min_terms, tol * Tc, [&](double M) { return w(M) * (exp_neg(M * M * dT) - exp_neg(M * M * Tv)); },
+                        env);
+    r.value /= Tc;
+  }
+  r.last_term /= Tc;
+  return r;
+}
+const auto cubic = [](double M) { return 2.0 / (M * M * M); };
+const auto quartic = [](double M) { return 2.0 / (M * M * M * M); };
 }  // namespace
 
 SeriesResult terzaghi_ramp_u_over_p0(double zH, double Tv, double Tc, int min_terms, double tol) {
   check_ramp(Tv, Tc);
   if (Tc == 0) return terzaghi_u_over_p0(zH, Tv, min_terms, tol);
   if (Tv == 0) return {};
-  SeriesResult r;
-  if (Tv <= Tc) {
-    r = decaying_series(Tv, min_terms, tol * Tc, [&](double M) { return 2.0 / (M * M * M) * gsl_sf_sin(M * zH) * exp_neg(M * M * Tv); },
-                        [](double M) { return 2.0 / (M * M * M); });
-    r.value = (zH - 0.5 * zH * zH - r.value) / Tc;
-  } else {
-    const double dT = Tv - Tc;
-    r = decaying_series(dT, min_terms, tol * Tc, [&](double M) {
-      return 2.0 / (M * M * M) * gsl_sf_sin(M * zH) * (exp_neg(M * M * dT) - exp_neg(M * M * Tv));
-    }, [](double M) { return 2.0 / (M * M * M); });
-    r.value /= Tc;
-  }
-  r.last_term /= Tc;
-  return r;
+  return ramp_series(Tv, Tc, zH - 0.5 * zH * zH, [&](double M) { return cubic(M) * gsl_sf_sin(M * zH); }, cubic, min_terms,
+                     tol);
 }
 
 SeriesResult terzaghi_ramp_mean_u_over_p0(double Tv, double Tc, int min_terms, double tol) {
@@ -100,19 +111,7 @@ SeriesResult terzaghi_ramp_mean_u_over_p0(double Tv, double Tc, int min_terms, d
     return r;
   }
   if (Tv == 0) return {};
-  const auto quartic = [](double M) { return 2.0 / (M * M * M * M); };
-  SeriesResult r;
-  if (Tv <= Tc) {
-    r = decaying_series(Tv, min_terms, tol * Tc, [&](double M) { return quartic(M) * exp_neg(M * M * Tv); }, quartic);
-    r.value = (1.0 / 3.0 - r.value) / Tc;
-  } else {
-    const double dT = Tv - Tc;
-    r = decaying_series(dT, min_terms, tol * Tc,
-                        [&](double M) { return quartic(M) * (exp_neg(M * M * dT) - exp_neg(M * M * Tv)); }, quartic);
-    r.value /= Tc;
-  }
-  r.last_term /= Tc;
-  return r;
+  return ramp_series(Tv, Tc, 1.0 / 3.0, quartic, quartic, min_terms, tol);
 }
 
 LayeredHistory layered_consolidation(const LayeredColumn& c, double t_end, int steps, double t_ramp) {

@@ -31,6 +31,7 @@ double quadrant_area(double X, double Y, double r) {
   if (Y >= r) return 2.0 * chord_integral(X, r);
   const double xc = std::sqrt(r * r - Y * Y);  // where s(x) = |Y|
   auto lin = [&](double a, double b) { return std::max(0.0, b - a); };  // length of [a, b]
+  if (Y < 0 && X <= -xc) return 0.0;  // below the centre only |x| < xc contributes
   // the integrals at -xc and xc, from one chord_part (each is used up to twice)
   const double pc = chord_part(std::clamp(xc, -r, r), r), q = 0.25 * M_PI * r * r;
   const double c_lo = -pc + q, c_hi = pc + q;
@@ -46,7 +47,6 @@ double quadrant_area(double X, double Y, double r) {
     return A;
   }
   // Y < 0: only |x| < xc contributes, with Y + s.
-  if (X <= -xc) return 0.0;
   const double b = std::min(X, xc);
   return Y * lin(-xc, b) + ((b == xc ? c_hi : chord_integral(b, r)) - c_lo);
 }

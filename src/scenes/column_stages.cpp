@@ -363,7 +363,8 @@ double PermeabilityStage::darcy_limit_k(const fluid::FluidModel& m, const models
   double resist = 0, len = 0;
   t_->row_h.clear();
   t_->row_k.clear();
-  for (int j = 0; j < t.rows_below_top(g); ++j) {
+  const long rows = t.rows_below_top(g);
+  for (int j = 0; j < rows; ++j) {
     const double lo = g.y0 + j * g.dy, hi = std::min(lo + g.dy, t.H);
     double kj = 0;
     for (int i = 0; i < g.nx; ++i) {
