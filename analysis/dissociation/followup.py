@@ -80,18 +80,7 @@ def main():
     # criterion 1 on F3
     cases3, beyond3 = sets["F3"]
     valid3 = {key: c for key, c in cases3.items() if c["ok"]}
-    rows = []
-    for mode in rp.MODES:
-        for q in F3_LEVELS:
-            got = [cases3.get((mode, q, 1.0, k)) for k in rp.SAMPLES]
-            ok = [c for c in got if c and c["ok"]]
-            nf = sum(1 for c in ok if c["failed"])
-            tf = fd.mean_se([c["t_f"] for c in ok]) if ok and nf == len(ok) else (math.nan, math.nan, 0)
-            ends = [rp.fmt(c["strain_final"], 100) + " %" if c else
-                    f"not reached (peak q {rp.fmt(beyond3[(mode, q, k)], 1e-6)} MPa)" if (mode, q, k) in beyond3 else "—"
-                    for c, k in zip(got, rp.SAMPLES)]
-            rows.append([mode, f"{q:g}", f"{len(ok)}/3", f"{nf}/{len(ok)}",
-                         fd.pm(tf[0], tf[1], tf[2], 1 / 3600, " h") if tf[2] else "—", " / ".join(ends)])
+    rows = rp.failure_rows(cases3, beyond3, F3_LEVELS, with_t50=False)
     lines += ["## Time to failure against q_hold (F3, a = 1; criterion 1)", "",
               mr.md_table(["stimulus", "q_hold [MPa]", "runs", "failed", "t_f (mean ± SE)",
                            "axial strain since the hold at the end, s1 / s2 / s3"], rows), "",

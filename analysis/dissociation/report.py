@@ -112,6 +112,28 @@ def regime_verdict(cases, mode, a0, a1, m, se, n):
     return regime(m, se, n) if n == len(SAMPLES) else "not resolved (t_50 missing)"
 
 
+def failure_rows(cases, beyond, levels, with_t50):
+    """Criterion 1's table (a = 1): per stimulus and q_hold the runs passing the checks, how many
+    failed, t_f (when all failed) and, with_t50, t_50 as mean ± SE, and each sample's end."""
+    rows = []
+    for mode in MODES:
+        for q in levels:
+            got = [cases.get((mode, q, 1.0, k)) for k in SAMPLES]
+            done = [c for c in got if c and c["ok"]]
+            nf = sum(1 for c in done if c["failed"])
+            tf = fd.mean_se([c["t_f"] for c in done]) if done and nf == len(done) else (math.nan, math.nan, 0)
+            peaks = [beyond.get((mode, q, k)) for k in SAMPLES]
+            ends = [fmt(c["strain_final"], 100) + " %" if c else
+                    f"not reached (peak q {fmt(p, 1e-6)} MPa)" if p is not None else "—" for c, p in zip(got, peaks)]
+            row = [mode, f"{q:g}", f"{len(done)}/3", f"{nf}/{len(done)}",
+                   fd.pm(tf[0], tf[1], tf[2], 1 / 3600, " h") if tf[2] else "—"]
+            if with_t50:
+                t50 = fd.mean_se([c["t_50"] for c in done])
+                row.append(fd.pm(t50[0], t50[1], t50[2], 1 / 3600, " h") if t50[2] else "—")
+            rows.append(row + [" / ".join(ends)])
+    return rows
+
+
 def failure_claims(valid, beyond, levels, modes=MODES):
     """Criterion 1's rows: the paired differences of t_f between adjacent levels of q_hold (a = 1),
     over the samples failing at both, and the verdict."""
@@ -194,20 +216,7 @@ def main():
             w.writerow([mode, q * 1e6, a, k, int(c["failed"]), c["t_f"], c["t_50"], c["strain_final"], c["rate_final"],
                         c["dissociated"], c["energy"], c["methane"], c["wall"]])
     # criterion 1: t_f against q_hold
-    rows = []
-    for mode in MODES:
-        for q in Q_LEVELS:
-            got = [cases.get((mode, q, 1.0, k)) for k in SAMPLES]
-            done = [c for c in got if c and c["ok"]]
-            nf = sum(1 for c in done if c["failed"])
-            tf = fd.mean_se([c["t_f"] for c in done]) if done and nf == len(done) else (math.nan, math.nan, 0)
-            t50 = fd.mean_se([c["t_50"] for c in done])
-            peaks = [beyond.get((mode, q, k)) for k in SAMPLES]
-            ends = [fmt(c["strain_final"], 100) + " %" if c else
-                    f"not reached (peak q {fmt(p, 1e-6)} MPa)" if p is not None else "—" for c, p in zip(got, peaks)]
-            rows.append([mode, f"{q:g}", f"{len(done)}/3", f"{nf}/{len(done)}",
-                         fd.pm(tf[0], tf[1], tf[2], 1 / 3600, " h") if tf[2] else "—",
-                         fd.pm(t50[0], t50[1], t50[2], 1 / 3600, " h") if t50[2] else "—", " / ".join(ends)])
+    rows = failure_rows(cases, beyond, Q_LEVELS, with_t50=True)
     lines += ["## Time to failure against q_hold (a = 1)", "",
               mr.md_table(["stimulus", "q_hold [MPa]", "runs", "failed", "t_f (mean ± SE)", "t_50 (mean ± SE)",
                            "axial strain since the hold at the end, s1 / s2 / s3"], rows)]
