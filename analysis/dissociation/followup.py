@@ -17,7 +17,6 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, ".."))
 sys.path.insert(0, HERE)  # first: this folder's report.py, not analysis/report.py
-import findings as fd  # noqa: E402
 import mhbs_run as mr  # noqa: E402
 import report as rp  # noqa: E402
 
