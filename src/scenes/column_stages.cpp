@@ -29,15 +29,20 @@ double max_top(const dem::DemSystem& s) {
   return ymax;
 }
 
-// Mean top of the grains within one diameter of the highest: the surface of the column.
-double column_top(const dem::DemSystem& s) {
+// The top row: grains whose top is within one diameter of the highest (a random column's
+// surface is rough); on a lattice within one radius, since the row below tops out one diameter
+// less its contact overlap under the highest.
+bool in_top_row(const dem::DemSystem& s, size_t k, double ymax, bool lattice) {
+  return s.particles.y[k] + s.particles.r[k] > ymax - (lattice ? 1.0 : 2.0) * s.particles.r[k];
+}
+
+// Mean top of the top row: the surface of the column.
+double column_top(const dem::DemSystem& s, bool lattice) {
   const double ymax = max_top(s);
   double sum = 0;
   int n = 0;
-  for (size_t k = 0; k < s.particles.size(); ++k) {
-    const double top = s.particles.y[k] + s.particles.r[k];
-    if (top > ymax - 2 * s.particles.r[k]) { sum += top; ++n; }
-  }
+  for (size_t k = 0; k < s.particles.size(); ++k)
+    if (in_top_row(s, k, ymax, lattice)) { sum += s.particles.y[k] + s.particles.r[k]; ++n; }
   return sum / n;
 }
 
@@ -74,6 +79,10 @@ std::shared_ptr<ColumnTest> ColumnTest::read(Config& cfg) {
   k.radius = col.quantity("radius", Dim::Length, 1e-3, Range::positive());
   k.density = col.quantity("density", Dim::Density, 2650.0, Range::positive());
   k.size_spread = col.number("size_spread", 0.0, Range::closed(0.0, 0.5));
+  k.lattice = col.choice("packing", {"random", "square"}, "random") == "square";
+  if (k.lattice && k.size_spread > 0) col.fail("size_spread", "a square lattice needs equal disks: size_spread = 0");
+  if (k.lattice && k.particles % k.per_row != 0)
+    col.fail("particles", fmt::format("a square lattice needs whole rows: a multiple of particles_per_row = {}", k.per_row));
   k.seed = static_cast<uint64_t>(col.integer("seed", 1, 0, 4294967295L));
   k.margin = col.number("fluid_margin", 1.0, Range::closed(0.0, 100.0));
   k.settle_friction = col.number("settle_friction", 0.0, Range::closed(0.0, 10.0));
@@ -104,7 +113,7 @@ long ColumnTest::rows_below_top(const fluid::Grid& g) const {
 }
 
 double ColumnTest::surface(const dem::DemSystem& s) const {
-  return platen ? s.walls[static_cast<size_t>(s.box[3])].y0 : column_top(s);
+  return platen ? s.walls[static_cast<size_t>(s.box[3])].y0 : column_top(s, lattice);
 }
 
 void ColumnTest::apply_surcharge(dem::DemSystem& s, double p) const {
@@ -124,7 +133,7 @@ void ColumnTest::apply_surcharge(dem::DemSystem& s, double p) const {
   double dsum = 0;
   std::vector<size_t> row;
   for (size_t k = 0; k < s.particles.size(); ++k)
-    if (s.particles.y[k] + s.particles.r[k] > ymax - 2 * s.particles.r[k]) { row.push_back(k); dsum += 2 * s.particles.r[k]; }
+    if (in_top_row(s, k, ymax, lattice)) { row.push_back(k); dsum += 2 * s.particles.r[k]; }
   const double F = p * s.box_width() * s.thickness;
   for (size_t k : row) s.load_y[k] = -F * 2 * s.particles.r[k] / dsum;
 }
@@ -145,6 +154,19 @@ void BuildColumnStage::place(dem::DemSystem& s) const {
   const ColumnTest& t = *t_;
   s.rng.seed(t.seed);
   const double d = 2 * t.radius;
+  if (t.lattice) {
+    // Rows of touching disks on touching rows, in a box exactly per_row diameters wide: every
+    // row has porosity 1 - pi/4 and carries the load on vertical chains (Terzaghi's uniform layer).
+    const double W = static_cast<double>(t.per_row) * d;
+    const double h = static_cast<double>(t.particles / t.per_row) * d;
+    dem::add_box(s, 0, 0, W, 2 * h, t.dem.wall, 0.1 * W);
+    dem::apply_dem(t.dem, s);
+    for (long k = 0; k < t.particles; ++k)
+      s.particles.add((static_cast<double>(k % t.per_row) + 0.5) * d, (static_cast<double>(k / t.per_row) + 0.5) * d,
+                      t.radius, t.density, s.thickness, dem::VolumeModel::Disk);
+    s.invalidate_forces();
+    return;
+  }
   const double W = (static_cast<double>(t.per_row) + 0.5) * d;
   const double area = static_cast<double>(t.particles) * M_PI * t.radius * t.radius;
   const double h_gen = area / (W * 0.45);
@@ -222,7 +244,7 @@ void BuildColumnStage::settle_and_preload(dem::DemSystem& s) const {
   if (t.platen) seat_platen(s);
   auto dbg = [&](const char* what, long steps) {
     log::debug(fmt::format("column {}: {} steps, top {:.6f} platen {:.6f} stress {:.4g} Pa, ubf {:.3g}", what, steps,
-                           column_top(s), top_wall(s).y0, top_wall(s).normal_stress(s.thickness),
+                           column_top(s, t.lattice), top_wall(s).y0, top_wall(s).normal_stress(s.thickness),
                            s.unbalanced_force_ratio()));
   };
   dbg("settled", 0);
@@ -247,7 +269,7 @@ void BuildColumnStage::run(sim::Simulation& sim) {
   place(s);
   settle_and_preload(s);
   ColumnTest& t = *t_;
-  t.H = column_top(s);
+  t.H = column_top(s, t.lattice);
   t.W = s.box_width();
   const double solid = dem::solid_area(s.particles);
   t.e0 = (t.W * t.H - solid) / solid;

@@ -24,6 +24,7 @@ struct ColumnTest {
   long particles = 200, per_row = 4;
   double radius = 1e-3, density = 2650, margin = 1, gravity = 9.81, settle_friction = 0.0, preload = 1.5;
   double size_spread = 0.0;
+  bool lattice = false;  ///< column.packing = "square": equal disks on a square lattice, no random draw
   uint64_t seed = 1;
   dem::DemConfig dem;
   coupling::FluidConfig fluid;
