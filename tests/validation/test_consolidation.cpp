@@ -3,7 +3,7 @@
 // comparison to mean anything; the agreement of U(T_v) with Terzaghi itself is NOT asserted:
 // it misses (max |dU| ~ 0.7 here): at 2 mPa s the consolidation lasts only ~6 transits of the
 // skeleton's stress wave, and the pore pressure after the load is well below Terzaghi's
-// u(z, 0) = p0 (docs/studies/consolidation/README.md); the quasi-static column below meets it.
+// u(z, 0) = p0 (docs/studies/consolidation/README.md); the lattice column at the end meets it.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -20,6 +20,29 @@ namespace {
 io::Json run_column(const std::vector<std::string>& overrides, const std::string& dir,
                     const std::string& config = "consolidation_1d.toml") {
   return testing::run_scene(config, "consolidation_1d", overrides, "mhbs_val_consolidation_" + dir);
+}
+
+// sigma' + u = p0 at the base (the bottom wall's contact stress change + the bottom cell's excess
+// pore pressure), averaged over four T_v windows after the load front, within 1 % of p0.
+void check_base_balance(const std::string& dir_name, double p0) {
+  const auto dir = std::filesystem::temp_directory_path() / ("mhbs_val_consolidation_" + dir_name);
+  const std::vector<std::string> names = testing::csv_header(dir / "timeseries.csv");
+  auto col = [&](const std::string& n) {
+    const auto it = std::find(names.begin(), names.end(), n);
+    REQUIRE(it != names.end());
+    return static_cast<size_t>(it - names.begin());
+  };
+  const size_t itv = col("T_v"), ib = col("base_sigma_eff_change_Pa"), iu = col("u_excess_cell00_Pa");
+  const auto rows = testing::csv_rows(dir / "timeseries.csv");
+  for (const auto& w : std::vector<std::pair<double, double>>{{0.02, 0.1}, {0.1, 0.3}, {0.3, 1.0}, {1.0, 2.01}}) {
+    double sum = 0;
+    int n = 0;
+    for (const auto& r : rows)
+      if (r[itv] >= w.first && r[itv] < w.second) { sum += r[ib] + r[iu]; ++n; }
+    REQUIRE(n > 0);
+    CAPTURE(w.first);
+    CHECK(std::abs(sum / n - p0) < 0.01 * p0);
+  }
 }
 
 }  // namespace
@@ -103,26 +126,31 @@ TEST_CASE("slow: Terzaghi: the quasi-static column against U(T_v) (warned: misse
   // (Terzaghi: du/dz = 0 there) = p0, averaged over T_v windows after the load front
   // (single rows jump by ~2 % when grains rearrange). 1 % of p0: the mismatched pressure
   // exchange was 2-7 % low.
-  const auto dir = std::filesystem::temp_directory_path() / "mhbs_val_consolidation_quasistatic";
-  const std::vector<std::string> names = testing::csv_header(dir / "timeseries.csv");
-  auto col = [&](const std::string& n) {
-    const auto it = std::find(names.begin(), names.end(), n);
-    REQUIRE(it != names.end());
-    return static_cast<size_t>(it - names.begin());
-  };
-  const size_t itv = col("T_v"), ib = col("base_sigma_eff_change_Pa"), iu = col("u_excess_cell00_Pa");
-  const double p0 = num(s, "surcharge_Pa");
-  const auto rows = testing::csv_rows(dir / "timeseries.csv");
-  for (const auto& w : std::vector<std::pair<double, double>>{{0.02, 0.1}, {0.1, 0.3}, {0.3, 1.0}, {1.0, 2.01}}) {
-    double sum = 0;
-    int n = 0;
-    for (const auto& r : rows)
-      if (r[itv] >= w.first && r[itv] < w.second) { sum += r[ib] + r[iu]; ++n; }
-    REQUIRE(n > 0);
-    CAPTURE(w.first);
-    CHECK(std::abs(sum / n - p0) < 0.01 * p0);
-  }
+  check_base_balance("quasistatic", num(s, "surcharge_Pa"));
   MESSAGE("max |U - U_Terzaghi|: pore pressure " << num(s, "max_abs_error_U") << ", settlement "
           << num(s, "max_abs_error_U_settlement") << " (target 0.05 for both, missed: warned); against the column's "
           << "own layers " << num(s, "max_abs_error_U_column") << " / " << num(s, "max_abs_error_U_settlement_column"));
+}
+
+// A column whose layers are alike (configs/consolidation_1d_lattice.toml: equal disks on a
+// square lattice, 200 mPa s, exact mapping, 1 x 50 cells), against the target max |U -
+// U_Terzaghi| <= 0.05 over T_v in [0.02, 2] in both forms: met (registered on five grids
+// that do not align with the rows, docs/studies/consolidation/README.md; 0.048 / 0.026 here).
+// Its skeleton is known without the simulation: vertical chains of contact springs, so m_v =
+// thickness / k_n and the planar void ratio 4/pi - 1 (a load spread over two rows, or the
+// surface taken a row low, moves both). On 1 x 51 cells, whose faces sit on the rows' tangent
+// planes, the exact mapping loses the water's storage and the test misses sevenfold (0.37).
+TEST_CASE("slow: Terzaghi: the lattice column against U(T_v) in both forms, its m_v against the springs, k against Ergun") {
+  const auto s = run_column({"scene.vtk_tv=0"}, "lattice", "consolidation_1d_lattice.toml");
+  CHECK(num(s, "max_abs_error_U") <= 0.05);
+  CHECK(num(s, "max_abs_error_U_settlement") <= 0.05);
+  CHECK(num(s, "void_ratio_initial") == doctest::Approx(4.0 / M_PI - 1.0).epsilon(1e-4));
+  // m_v = t / k_n (1 m thick disks, k_n 6e7 N/m): 0.1 % for the overlaps' share of a row
+  CHECK(num(s, "mv_1_Pa") == doctest::Approx(1.0 / 6e7).epsilon(2e-3));
+  CHECK(num(s, "k_m_s") == doctest::Approx(num(s, "k_darcy_limit_ergun_m_s")).epsilon(0.05));
+  CHECK(std::abs(num(s, "fluid_mass_balance_rel")) < 1e-6);
+  check_base_balance("lattice", num(s, "surcharge_Pa"));
+  MESSAGE("lattice column: max |U - U_Terzaghi| " << num(s, "max_abs_error_U") << " (pore pressure), "
+          << num(s, "max_abs_error_U_settlement") << " (settlement); m_v " << num(s, "mv_1_Pa") << " 1/Pa, k / Ergun "
+          << num(s, "k_m_s") / num(s, "k_darcy_limit_ergun_m_s"));
 }
