@@ -126,9 +126,10 @@ print("slurm ensemble ok")
 PY
 # 5. mhbs calibrate through Slurm: every evaluation an array (and, first, the samples' job); the
 #    calibration waits for each and gives the local backend's evaluations bit for bit
-cat > "$work/cal.toml" <<'TOML'
+#    (on tests/slurm/cal_campaign.toml: one sample, to 2 %; the campaign is not what is tested here)
+cat > "$work/cal.toml" <<TOML
 [calibration]
-campaign = "configs/calibration/smoke_campaign.toml"
+campaign = "$src/tests/slurm/cal_campaign.toml"
 max_evaluations = 3
 held_out = ["S50"]
 [parameters.strength_factor]
