@@ -80,6 +80,11 @@ set_tests_properties("campaign: mhbs calibrate recovers known parameters (synthe
 add_test(NAME "io: Ctrl-C stops a run at a checkpoint, keeps its outputs, exits 130; --restart finishes it bit for bit"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/interrupt.sh $<TARGET_FILE:mhbs> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/io_interrupt)
+# A sample preparation stopped after a layer, between stages and by SIGINT, then --restart:
+# the uninterrupted run's sample.ckpt byte for byte (~5 s).
+add_test(NAME "io: a stopped sample preparation continues with --restart to the same sample, byte for byte"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/prep_restart.sh $<TARGET_FILE:mhbs> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/io_prep_restart)
 # Binary, zlib and ASCII VTK of a small CU run read back by VTK 9 (python3-vtk9), identical (~30 s).
 add_test(NAME "io: VTK files in 3 formats read back by a real VTK reader"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/vtk_read.sh $<TARGET_FILE:mhbs> ${PROJECT_SOURCE_DIR}

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The reference CU test on a large sample, on 1 and 2 threads, with its wall-time split:
 #   analysis/bench/cu_large.sh 24k [mhbs binary] [out folder]       (or 96k)
-# Prepares configs/sample_prep_<size>.toml into runs/sample_<size> (once), then runs
+# Prepares configs/sample_prep_<size>.toml into runs/sample_<size> (once; resumable), then runs
 # configs/cu_reference_<size>.toml to 15 % on dem.threads = 1 and 2 into <out>/t1 and <out>/t2,
 # each resumable (rerun the script: a finished run is kept, a stopped one continues from its
 # checkpoint). Prints one JSON line per run: wall time, its split, particle-steps per second.
@@ -11,8 +11,10 @@ mhbs="${2:-build/mhbs}"
 out="${3:-runs/cu_large_$size}"
 [ -f "configs/cu_reference_$size.toml" ] || { echo "error: no configs/cu_reference_$size.toml" >&2; exit 1; }
 mkdir -p "$out"
-if [ ! -f "runs/sample_$size/sample.ckpt" ]; then
-  "$mhbs" run "configs/sample_prep_$size.toml" --output "runs/sample_$size" --force
+if [ ! -f "runs/sample_$size/sample.ckpt" ]; then  # a stopped preparation continues after its last layer or stage
+  if [ -f "runs/sample_$size/checkpoint.ckpt" ]; then "$mhbs" run "configs/sample_prep_$size.toml" --output "runs/sample_$size" --restart
+  else "$mhbs" run "configs/sample_prep_$size.toml" --output "runs/sample_$size" --force
+  fi
 fi
 for t in 1 2; do
   d="$out/t$t"

@@ -106,33 +106,62 @@ double wall_stress(const dem::DemSystem& s, int w) {
 
 }  // namespace
 
+void GenerateStage::save(BinaryWriter& w) const {
+  w.put_vec(diam_);
+  w.put(layers_done_);
+  w.put(placed_);
+  w.put(p_->solid_area);
+  w.put_str(p_->report.dump());
+}
+
+void GenerateStage::restore(BinaryReader& r) {
+  diam_ = r.get_vec<double>();
+  layers_done_ = r.get<uint64_t>();
+  placed_ = r.get<uint64_t>();
+  p_->solid_area = r.get<double>();
+  p_->report = io::Json::parse(r.get_str());
+  restored_ = true;
+}
+
+void GenerateStage::resume(sim::Simulation& sim) {
+  (void)sim;
+  p_->progress = std::make_unique<Progress>("sample preparation", 1.0);
+}
+
 void GenerateStage::run(sim::Simulation& sim) {
   dem::DemSystem& s = sim.dem;
   const SamplePrepConfig& c = p_->config;
   const dem::DemConfig& d = p_->dem;
-  if (s.particles.size() != 0) throw Error("sample preparation: the system must be empty");
-  p_->progress = std::make_unique<Progress>("sample preparation", 1.0);
-  s.rng.seed(c.seed);
-  s.thickness = 1.0;
-  const std::vector<double> diam = dem::sample_diameters(c.psd, static_cast<size_t>(c.particles), s.rng);
   const double W = c.width;
   const size_t L = c.layer_void_ratios.size();
-  dem::add_box(s, 0.0, 0.0, W, 0.1, d.wall, 0.1 * W);
-  dem::apply_dem(d, s);
-  const double dmin = *std::min_element(diam.begin(), diam.end());
-  const double dtc = critical_for(s, dmin, c.density);
-  s.dt = dem::choose_timestep(d.timestep, dtc);
-  s.local_damping = c.local_damping;
-  p_->report["timestep_s"] = s.dt;
-  p_->report["critical_timestep_s"] = dtc;
-  io::Json layers = io::Json::array();
-  size_t next = 0;
+  p_->progress = std::make_unique<Progress>("sample preparation", 1.0);
+  if (restored_) {  // a restart: the layers done are in the DEM state, the grains drawn in diam_
+    if (s.particles.size() != placed_ || diam_.size() != static_cast<size_t>(c.particles) || layers_done_ > L)
+      throw Error(fmt::format("sample preparation: the checkpoint holds {} grains after {} layers, not a state of this "
+                              "config ({} grains in {} layers)", s.particles.size(), layers_done_, c.particles, L));
+    log::info(fmt::format("sample: continuing after layer {} of {}", layers_done_, L));
+  } else {
+    if (s.particles.size() != 0) throw Error("sample preparation: the system must be empty");
+    s.rng.seed(c.seed);
+    s.thickness = 1.0;
+    diam_ = dem::sample_diameters(c.psd, static_cast<size_t>(c.particles), s.rng);
+    dem::add_box(s, 0.0, 0.0, W, 0.1, d.wall, 0.1 * W);
+    dem::apply_dem(d, s);
+    const double dmin = *std::min_element(diam_.begin(), diam_.end());
+    const double dtc = critical_for(s, dmin, c.density);
+    s.dt = dem::choose_timestep(d.timestep, dtc);
+    s.local_damping = c.local_damping;
+    p_->report["timestep_s"] = s.dt;
+    p_->report["critical_timestep_s"] = dtc;
+    p_->report["layers"] = io::Json::array();
+  }
+  const std::vector<double>& diam = diam_;
   double& solid = p_->solid_area;
-  for (size_t k = 0; k < L; ++k) {
+  for (size_t k = layers_done_; k < L; ++k) {
     s.contact.friction = c.generation_friction;
+    const size_t next = static_cast<size_t>(placed_);
     const size_t nk = (k + 1 == L) ? diam.size() - next : diam.size() / L;
     std::vector<double> layer(diam.begin() + static_cast<long>(next), diam.begin() + static_cast<long>(next + nk));
-    next += nk;
     double a_layer = 0;
     for (double x : layer) a_layer += M_PI * 0.25 * x * x;
     dem::Wall& top = s.walls[static_cast<size_t>(s.box[3])];
@@ -161,12 +190,15 @@ void GenerateStage::run(sim::Simulation& sim) {
     lj["height_m"] = s.box_height();
     lj["steps"] = moved + relaxed;
     lj["top_stress_Pa"] = wall_stress(s, 3);
-    layers.push_back(lj);
+    p_->report["layers"].push_back(lj);
     log::info(fmt::format("sample: layer {}: {} particles, e_p = {:.4f} (target {:.3f}), H = {:.4f} m, top stress {:.4g} Pa",
                           k + 1, s.particles.size(), dem::planar_void_ratio(s), c.layer_void_ratios[k], s.box_height(),
                           wall_stress(s, 3)));
+    layers_done_ = k + 1;
+    placed_ = s.particles.size();
+    sim.count_steps(moved + relaxed);
+    if (layers_done_ < L) sim.maybe_checkpoint(true);  // after the last, run_stages writes one
   }
-  p_->report["layers"] = layers;
 }
 
 void CompactStage::run(sim::Simulation& sim) {
@@ -176,8 +208,8 @@ void CompactStage::run(sim::Simulation& sim) {
   p_->step("compacting to the target void ratio", static_cast<double>(L) / static_cast<double>(L + 2));
   s.contact.friction = c.final_friction;
   const double target = p_->solid_area * (1.0 + c.target_void_ratio) / c.width;
-  lower_top_wall(s, target, c.wall_speed);
-  dem::relax(s, c.relax_force_ratio, c.relax_max_steps);
+  const long moved = lower_top_wall(s, target, c.wall_speed);
+  sim.count_steps(moved + dem::relax(s, c.relax_force_ratio, c.relax_max_steps));
   const double e_compact = dem::planar_void_ratio(s);
   p_->report["void_ratio_compacted"] = e_compact;
   p_->report["size_compacted_m"] = io::Json::array({s.box_width(), s.box_height()});
@@ -200,6 +232,7 @@ void Consolidate1dStage::run(sim::Simulation& sim) {
   top.servo.target_stress = c.consolidation_stress;
   top.servo.max_speed = c.wall_speed;
   const long csteps = dem::relax(s, c.relax_force_ratio, c.relax_max_steps);
+  sim.count_steps(csteps);
   top.servo.active = false;
   top.vx = top.vy = 0;
   s.local_damping = 0.0;
