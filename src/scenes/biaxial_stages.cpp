@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "mhbs/core/files.hpp"
 #include "mhbs/dem/sample.hpp"
 #include "mhbs/dem/serialize.hpp"
 #include "mhbs/models/phase.hpp"
@@ -85,10 +86,15 @@ void LoadSampleStage::run(sim::Simulation& sim) {
     if (prepare_.empty())
       throw Error("sample checkpoint " + checkpoint_ + " does not exist; prepare it with `mhbs run configs/sample_prep.toml "
                   "--output " + out + "` or set sample.prepare to that config");
-    log::info("biaxial: " + checkpoint_ + " is missing; preparing it from " + prepare_);
+    // A preparation stopped in `out` with this same config continues from its checkpoint.
     RunOptions o;
     o.output = out;
-    o.force = true;
+    const std::filesystem::path dir(out);
+    o.restart = std::filesystem::exists(dir / "checkpoint.ckpt") && std::filesystem::exists(dir / "config.resolved.toml") &&
+                read_file((dir / "config.resolved.toml").string()) == load_scene(prepare_, {}).config.resolved_toml();
+    o.force = !o.restart;
+    log::info("biaxial: " + checkpoint_ + " is missing; " + (o.restart ? "continuing its stopped preparation" : "preparing it") +
+              " from " + prepare_);
     run_config(prepare_, o);
     if (!std::filesystem::exists(checkpoint_))
       throw Error(prepare_ + " did not write " + checkpoint_ + " (is it a sample_prep config writing there?)");

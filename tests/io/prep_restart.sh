@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # A sample preparation stopped and continued: after a layer (scene.stop_after_steps), at the
 # boundary between two stages, and by Ctrl-C inside a layer (SIGINT at a known DEM step: it
-# stops at the layer's end, exits 130). Each --restart writes the uninterrupted run's
-# sample.ckpt byte for byte and the same void ratios.   usage: prep_restart.sh <mhbs> <src> <work>
+# stops at the layer's end, exits 130); and a CU run whose missing sample was being prepared
+# in its folder with the same config continues that preparation. Each writes the uninterrupted
+# run's sample.ckpt byte for byte and the same void ratios.   usage: prep_restart.sh <mhbs> <src> <work>
 set -euo pipefail
 mhbs="$1"; src="$2"; work="$3"
 cfg="$src/configs/sample_small.toml"
@@ -43,4 +44,11 @@ MHBS_TEST_SIGINT_AFTER_STEPS=$((layer1 / 2)) "$mhbs" -q run "$cfg" --output "$wo
 grep -q 'interrupted by SIGINT' "$work/sigint/summary.json" || fail "the summary does not say where it stopped"
 "$mhbs" -q run "$cfg" --output "$work/sigint" --restart
 same sigint
-echo "ok: stopped after a layer, between stages and by SIGINT at step $((layer1 / 2)); each restart gave the same sample.ckpt"
+# 4. a CU run whose sample is missing continues the preparation stopped there (same config)
+MHBS_TEST_SIGINT_AFTER_STEPS=$((layer1 / 2)) "$mhbs" -q run "$cfg" --output "$work/auto" 2>/dev/null && fail "the SIGINT did not stop the preparation"
+"$mhbs" run "$src/configs/cu_reference.toml" --output "$work/cu" --set "sample.checkpoint=\"$work/auto/sample.ckpt\"" \
+  --set "sample.prepare=\"$cfg\"" --set 'fluid.cells=[3, 6]' --set scene.stop_after_steps=1 > "$work/cu.out" 2>&1 || true
+grep -q "continuing its stopped preparation" "$work/cu.out" || fail "the CU run did not continue the stopped preparation: $(cat "$work/cu.out")"
+grep -q '"status": "stopped"' "$work/cu/summary.json" || fail "the CU run did not reach its first checkpoint: $(cat "$work/cu.out")"
+same auto
+echo "ok: stopped after a layer, between stages and by SIGINT at step $((layer1 / 2)); each restart, and a CU run's, gave the same sample.ckpt"
