@@ -71,6 +71,23 @@ void LoadSampleStage::summarise(const sim::Simulation& sim, io::Json& summary) c
   summary["sample_checkpoint"] = checkpoint_;  // which sample of an ensemble this run used
 }
 
+// A preparation stopped in `dir` with this stage's config, which --restart continues: its
+// checkpoint is readable and not of a finished run, and no sample file is there (an unusable
+// one is prepared afresh).
+bool LoadSampleStage::stopped_preparation(const std::string& dir) const {
+  const std::filesystem::path d(dir);
+  if (std::filesystem::exists(checkpoint_) || !std::filesystem::exists(d / "checkpoint.ckpt") ||
+      !std::filesystem::exists(d / "config.resolved.toml"))
+    return false;
+  try {
+    return read_checkpoint((d / "checkpoint.ckpt").string()).stage != "done" &&
+           read_file((d / "config.resolved.toml").string()) == load_scene(prepare_, {}).config.resolved_toml();
+  } catch (const Error& e) {
+    log::info(std::string("biaxial: ") + e.what() + "; preparing the sample afresh");
+    return false;
+  }
+}
+
 void LoadSampleStage::run(sim::Simulation& sim) {
   bool usable = std::filesystem::exists(checkpoint_);
   if (usable && !prepare_.empty()) {
@@ -86,12 +103,9 @@ void LoadSampleStage::run(sim::Simulation& sim) {
     if (prepare_.empty())
       throw Error("sample checkpoint " + checkpoint_ + " does not exist; prepare it with `mhbs run configs/sample_prep.toml "
                   "--output " + out + "` or set sample.prepare to that config");
-    // A preparation stopped in `out` with this same config continues from its checkpoint.
     RunOptions o;
     o.output = out;
-    const std::filesystem::path dir(out);
-    o.restart = std::filesystem::exists(dir / "checkpoint.ckpt") && std::filesystem::exists(dir / "config.resolved.toml") &&
-                read_file((dir / "config.resolved.toml").string()) == load_scene(prepare_, {}).config.resolved_toml();
+    o.restart = stopped_preparation(out);
     o.force = !o.restart;
     log::info("biaxial: " + checkpoint_ + " is missing; " + (o.restart ? "continuing its stopped preparation" : "preparing it") +
               " from " + prepare_);

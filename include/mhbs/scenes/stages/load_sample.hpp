@@ -19,6 +19,7 @@ class LoadSampleStage final : public sim::Stage, public Describes {
   const dem::DemConfig& dem_config() const { return dem_; }
 
  private:
+  bool stopped_preparation(const std::string& dir) const;
   std::string checkpoint_, prepare_;
   dem::DemConfig dem_;
 };
