@@ -107,9 +107,10 @@ TEST_CASE("consolidation: reduced column: linear m_v, k against Ergun's Darcy li
 // U_Terzaghi| <= 0.05 over T_v in [0.02, 2] in both forms: met (registered on five grids
 // that do not align with the rows, docs/studies/consolidation/README.md; 0.048 / 0.026 here).
 // Its skeleton is known without the simulation: vertical chains of contact springs, so m_v =
-// thickness / k_n and the planar void ratio 4/pi - 1 (a load spread over two rows, or the
-// surface taken a row low, moves both). On 1 x 51 cells, whose faces sit on the rows' tangent
-// planes, the exact mapping loses the water's storage and the test misses sevenfold (0.37).
+// thickness / k_n and the planar void ratio 4/pi - 1 (the surface taken a row low, with the
+// load on two rows, gives 0.2605 and U off by 0.053 / 0.060). On 1 x 51 cells, whose faces sit
+// on the rows' tangent planes, the storage takes the faces' line solid fraction (0.02) and the
+// flux the grains' face shares (0.785): the test misses sevenfold (0.37).
 TEST_CASE("slow: Terzaghi: the lattice column against U(T_v) in both forms, its m_v against the springs, k against Ergun") {
   const auto s = run_column({"scene.vtk_tv=0"}, "lattice", "consolidation_1d_lattice.toml");
   CHECK(num(s, "max_abs_error_U") <= 0.05);
