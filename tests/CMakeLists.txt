@@ -85,6 +85,10 @@ add_test(NAME "io: Ctrl-C stops a run at a checkpoint, keeps its outputs, exits 
 add_test(NAME "io: a stopped sample preparation continues with --restart to the same sample, byte for byte"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/prep_restart.sh $<TARGET_FILE:mhbs> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/io_prep_restart)
+# A CU run stopped late in its shear and restarted: the whole run's wall time and split (~5 s).
+add_test(NAME "io: a restarted run reports the whole run's wall time and split, not only the part after the restart"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/restart_split.sh $<TARGET_FILE:mhbs> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/io_restart_split)
 # Binary, zlib and ASCII VTK of a small CU run read back by VTK 9 (python3-vtk9), identical (~30 s).
 add_test(NAME "io: VTK files in 3 formats read back by a real VTK reader"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/vtk_read.sh $<TARGET_FILE:mhbs> ${PROJECT_SOURCE_DIR}

@@ -45,13 +45,13 @@ const Registry<std::unique_ptr<Scene>>& scenes() {
 }
 
 void run_scene(Scene& scene, io::RunDirectory& dir, io::Json& summary, bool restart) {
-  const auto t0 = std::chrono::steady_clock::now();
   sim::Simulation sim(dir, summary, scene.checkpoint_settings());
   sim.vtk_encoding = scene.vtk_encoding;
-  auto wall_time = [&] {
-    const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  auto wall_time = [&] {  // the whole run's, over its restarts
+    const double w = sim.wall_time_s();
     summary["wall_time_s"] = w;
-    summary["wall_time_split"] = sim.timers.split_json(w);
+    summary["wall_time_split"] = sim.timers_now().split_json(w);
+    if (sim.wall_before_s > 0) summary["wall_time_before_restart_s"] = sim.wall_before_s;
   };
   try {
     scene.declare_outputs(sim);

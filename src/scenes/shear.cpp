@@ -117,7 +117,10 @@ void ShearStage::run(sim::Simulation& sim) {
       wall(s, w).servo.integral = 0.0;
     }
   progress_ = std::make_unique<Progress>("shear", max_strain_, 10.0, "axial strain");
-  if (undrained_) start_fluid(sim, resumed);
+  if (undrained_) {
+    start_fluid(sim, resumed);
+    sim.live_coupling = &fluid_->coupler().timers;  // counted by the checkpoints until added below
+  }
   if (!resumed) {
     started_ = true;
     record(sim, true);
@@ -126,6 +129,7 @@ void ShearStage::run(sim::Simulation& sim) {
   if (fluid_) {
     fluid_stats_ = io::integrator_stats_json(fluid_->stats(), fluid_->coupler().integrator().name(), fluid_->model().model_name()).dump();
     sim.timers.add(fluid_->coupler().timers);
+    sim.live_coupling = nullptr;
     equalisation_time_ = fluid_->equalisation_time();
     exchange_imbalance_ = fluid_->coupler().exchange_imbalance_rel();
     exchange_ = io::Json::object();

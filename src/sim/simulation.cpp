@@ -61,6 +61,19 @@ void Simulation::close_outputs() {
   for (auto& [n, s] : series_list_) s->close();
 }
 
+std::string Simulation::save_timers() const {
+  BinaryWriter w;
+  const Timers t = timers_now();
+  for (double v : {wall_time_s(), t.dem.seconds(), t.fluid.seconds(), t.coupling.seconds(), t.output.seconds()}) w.put(v);
+  return w.data();
+}
+
+void Simulation::restore_timers(const std::string& blob, const std::string& what) {
+  BinaryReader r(blob, what);
+  wall_before_s = r.get<double>();
+  for (Stopwatch* t : {&timers.dem, &timers.fluid, &timers.coupling, &timers.output}) t->add(r.get<double>());
+}
+
 std::string Simulation::save_outputs() const {
   BinaryWriter w;
   w.put<uint64_t>(series_list_.size());

@@ -19,6 +19,7 @@ Checkpoint snapshot(const Simulation& sim, const StageList& stages, const std::s
   ck.stage = sim.stage;
   ck.set("dem", dem::save_dem(const_cast<dem::DemSystem&>(sim.dem)));
   ck.set("outputs", sim.save_outputs());
+  ck.set("timers", sim.save_timers());
   for (const auto& st : stages) {
     BinaryWriter w;
     st->save(w);
@@ -37,6 +38,7 @@ size_t restore(Simulation& sim, StageList& stages, const std::string& scene) {
     throw Error(path + " was written by an earlier mhbs version (no stage states); rerun the case without --restart");
   dem::load_dem(*ck.blob("dem"), sim.dem, path);
   sim.restore_outputs(*ck.blob("outputs"), path);
+  if (const std::string* t = ck.blob("timers")) sim.restore_timers(*t, path + " (timers)");  // older checkpoints: none
   const size_t at = resume_index(stages, ck.stage, path);
   for (auto& st : stages)
     if (const std::string* b = ck.blob(stage_blob(*st))) {

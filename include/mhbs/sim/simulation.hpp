@@ -53,6 +53,23 @@ class Simulation {
   io::RunDirectory& dir;
   io::Json& summary;
   Timers timers;
+  /// A coupler's timers while its stage runs, before the stage adds them to `timers`: a
+  /// checkpoint counts them, so a restarted run's split covers the whole run.
+  const coupling::CouplingTimers* live_coupling = nullptr;
+  /// Wall time of this run before its last restart [s] (from the checkpoint), and the whole run's.
+  double wall_before_s = 0.0;
+  double wall_time_s() const {
+    return wall_before_s + std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  }
+  /// The timers so far, a running coupler's included.
+  Timers timers_now() const {
+    Timers t = timers;
+    if (live_coupling) t.add(*live_coupling);
+    return t;
+  }
+  /// The timers as a checkpoint keeps them (timers_now), and their restoration.
+  std::string save_timers() const;
+  void restore_timers(const std::string& blob, const std::string& what);
   io::VtkEncoding vtk_encoding = io::VtkEncoding::Binary;  ///< of every VTK frame
 
   /// A time series NAME.csv in the run folder, kept in the checkpoint. Declared before the stages run.
@@ -85,6 +102,7 @@ class Simulation {
 
  private:
   CheckpointSettings ck_;
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   long run_steps_ = 0;
   std::chrono::steady_clock::time_point last_ckpt_;
   std::vector<std::pair<std::string, std::unique_ptr<SeriesRecorder>>> series_list_;
