@@ -134,6 +134,40 @@ void edit_manifest(const std::string& dir, const std::function<void(io::Json&)>&
 }
 
 namespace {
+
+// One runner per folder: a second `mhbs campaign | study | calibrate` on the same output would
+// run the same cases into the same folders. Held (flock, released by the kernel when the process
+// ends) while the runner runs; close-on-exec, so the cases it starts do not hold it.
+class FolderLock {
+ public:
+  FolderLock(const std::string& dir, const std::string& kind) {
+    const std::string path = (fs::path(dir) / ".mhbs.lock").string();
+    fd_ = ::open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw Error("cannot open " + path + ": " + std::strerror(errno));
+    if (flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      const int err = errno;
+      char buf[32] = {};
+      const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+      ::close(fd_);
+      if (err == EWOULDBLOCK)
+        throw Error(fmt::format("{}: another mhbs is running on {} (pid {}); wait for it to finish or stop it, then rerun: "
+                                "finished cases are kept", kind, dir, n > 0 ? std::string(buf, static_cast<size_t>(n)) : "?"));
+      throw Error("cannot lock " + path + ": " + std::strerror(err));
+    }
+    const std::string pid = std::to_string(::getpid());
+    if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) < 0) { /* the pid is only for the message */ }
+  }
+  ~FolderLock() {
+    flock(fd_, LOCK_UN);
+    ::close(fd_);
+  }
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 constexpr const char* kDeleted = " (deleted)";  // what the kernel appends to /proc/self/exe once the file is replaced
 std::string proc_self_exe() {
   std::error_code ec;
@@ -252,6 +286,7 @@ class Runner {
     }
     fs::create_directories(fs::path(opt_.output) / "logs");
     fs::create_directories(fs::path(opt_.output) / "cases");
+    const FolderLock lock(opt_.output, opt_.kind);
     if (r.skipped)
       log::info(opt_.kind + ": " + std::to_string(r.skipped) + " of " + std::to_string(cases_.size()) +
                 " cases already finished; they are kept");

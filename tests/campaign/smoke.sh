@@ -1,8 +1,8 @@
 #!/bin/bash
 # The smoke campaign (configs/campaign_smoke.toml) end to end: 4 cases with --jobs 2, the
 # manifest, the fits; killed (SIGKILL of the whole process group) mid-run and rerun: it
-# finishes without redoing finished cases; a case with an invalid config fails alone, with its
-# error in the manifest.   usage: smoke.sh <mhbs> <source dir> <work dir>
+# finishes without redoing finished cases; a second campaign on the folder while the first runs
+# is refused; a case with an invalid config fails alone, with its error in the manifest.   usage: smoke.sh <mhbs> <source dir> <work dir>
 set -euo pipefail
 mhbs=$1; src=$2; work=$3
 py=python3
@@ -20,6 +20,10 @@ for i in $(seq 1 600); do
     break
   fi
 done
+# while it runs, a second campaign on the same folder is refused, naming the running one
+rc=0; "$mhbs" campaign configs/campaign_smoke.toml --output "$work/c" --jobs 2 > "$work/second.log" 2>&1 || rc=$?
+[ "$rc" -ne 0 ] || fail "a second campaign on the running folder was not refused: $(tail -3 "$work/second.log")"
+grep -q "another mhbs is running on $work/c (pid $pid)" "$work/second.log" || fail "the refusal does not name the running campaign: $(cat "$work/second.log")"
 kill -KILL -- -"$pid" 2>/dev/null || true
 wait "$pid" 2>/dev/null || true
 done_before=$($py -c "
