@@ -136,7 +136,7 @@ void edit_manifest(const std::string& dir, const std::function<void(io::Json&)>&
 namespace {
 
 // One runner per folder: a second `mhbs campaign | study | calibrate` on the same output would
-// run the same cases into the same folders. Held (flock, released by the kernel when the process
+// run the same cases into the same folders (a Slurm array's tasks share it by design: exempt). Held (flock, released by the kernel when the process
 // ends) while the runner runs; close-on-exec, so the cases it starts do not hold it.
 class FolderLock {
  public:
@@ -286,7 +286,9 @@ class Runner {
     }
     fs::create_directories(fs::path(opt_.output) / "logs");
     fs::create_directories(fs::path(opt_.output) / "cases");
-    const FolderLock lock(opt_.output, opt_.kind);
+    // (a Slurm array task runs one case beside its siblings, merging its own manifest entry)
+    std::optional<FolderLock> lock;
+    if (!opt_.merge) lock.emplace(opt_.output, opt_.kind);
     if (r.skipped)
       log::info(opt_.kind + ": " + std::to_string(r.skipped) + " of " + std::to_string(cases_.size()) +
                 " cases already finished; they are kept");

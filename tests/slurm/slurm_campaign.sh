@@ -22,7 +22,9 @@ wait_idle() {  # until none of our jobs is queued or running
   squeue; fail "Slurm jobs did not finish in 7.5 minutes"
 }
 
-# 1. end to end, and the same fits as the local backend
+# 1. end to end, and the same fits as the local backend (a sample job only when the smoke
+#    campaign's sample, runs/sample_small in the source tree, does not exist yet)
+sample_existed=0; [ -f runs/sample_small/sample.ckpt ] && sample_existed=1
 "$mhbs" -q campaign configs/campaign_smoke.toml --output "$work/local" --jobs 2 || fail "local smoke campaign failed"
 "$mhbs" campaign configs/campaign_smoke.toml --output "$work/slurm" --backend slurm --job-prefix t1 > "$work/submit1.log" 2>&1 \
   || fail "submission failed: $(cat "$work/submit1.log")"
@@ -38,14 +40,15 @@ for c in "$work"/local/cases/*/; do
   cmp -s "$c/timeseries.csv" "$work/slurm/cases/$n/timeseries.csv" || fail "case $n: the Slurm time series differs from the local one"
   cmp -s "$c/bonds_broken.csv" "$work/slurm/cases/$n/bonds_broken.csv" || fail "case $n: the Slurm bonds_broken.csv differs"
 done
-$py - "$work/slurm" <<'PY'
+$py - "$work/slurm" "$sample_existed" <<'PY'
 import json, sys
 m = json.load(open(sys.argv[1] + "/manifest.json"))
+sample_existed = sys.argv[2] == "1"
 for c in m["cases"]:
     assert c["state"] == "done", c
     assert c["slurm"]["array_job_id"] and c["slurm"]["array_index"] != "", c
     assert c["wall_time_s"] > 0
-assert m["slurm"]["sample_job_id"] and m["slurm"]["finalize_job_id"]
+assert bool(m["slurm"]["sample_job_id"]) != sample_existed and m["slurm"]["finalize_job_id"], m["slurm"]
 print("slurm manifest ok")
 PY
 test -s "$work/slurm/report.html" || echo "note: no report.html (no python3 with matplotlib for the finalize job)"
