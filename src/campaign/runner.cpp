@@ -152,12 +152,16 @@ class FolderLock {
       if (err == EWOULDBLOCK)
         throw Error(fmt::format("{}: another mhbs is running on {} (pid {}); wait for it to finish or stop it, then rerun: "
                                 "finished cases are kept", kind, dir, n > 0 ? std::string(buf, static_cast<size_t>(n)) : "?"));
-      throw Error("cannot lock " + path + ": " + std::strerror(err));
+      // a file system without flock (some network mounts): run, unguarded
+      log::warn(kind + ": cannot lock " + path + " (" + std::strerror(err) + "); nothing stops a second run on this folder");
+      fd_ = -1;
+      return;
     }
     const std::string pid = std::to_string(::getpid());
     if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) < 0) { /* the pid is only for the message */ }
   }
   ~FolderLock() {
+    if (fd_ < 0) return;
     flock(fd_, LOCK_UN);
     ::close(fd_);
   }
