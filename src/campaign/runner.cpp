@@ -136,8 +136,9 @@ void edit_manifest(const std::string& dir, const std::function<void(io::Json&)>&
 namespace {
 
 // One runner per folder: a second `mhbs campaign | study | calibrate` on the same output would
-// run the same cases into the same folders (a Slurm array's tasks share it by design: exempt). Held (flock, released by the kernel when the process
-// ends) while the runner runs; close-on-exec, so the cases it starts do not hold it.
+// run the same cases into the same folders (a Slurm array's tasks share it by design: exempt).
+// Held (flock, released by the kernel when the process ends) while the runner runs;
+// close-on-exec, so the cases it starts do not hold it.
 class FolderLock {
  public:
   FolderLock(const std::string& dir, const std::string& kind) {
