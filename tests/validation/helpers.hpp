@@ -2,6 +2,7 @@
 // 400-disk sample of configs/sample_small.toml in a test's own folder, run a scene in-process
 // and read numbers from its summary.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -79,6 +80,13 @@ inline std::vector<std::string> csv_header(const std::filesystem::path& p) {
   std::stringstream ss(line);
   while (std::getline(ss, cell, ',')) names.push_back(cell);
   return names;
+}
+
+/// The index of column `name` among a CSV header's names (csv_header); the test stops if it is absent.
+inline size_t csv_column(const std::vector<std::string>& names, const std::string& name) {
+  const auto it = std::find(names.begin(), names.end(), name);
+  REQUIRE_MESSAGE(it != names.end(), "no column " << name);
+  return static_cast<size_t>(it - names.begin());
 }
 
 /// Two time-series rows equal bit for bit, NaN cells (e.g. skempton_A before the deviator

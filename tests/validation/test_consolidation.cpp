@@ -27,11 +27,7 @@ io::Json run_column(const std::vector<std::string>& overrides, const std::string
 void check_base_balance(const std::string& dir_name, double p0) {
   const auto dir = std::filesystem::temp_directory_path() / ("mhbs_val_consolidation_" + dir_name);
   const std::vector<std::string> names = testing::csv_header(dir / "timeseries.csv");
-  auto col = [&](const std::string& n) {
-    const auto it = std::find(names.begin(), names.end(), n);
-    REQUIRE(it != names.end());
-    return static_cast<size_t>(it - names.begin());
-  };
+  auto col = [&](const std::string& n) { return testing::csv_column(names, n); };
   const size_t itv = col("T_v"), ib = col("base_sigma_eff_change_Pa"), iu = col("u_excess_cell00_Pa");
   const auto rows = testing::csv_rows(dir / "timeseries.csv");
   for (const auto& w : std::vector<std::pair<double, double>>{{0.02, 0.1}, {0.1, 0.3}, {0.3, 1.0}, {1.0, 2.01}}) {
@@ -75,11 +71,7 @@ TEST_CASE("consolidation: reduced column: linear m_v, k against Ergun's Darcy li
   // load p0 within 3 %.
   const auto dir = std::filesystem::temp_directory_path() / "mhbs_val_consolidation_reduced";
   const auto names = testing::csv_header(dir / "timeseries.csv");
-  auto col = [&](const std::string& n) {
-    const auto it = std::find(names.begin(), names.end(), n);
-    REQUIRE(it != names.end());
-    return static_cast<size_t>(it - names.begin());
-  };
+  auto col = [&](const std::string& n) { return testing::csv_column(names, n); };
   const size_t itv = col("T_v"), iu = col("U_sim"), ib = col("base_sigma_eff_change_Pa"), iu0 = col("u_excess_cell00_Pa"),
                iset = col("U_settlement");
   const auto rows = testing::csv_rows(dir / "timeseries.csv");

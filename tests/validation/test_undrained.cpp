@@ -351,11 +351,7 @@ TEST_CASE("undrained: the peak does not depend on the output interval, and it is
   // The fine run has a row at every coupling interval: the windowed maximum recomputed here from
   // its rows (a mean over the last peak_window of strain, once the rows span it) is the summary's.
   const auto names = testing::csv_header(fs::path(fine) / "timeseries.csv");
-  auto col = [&](const std::string& n) {
-    const auto it = std::find(names.begin(), names.end(), n);
-    REQUIRE(it != names.end());
-    return static_cast<size_t>(it - names.begin());
-  };
+  auto col = [&](const std::string& n) { return testing::csv_column(names, n); };
   const size_t ie = col("axial_strain"), iq = col("q_Pa"), i1 = col("sigma1_Pa"), i3 = col("sigma3_Pa"),
                iu = col("u_excess_mean_Pa");
   const auto rows = csv_rows(fs::path(fine) / "timeseries.csv");
@@ -405,10 +401,8 @@ TEST_CASE("slow: the automatic coupling interval keeps the 6000-disk CU sample a
                    "coupling.auto_stability=" + stability};
     scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/cu_reference.toml", o);
     const auto names = testing::csv_header(kWork / name / "timeseries.csv");
-    const size_t ie = static_cast<size_t>(std::find(names.begin(), names.end(), "axial_strain") - names.begin());
-    const size_t ik = static_cast<size_t>(std::find(names.begin(), names.end(), "kinetic_energy_J") - names.begin());
-    const size_t ib = static_cast<size_t>(std::find(names.begin(), names.end(), "bonds_broken_shear") - names.begin());
-    REQUIRE(ik < names.size());
+    const size_t ie = testing::csv_column(names, "axial_strain"), ik = testing::csv_column(names, "kinetic_energy_J"),
+                 ib = testing::csv_column(names, "bonds_broken_shear");
     double ke = 0, n = 0, broken = 0;
     for (const auto& r : csv_rows(kWork / name / "timeseries.csv"))
       if (r[ie] >= 0.002) { ke += r[ik]; n += 1; broken = std::max(broken, r[ib]); }
