@@ -72,7 +72,6 @@ void check_ramp(double Tv, double Tc) {
   if (Tv < 0 || Tc < 0) throw Error("Terzaghi (ramped load): T_v and T_c must be >= 0");
 }
 
-
 // The ramped load's series for the mode weight w(M) (2/M^3 sin(M Z) for u, 2/M^4 for its mean),
 // whose sum over the modes is S (Z - Z^2/2, 1/3), and env(M) >= |w(M)|: on the ramp
 // [S - sum w exp(-M^2 T)] / T_c, after it sum w [exp(-M^2 (T - T_c)) - exp(-M^2 T)] / T_c.
