@@ -7,15 +7,48 @@
 # into OUT/samples_stiff, from configs/sample_prep_stiff.toml) and linked into every run. A clean
 # case depends only on the pressure transfer and the contact rigidity (no bonds), so a run reuses
 # (links) a finished clean case of an earlier run with the same two levels.
+# Finished cases survive a lost OUT: every finished case's summary.json is copied (after each run,
+# and by `analysis/reconcile/run.sh --persist OUT` at any time) into docs/studies/reconcile/cases/,
+# which is committed, and put back into OUT before the runs start; the runner keeps a case whose
+# summary.json says completed, and scoring needs nothing else of it.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+persist_only=0
+if [ "${1:-}" = "--persist" ]; then persist_only=1; shift; fi
 out=${1:-runs/reconcile}
 shift $(( $# > 0 ? 1 : 0 ))
+store=docs/studies/reconcile/cases
+persist() {  # every finished case (not a link to another run's) into the store
+  local s c n=0
+  for s in "$out"/run*/cases/*/summary.json; do
+    [ -e "$s" ] || continue
+    c=${s%/summary.json}
+    [ -L "$c" ] && continue
+    grep -q '"status": "completed"' "$s" || continue
+    local dst="$store/$(basename "$(dirname "$(dirname "$c")")")/${c##*/}"
+    cmp -s "$s" "$dst/summary.json" && continue
+    mkdir -p "$dst" && cp "$s" "$dst/summary.json" && n=$((n + 1))
+  done
+  echo "$(date +%T) persisted $n new finished case(s) into $store" >&2
+}
+restore() {  # the store's finished cases back into OUT, where OUT lacks them
+  local s c n=0
+  for s in "$store"/run*/*/summary.json; do
+    [ -e "$s" ] || continue
+    c=${s%/summary.json}
+    local dst="$out/$(basename "$(dirname "$c")")/cases/${c##*/}"
+    [ -e "$dst/summary.json" ] && continue
+    mkdir -p "$dst" && cp "$s" "$dst/summary.json" && n=$((n + 1))
+  done
+  [ $n -eq 0 ] || echo "$(date +%T) restored $n finished case(s) from $store" >&2
+}
+if [ $persist_only -eq 1 ]; then persist; exit 0; fi
 mhbs=${MHBS:-build/mhbs}
 jobs=${JOBS:-2}
 runs=("$@")
 [ ${#runs[@]} -gt 0 ] || runs=(01 02 03 04 05 06 07 08 09 10 11 12 13 14 15 16)
 mkdir -p "$out"
+restore
 prep() {  # prep SET_DIR CONFIG SEED
   local d="$out/$1/cases/s$3"
   [ -f "$d/sample.ckpt" ] && return 0
@@ -43,5 +76,6 @@ for r in "${runs[@]}"; do
   done
   echo "$(date +%T) run$r ($transfer, $rigidity)" >&2
   "$mhbs" campaign "$cfg" --output "$dir" --jobs "$jobs" > "$dir.log" 2>&1 || echo "$(date +%T) run$r: some cases failed, see $dir.log" >&2
+  persist
 done
 echo "$(date +%T) reconciliation runs done: $out" >&2
