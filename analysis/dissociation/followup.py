@@ -45,6 +45,20 @@ def read_set(out, name):
     return cases, beyond
 
 
+def study_t50(study, mode, k):
+    """t_50 [s] of the study's a = 1, q_hold = 0.7 MPa run: from its folder, or, where that is
+    gone, from the study's published cases.csv (the same number, written from that folder)."""
+    c = rp.read_case(os.path.join(study, rp.case_name(mode, 0.7, 1.0, k)))
+    if c:
+        return c["t_50"]
+    with open(os.path.join(HERE, "..", "..", "docs", "studies", "dissociation", "cases.csv")) as f:
+        for r in csv.DictReader(f):
+            if (r["mode"] == mode and float(r["q_hold_Pa"]) == 0.7e6 and float(r["reacting_area_factor"]) == 1.0
+                    and int(r["sample"]) == k):
+                return float(r["t50_s"])
+    return math.nan
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out", help="the follow-up's folder (analysis/dissociation/followup.sh)")
@@ -104,9 +118,9 @@ def main():
         d = []
         for k in rp.SAMPLES:
             new = c2.get((mode, 0.7, 1.0, k))
-            old = rp.read_case(os.path.join(args.study, rp.case_name(mode, 0.7, 1.0, k)))
-            if new and old and math.isfinite(new["t_50"]) and math.isfinite(old["t_50"]):
-                d.append(new["t_50"] / old["t_50"] - 1)
+            old = study_t50(args.study, mode, k)
+            if new and math.isfinite(new["t_50"]) and math.isfinite(old):
+                d.append(new["t_50"] / old - 1)
         verdict = ("—" if len(d) < len(rp.SAMPLES) else
                    "within ±2 % on every sample" if max(abs(x) for x in d) <= CAP_BAND else
                    "outside ±2 % on a sample: the [0.01, 1] verdict carries this limitation")

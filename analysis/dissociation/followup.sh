@@ -3,13 +3,24 @@
 #   analysis/dissociation/followup.sh [OUT]   (env: MHBS, the binary; JOBS, default 1; SAMPLES, a
 #                                              folder with s1/s2/s3/sample.ckpt, default the study's)
 #   python3 analysis/dissociation/followup.py OUT [--publish docs/studies/dissociation]
+# A finished run survives a lost OUT: its summary.json and timeseries.csv (gzipped) go into
+# docs/studies/dissociation/followup_runs/ (committed) as it ends, and back into OUT before the
+# runs start; run_case keeps a run whose summary says completed, and followup.py reads only those.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:-runs/dissociation_followup}
+store=docs/studies/dissociation/followup_runs
 mhbs=${MHBS:-build/mhbs}
 jobs=${JOBS:-1}
 samples=${SAMPLES:-runs/dissociation/samples}
 mkdir -p "$out"
+for s in "$store"/*/*/summary.json; do  # restore
+  [ -e "$s" ] || continue
+  c=${s%/summary.json}; dst="$out/${c#"$store"/}"
+  [ -e "$dst/summary.json" ] && continue
+  mkdir -p "$dst" && gunzip -c "$c/timeseries.csv.gz" > "$dst/timeseries.csv" && cp "$s" "$dst/summary.json"
+  echo "$(date +%T) restored ${c#"$store"/} from $store" >&2
+done
 source analysis/dissociation/lib.sh
 prepare_samples
 cases=()  # SET MODE Q A K, in the registered order
@@ -26,8 +37,12 @@ run_case_followup() {  # SET MODE Q A K
   fi
   run_case "$out/$set/${mode}_q${q}_a${a}_s${k}" "$mode" "$q" "$a" "$k" --set "stages.hold.hold_time=$hold" \
     --set "stages.hold.max_time_step=$cap" --set "scene.vtk_interval=$vtk"
+  local dir="$out/$set/${mode}_q${q}_a${a}_s${k}" dst="$store/$set/${mode}_q${q}_a${a}_s${k}"
+  if grep -q '"status": "completed"' "$dir/summary.json" 2>/dev/null && [ ! -e "$dst/summary.json" ]; then
+    mkdir -p "$dst" && gzip -9nc "$dir/timeseries.csv" > "$dst/timeseries.csv.gz" && cp "$dir/summary.json" "$dst/"
+  fi
 }
 export -f run_case run_case_followup
-export out mhbs samples
+export out mhbs samples store
 printf '%s\n' "${cases[@]}" | xargs -P "$jobs" -I{} bash -c 'run_case_followup {}'
 echo "$(date +%T) dissociation follow-up done: $out" >&2
