@@ -244,7 +244,8 @@ void BondStage::summarise(const sim::Simulation& sim, io::Json& summary) const {
   bj["B_max_m"] = report_.B_max;
   bj["h_min_mean_m"] = report_.h_mean;
   bj["h_min_max_m"] = report_.h_max;
-  bj["envelope_reading"] = s.envelope == models::EnvelopeReading::A ? "A" : "B";
+  // as configured: a clean case has no bonds, and the DEM state keeps its default
+  bj["envelope_reading"] = bonds_.reading == models::EnvelopeReading::A ? "A" : "B";
   bj["failure_forces"] = failure_on_springs_ ? "springs" : "springs_and_dashpots";
   summary["bonding"] = bj;
   summary["bonds_initial"] = static_cast<long>(s.bonds.size());

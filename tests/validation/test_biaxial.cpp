@@ -127,9 +127,13 @@ TEST_CASE("slow: the manuscript's sample reaches e_p = 0.22 +- 0.005 at 400 x 80
 TEST_CASE("biaxial: MH bonds raise the peak strength, S_Hb = 0 bonds nothing") {
   const std::string sample = small_sample("bonds");
   auto peak = [](const std::string& dir) { return testing::num(testing::summary(dir), "peak_q_Pa"); };
-  const std::string clean = biaxial("clean", {"conditions.hydrate_saturation=0"}, false, sample);
+  // (reading B on the clean case: it has no bonds, and its summary still reports the configured reading)
+  const std::string clean =
+      biaxial("clean", {"conditions.hydrate_saturation=0", "dem.bonds.envelope_reading=\"B\""}, false, sample);
   const std::string bonded = biaxial("bonded", {"conditions.hydrate_saturation=\"25 %\""}, false, sample);
   CHECK(testing::num(testing::summary(clean), "bonds_initial") == 0);
+  CHECK(testing::summary(clean)["bonding"]["envelope_reading"].get<std::string>() == "B");
+  CHECK(testing::summary(bonded)["bonding"]["envelope_reading"].get<std::string>() == "A");
   CHECK(peak(bonded) > 1.2 * peak(clean));
   // the bisection on the bond width reaches the target S_Hb
   CHECK(std::abs(testing::summary(bonded)["bonding"]["saturation_achieved"].get<double>() - 0.25) < 0.005);
