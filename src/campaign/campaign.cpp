@@ -1,5 +1,6 @@
 #include "mhbs/campaign/campaign.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -17,6 +18,7 @@
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/files.hpp"
 #include "mhbs/core/log.hpp"
+#include "mhbs/models/hydrate.hpp"
 #include "mhbs/scenes/scene.hpp"
 
 namespace fs = std::filesystem;
@@ -44,6 +46,41 @@ std::string fmt_g(double v) { return fmt::format("{:.10g}", v); }
 
 }  // namespace
 
+// The DEM step of the described CU test against the step of the runs the cost constants were
+// measured on (configs/cu_reference.toml's settings: timestep factor 0.2, contacts and walls
+// 6e7 / 4e7 N/m, rule 2Et at 268 K, 10 MPa), as DemSystem::critical_timestep forms it: the
+// stiffest of a grain pair (k_n + K_n,b, or 3 (k_s + K_s,b) with K_s,b = 2/3 K_n,b; 3 = 1 +
+// m r^2 / I of a disk) and a wall (counted half: the grain's whole mass moves against it, a pair's
+// reduced mass is half a grain's), dt ~ factor / sqrt(k). Checked on the reconciliation runs: at
+// 6e8 / 4e8 N/m the bonded step (T268) is 1.346x shorter than the clean one, the formula's 1.348,
+// and a clean test took 3.2x the wall time of one at 6e7 / 4e7 (the formula's sqrt(10) = 3.16).
+// Rule (b) EBt/h: its stiffest bond as 5.8 x 2Et, the 2.3x shorter step measured at the reference
+// settings (docs/studies/reconcile/design.md). An explicit dem.timestep is not modelled (the estimate assumes the factor's step).
+double dem_step_ratio(const io::Json& d) {
+  const io::Json* st = io::find(d, "dem_step");
+  if (!st) return 1.0;
+  auto stiffest = [](double kn, double ks, double wkn, double wks, double kb) {
+    return std::max({kn + kb, 3.0 * (ks + 2.0 / 3.0 * kb), 0.5 * wkn, 1.5 * wks});
+  };
+  const bool bonded = io::bool_or(d, "bonded", false);
+  const double rule_b = io::string_or(*st, "bond_stiffness_rule", "2Et") == "EBt/h" ? 5.8 : 1.0;
+  const double kb = bonded ? rule_b * io::number_or(*st, "bond_kn_2Et_N_m", 0.0) : 0.0;
+  const double k = stiffest(io::number_or(*st, "contact_kn_N_m", 6e7), io::number_or(*st, "contact_ks_N_m", 4e7),
+                            io::number_or(*st, "wall_kn_N_m", 6e7), io::number_or(*st, "wall_ks_N_m", 0.0), kb);
+  const double kb_ref = 2.0 * models::hydrate_properties(10e6, 268.0, 0.8, false).E;  // 489.8 MN/m
+  const double k_ref = stiffest(6e7, 4e7, 6e7, 0.0, bonded ? kb_ref : 0.0);
+  const double factor = io::number_or(*st, "timestep_factor", 0.2);
+  return 0.2 / factor * std::sqrt(k / k_ref);
+}
+
+// Only the DEM's share of a CU test follows its step; the coupling and the fluid follow the fluid's
+// steps. The shares at the reference settings (one core, 6 000 disks, 10 %/s to 5 %, 1 MPa): bonded
+// T268 DEM 83 s of 105 s, clean (membrane transfer) 13.6 s of 36 s.
+double dem_cost_factor(const io::Json& d) {
+  const double share = io::bool_or(d, "bonded", false) ? 0.8 : 0.4;
+  return 1.0 - share + share * dem_step_ratio(d);
+}
+
 double estimate_prepare_s(double particles) {
   return particles * kCostPrepare * std::sqrt(particles / 6000.0) * size_factor(particles);
 }
@@ -55,7 +92,8 @@ RunEstimate estimate_run(const io::Json& d, double cost_clean, double cost_bonde
   const double n = io::number_or(d, "particles", NAN);
   const double k = io::bool_or(d, "bonded", false) ? cost_bonded : cost_clean;
   e.run_s = io::bool_or(d, "sample_preparation", false) ? estimate_prepare_s(n)
-                                                         : n * io::number_or(d, "loading_time_s", NAN) * k * size_factor(n);
+                                                         : n * io::number_or(d, "loading_time_s", NAN) * k * size_factor(n) *
+                                                               dem_cost_factor(d);
   const std::string ck = io::string_or(d, "sample_checkpoint", "");
   e.prepare = !ck.empty() && !fs::exists(ck) && !io::string_or(d, "sample_prepare", "").empty();
   if (e.prepare) e.prepare_s = estimate_prepare_s(n);

@@ -130,6 +130,12 @@ void LoadSampleStage::run(sim::Simulation& sim) {
 void LoadSampleStage::resume(sim::Simulation& sim) { dem::apply_dem(dem_, sim.dem); }
 
 void LoadSampleStage::describe(io::Json& j) const {
+  // what sets the DEM step (DemSystem::critical_timestep), for the cost estimate
+  io::Json& st = j["dem_step"];
+  st["contact_kn_N_m"] = dem_.contact.kn;
+  st["contact_ks_N_m"] = dem_.contact.friction > 0 ? dem_.contact.ks : 0.0;
+  st["wall_kn_N_m"] = dem_.wall.kn;
+  st["wall_ks_N_m"] = dem_.wall.friction > 0 ? dem_.wall.ks : 0.0;
   j["sample_checkpoint"] = checkpoint_;
   j["sample_prepare"] = prepare_;
   if (std::filesystem::exists(checkpoint_)) {
@@ -200,6 +206,14 @@ void BondStage::describe(io::Json& j) const {
   j["bond_strength_factor"] = strength_factor_;
   const double margin = models::hydrate_stability_margin(cond_.back_pressure, cond_.temperature, salinity_);
   if (!std::isnan(margin)) j["hydrate_stability_margin_Pa"] = margin;
+  io::Json& st = j["dem_step"];
+  st["timestep_factor"] = timestep_.factor;
+  if (timestep_.explicit_dt > 0) st["timestep_s"] = timestep_.explicit_dt;
+  st["bond_stiffness_rule"] = bonds_.stiffness == models::BondStiffnessRule::TwoEt ? "2Et" : "EBt/h";
+  // rule (a)'s K_n = 2 E t (physics.md §3.5), t = 1 m (the samples' thickness); rule (b) scales it
+  if (cond_.hydrate_saturation > 0)
+    st["bond_kn_2Et_N_m"] =
+        2.0 * models::hydrate_properties(cond_.back_pressure, cond_.temperature, hydrate_density_, kelvin_ratio_).E;
 }
 
 void BondStage::save(BinaryWriter& w) const {

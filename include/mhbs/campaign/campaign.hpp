@@ -85,7 +85,14 @@ struct RunEstimate {
   double run_s = 0, prepare_s = 0;
   bool prepare = false;  ///< the sample must be prepared first
 };
+/// A CU test's a-priori wall time: particles x loading time x cost per particle-second (the
+/// reference settings' `cost_clean` or `cost_bonded`) x dem_cost_factor; a preparation's by its disks.
 RunEstimate estimate_run(const io::Json& described, double cost_clean, double cost_bonded);
+/// The reference CU test's DEM step over the described test's (its timestep factor and stiffest
+/// contact, wall or bond), from describe()'s "dem_step"; 1 when it has none.
+double dem_step_ratio(const io::Json& described);
+/// The described CU test's cost over the reference's: its DEM share x dem_step_ratio, the rest as is.
+double dem_cost_factor(const io::Json& described);
 RunEstimate estimate_run(const io::Json& described);
 /// The multilayer preparation of `particles` disks (configs/sample_prep.toml's protocol) [s].
 double estimate_prepare_s(double particles);
