@@ -71,6 +71,9 @@ class Campaign:
         names why (the form does not describe the data)."""
         m, ens = t["measure"], self.ens
         if m == "envelope":
+            for env in self.fits.get("envelopes", []):  # the fit failed: the statistic cannot be formed
+                if env.get("condition") == t["condition"] and "error" in env.get(t["envelope"], {}):
+                    return f"{t['envelope']} envelope: {env[t['envelope']]['error']}"
             e = fd.envelope_per_sample(self.fits, t["condition"], t["envelope"])
             i = 0 if t["parameter"] == "phi_deg" else 1
             return {s: v[i] for s, v in e.items()} or None
