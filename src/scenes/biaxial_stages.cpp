@@ -63,6 +63,10 @@ LoadSampleStage::LoadSampleStage(Config& cfg) {
   const Section sm = cfg.section("sample");
   checkpoint_ = sm.string("checkpoint", std::nullopt);
   prepare_ = sm.string("prepare", "");
+  // needed only when the sample is missing; then a wrong path is named here, not by the preparation
+  if (!prepare_.empty() && !std::filesystem::exists(checkpoint_) && !std::filesystem::exists(prepare_))
+    sm.fail("prepare", "the sample '" + checkpoint_ + "' does not exist and its preparation config '" + prepare_ +
+                           "' does not either");
   dem_ = dem::read_dem(cfg.section("dem"));
 }
 

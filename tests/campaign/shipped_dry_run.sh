@@ -30,6 +30,12 @@ if "$mhbs" run configs/cu_reference.toml --dry-run --set sample.no_such_key=1 > 
   fail "run --dry-run accepted an unknown key"
 fi
 grep -q "no_such_key" "$work/bad.log" || fail "the unknown key's error does not name it: $(cat "$work/bad.log")"
+# a missing sample whose preparation config is missing too is refused before anything runs, by key
+if "$mhbs" run configs/cu_reference.toml --dry-run --set 'sample.checkpoint="no/such/sample.ckpt"' \
+     --set 'sample.prepare="no/such/prep.toml"' > "$work/bad.json" 2> "$work/bad.log"; then
+  fail "run --dry-run accepted a missing sample without a preparation config"
+fi
+grep -q "sample.prepare" "$work/bad.log" || fail "the missing preparation's error does not name sample.prepare: $(cat "$work/bad.log")"
 echo "run --dry-run: every scene config; CU test estimates $(est cu_reference) / $(est cu_reference_24k) / $(est cu_reference_96k) s at 6 000 / 24 000 / 96 000 disks"
 for f in configs/campaign_*.toml configs/calibration/*_campaign.toml configs/calibration/*_truth.toml; do
   n=$(basename "$f" .toml)

@@ -13,7 +13,11 @@ using namespace mhbs;
 
 namespace {
 
-io::Json described(const std::vector<std::string>& set) {
+// the reference CU test with `set`, its disks counted from the preparation's config (wherever the
+// test runs: the config's sample paths are relative to the source tree)
+io::Json described(std::vector<std::string> set) {
+  set.insert(set.begin(), {"sample.prepare=\"" + std::string(MHBS_CONFIG_DIR) + "/sample_prep.toml\"",
+                           "sample.checkpoint=\"no/such/sample.ckpt\""});
   return scenes::load_scene(std::string(MHBS_CONFIG_DIR) + "/cu_reference.toml", set).scene->describe();
 }
 
@@ -42,10 +46,7 @@ TEST_CASE("cost: the CU estimate follows the DEM step: timestep factor, contact,
   // stiffest pair, 3 (k_s + 2/3 x 2Et) with E = 244.9 MPa (`mhbs props --temperature "268 K"`)
   const double k_ref = 3.0 * (4e7 + 2.0 / 3.0 * 2.0 * 244.88e6);
   CHECK(ratio({"dem.wall.normal_stiffness=\"1e12 N/m\""}) == doctest::Approx(std::sqrt(0.5e12 / k_ref)).epsilon(1e-4));
-  // the disks counted from the preparation's config, wherever the test runs
-  const std::string prep = "sample.prepare=\"" + std::string(MHBS_CONFIG_DIR) + "/sample_prep.toml\"";
-  const std::string none = "sample.checkpoint=\"no/such/sample.ckpt\"";
-  const io::Json ref = described({prep, none}), slow = described({prep, none, "dem.timestep_factor=0.05"});
+  const io::Json ref = described({}), slow = described({"dem.timestep_factor=0.05"});
   REQUIRE(std::isfinite(campaign::estimate_run(ref).run_s));
   CHECK(campaign::estimate_run(ref).run_s > 0);
   // and the wall time with its DEM share (0.8 of a bonded test's): 0.2 + 0.8 x 4
