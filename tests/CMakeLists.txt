@@ -54,6 +54,12 @@ add_test(NAME "campaign: smoke campaign killed, resumed, fitted"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/smoke.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign_smoke)
 set_tests_properties("campaign: smoke campaign killed, resumed, fitted" PROPERTIES FIXTURES_SETUP smoke_campaign)
+# Finished cases kept in a store outside the campaign folder outlive it (~35 s).
+add_test(NAME "campaign: finished cases stored outside the folder outlive it (analysis/store_campaign.sh)"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/store.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign_store)
+set_tests_properties("campaign: finished cases stored outside the folder outlive it (analysis/store_campaign.sh)"
+                     PROPERTIES FIXTURES_REQUIRED smoke_campaign)
 # A binary rebuilt while a campaign runs: no further case from the old process, resumed (~25 s).
 add_test(NAME "campaign: a binary replaced mid-campaign starts no further case, the rerun continues"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/rebuilt_binary.sh $<TARGET_FILE:mhbs>

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# Run a campaign (or anything that writes OUT/cases/<case>/summary.json) so that its finished cases
+# outlive OUT: on a machine whose run folders do not last (a scratch file system that is purged, a
+# session that ends), STORE is a folder that does (for this project's long programmes: a committed
+# folder under docs/).
+#   analysis/store_campaign.sh STORE OUT [--every SECONDS] -- COMMAND [ARG ...]
+# Before COMMAND starts, every STORE/<case>/summary.json that OUT lacks is put back into
+# OUT/cases/<case>/ (mhbs campaign keeps a case whose summary says completed). While COMMAND runs
+# (every 300 s by default) and when it ends, every finished case of OUT (summary.json status
+# completed, not a link to another folder's case) is copied into STORE. Exits with COMMAND's status.
+set -euo pipefail
+usage() { echo "usage: $0 STORE OUT [--every SECONDS] -- COMMAND [ARG ...]" >&2; exit 2; }
+[ $# -ge 4 ] || usage
+store=$1 out=$2
+shift 2
+every=300
+if [ "$1" = "--every" ]; then
+  [[ "${2:-}" =~ ^[1-9][0-9]*$ ]] || { echo "$0: --every takes a whole number of seconds, got '${2:-}'" >&2; exit 2; }
+  every=$2
+  shift 2
+fi
+[ "${1:-}" = "--" ] || usage
+shift
+[ $# -gt 0 ] || usage
+
+restore() {
+  local s c n=0
+  for s in "$store"/*/summary.json; do
+    [ -e "$s" ] || continue
+    c=$(basename "$(dirname "$s")")
+    [ -e "$out/cases/$c/summary.json" ] && continue
+    mkdir -p "$out/cases/$c" && cp "$s" "$out/cases/$c/summary.json" && n=$((n + 1))
+  done
+  [ $n -eq 0 ] || echo "$(date +%T) store_campaign: restored $n finished case(s) from $store" >&2
+}
+persist() {
+  local s c n=0
+  for s in "$out"/cases/*/summary.json; do
+    [ -e "$s" ] || continue
+    c=$(dirname "$s")
+    [ -L "$c" ] && continue
+    grep -q '"status": "completed"' "$s" || continue
+    cmp -s "$s" "$store/${c##*/}/summary.json" && continue
+    mkdir -p "$store/${c##*/}" && cp "$s" "$store/${c##*/}/summary.json" && n=$((n + 1))
+  done
+  [ $n -eq 0 ] || echo "$(date +%T) store_campaign: stored $n finished case(s) in $store" >&2
+}
+
+mkdir -p "$store" "$out"
+restore
+"$@" &
+pid=$!
+trap 'kill -INT "$pid" 2>/dev/null || true' INT TERM  # the campaign stops its cases and keeps them
+while kill -0 "$pid" 2>/dev/null; do
+  for _ in $(seq "$every"); do kill -0 "$pid" 2>/dev/null || break; sleep 1; done
+  persist
+done
+rc=0
+wait "$pid" || rc=$?
+persist
+exit $rc
