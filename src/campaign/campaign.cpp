@@ -141,6 +141,16 @@ CampaignSpec read_campaign(const std::string& path) {
   sp.fit.qc_T_K = f.quantity("q_maxc_temperature", Dim::Temperature, 283.0, Range::closed(200.0, 330.0));
   sp.fit.qc_back_pressure_Pa = f.quantity("q_maxc_back_pressure", Dim::Pressure, 10e6, Range::positive());
   sp.fit.sr_series = f.string("sr_series", "saturation");
+  if (f.has("sr_series")) {  // named on purpose: it must be a series of the conditions (the default may be absent)
+    std::set<std::string> known;
+    for (const auto& k : sp.conditions) known.insert(k.series.begin(), k.series.end());
+    if (!known.count(sp.fit.sr_series)) {
+      std::string have;
+      for (const auto& x : known) have += (have.empty() ? "" : ", ") + x;
+      f.fail("sr_series", "'" + sp.fit.sr_series + "' is no condition's series (the conditions' series: " +
+                              (have.empty() ? "none" : have) + ")");
+    }
+  }
   sp.fit.sr_normaliser = f.choice("sr_normaliser", {"void_ratio", "porosity"}, "void_ratio");
   cfg.check_unknown();
 

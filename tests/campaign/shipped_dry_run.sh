@@ -36,6 +36,14 @@ if "$mhbs" run configs/cu_reference.toml --dry-run --set 'sample.checkpoint="no/
   fail "run --dry-run accepted a missing sample without a preparation config"
 fi
 grep -q "sample.prepare" "$work/bad.log" || fail "the missing preparation's error does not name sample.prepare: $(cat "$work/bad.log")"
+# eq. 30 over a series no condition belongs to is refused, naming the key and the series there are
+sed 's/^sr_series = .*/sr_series = "abc"/' configs/campaign_smoke.toml > "$work/bad_series.toml"
+grep -q '^sr_series = "abc"' "$work/bad_series.toml" || fail "the smoke campaign has no sr_series line to change"
+if "$mhbs" campaign "$work/bad_series.toml" --output "$work/bad_series" --dry-run > "$work/bad.log" 2>&1; then
+  fail "campaign --dry-run accepted fit.sr_series naming no condition's series"
+fi
+grep -q "fit.sr_series: 'abc' is no condition's series (the conditions' series: saturation)" "$work/bad.log" ||
+  fail "the bad series' error does not name the key and the series: $(cat "$work/bad.log")"
 echo "run --dry-run: every scene config; CU test estimates $(est cu_reference) / $(est cu_reference_24k) / $(est cu_reference_96k) s at 6 000 / 24 000 / 96 000 disks"
 for f in configs/campaign_*.toml configs/calibration/*_campaign.toml configs/calibration/*_truth.toml; do
   n=$(basename "$f" .toml)
