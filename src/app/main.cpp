@@ -55,8 +55,9 @@ int dry_run(const std::string& config, const std::vector<std::string>& overrides
   j["cost_model"] = "the 2-core development machine, two runs at a time. CU test: particles x loading time x measured "
                     "cost per particle-second at the reference settings, its DEM share (0.8 bonded, 0.4 clean) x the "
                     "reference's DEM step over this test's (timestep factor and the stiffest contact, wall or bond; "
-                    "an explicit dem.timestep is not modelled); preparation: 2.2 ms per disk x sqrt(N/6000) (its steps grow with the "
-                    "sample's height); both x (N/6000)^0.23 above 6 000 disks (the DEM's measured loss of throughput)";
+                    "an explicit dem.timestep is not modelled); preparation: 2.2 ms per disk x sqrt(N/6000) (its "
+                    "steps grow with the sample's height); both x (N/6000)^0.23 above 6 000 disks (the DEM's measured "
+                    "loss of throughput)";
   fmt::print("{}\n", io::dump(j));
   return 0;
 }

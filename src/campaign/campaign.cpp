@@ -55,7 +55,8 @@ std::string fmt_g(double v) { return fmt::format("{:.10g}", v); }
 // 6e8 / 4e8 N/m the bonded step (T268) is 1.346x shorter than the clean one, the formula's 1.348,
 // and a clean test took 3.2x the wall time of one at 6e7 / 4e7 (the formula's sqrt(10) = 3.16).
 // Rule (b) EBt/h: its stiffest bond as 5.8 x 2Et, the 2.3x shorter step measured at the reference
-// settings (docs/studies/reconcile/design.md). An explicit dem.timestep is not modelled (the estimate assumes the factor's step).
+// settings (docs/studies/reconcile/design.md). An explicit dem.timestep is not modelled (the
+// estimate assumes the factor's step).
 double dem_step_ratio(const io::Json& d) {
   const io::Json* st = io::find(d, "dem_step");
   if (!st) return 1.0;
