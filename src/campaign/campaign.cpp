@@ -18,7 +18,6 @@
 #include "mhbs/core/error.hpp"
 #include "mhbs/core/files.hpp"
 #include "mhbs/core/log.hpp"
-#include "mhbs/models/hydrate.hpp"
 #include "mhbs/scenes/scene.hpp"
 
 namespace fs = std::filesystem;
@@ -68,7 +67,7 @@ double dem_step_ratio(const io::Json& d) {
   const double kb = bonded ? rule_b * io::number_or(*st, "bond_kn_2Et_N_m", 0.0) : 0.0;
   const double k = stiffest(io::number_or(*st, "contact_kn_N_m", 6e7), io::number_or(*st, "contact_ks_N_m", 4e7),
                             io::number_or(*st, "wall_kn_N_m", 6e7), io::number_or(*st, "wall_ks_N_m", 0.0), kb);
-  const double kb_ref = 2.0 * models::hydrate_properties(10e6, 268.0, 0.8, false).E;  // 489.8 MN/m
+  const double kb_ref = 2.0 * 244.88e6;  // 2 E t at 268 K, 10 MPa (`mhbs props --temperature "268 K"`), t = 1 m
   const double k_ref = stiffest(6e7, 4e7, 6e7, 0.0, bonded ? kb_ref : 0.0);
   const double factor = io::number_or(*st, "timestep_factor", 0.2);
   return 0.2 / factor * std::sqrt(k / k_ref);

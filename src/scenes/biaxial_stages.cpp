@@ -63,10 +63,7 @@ LoadSampleStage::LoadSampleStage(Config& cfg) {
   const Section sm = cfg.section("sample");
   checkpoint_ = sm.string("checkpoint", std::nullopt);
   prepare_ = sm.string("prepare", "");
-  // needed only when the sample is missing; then a wrong path is named here, not by the preparation
-  if (!prepare_.empty() && !std::filesystem::exists(checkpoint_) && !std::filesystem::exists(prepare_))
-    sm.fail("prepare", "the sample '" + checkpoint_ + "' does not exist and its preparation config '" + prepare_ +
-                           "' does not either");
+  prepare_where_ = sm.where("prepare");
   dem_ = dem::read_dem(cfg.section("dem"));
 }
 
@@ -107,6 +104,7 @@ void LoadSampleStage::run(sim::Simulation& sim) {
     if (prepare_.empty())
       throw Error("sample checkpoint " + checkpoint_ + " does not exist; prepare it with `mhbs run configs/sample_prep.toml "
                   "--output " + out + "` or set sample.prepare to that config");
+    check_prepare();
     RunOptions o;
     o.output = out;
     o.restart = stopped_preparation(out);
@@ -133,7 +131,16 @@ void LoadSampleStage::run(sim::Simulation& sim) {
 
 void LoadSampleStage::resume(sim::Simulation& sim) { dem::apply_dem(dem_, sim.dem); }
 
+// A missing sample whose preparation config is missing too: named by its key before anything
+// runs (dry-run, a campaign's listing, the run), not by the preparation's file error.
+void LoadSampleStage::check_prepare() const {
+  if (!prepare_.empty() && !std::filesystem::exists(checkpoint_) && !std::filesystem::exists(prepare_))
+    throw ConfigError(prepare_where_ + ": the sample '" + checkpoint_ + "' does not exist and its preparation config '" +
+                      prepare_ + "' does not either");
+}
+
 void LoadSampleStage::describe(io::Json& j) const {
+  check_prepare();
   // what sets the DEM step (DemSystem::critical_timestep), for the cost estimate
   io::Json& st = j["dem_step"];
   st["contact_kn_N_m"] = dem_.contact.kn;

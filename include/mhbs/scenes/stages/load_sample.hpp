@@ -20,7 +20,8 @@ class LoadSampleStage final : public sim::Stage, public Describes {
 
  private:
   bool stopped_preparation(const std::string& dir) const;
-  std::string checkpoint_, prepare_;
+  void check_prepare() const;
+  std::string checkpoint_, prepare_, prepare_where_;
   dem::DemConfig dem_;
 };
 
