@@ -5,9 +5,11 @@
 # folder under docs/).
 #   analysis/store_campaign.sh STORE OUT [--every SECONDS] -- COMMAND [ARG ...]
 # Before COMMAND starts, every STORE/<case>/summary.json that OUT lacks is put back into
-# OUT/cases/<case>/ (mhbs campaign keeps a case whose summary says completed). While COMMAND runs
-# (every 300 s by default) and when it ends, every finished case of OUT (summary.json status
-# completed, not a link to another folder's case) is copied into STORE. Exits with COMMAND's status.
+# OUT/cases/<case>/ (mhbs campaign keeps a case whose summary says completed), with its time series.
+# While COMMAND runs (every 300 s by default) and when it ends, every finished case of OUT
+# (summary.json status completed, not a link to another folder's case) is copied into STORE: its
+# summary.json and its timeseries.csv, gzipped (what the fits, the findings and the report's figures
+# read). Exits with COMMAND's status.
 set -euo pipefail
 usage() { echo "usage: $0 STORE OUT [--every SECONDS] -- COMMAND [ARG ...]" >&2; exit 2; }
 [ $# -ge 4 ] || usage
@@ -29,7 +31,9 @@ restore() {
     [ -e "$s" ] || continue
     c=$(basename "$(dirname "$s")")
     [ -e "$out/cases/$c/summary.json" ] && continue
-    mkdir -p "$out/cases/$c" && cp "$s" "$out/cases/$c/summary.json" && n=$((n + 1))
+    mkdir -p "$out/cases/$c"
+    [ -f "$store/$c/timeseries.csv.gz" ] && gunzip -c "$store/$c/timeseries.csv.gz" > "$out/cases/$c/timeseries.csv"
+    cp "$s" "$out/cases/$c/summary.json" && n=$((n + 1))
   done
   [ $n -eq 0 ] || echo "$(date +%T) store_campaign: restored $n finished case(s) from $store" >&2
 }
@@ -41,7 +45,9 @@ persist() {
     [ -L "$c" ] && continue
     grep -q '"status": "completed"' "$s" || continue
     cmp -s "$s" "$store/${c##*/}/summary.json" && continue
-    mkdir -p "$store/${c##*/}" && cp "$s" "$store/${c##*/}/summary.json" && n=$((n + 1))
+    mkdir -p "$store/${c##*/}"
+    [ -f "$c/timeseries.csv" ] && gzip -9nc "$c/timeseries.csv" > "$store/${c##*/}/timeseries.csv.gz"
+    cp "$s" "$store/${c##*/}/summary.json" && n=$((n + 1))
   done
   [ $n -eq 0 ] || echo "$(date +%T) store_campaign: stored $n finished case(s) in $store" >&2
 }

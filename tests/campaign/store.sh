@@ -1,8 +1,8 @@
 #!/bin/bash
 # analysis/store_campaign.sh around the smoke campaign: stopped (SIGINT) after a case finished,
 # the store holds that case; the campaign folder deleted and the same command run again, the
-# stored cases are put back and kept (not started again), the rest run, and the fits cover all
-# four cases. A bad --every is refused.   usage: store.sh <mhbs> <source dir> <work dir>
+# stored cases are put back (summary and time series) and kept (not started again), the rest run,
+# and the fits cover all four cases. A bad --every is refused.   usage: store.sh <mhbs> <source dir> <work dir>
 set -euo pipefail
 mhbs=$1; src=$2; work=$3
 rm -rf "$work"; mkdir -p "$work"
@@ -20,7 +20,10 @@ kill -INT -- -"$pid" 2>/dev/null || true
 wait "$pid" 2>/dev/null || true
 stored=$(cd "$work/store" 2>/dev/null && ls -d -- */ | tr -d / | tr '\n' ' ')
 [ -n "$stored" ] || fail "nothing stored before the stop: $(tail -3 "$work/run1.log")"
-for n in $stored; do grep -q '"status": "completed"' "$work/store/$n/summary.json" || fail "stored $n is not a finished case"; done
+for n in $stored; do
+  grep -q '"status": "completed"' "$work/store/$n/summary.json" || fail "stored $n is not a finished case"
+  cp "$work/c/cases/$n/timeseries.csv" "$work/$n.timeseries.csv"
+done
 echo "stopped with stored: $stored"
 
 rm -rf "$work/c"
@@ -30,6 +33,7 @@ grep -q "already finished; they are kept" "$work/run2.log" || fail "the campaign
 for n in $stored; do
   grep -q "campaign: start $n" "$work/run2.log" && fail "restored case $n was run again"
   cmp -s "$work/store/$n/summary.json" "$work/c/cases/$n/summary.json" || fail "restored case $n differs from its stored summary"
+  cmp -s "$work/$n.timeseries.csv" "$work/c/cases/$n/timeseries.csv" || fail "restored case $n's time series is not the one it wrote"
 done
 grep -q '"finished_cases": 4' "$work/c/fits.json" || fail "the fits do not cover the four cases"
 [ "$(ls -d "$work"/store/*/ | wc -l)" -eq 4 ] || fail "the store does not hold the four finished cases"
