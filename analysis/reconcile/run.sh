@@ -7,10 +7,11 @@
 # into OUT/samples_stiff, from configs/sample_prep_stiff.toml) and linked into every run. A clean
 # case depends only on the pressure transfer and the contact rigidity (no bonds), so a run reuses
 # (links) a finished clean case of an earlier run with the same two levels.
-# Finished cases survive a lost OUT: every finished case's summary.json is copied (after each run,
-# and by `analysis/reconcile/run.sh --persist OUT` at any time) into docs/studies/reconcile/cases/,
-# which is committed, and put back into OUT before the runs start; the runner keeps a case whose
-# summary.json says completed, and scoring needs nothing else of it.
+# Finished cases survive a lost OUT: every finished case's summary.json is copied into
+# docs/studies/reconcile/cases/<run>/ (committed) every 10 min while a run goes and when it ends
+# (analysis/store_campaign.sh; `run.sh --persist OUT` at any time), and put back into OUT before the
+# runs start; the runner keeps a case whose summary.json says completed, and scoring needs nothing
+# else of it.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 persist_only=0
@@ -75,7 +76,7 @@ for r in "${runs[@]}"; do
     done
   done
   echo "$(date +%T) run$r ($transfer, $rigidity)" >&2
-  "$mhbs" campaign "$cfg" --output "$dir" --jobs "$jobs" > "$dir.log" 2>&1 || echo "$(date +%T) run$r: some cases failed, see $dir.log" >&2
-  persist
+  analysis/store_campaign.sh "$store/run$r" "$dir" --every 600 --no-series -- \
+    "$mhbs" campaign "$cfg" --output "$dir" --jobs "$jobs" > "$dir.log" 2>&1 || echo "$(date +%T) run$r: some cases failed, see $dir.log" >&2
 done
 echo "$(date +%T) reconciliation runs done: $out" >&2
