@@ -19,37 +19,19 @@ if [ "${1:-}" = "--persist" ]; then persist_only=1; shift; fi
 out=${1:-runs/reconcile}
 shift $(( $# > 0 ? 1 : 0 ))
 store=docs/studies/reconcile/cases
-persist() {  # every finished case (not a link to another run's) into the store
-  local s c n=0
-  for s in "$out"/run*/cases/*/summary.json; do
-    [ -e "$s" ] || continue
-    c=${s%/summary.json}
-    [ -L "$c" ] && continue
-    grep -q '"status": "completed"' "$s" || continue
-    local dst="$store/$(basename "$(dirname "$(dirname "$c")")")/${c##*/}"
-    cmp -s "$s" "$dst/summary.json" && continue
-    mkdir -p "$dst" && cp "$s" "$dst/summary.json" && n=$((n + 1))
+sync_store() {  # each run's finished cases both ways: the store's into OUT, OUT's into the store
+  local r
+  for r in $( (ls -d "$store"/run* "$out"/run* 2>/dev/null || true) | xargs -rn1 basename | grep -x 'run[0-9][0-9]' | sort -u); do
+    analysis/store_campaign.sh "$store/$r" "$out/$r" --no-series -- true
   done
-  echo "$(date +%T) persisted $n new finished case(s) into $store" >&2
 }
-restore() {  # the store's finished cases back into OUT, where OUT lacks them
-  local s c n=0
-  for s in "$store"/run*/*/summary.json; do
-    [ -e "$s" ] || continue
-    c=${s%/summary.json}
-    local dst="$out/$(basename "$(dirname "$c")")/cases/${c##*/}"
-    [ -e "$dst/summary.json" ] && continue
-    mkdir -p "$dst" && cp "$s" "$dst/summary.json" && n=$((n + 1))
-  done
-  [ $n -eq 0 ] || echo "$(date +%T) restored $n finished case(s) from $store" >&2
-}
-if [ $persist_only -eq 1 ]; then persist; exit 0; fi
+if [ $persist_only -eq 1 ]; then sync_store; exit 0; fi
 mhbs=${MHBS:-build/mhbs}
 jobs=${JOBS:-2}
 runs=("$@")
 [ ${#runs[@]} -gt 0 ] || runs=(01 02 03 04 05 06 07 08 09 10 11 12 13 14 15 16)
 mkdir -p "$out"
-restore
+sync_store
 prep() {  # prep SET_DIR CONFIG SEED
   local d="$out/$1/cases/s$3"
   [ -f "$d/sample.ckpt" ] && return 0
