@@ -29,14 +29,36 @@ F3_LEVELS = (0.8, 0.9, 0.95)
 CAP_BAND = 0.02  # criterion 4: the paired difference of t_50 against the study's, relative
 
 
-def read_set(out, name):
-    """{(mode, q, a, k): case} of the completed runs of one set, and {(mode, q, k): peak} of the
-    runs stopped because q_hold is above what the sample carries."""
+PUBLISHED = os.path.join(HERE, "..", "..", "docs", "studies", "dissociation", "followup_cases.csv")
+
+
+def published_runs(path=PUBLISHED):
+    """{(set, mode, q, a, k): case} of the runs published in followup_cases.csv: a run whose folder
+    was lost keeps its published numbers (no time series: it is left out of the figure only)."""
+    if not os.path.exists(path):
+        return {}
+    out = {}
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            c = {"failed": r["failed"] == "1", "t_f": float(r["failure_time_s"]), "t_50": float(r["t50_s"]),
+                 "strain_final": float(r["axial_strain_final_since_hold"]),
+                 "dissociated": float(r["hydrate_dissociated_fraction"]), "energy": float(r["energy_imbalance_rel"]),
+                 "methane": float(r["methane_imbalance_rel"]), "wall": float(r["wall_time_s"]), "ts": None}
+            c["ok"] = c["energy"] < 1e-10 and c["methane"] < 1e-12
+            out[(r["set"], r["mode"], float(r["q_hold_Pa"]) / 1e6, float(r["reacting_area_factor"]), int(r["sample"]))] = c
+    return out
+
+
+def read_set(out, name, published=None):
+    """{(mode, q, a, k): case} of the completed runs of one set (a run's folder first, else its
+    published row), and {(mode, q, k): peak} of the runs stopped because q_hold is above what the
+    sample carries."""
     cases, beyond = {}, {}
+    published = published or {}
     for mode, q, a in SETS[name]:
         for k in rp.SAMPLES:
             folder = os.path.join(out, name, rp.case_name(mode, q, a, k))
-            c = rp.read_case(folder)
+            c = rp.read_case(folder) or published.get((name, mode, q, a, k))
             if c:
                 cases[(mode, q, a, k)] = c
             p = rp.unreachable_peak(folder)
@@ -67,7 +89,8 @@ def main():
     args = ap.parse_args()
     dest = args.publish or args.out
     os.makedirs(dest, exist_ok=True)
-    sets = {name: read_set(args.out, name) for name in SETS}
+    published = published_runs()
+    sets = {name: read_set(args.out, name, published) for name in SETS}
     planned = sum(len(v) * len(rp.SAMPLES) for v in SETS.values())
     done = sum(len(c) for c, _ in sets.values())
     stopped = sum(len(b) for _, b in sets.values())
@@ -148,14 +171,16 @@ def figure(cases, dest):
         for j, a in enumerate((0.01, 1.0)):
             for k in rp.SAMPLES:
                 c = cases.get((mode, 0.7, a, k))
-                if not c:
+                if not c or not c["ts"]:  # a published run whose folder was lost has no series
                     continue
                 t = [max(x, 1.0) / 3600 for x in c["ts"]["t_s"]]
                 ax.plot(t, c["ts"]["hydrate_fraction_remaining"], color=f"C{j}", lw=1,
                         label=f"a = {a:g}" if k == 1 else None)
         ax.axhline(0.5, color="0.5", lw=0.8, ls="--")
         ax.set_xscale("log")
-        ax.set_title(f"{mode}, q_hold 0.7 MPa (F2; every sample run so far)")
+        lost = sum(1 for k in rp.SAMPLES for a in (0.01, 1.0) if (c := cases.get((mode, 0.7, a, k))) and not c["ts"])
+        ax.set_title(f"{mode}, q_hold 0.7 MPa (F2; every sample run so far"
+                     + (f"; {lost} published without a series left out" if lost else "") + ")", fontsize=9)
         ax.set_xlabel("time since the stimulus began [h]")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("hydrate remaining [-]")

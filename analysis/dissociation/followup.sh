@@ -28,8 +28,19 @@ for k in 1 2 3; do for mode in heating depressurisation; do cases+=("F2 $mode 0.
 for k in 1 2 3; do for mode in heating depressurisation; do cases+=("F2 $mode 0.7 0.01 $k"); done; done
 for k in 1 2 3; do cases+=("F1 heating 0.7 100 $k"); done
 for k in 1 2 3; do for mode in heating depressurisation; do for q in 0.8 0.9 0.95; do cases+=("F3 $mode $q 1 $k"); done; done; done
+# runs published in followup_cases.csv whose folders were lost keep their published numbers
+# (followup.py reads them), so they are not run again
+published=$(python3 - <<'PY'
+import csv, os
+p = "docs/studies/dissociation/followup_cases.csv"
+if os.path.exists(p):
+    for r in csv.DictReader(open(p)):
+        print(f"{r['set']} {r['mode']} {float(r['q_hold_Pa']) / 1e6:g} {float(r['reacting_area_factor']):g} {r['sample']}")
+PY
+)
 run_case_followup() {  # SET MODE Q A K
   local set=$1 mode=$2 q=$3 a=$4 k=$5
+  if grep -qxF "$*" <<< "$published" && [ ! -e "$out/$set/${mode}_q${q}_a${a}_s${k}" ]; then return 0; fi
   local hold='"8 h"' cap='"10 min"' vtk='"30 min"'
   if [ "$set" = F2 ]; then
     cap='"1 h"'
@@ -43,6 +54,6 @@ run_case_followup() {  # SET MODE Q A K
   fi
 }
 export -f run_case run_case_followup
-export out mhbs samples store
+export out mhbs samples store published
 printf '%s\n' "${cases[@]}" | xargs -P "$jobs" -I{} bash -c 'run_case_followup {}'
 echo "$(date +%T) dissociation follow-up done: $out" >&2
