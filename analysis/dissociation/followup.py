@@ -29,12 +29,13 @@ F3_LEVELS = (0.8, 0.9, 0.95)
 CAP_BAND = 0.02  # criterion 4: the paired difference of t_50 against the study's, relative
 
 
-PUBLISHED = os.path.join(HERE, "..", "..", "docs", "studies", "dissociation", "followup_cases.csv")
+PUBLISHED = os.path.join(HERE, "..", "..", "docs", "studies", "dissociation")
 
 
-def published_runs(path=PUBLISHED):
-    """{(set, mode, q, a, k): case} of the runs published in followup_cases.csv: a run whose folder
-    was lost keeps its published numbers (no time series: it is left out of the figure only)."""
+def published_runs(path):
+    """{(set, mode, q, a, k): case} of the runs of a published cases CSV (followup_cases.csv, or the
+    study's cases.csv, whose rows have no set: ""): a run whose folder was lost keeps its published
+    numbers (no time series: it is left out of the figure only)."""
     if not os.path.exists(path):
         return {}
     out = {}
@@ -45,7 +46,8 @@ def published_runs(path=PUBLISHED):
                  "dissociated": float(r["hydrate_dissociated_fraction"]), "energy": float(r["energy_imbalance_rel"]),
                  "methane": float(r["methane_imbalance_rel"]), "wall": float(r["wall_time_s"]), "ts": None}
             c["ok"] = c["energy"] < 1e-10 and c["methane"] < 1e-12
-            out[(r["set"], r["mode"], float(r["q_hold_Pa"]) / 1e6, float(r["reacting_area_factor"]), int(r["sample"]))] = c
+            key = (r.get("set", ""), r["mode"], float(r["q_hold_Pa"]) / 1e6, float(r["reacting_area_factor"]), int(r["sample"]))
+            out[key] = c
     return out
 
 
@@ -67,18 +69,11 @@ def read_set(out, name, published=None):
     return cases, beyond
 
 
-def study_t50(study, mode, k):
+def study_t50(study, published, mode, k):
     """t_50 [s] of the study's a = 1, q_hold = 0.7 MPa run: from its folder, or, where that is
-    gone, from the study's published cases.csv (the same number, written from that folder)."""
-    c = rp.read_case(os.path.join(study, rp.case_name(mode, 0.7, 1.0, k)))
-    if c:
-        return c["t_50"]
-    with open(os.path.join(HERE, "..", "..", "docs", "studies", "dissociation", "cases.csv")) as f:
-        for r in csv.DictReader(f):
-            if (r["mode"] == mode and float(r["q_hold_Pa"]) == 0.7e6 and float(r["reacting_area_factor"]) == 1.0
-                    and int(r["sample"]) == k):
-                return float(r["t50_s"])
-    return math.nan
+    gone, from the study's published cases.csv (`published`: the same number, written from that folder)."""
+    c = rp.read_case(os.path.join(study, rp.case_name(mode, 0.7, 1.0, k))) or published.get(("", mode, 0.7, 1.0, k))
+    return c["t_50"] if c else math.nan
 
 
 def main():
@@ -89,7 +84,7 @@ def main():
     args = ap.parse_args()
     dest = args.publish or args.out
     os.makedirs(dest, exist_ok=True)
-    published = published_runs()
+    published = published_runs(os.path.join(PUBLISHED, "followup_cases.csv"))
     sets = {name: read_set(args.out, name, published) for name in SETS}
     planned = sum(len(v) * len(rp.SAMPLES) for v in SETS.values())
     done = sum(len(c) for c, _ in sets.values())
@@ -137,11 +132,12 @@ def main():
               mr.md_table(["set", "stimulus", "a", "t_50, s1 / s2 / s3"], t50)]
     # criterion 4: the cap's effect on t_50 at a = 1, paired against the study's runs
     crows = []
+    study = published_runs(os.path.join(PUBLISHED, "cases.csv"))
     for mode in rp.MODES:
         d = []
         for k in rp.SAMPLES:
             new = c2.get((mode, 0.7, 1.0, k))
-            old = study_t50(args.study, mode, k)
+            old = study_t50(args.study, study, mode, k)
             if new and math.isfinite(new["t_50"]) and math.isfinite(old):
                 d.append(new["t_50"] / old - 1)
         verdict = ("—" if len(d) < len(rp.SAMPLES) else
