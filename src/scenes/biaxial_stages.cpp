@@ -104,7 +104,7 @@ void LoadSampleStage::run(sim::Simulation& sim) {
     if (prepare_.empty())
       throw Error("sample checkpoint " + checkpoint_ + " does not exist; prepare it with `mhbs run configs/sample_prep.toml "
                   "--output " + out + "` or set sample.prepare to that config");
-    check_prepare();
+    check_prepare(true);
     RunOptions o;
     o.output = out;
     o.restart = stopped_preparation(out);
@@ -131,16 +131,16 @@ void LoadSampleStage::run(sim::Simulation& sim) {
 
 void LoadSampleStage::resume(sim::Simulation& sim) { dem::apply_dem(dem_, sim.dem); }
 
-// A missing sample whose preparation config is missing too: named by its key before anything
-// runs (dry-run, a campaign's listing, the run), not by the preparation's file error.
-void LoadSampleStage::check_prepare() const {
-  if (!prepare_.empty() && !std::filesystem::exists(checkpoint_) && !std::filesystem::exists(prepare_))
-    throw ConfigError(prepare_where_ + ": the sample '" + checkpoint_ + "' does not exist and its preparation config '" +
-                      prepare_ + "' does not either");
+// A sample to prepare (missing, or unreadable) whose preparation config is missing: named by its
+// key before anything runs (dry-run, a campaign's listing, the run), not by the preparation's file error.
+void LoadSampleStage::check_prepare(bool sample_needed) const {
+  if (sample_needed && !prepare_.empty() && !std::filesystem::exists(prepare_))
+    throw ConfigError(prepare_where_ + ": the sample '" + checkpoint_ + "' is to be prepared (it is missing or " +
+                      "unreadable) and its preparation config '" + prepare_ + "' does not exist");
 }
 
 void LoadSampleStage::describe(io::Json& j) const {
-  check_prepare();
+  check_prepare(!std::filesystem::exists(checkpoint_));
   // what sets the DEM step (DemSystem::critical_timestep), for the cost estimate
   io::Json& st = j["dem_step"];
   st["contact_kn_N_m"] = dem_.contact.kn;

@@ -36,6 +36,13 @@ if "$mhbs" run configs/cu_reference.toml --dry-run --set 'sample.checkpoint="no/
   fail "run --dry-run accepted a missing sample without a preparation config"
 fi
 grep -q "sample.prepare" "$work/bad.log" || fail "the missing preparation's error does not name sample.prepare: $(cat "$work/bad.log")"
+# so is an unreadable sample, when the run would prepare it again
+echo junk > "$work/junk.ckpt"
+if "$mhbs" run configs/cu_reference.toml --output "$work/junk_run" --set "sample.checkpoint=\"$work/junk.ckpt\"" \
+     --set 'sample.prepare="no/such/prep.toml"' > "$work/bad.json" 2> "$work/bad.log"; then
+  fail "a run on an unreadable sample without a preparation config did not fail"
+fi
+grep -q "sample.prepare: .* is to be prepared" "$work/bad.log" || fail "the unreadable sample's error does not name sample.prepare: $(cat "$work/bad.log")"
 # eq. 30 over a series no condition belongs to is refused, naming the key and the series there are
 sed 's/^sr_series = .*/sr_series = "abc"/' configs/campaign_smoke.toml > "$work/bad_series.toml"
 grep -q '^sr_series = "abc"' "$work/bad_series.toml" || fail "the smoke campaign has no sr_series line to change"

@@ -20,7 +20,7 @@ class LoadSampleStage final : public sim::Stage, public Describes {
 
  private:
   bool stopped_preparation(const std::string& dir) const;
-  void check_prepare() const;
+  void check_prepare(bool sample_needed) const;
   std::string checkpoint_, prepare_, prepare_where_;
   dem::DemConfig dem_;
 };
