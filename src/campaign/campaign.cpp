@@ -47,30 +47,24 @@ std::string fmt_g(double v) { return fmt::format("{:.10g}", v); }
 
 // The DEM step of the described CU test against the step of the runs the cost constants were
 // measured on (configs/cu_reference.toml's settings: timestep factor 0.2, contacts and walls
-// 6e7 / 4e7 N/m, rule 2Et at 268 K, 10 MPa), as DemSystem::critical_timestep forms it: the
-// stiffest of a grain pair (k_n + K_n,b, or 3 (k_s + K_s,b) with K_s,b = 2/3 K_n,b; 3 = 1 +
-// m r^2 / I of a disk) and a wall (counted half: the grain's whole mass moves against it, a pair's
-// reduced mass is half a grain's), dt ~ factor / sqrt(k). Checked on the reconciliation runs: at
-// 6e8 / 4e8 N/m the bonded step (T268) is 1.346x shorter than the clean one, the formula's 1.348,
-// and a clean test took 3.2x the wall time of one at 6e7 / 4e7 (the formula's sqrt(10) = 3.16).
-// Rule (b) EBt/h: its stiffest bond as 5.8 x 2Et, the 2.3x shorter step measured at the reference
-// settings (docs/studies/reconcile/design.md). An explicit dem.timestep is not modelled (the
-// estimate assumes the factor's step).
+// 6e7 / 4e7 N/m, rule 2Et at 268 K, 10 MPa), dt ~ factor / sqrt(k) with k the spring
+// DemSystem::critical_timestep takes (scenes::described_step_stiffness). Checked on the
+// reconciliation runs: at 6e8 / 4e8 N/m the bonded step (T268) is 1.346x shorter than the clean
+// one, the formula's 1.348, and a clean test took 3.2x the wall time of one at 6e7 / 4e7 (the
+// formula's sqrt(10) = 3.16). An explicit dem.timestep is not modelled (the estimate assumes the
+// factor's step).
 double dem_step_ratio(const io::Json& d) {
   const io::Json* st = io::find(d, "dem_step");
   if (!st) return 1.0;
-  auto stiffest = [](double kn, double ks, double wkn, double wks, double kb) {
-    return std::max({kn + kb, 3.0 * (ks + 2.0 / 3.0 * kb), 0.5 * wkn, 1.5 * wks});
-  };
+  io::Json ref = io::Json::object();
+  ref["contact_kn_N_m"] = 6e7;
+  ref["contact_ks_N_m"] = 4e7;
+  ref["wall_kn_N_m"] = 6e7;
+  ref["wall_ks_N_m"] = 0.0;
+  ref["bond_kn_2Et_N_m"] = 2.0 * 244.88e6;  // 2 E t at 268 K, 10 MPa (`mhbs props --temperature "268 K"`), t = 1 m
   const bool bonded = io::bool_or(d, "bonded", false);
-  const double rule_b = io::string_or(*st, "bond_stiffness_rule", "2Et") == "EBt/h" ? 5.8 : 1.0;
-  const double kb = bonded ? rule_b * io::number_or(*st, "bond_kn_2Et_N_m", 0.0) : 0.0;
-  const double k = stiffest(io::number_or(*st, "contact_kn_N_m", 6e7), io::number_or(*st, "contact_ks_N_m", 4e7),
-                            io::number_or(*st, "wall_kn_N_m", 6e7), io::number_or(*st, "wall_ks_N_m", 0.0), kb);
-  const double kb_ref = 2.0 * 244.88e6;  // 2 E t at 268 K, 10 MPa (`mhbs props --temperature "268 K"`), t = 1 m
-  const double k_ref = stiffest(6e7, 4e7, 6e7, 0.0, bonded ? kb_ref : 0.0);
-  const double factor = io::number_or(*st, "timestep_factor", 0.2);
-  return 0.2 / factor * std::sqrt(k / k_ref);
+  const double k = scenes::described_step_stiffness(*st, bonded), k_ref = scenes::described_step_stiffness(ref, bonded);
+  return 0.2 / io::number_or(*st, "timestep_factor", 0.2) * std::sqrt(k / k_ref);
 }
 
 // Only the DEM's share of a CU test follows its step; the coupling and the fluid follow the fluid's

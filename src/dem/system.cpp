@@ -40,17 +40,17 @@ double DemSystem::critical_timestep() const {
   double kbn = 0, kbs = 0;  // bonds act in parallel with the contact
   for (const auto& b : bonds)
     if (b.state == 0) { kbn = std::max(kbn, b.kn); kbs = std::max(kbs, b.ks); }
+  const bool pairs = p.size() > 1;
   for (size_t k = 0; k < p.size(); ++k) {
     const double rot = 1.0 + p.mass[k] * p.r[k] * p.r[k] / p.inertia[k];
-    // Pair of equal grains: reduced mass m/2.
-    const double kp = std::max(contact.kn + kbn, (ks + kbs) * rot);
-    if (p.size() > 1) dtc = std::min(dtc, 2.0 * std::sqrt(0.5 * p.mass[k] / kp));
-    if (!walls.empty()) {
-      const double kwall = std::max(kw, kws * rot);
-      dtc = std::min(dtc, 2.0 * std::sqrt(p.mass[k] / kwall));
-    }
+    const double kk = step_stiffness(pairs ? contact.kn + kbn : 0.0, pairs ? ks + kbs : 0.0, kw, kws, rot);
+    if (kk > 0) dtc = std::min(dtc, 2.0 * std::sqrt(0.5 * p.mass[k] / kk));
   }
   return dtc;
+}
+
+double step_stiffness(double kn, double ks, double wall_kn, double wall_ks, double rot) {
+  return std::max({kn, ks * rot, 0.5 * wall_kn, 0.5 * (wall_ks * rot)});
 }
 
 namespace {

@@ -227,6 +227,16 @@ void BondStage::describe(io::Json& j) const {
         2.0 * models::hydrate_properties(cond_.back_pressure, cond_.temperature, hydrate_density_, kelvin_ratio_).E;
 }
 
+// Rule (b)'s stiffest bond as 5.8 x 2Et: the 2.3x shorter step measured at the reference settings
+// (docs/studies/reconcile/design.md); its K_n depends on each bond's B/h, unknown before bonding.
+double described_step_stiffness(const io::Json& st, bool bonded) {
+  const double rule_b = io::string_or(st, "bond_stiffness_rule", "2Et") == "EBt/h" ? 5.8 : 1.0;
+  const double kb = bonded ? rule_b * io::number_or(st, "bond_kn_2Et_N_m", 0.0) : 0.0;
+  return dem::step_stiffness(io::number_or(st, "contact_kn_N_m", 6e7) + kb,
+                             io::number_or(st, "contact_ks_N_m", 4e7) + 2.0 / 3.0 * kb,
+                             io::number_or(st, "wall_kn_N_m", 6e7), io::number_or(st, "wall_ks_N_m", 0.0), 3.0);
+}
+
 void BondStage::save(BinaryWriter& w) const {
   w.put(report_);
   for (double v : {hydrate_.q_t, hydrate_.q_c, hydrate_.E}) w.put(v);

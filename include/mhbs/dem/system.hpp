@@ -97,6 +97,11 @@ struct RebuildTimes {
   double total() const { return binning + search + bonds + history + walls + tables; }
 };
 
+
+/// The spring that sets the critical step, against a pair's reduced mass m/2 (dt_c = 2 sqrt(m / 2 / k)):
+/// a pair's max(k_n, rot k_s), and a wall's max(k_n, rot k_s) counted half, since the grain's whole
+/// mass m moves against it. rot = 1 + m r^2 / I (3 for a disk); k in N/m, 0 for a spring absent.
+double step_stiffness(double kn, double ks, double wall_kn, double wall_ks, double rot);
 class DemSystem {
  public:
   Particles particles;
@@ -133,7 +138,8 @@ class DemSystem {
   RebuildTimes rebuild_times;
 
   /// Critical step 2 sqrt(m_eff/k_eff): lightest pair (m/2), stiffest spring including the
-  /// rotational coupling of the tangential spring (k_s (1 + m r^2 / I)) and the walls.
+  /// rotational coupling of the tangential spring (k_s (1 + m r^2 / I)) and the walls
+  /// (step_stiffness).
   double critical_timestep() const;
   /// One velocity-Verlet step (dissipative forces see the half-step velocity).
   void step();

@@ -69,6 +69,11 @@ struct LoadedScene {
 };
 LoadedScene load_scene(const std::string& config_path, const std::vector<std::string>& overrides);
 
+/// The spring that will set a described CU test's DEM step (dem::step_stiffness for a disk), N/m,
+/// from its describe()'s `dem_step` keys, before any sample or bond exists: the contact and the
+/// wall, with a bonded test's bonds in parallel (K_s,b = 2/3 K_n,b; rule EBt/h as 5.8 x 2Et).
+double described_step_stiffness(const io::Json& dem_step, bool bonded);
+
 /// Run a configured scene in `dir`: its stages on one Simulation, then the wall time and its
 /// split into `summary` (also when a stage throws).
 void run_scene(Scene& scene, io::RunDirectory& dir, io::Json& summary, bool restart = false);
