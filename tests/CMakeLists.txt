@@ -145,6 +145,9 @@ add_test(NAME "analysis: rate/summarise.py paired differences"
 add_test(NAME "analysis: reconcile/findings_table.py old against new verdicts, finding by finding"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/findings_table.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_findings_table)
+add_test(NAME "analysis: dissociation/followup.py regenerates its page from the published runs, which followup.sh skips"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/followup.sh $<TARGET_FILE:mhbs>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_followup)
 add_test(NAME "analysis: rate/runs_table.py one row per run, sigma_3' and bonds at peak"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/runs_table.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_runs_table)

@@ -78,10 +78,18 @@ def study_t50(study, published, mode, k):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("out", help="the follow-up's folder (analysis/dissociation/followup.sh)")
+    ap.add_argument("out", nargs="?", help="the follow-up's folder (analysis/dissociation/followup.sh)")
+    ap.add_argument("--published-keys", action="store_true",
+                    help="print the runs of followup_cases.csv as 'SET MODE Q_MPa A K', one a line (followup.sh skips them)")
     ap.add_argument("--study", default="runs/dissociation", help="the study's folder, for criterion 4")
     ap.add_argument("--publish", help="write followup_results.md, followup_cases.csv and the figure here")
     args = ap.parse_args()
+    if args.published_keys:
+        for s, mode, q, a, k in sorted(published_runs(os.path.join(PUBLISHED, "followup_cases.csv"))):
+            print(f"{s} {mode} {q:g} {a:g} {k}")
+        return
+    if not args.out:
+        ap.error("the follow-up's folder is required")
     dest = args.publish or args.out
     os.makedirs(dest, exist_ok=True)
     published = published_runs(os.path.join(PUBLISHED, "followup_cases.csv"))

@@ -30,14 +30,7 @@ for k in 1 2 3; do cases+=("F1 heating 0.7 100 $k"); done
 for k in 1 2 3; do for mode in heating depressurisation; do for q in 0.8 0.9 0.95; do cases+=("F3 $mode $q 1 $k"); done; done; done
 # runs published in followup_cases.csv whose folders were lost keep their published numbers
 # (followup.py reads them), so they are not run again
-published=$(python3 - <<'PY'
-import csv, os
-p = "docs/studies/dissociation/followup_cases.csv"
-if os.path.exists(p):
-    for r in csv.DictReader(open(p)):
-        print(f"{r['set']} {r['mode']} {float(r['q_hold_Pa']) / 1e6:g} {float(r['reacting_area_factor']):g} {r['sample']}")
-PY
-)
+published=$(python3 analysis/dissociation/followup.py --published-keys)
 run_case_followup() {  # SET MODE Q A K
   local set=$1 mode=$2 q=$3 a=$4 k=$5
   if grep -qxF "$*" <<< "$published" && [ ! -e "$out/$set/${mode}_q${q}_a${a}_s${k}" ]; then return 0; fi
