@@ -241,6 +241,17 @@ def effect(levels, values, w):
     return tot / (len(levels) / 2)
 
 
+def resolved(m, se, n):
+    """An effect beyond t95(n) standard errors over its n samples (design.md: 4.30 SE at 3)."""
+    return fd._resolvable(m, se, n) and abs(m) > fd.t95(n) * se
+
+
+def ranked(scores):
+    """The runs best first by the registered rule (scorecard.toml): most targets met, then the lower
+    misfit, from {run: rows}."""
+    return sorted(scores, key=lambda r: (-summary(scores[r])[0], summary(scores[r])[2], r))
+
+
 def effects(levels, per_run_samples, w):
     """Mean ± SE over the samples of an effect computed sample by sample."""
     samples = sorted(set.intersection(*(set(v) for v in per_run_samples.values()))) if per_run_samples else []
@@ -373,9 +384,9 @@ def design_report(levels, cols, camps, targets, rules, out, cap, partial=None, k
     lines += ["## Every run's score\n", "Levels: − low, + high (design.csv). *met* counts the targets met of those "
               "scored; *misfit* is sqrt(mean z²) over the band targets with a manuscript value.\n", mr.md_table(head, table)]
     both = {**kept, **scored}
-    ranked = sorted(both, key=lambda r: (-summary(both[r])[0], summary(both[r])[2]))
-    if ranked:
-        b = ranked[0]
+    order = ranked(both)
+    if order:
+        b = order[0]
         lines.append(f"\n**Best by the registered rule** (most targets met, then lowest misfit): {b} "
                      f"({summary(both[b])[0]} met, misfit {summary(both[b])[2]:.2f}).\n")
     # effects
@@ -400,14 +411,16 @@ def design_report(levels, cols, camps, targets, rules, out, cap, partial=None, k
                 cells.append("–")
                 continue
             m, se, n = effects(levels, pr, w)
-            cells.append(f"{m:+.3g} ± {se:.2g}" if math.isfinite(se) else "–")
-            eff_csv.append([w, chain, name, m, se, n])
+            res = resolved(m, se, n)
+            cells.append((f"**{m:+.3g} ± {se:.2g}**" if res else f"{m:+.3g} ± {se:.2g}") if math.isfinite(se) else "–")
+            eff_csv.append([w, chain, name, m, se, n, int(res)])
         eff_rows.append(cells)
     lines += ["\n## Effects (high − low), mean ± SE over the samples\n",
               "Each effect is computed sample by sample over the 16 runs (the same samples in every run) and averaged; "
               "two-factor interactions are aliased in chains (resolution IV; E = ABC, F = BCD). Factors: " +
               "; ".join(f"{c.split('_', 1)[0]} = {c.split('_', 1)[1].replace('_', ' ')}" for c in cols) +
-              ". The count of targets met has no standard error (it is formed from the ensemble).\n",
+              ". In bold: resolved, beyond t95(n) standard errors (4.30 at 3 samples). The count of targets met has no "
+              "standard error (it is formed from the ensemble).\n",
               mr.md_table(["effect (alias chain)", "targets met"] + ["misfit"] + [n for n, _, _ in RESPONSES], eff_rows)]
     # per target verdicts across runs
     ids = []
@@ -433,7 +446,7 @@ def design_report(levels, cols, camps, targets, rules, out, cap, partial=None, k
             wr.writerows(csv_rows)
         with open(os.path.join(out, "effects.csv"), "w", newline="") as f:
             wr = csv.writer(f)
-            wr.writerow(["word", "alias_chain", "response", "effect", "se", "samples"])
+            wr.writerow(["word", "alias_chain", "response", "effect", "se", "samples", "resolved"])
             wr.writerows(eff_csv)
         plot_effects(out, eff_csv)
         print(f"score: {os.path.join(out, 'scores.md')}")
@@ -457,14 +470,15 @@ def plot_effects(out, eff_csv):
             ax.set_visible(False)
             continue
         y = list(range(len(rows)))
-        ax.barh(y, [r[3] for r in rows], xerr=[4.303 * r[4] if math.isfinite(r[4]) else 0 for r in rows],
+        ax.barh(y, [r[3] for r in rows], xerr=[fd.t95(r[5]) * r[4] if math.isfinite(r[4]) else 0 for r in rows],
                 color=["C0" if len(r[0]) == 1 else "C7" for r in rows], capsize=2)
         ax.set_yticks(y)
         ax.set_yticklabels([r[1] for r in rows], fontsize=6)
         ax.axvline(0, color="k", lw=0.6)
         ax.set_title(name, fontsize=9)
         ax.invert_yaxis()
-    fig.suptitle("effects (high − low) ± t95·SE over 3 samples; blue: main effects, grey: alias chains", fontsize=10)
+    n = max(r[5] for r in eff_csv)
+    fig.suptitle(f"effects (high − low) ± t95·SE over {n} samples; blue: main effects, grey: alias chains", fontsize=10)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "effects.png"), dpi=100)
     plt.close(fig)

@@ -1,0 +1,103 @@
+#!/usr/bin/env python3
+"""analysis/reconcile/score.py's design arithmetic, on the registered design.csv and on planted
+responses: the design is the 2^(6-2) of resolution IV that design.md describes (E = ABC, F = BCD,
+its alias chains), an effect computed over the 16 runs returns the planted one (and None with a
+run missing), the per-sample effects give mean ± SE, an effect is resolved beyond t95(n) SE and
+not at it, z is capped and signed by the band's side, a target that cannot be formed enters each
+sample's misfit at the cap, and the best run is the one with most targets met, then the lower
+misfit.
+usage: score_test.py <source dir>"""
+import itertools
+import math
+import os
+import random
+import sys
+
+src = sys.argv[1]
+sys.path.insert(0, os.path.join(src, "analysis", "reconcile"))
+sys.path.insert(0, os.path.join(src, "analysis"))
+import findings as fd  # noqa: E402
+import score  # noqa: E402
+
+levels, cols = score.design_levels(os.path.join(src, "docs", "studies", "reconcile", "design.csv"))
+assert len(levels) == 16 and [c[0] for c in cols] == list("ABCDEF"), (len(levels), cols)
+# A-D a full 2^4, E = ABC, F = BCD (design.md)
+assert len({tuple(lv[f] for f in "ABCD") for lv in levels.values()}) == 16
+for r, lv in levels.items():
+    assert lv["E"] == lv["A"] * lv["B"] * lv["C"], r
+    assert lv["F"] == lv["B"] * lv["C"] * lv["D"], r
+
+
+def column(word):
+    return [math.prod(levels[r][f] for f in word) for r in sorted(levels)]
+
+
+def dot(u, v):
+    return sum(a * b for a, b in zip(u, v))
+
+
+# resolution IV: no main effect aliased with another or with a two-factor interaction
+for a in "ABCDEF":
+    for b in "ABCDEF":
+        if a != b:
+            assert dot(column(a), column(b)) == 0, (a, b)
+    for u, v in itertools.combinations("ABCDEF", 2):
+        if a not in (u, v):
+            assert dot(column(a), column(u + v)) == 0, (a, u + v)
+chains = dict(score.words())
+assert len(chains) == 15
+assert chains["AB"] == "AB = CE" and chains["AD"] == "AD = EF" and chains["BC"] == "AE = BC = DF", chains
+assert chains["ABC"] == "E" and chains["BCD"] == "F" and chains["A"] == "A", chains
+assert "3-factor interactions only" in chains["ABD"] and "3-factor interactions only" in chains["ACD"], chains
+for w, chain in chains.items():  # every word of a chain is the same column
+    for alias in chain.split(" (")[0].split(" = "):
+        assert column(alias) == column(w), (w, alias)
+
+# a planted response: y = 10 + 1.5 A - 0.7 F + 0.4 A D (high - low: twice the coefficients)
+y = {r: 10 + 1.5 * lv["A"] - 0.7 * lv["F"] + 0.4 * lv["A"] * lv["D"] for r, lv in levels.items()}
+planted = {"A": 3.0, "BCD": -1.4, "AD": 0.8}
+for w in chains:
+    e = score.effect(levels, y, w)
+    assert abs(e - planted.get(w, 0.0)) < 1e-12, (w, e)
+assert score.effect(levels, {r: v for r, v in y.items() if r != "run07"}, "A") is None
+
+# sample by sample: three samples, each with its own A effect; mean ± SE is theirs
+rng = random.Random(3)
+true_a = {1: 2.0, 2: 2.6, 3: 3.1}
+per_run = {r: {s: 5 + 0.5 * true_a[s] * lv["A"] + rng.gauss(0, 1e-9) for s in true_a} for r, lv in levels.items()}
+m, se, n = score.effects(levels, per_run, "A")
+em, ese, en = fd.mean_se(list(true_a.values()))
+assert n == 3 and abs(m - em) < 1e-7 and abs(se - ese) < 1e-7, (m, se, em, ese)
+assert score.resolved(m, se, n)  # 2.57 against 4.30 x 0.32
+mb, seb, nb = score.effects(levels, per_run, "B")
+assert abs(mb) < 1e-7 and not score.resolved(mb, seb, nb)
+t = fd.t95(3)
+assert score.resolved(1.0, 1.0 / t * 0.999, 3) and not score.resolved(1.0, 1.0 / t * 1.001, 3)
+assert not score.resolved(1.0, 0.0, 3) and not score.resolved(1.0, math.nan, 1)
+
+# z: (m - value) over the band's half on m's side, capped
+tgt = {"value": 10.0, "lo": 8.0, "hi": 11.0}
+assert score.zval(tgt, 11.0, 5.0) == 1.0 and score.zval(tgt, 8.0, 5.0) == -1.0
+assert score.zval(tgt, 9.0, 5.0) == -0.5 and score.zval(tgt, 100.0, 5.0) == 5.0 and score.zval(tgt, -100.0, 5.0) == -5.0
+
+
+def row(verdict, z, zs=None):
+    return {"id": "t", "verdict": verdict, "z": z, "z_samples": zs or {}}
+
+
+# a target that cannot be formed (no per-sample z) enters every sample at the cap
+rows = [row("met", 1.0, {1: 1.0, 2: 3.0}), row("missed", 5.0), row("met", None)]
+ms = score.misfit_per_sample(rows, 5.0)
+assert set(ms) == {1, 2}
+assert abs(ms[1] - math.sqrt((1 + 25) / 2)) < 1e-12 and abs(ms[2] - math.sqrt((9 + 25) / 2)) < 1e-12, ms
+met, scored, mis = score.summary(rows)
+assert (met, scored) == (2, 3) and abs(mis - math.sqrt(13)) < 1e-12
+
+# the registered rule: most targets met, then the lower misfit
+runs = {"run01": [row("met", 2.0), row("missed", 2.0)],      # 1 met, misfit 2
+        "run02": [row("met", 3.0), row("met", 3.0)],         # 2 met, misfit 3
+        "run03": [row("met", 1.0), row("met", 1.0)],         # 2 met, misfit 1
+        "run04": [row("missed", 0.1), row("missed", 0.1)]}   # 0 met, misfit 0.1
+assert score.ranked(runs) == ["run03", "run02", "run01", "run04"], score.ranked(runs)
+print("score: the registered design (2^(6-2), resolution IV, its chains), planted effects recovered, "
+      "t95 resolution, z, misfit with the cap, and the best-run rule")
