@@ -101,3 +101,38 @@ runs = {"run01": [row("met", 2.0), row("missed", 2.0)],      # 1 met, misfit 2
 assert score.ranked(runs) == ["run03", "run02", "run01", "run04"], score.ranked(runs)
 print("score: the registered design (2^(6-2), resolution IV, its chains), planted effects recovered, "
       "t95 resolution, z, misfit with the cap, and the best-run rule")
+
+# score() on a whole published campaign (docs/table1), against the numbers read here directly
+import csv  # noqa: E402
+import json  # noqa: E402
+
+if score.tomllib is not None:
+    targets, rules = score.load_scorecard()
+    table1 = os.path.join(src, "docs", "table1")
+    rows = {r["id"]: r for r in score.score(score.Campaign(table1), targets, rules)}
+    with open(os.path.join(table1, "cases.csv")) as f:
+        cases = list(csv.DictReader(f))
+    with open(os.path.join(table1, "fits.json")) as f:
+        fits = json.load(f)
+
+    def case(cond, s3, s):
+        return next(c for c in cases if c["condition"] == cond and float(c["confining_pressure_eff_Pa"]) == s3
+                    and int(c["sample"]) == s)
+    samples = sorted({int(c["sample"]) for c in cases})
+    eps = [100 * float(case("T268", 3e6, s)["axial_strain_at_peak"]) for s in samples]
+    m, se, n = fd.mean_se(eps)
+    r = rows["eps_peak_T268_3"]
+    assert r["n"] == n == 5 and abs(r["mean"] - m) < 1e-12 and abs(r["se"] - se) < 1e-12, (r, m, se)
+    rise = [float(case("T268", 3e6, s)["peak_q_Pa"]) / float(case("T268", 1e6, s)["peak_q_Pa"]) - 1 for s in samples]
+    r = rows["rise_T268"]
+    assert abs(r["mean"] - fd.mean_se(rise)[0]) < 1e-12, (r["mean"], rise)
+    env = next(e for e in fits["envelopes"] if e["condition"] == "clean")["effective"]["per_sample"]
+    r = rows["phi_eff_clean"]
+    assert abs(r["mean"] - fd.mean_se([p["phi_deg"] for p in env])[0]) < 1e-12
+    t = next(x for x in targets if x["id"] == "phi_eff_clean")
+    assert r["z"] == score.zval(t, r["mean"], rules["cap_z"])
+    lo_ci, hi_ci = r["mean"] - fd.t95(5) * r["se"], r["mean"] + fd.t95(5) * r["se"]
+    expect = (score.MET if t["lo"] <= lo_ci and hi_ci <= t["hi"] else
+              score.MISSED if hi_ci < t["lo"] or lo_ci > t["hi"] else score.OPEN)
+    assert r["verdict"] == expect, (r, t["lo"], t["hi"])
+    print("score: docs/table1's ε_a at peak, T268's rise and the clean φ' as read from cases.csv and fits.json")
