@@ -15,10 +15,12 @@ target_include_directories(mhbs_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/include
 target_compile_definitions(mhbs_unit_tests PRIVATE
   MHBS_BINARY="$<TARGET_FILE:mhbs>" MHBS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 # A case that cannot run here (an instruction set the CPU lacks) prints MHBS-SKIP: and is a
-# CTest skip, not a pass.
+# CTest skip, not a pass. A CTest test whose filter runs no doctest case fails (MHBS_NO_CASE): a
+# case name with a ';' was split by CMake into two tests that each ran nothing and passed.
+set(MHBS_NO_CASE "test cases: +0 [|]")
 doctest_discover_tests(mhbs_unit_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
                        PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}" FIXTURES_REQUIRED test_tmpdir
-                                  SKIP_REGULAR_EXPRESSION "MHBS-SKIP:")
+                                  SKIP_REGULAR_EXPRESSION "MHBS-SKIP:" FAIL_REGULAR_EXPRESSION "${MHBS_NO_CASE}")
 
 file(GLOB MHBS_VALIDATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/*.cpp)
 if(MHBS_VALIDATION_TESTS)
@@ -29,7 +31,8 @@ if(MHBS_VALIDATION_TESTS)
     MHBS_BINARY="$<TARGET_FILE:mhbs>" MHBS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
   doctest_discover_tests(mhbs_validation_tests TEST_PREFIX "validation: "
                          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                         PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}" FIXTURES_REQUIRED test_tmpdir COST 50)
+                         PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}" FIXTURES_REQUIRED test_tmpdir COST 50
+                                    FAIL_REGULAR_EXPRESSION "${MHBS_NO_CASE}")
 endif()
 
 # Analysis scripts, run with the interpreter that has matplotlib.
@@ -164,7 +167,8 @@ target_compile_definitions(mhbs_regression_tests PRIVATE
 add_dependencies(mhbs_regression_tests mhbs)
 doctest_discover_tests(mhbs_regression_tests TEST_PREFIX "regression: "
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                       PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}" FIXTURES_REQUIRED test_tmpdir)
+                       PROPERTIES ENVIRONMENT "TMPDIR=${MHBS_TEST_TMPDIR}" FIXTURES_REQUIRED test_tmpdir
+                                  FAIL_REGULAR_EXPRESSION "${MHBS_NO_CASE}")
 
 # LAMMPS (Debian's lammps) runs `mhbs bench dem --write-lammps`'s state as the same problem:
 # every grain kept, the same starting kinetic energy, at two sizes.

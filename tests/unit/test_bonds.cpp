@@ -310,7 +310,7 @@ TEST_CASE("bonds: the dissociation rate law against its closed form at fixed P a
 // normal dashpot force of ~2e7 N, 500 times R_cb, from the first step, while the springs build
 // 4.9 N per step. The bond must hold until its spring force reaches R_cb (about 6400 steps);
 // with the dashpots in the test (the rule before) it crushes at once.
-TEST_CASE("bond: a dashpot force alone does not break a bond; the springs do") {
+TEST_CASE("bond: a dashpot force alone does not break a bond, the springs do") {
   for (bool springs : {true, false}) {
     CAPTURE(springs);
     DemSystem s = bonded_pair();

@@ -66,7 +66,7 @@ TEST_CASE("dissociation on physical time: heated drained, the hydrate goes over 
   CHECK(frames.size() >= 3);
 }
 
-TEST_CASE("dissociation on physical time: sealed and heated, the released gas raises the pore pressure; water and methane conserved") {
+TEST_CASE("dissociation on physical time: sealed and heated, the released gas raises the pore pressure, water and methane conserved") {
   const std::string sample = testing::small_sample(kWork, "heat_u");
   const io::Json s = hold("heating_u", "dissociation_physical_heating_undrained.toml", {"stages.hold.temperature_final=\"292 K\""}, sample);
   CHECK(s["status"] == "completed");
