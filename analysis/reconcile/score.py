@@ -301,7 +301,12 @@ def main():
                 continue
             camps[r] = Campaign(d)
         kept = published_scores(os.path.join(a.publish, "scores.csv"), set(camps)) if a.publish else {}
-        design_report(levels, cols, camps, targets, rules, out, cap, partial, kept)
+        scored = {r: score(c, targets, rules, DESIGN_EXCLUDED) for r, c in camps.items()}
+        rescored = None
+        if a.publish:  # before scores.csv is rewritten: the runs scored again against their published rows
+            earlier = published_scores(os.path.join(a.publish, "scores.csv"), set())
+            rescored = record_rescored(os.path.join(a.publish, "rescored.csv"), earlier, scored)
+        design_report(levels, cols, camps, scored, rules, out, cap, partial, kept, rescored)
     else:
         for folder in a.folders:
             rows = score(Campaign(folder), targets, rules)
@@ -340,6 +345,43 @@ def published_scores(path, present):
     return kept
 
 
+def same_score(earlier, rows):
+    """The targets whose verdict, mean, SE or z differ between a run's published rows (published_scores)
+    and its rows scored now: [] when the run reproduces its published score."""
+    def eq(a, b):
+        if a is None or b is None:
+            return a is None and b is None
+        return (math.isnan(a) and math.isnan(b)) or abs(a - b) <= 1e-12 * max(abs(a), abs(b), 1e-300)
+    now = {r["id"]: r for r in rows}
+    diff = []
+    for e in earlier:
+        r = now.pop(e["id"], None)
+        if r is None or r["verdict"] != e["verdict"] or not all(eq(r[k], e[k]) for k in ("mean", "se", "z")):
+            diff.append(e["id"])
+    return diff + sorted(now)
+
+
+def record_rescored(path, earlier, scored):
+    """rescored.csv: each run scored earlier and scored again from new case folders (runs 01-09, whose
+    folders were lost), with the targets that differ. A run's row is written once, when it is first
+    scored again (later scorings compare it with itself), and kept."""
+    rows = {}
+    if os.path.exists(path):
+        with open(path) as f:
+            rows = {r["run"]: r for r in csv.DictReader(f)}
+    for r in sorted(scored):
+        if r in earlier and r not in rows:
+            diff = same_score(earlier[r], scored[r])
+            rows[r] = {"run": r, "targets": len(earlier[r]), "reproduced": "yes" if not diff else "no",
+                       "differing_targets": " ".join(diff)}
+    if rows:
+        with open(path, "w", newline="") as f:
+            wr = csv.DictWriter(f, ["run", "targets", "reproduced", "differing_targets"])
+            wr.writeheader()
+            wr.writerows(rows[r] for r in sorted(rows))
+    return rows
+
+
 def run_progress(folder):
     """(cases done, cases) of a campaign folder from its manifest.json."""
     with open(os.path.join(folder, "manifest.json")) as f:
@@ -349,9 +391,9 @@ def run_progress(folder):
     return sum(1 for c in cases if c.get("state") == "done"), len(cases)
 
 
-def design_report(levels, cols, camps, targets, rules, out, cap, partial=None, kept=None):
+def design_report(levels, cols, camps, scored, rules, out, cap, partial=None, kept=None, rescored=None):
+    """scores.md, scores.csv, effects.csv and the figure from every run's rows, {run: score()}."""
     runs = sorted(levels)
-    scored = {r: score(c, targets, rules, DESIGN_EXCLUDED) for r, c in camps.items()}
     kept = {r: rows for r, rows in (kept or {}).items() if r in levels and r not in scored}
     again = f"; {len(kept)} of them scored earlier and running again" if kept else ""
     lines = [f"# Reconciliation study: scores ({len(camps) + len(kept)} of {len(runs)} runs scored{again})\n",
@@ -389,6 +431,14 @@ def design_report(levels, cols, camps, targets, rules, out, cap, partial=None, k
         b = order[0]
         lines.append(f"\n**Best by the registered rule** (most targets met, then lowest misfit): {b} "
                      f"({summary(both[b])[0]} met, misfit {summary(both[b])[2]:.2f}).\n")
+    if rescored:
+        same = [r for r, v in sorted(rescored.items()) if v["reproduced"] == "yes"]
+        other = [f"{r} differs in {v['differing_targets']}" for r, v in sorted(rescored.items()) if v["reproduced"] != "yes"]
+        lines.append("**Scored again against the published rows** (`rescored.csv`, each run's first re-scoring; runs "
+                     "01–09 from new case folders, the first ones lost): "
+                     + (f"{', '.join(same)} reproduce their published scores (every target's verdict, mean, SE and z)"
+                        if same else "")
+                     + ("; " if same and other else "") + "; ".join(other) + ".\n")
     # effects
     per_run = {}
     for r, rows in scored.items():

@@ -99,6 +99,16 @@ runs = {"run01": [row("met", 2.0), row("missed", 2.0)],      # 1 met, misfit 2
         "run03": [row("met", 1.0), row("met", 1.0)],         # 2 met, misfit 1
         "run04": [row("missed", 0.1), row("missed", 0.1)]}   # 0 met, misfit 0.1
 assert score.ranked(runs) == ["run03", "run02", "run01", "run04"], score.ranked(runs)
+# a run scored again reproduces its published rows only if every verdict, mean, SE and z is the same
+pub = [{"id": "a", "verdict": "met", "mean": 1.0, "se": 0.1, "z": 0.5}, {"id": "F", "verdict": "missed", "mean": math.nan,
+                                                                       "se": math.nan, "z": None}]
+now = [dict(r) for r in pub]
+assert score.same_score(pub, now) == []
+now[0]["mean"] = 1.0 + 1e-9
+assert score.same_score(pub, now) == ["a"]
+now[0]["mean"], now[1]["verdict"] = 1.0, "met"
+assert score.same_score(pub, now) == ["F"]
+assert score.same_score(pub, now[:1] + [dict(pub[1]), {"id": "new", "verdict": "met", "mean": 0, "se": 0, "z": 0}]) == ["new"]
 print("score: the registered design (2^(6-2), resolution IV, its chains), planted effects recovered, "
       "t95 resolution, z, misfit with the cap, and the best-run rule")
 
