@@ -107,6 +107,8 @@ set_tests_properties("io: VTK files in 3 formats read back by a real VTK reader"
 add_test(NAME "campaign: every shipped config, campaign and study file dry-runs"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/shipped_dry_run.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign_shipped_dry_run)
+add_test(NAME "arch: no producer piped into grep -q in a pipefail shell script (SIGPIPE fails it at random)"
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/arch/shell_pipes.py ${PROJECT_SOURCE_DIR})
 add_test(NAME "arch: app and campaign include no module below the scenes (module arrows that skip levels)"
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/arch/module_arrows.py ${PROJECT_SOURCE_DIR})
 add_test(NAME "analysis: no committed result names a machine path (docs/, README.md)"

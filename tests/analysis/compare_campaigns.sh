@@ -34,15 +34,15 @@ echo "$out"
 fail() { echo "FAIL: $*"; exit 1; }
 # 1 MPa: +2, +4 % -> +3.00 +- 1.00 (sd sqrt 2 / sqrt 2): 3 SE, within t95(2 samples) = 12.71 SE;
 # u unchanged; A +0.1, +0.2 -> +0.150 +- 0.050
-echo "$out" | grep -q '^| T268 | 1 | 2 | 1.150 → 1.185 | +3.00 ± 1.00 | +0.00 ± 0.00 | +3.00 ± 1.00 | +0.150 ± 0.050 | within t95 SE |' \
+grep -q '^| T268 | 1 | 2 | 1.150 → 1.185 | +3.00 ± 1.00 | +0.00 ± 0.00 | +3.00 ± 1.00 | +0.150 ± 0.050 | within t95 SE |' <<< "$out" \
   || fail "1 MPa row"
 # 3 MPa: +13.00 +- 1.00 = 13 SE > 12.71: differs
-echo "$out" | grep -q '^| T268 | 3 | 2 | .* | +13.00 ± 1.00 | .* | differs |' || fail "3 MPa row"
+grep -q '^| T268 | 3 | 2 | .* | +13.00 ± 1.00 | .* | differs |' <<< "$out" || fail "3 MPa row"
 # trend 1 -> 3 MPa: base 0, 0 %; variant 9.804, 9.615 % -> +9.7 +- 0.1
-echo "$out" | grep -q '^| T268 | 1 → 3 | 2 | +0.0 ± 0.0 | +9.7 ± 0.1 | +9.7 ± 0.1 | differs |' || fail "sigma_3' trend"
+grep -q '^| T268 | 1 → 3 | 2 | +0.0 ± 0.0 | +9.7 ± 0.1 | +9.7 ± 0.1 | differs |' <<< "$out" || fail "sigma_3' trend"
 # envelope: base seeds 2, 3 -> 21, 22; variant 24, 26 -> change +3, +4 = +3.5 +- 0.5 (seed 4's 90 unpaired)
-echo "$out" | grep -q '^| T268 | effective | 2 | 21.5 ± 0.5 | 25.0 ± 1.0 | +3.5 ± 0.5 |' || fail "envelope row"
-echo "$out" | grep -q 'clean' && fail "a base-only condition was compared"
+grep -q '^| T268 | effective | 2 | 21.5 ± 0.5 | 25.0 ± 1.0 | +3.5 ± 0.5 |' <<< "$out" || fail "envelope row"
+grep -q 'clean' <<< "$out" && fail "a base-only condition was compared"
 cmp -s <(echo "$out") "$work/c.md" || fail "--markdown differs from the printed tables"
 grep -q '^condition,confining_pressure_eff_MPa,samples,base_peak_q_MPa,variant_peak_q_MPa,d_peak_q_pct,d_peak_q_pct_se,' "$work/c.csv" \
   || fail "CSV header"
@@ -53,7 +53,7 @@ echo '{"peaks": [{"condition": "S25", "confining_pressure_eff_Pa": 1e6, "sample"
 echo '{"peaks": [{"condition": "S25", "confining_pressure_eff_Pa": 1e6, "sample": 1, "peak_q_Pa": 1.1e6}]}' > "$work/one_b/fits.json"
 for d in one_a one_b; do echo '{"sample_checkpoint": "runs/sample_small/sample.ckpt"}' > "$work/$d/campaign.json"; done
 out=$("$py" "$src/analysis/compare_campaigns.py" "$work/one_a" "$work/one_b" 2>&1) || fail "one-sample pairing: $out"
-echo "$out" | grep -q '^| S25 | 1 | 1 | 1.000 → 1.100 | +10.00 | ' || fail "one-sample pairing row: $out"
+grep -q '^| S25 | 1 | 1 | 1.000 → 1.100 | +10.00 | ' <<< "$out" || fail "one-sample pairing row: $out"
 echo '{"sample_checkpoint": "runs/other/sample.ckpt"}' > "$work/one_b/campaign.json"
 if "$py" "$src/analysis/compare_campaigns.py" "$work/one_a" "$work/one_b" 2>/dev/null; then fail "different samples were paired"; fi
 # a folder that is not a fitted campaign, and campaigns without a shared case, are errors
@@ -89,6 +89,6 @@ for name, peaks in (("b3", b), ("v3", v)):
 PY
 out3=$("$py" "$src/analysis/compare_campaigns.py" "$work/b3" "$work/v3" 2>&1) || fail "fewer sigma_3': $out3"
 # phi asin(0.25) = 14.48 -> 30.00 deg; c = a / cos(phi): 0.75 / 0.9682 = 0.77, 0.6 / 0.8660 = 0.69 MPa
-echo "$out3" | grep -q "^| T268 (both on σ3' = 1, 3 MPa) | effective | 2 | 14.5 ± 0.0 | 30.0 ± 0.0 | +15.5 ± 0.0 | 0.77 ± 0.00 | 0.69 ± 0.00 | -0.08 ± 0.00 |" \
+grep -q "^| T268 (both on σ3' = 1, 3 MPa) | effective | 2 | 14.5 ± 0.0 | 30.0 ± 0.0 | +15.5 ± 0.0 | 0.77 ± 0.00 | 0.69 ± 0.00 | -0.08 ± 0.00 |" <<< "$out3" \
   || fail "envelopes on the shared sigma_3': $out3"
 echo "ok"

@@ -9,8 +9,8 @@ py=$("$src/scripts/python-with-matplotlib") || { echo "FAIL: no python3 with mat
 rm -rf "$work"; mkdir -p "$work/moved"
 t="$src/analysis/reconcile/findings_table.py"
 out=$("$py" "$t" "$src/docs/table1" "$src/docs/table1" --csv "$work/same.csv")
-echo "$out" | head -1
-echo "$out" | grep -q "Reproduced: \([0-9]*\) of 18 against \1 of 18; 0 verdicts changed" || { echo "FAIL: self-comparison"; exit 1; }
+head -1 <<< "$out"
+grep -q "Reproduced: \([0-9]*\) of 18 against \1 of 18; 0 verdicts changed" <<< "$out" || { echo "FAIL: self-comparison"; exit 1; }
 [ "$(wc -l < "$work/same.csv")" -eq 19 ] || { echo "FAIL: CSV rows"; exit 1; }
 cp "$src/docs/table1/cases.csv" "$work/moved/"
 "$py" - "$src/docs/table1/fits.json" "$work/moved/fits.json" <<'PY'
@@ -25,7 +25,7 @@ for p in sr.get("per_sample", []):
 json.dump(f, open(sys.argv[2], "w"))
 PY
 out=$("$py" "$t" "$src/docs/table1" "$work/moved" --csv "$work/moved.csv")
-echo "$out" | head -1
+head -1 <<< "$out"
 changed=$(awk -F, 'NR > 1 && $NF == "yes"' "$work/moved.csv" | wc -l)
 [ "$changed" -eq 1 ] || { echo "FAIL: expected exactly one changed verdict, got $changed"; exit 1; }
 grep -q "saturation exponent.*,yes$" "$work/moved.csv" || { echo "FAIL: the moved finding is not the one that changed"; exit 1; }

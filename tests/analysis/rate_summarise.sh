@@ -18,8 +18,8 @@ put 4 30 9.9e6 9.9e6 running
 out=$("$py" "$src/analysis/rate/summarise.py" "$work" --plot "$work/rate.png" 2>&1)
 echo "$out"
 # mean +2.00 %, SE = sd/sqrt(3) = 1/sqrt(3) = 0.577 for q; u: +2.00 +- 0.00
-echo "$out" | grep -q '| 30 | 3 | .* | +2.00 ± 0.58 | .* | +2.00 ± 0.00 |' || { echo "FAIL: paired differences"; exit 1; }
-echo "$out" | grep -q 'skipped seed4_rate30: status running' || { echo "FAIL: the running case was not skipped"; exit 1; }
+grep -q '| 30 | 3 | .* | +2.00 ± 0.58 | .* | +2.00 ± 0.00 |' <<< "$out" || { echo "FAIL: paired differences"; exit 1; }
+grep -q 'skipped seed4_rate30: status running' <<< "$out" || { echo "FAIL: the running case was not skipped"; exit 1; }
 grep -q '^strain_rate_pct_s,' "$work/rate.csv" || { echo "FAIL: rate.csv header"; exit 1; }
 "$py" "$src/tests/analysis/png_check.py" "$work/rate.png"
 # --against: each run against the same sample's run in another folder (here: at 10 %/s there)
@@ -30,9 +30,9 @@ put() { mkdir -p "$other/seed$1_rate$2"; printf '{"status": "completed", "peak_q
 put 1 30 1.02e6 5.0e5; put 2 30 2.04e6 5.0e5; put 3 30 1.5e6 5.0e5   # q -0.98, +0.98, +2.00 %: mean 0.67, SE 0.87; u +2 % each
 rm -rf "$other/seed1_rate10"
 out=$("$py" "$src/analysis/rate/summarise.py" "$work" --against "$other" 2>&1)
-echo "$out" | grep -q '| 30 | 3 | .* | +0.67 ± 0.87 | .* | +2.00 ± 0.00 |' || { echo "FAIL: --against pairing: $out"; exit 1; }
+grep -q '| 30 | 3 | .* | +0.67 ± 0.87 | .* | +2.00 ± 0.00 |' <<< "$out" || { echo "FAIL: --against pairing: $out"; exit 1; }
 out=$("$py" "$src/analysis/rate/summarise.py" "$work" --against "$work" --against-rate 10 2>&1)
-echo "$out" | grep -q '| 30 | 3 | .* | +2.00 ± 0.58 | .* | +2.00 ± 0.00 |' || { echo "FAIL: --against-rate: $out"; exit 1; }
+grep -q '| 30 | 3 | .* | +2.00 ± 0.58 | .* | +2.00 ± 0.00 |' <<< "$out" || { echo "FAIL: --against-rate: $out"; exit 1; }
 # a folder without runs is an error, not an empty table
 mkdir -p "$work/empty"
 if "$py" "$src/analysis/rate/summarise.py" "$work/empty" 2>/dev/null; then echo "FAIL: empty folder accepted"; exit 1; fi

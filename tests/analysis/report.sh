@@ -71,7 +71,7 @@ grep -q "fits.json not found" "$work/err3.txt" || { echo "FAIL: unclear --varian
 # --readme: the tables go between the markers, the rest of the file stays; no markers: a clear error
 printf 'head\n<!-- table1:begin -->\nold\n<!-- table1:end -->\ntail\n' > "$work/R.md"
 "$py" "$src/analysis/report.py" "$campaign" -o "$work/report3.html" --readme "$work/R.md" > /dev/null
-head -1 "$work/R.md" | grep -qx head && tail -1 "$work/R.md" | grep -qx tail && ! grep -qx old "$work/R.md" \
+[ "$(head -1 "$work/R.md")" = head ] && [ "$(tail -1 "$work/R.md")" = tail ] && ! grep -qx old "$work/R.md" \
   && grep -q "what would move it" "$work/R.md" || { echo "FAIL: --readme did not replace the marked block"; cat "$work/R.md"; exit 1; }
 printf 'no markers\n' > "$work/R2.md"
 if "$py" "$src/analysis/report.py" "$campaign" -o "$work/report4.html" --readme "$work/R2.md" > /dev/null 2> "$work/err2.txt"; then

@@ -12,8 +12,8 @@ printf 'axial_strain,q_Pa,sigma3_eff_Pa,bonds_intact\n0,0,1e6,100\n0.01,2.0e6,-5
 printf '{"status": "running"}\n' > "$work/a/seed2_rate30/summary.json"
 out=$("$py" "$src/analysis/rate/runs_table.py" mem="$work/a" -o "$work/t.csv" 2>&1)
 echo "$out"
-echo "$out" | grep -q '| mem | 1 | 30 | 2.0000 | 0.0100 | 1.5000 | 1.0000 | -0.5000 | 100 / 90 |' || { echo "FAIL: row"; exit 1; }
-echo "$out" | grep -q 'skipped .*seed2_rate30: status running' || { echo "FAIL: running run not skipped"; exit 1; }
+grep -q '| mem | 1 | 30 | 2.0000 | 0.0100 | 1.5000 | 1.0000 | -0.5000 | 100 / 90 |' <<< "$out" || { echo "FAIL: row"; exit 1; }
+grep -q 'skipped .*seed2_rate30: status running' <<< "$out" || { echo "FAIL: running run not skipped"; exit 1; }
 grep -q '^variant,seed,strain_rate_pct_s,pressure_transfer,peak_q_Pa' "$work/t.csv" || { echo "FAIL: CSV header"; exit 1; }
 [ "$(wc -l < "$work/t.csv")" -eq 2 ] || { echo "FAIL: CSV rows"; exit 1; }
 if "$py" "$src/analysis/rate/runs_table.py" x="$work/none" -o "$work/u.csv" 2>/dev/null; then echo "FAIL: missing folder accepted"; exit 1; fi

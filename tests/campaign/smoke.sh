@@ -82,7 +82,8 @@ assert rows[0] == "fit,condition,parameter,value,std_error,unit,r2,points", rows
 assert len(rows) == 1 + 2 * fitted + 5, len(rows)  # header, phi and c of each fitted envelope, SR a b c q_maxc b_q_maxc
 print("manifest, summaries and fits ok")
 PY
-"$mhbs" fit "$work/c" | grep -q "Santamarina-Ruppel" || fail "mhbs fit printed no fit"
+fit_out=$("$mhbs" fit "$work/c")  # not piped into grep -q: its exit would SIGPIPE the writer under pipefail
+grep -q "Santamarina-Ruppel" <<< "$fit_out" || fail "mhbs fit printed no fit"
 
 # 3. an invalid case fails alone, its error in the manifest, the other cases finish
 sed -e 's|^\[conditions.S50\]|[conditions.bad]\nset = ['"'"'stages.shear.strain_rate="-1 %/s"'"'"']\n\n[conditions.S50]|' \

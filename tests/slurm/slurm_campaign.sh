@@ -62,7 +62,7 @@ wait_idle
 "$mhbs" campaign "$work/bad.toml" --output "$work/bad" --status > "$work/status2.txt"
 cat "$work/status2.txt"
 grep -q "^2 done, 0 running, 0 pending, 1 failed of 3" "$work/status2.txt" || fail "the bad case did not fail alone"
-grep "^bad_1MPa" "$work/status2.txt" | grep -q "strain_rate" || fail "the failed case's error is not shown"
+grep -q "^bad_1MPa.*strain_rate" "$work/status2.txt" || fail "the failed case's error is not shown"
 
 # 3. scancel midway, resubmit: finished cases are not redone
 "$mhbs" -q campaign configs/campaign_smoke.toml --output "$work/cancel" --backend slurm --job-prefix t3 --time-limit 10
