@@ -132,6 +132,8 @@ double rel_diff(const std::string& a, const std::string& b) {
 std::vector<std::string> csv_differences(const fs::path& golden, const fs::path& actual) {
   std::vector<std::string> diff;
   if (!fs::exists(actual)) return {actual.string() + " does not exist"};
+  // a missing reference would read as no columns, and nothing would be compared
+  if (!fs::exists(golden)) return {"no reference " + golden.string() + " (tests/regression/regenerate.sh)"};
   const Csv g = read_csv(golden), a = read_csv(actual);
   std::map<std::string, size_t> col;
   for (size_t k = 0; k < a.columns.size(); ++k) col[a.columns[k]] = k;

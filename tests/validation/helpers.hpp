@@ -56,8 +56,11 @@ inline std::vector<VtkFrame> pvd_frames(const std::filesystem::path& pvd) {
   return frames;
 }
 
+/// The rows of a CSV file below its header; a file that cannot be read fails the test (two
+/// missing files would otherwise compare equal, row for row).
 inline std::vector<std::vector<double>> csv_rows(const std::filesystem::path& p) {
   std::ifstream in(p);
+  REQUIRE_MESSAGE(in.good(), "cannot read " << p.string());
   std::string line;
   std::getline(in, line);
   std::vector<std::vector<double>> rows;
