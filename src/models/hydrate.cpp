@@ -94,7 +94,7 @@ BondParams bond_params(double B, double h_min, double Rbar, double thickness, co
     const double hbar = bond_area(B, h_min, Rbar) / B;  // mean thickness
     b.kn = hp.E * B * thickness / hbar;
   }
-  b.ks = 2.0 / 3.0 * b.kn;
+  b.ks = kBondShearToNormal * b.kn;
   b.kr = rolling_stiffness(b.kn, B);
   return b;
 }

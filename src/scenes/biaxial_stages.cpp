@@ -233,7 +233,7 @@ double described_step_stiffness(const io::Json& st, bool bonded) {
   const double rule_b = io::string_or(st, "bond_stiffness_rule", "2Et") == "EBt/h" ? 5.8 : 1.0;
   const double kb = bonded ? rule_b * io::number_or(st, "bond_kn_2Et_N_m", 0.0) : 0.0;
   return dem::step_stiffness(io::number_or(st, "contact_kn_N_m", 6e7) + kb,
-                             io::number_or(st, "contact_ks_N_m", 4e7) + 2.0 / 3.0 * kb,
+                             io::number_or(st, "contact_ks_N_m", 4e7) + models::kBondShearToNormal * kb,
                              io::number_or(st, "wall_kn_N_m", 6e7), io::number_or(st, "wall_ks_N_m", 0.0), 3.0);
 }
 

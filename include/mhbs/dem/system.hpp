@@ -97,11 +97,11 @@ struct RebuildTimes {
   double total() const { return binning + search + bonds + history + walls + tables; }
 };
 
-
 /// The spring that sets the critical step, against a pair's reduced mass m/2 (dt_c = 2 sqrt(m / 2 / k)):
 /// a pair's max(k_n, rot k_s), and a wall's max(k_n, rot k_s) counted half, since the grain's whole
 /// mass m moves against it. rot = 1 + m r^2 / I (3 for a disk); k in N/m, 0 for a spring absent.
 double step_stiffness(double kn, double ks, double wall_kn, double wall_ks, double rot);
+
 class DemSystem {
  public:
   Particles particles;

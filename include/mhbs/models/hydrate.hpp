@@ -36,6 +36,8 @@ enum class BondStiffnessRule { TwoEt, EBtOverH };
 struct BondParams {
   double B = 0, Rtb = 0, Rcb = 0, kn = 0, ks = 0, kr = 0;
 };
+/// K_s^b / K_n^b (model.md §3.5).
+constexpr double kBondShearToNormal = 2.0 / 3.0;
 BondParams bond_params(double B, double h_min, double Rbar, double thickness, const HydrateProps& hp,
                        BondStiffnessRule rule);
 
