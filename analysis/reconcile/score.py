@@ -38,6 +38,9 @@ DESIGN_EXCLUDED = {"eps_peak_T268_2", "u_decline_T268", "eps_umax_T268",
                    "finding:§6.1 the bonded samples' residual q", "finding:§6.2 higher back pressure",
                    "finding:§6.2 pore-pressure histories", "finding:§6.2 total φ and c increase with back pressure"}
 MET, MISSED, OPEN, MIXED = "met", "missed", "not resolved", "mixed"  # mixed: a finding, not met
+# The runs whose case folders were lost after they were scored (README.md): run again, each must
+# reproduce its published score (rescored.csv).
+RUN_AGAIN = {f"run{k:02d}" for k in range(1, 10)}
 
 
 def load_scorecard(path=SCORECARD):
@@ -370,7 +373,7 @@ def record_rescored(path, earlier, scored):
         with open(path) as f:
             rows = {r["run"]: r for r in csv.DictReader(f)}
     for r in sorted(scored):
-        if r in earlier and r not in rows:
+        if r in RUN_AGAIN and r in earlier and r not in rows:
             diff = same_score(earlier[r], scored[r])
             rows[r] = {"run": r, "targets": len(earlier[r]), "reproduced": "yes" if not diff else "no",
                        "differing_targets": " ".join(diff)}
@@ -434,8 +437,8 @@ def design_report(levels, cols, camps, scored, rules, out, cap, partial=None, ke
     if rescored:
         same = [r for r, v in sorted(rescored.items()) if v["reproduced"] == "yes"]
         other = [f"{r} differs in {v['differing_targets']}" for r, v in sorted(rescored.items()) if v["reproduced"] != "yes"]
-        lines.append("**Scored again against the published rows** (`rescored.csv`, each run's first re-scoring; runs "
-                     "01–09 from new case folders, the first ones lost): "
+        lines.append("**Run again and scored against the published rows** (`rescored.csv`; runs 01–09, whose first "
+                     "case folders were lost): "
                      + (f"{', '.join(same)} reproduce their published scores (every target's verdict, mean, SE and z)"
                         if same else "")
                      + ("; " if same and other else "") + "; ".join(other) + ".\n")
