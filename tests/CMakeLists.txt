@@ -113,6 +113,8 @@ add_test(NAME "arch: app and campaign include no module below the scenes (module
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/arch/module_arrows.py ${PROJECT_SOURCE_DIR})
 add_test(NAME "analysis: no committed result names a machine path (docs/, README.md)"
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/analysis/no_machine_paths.py ${PROJECT_SOURCE_DIR})
+add_test(NAME "docs: every relative link in README.md and docs/ names a file of the repository"
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/analysis/doc_links.py ${PROJECT_SOURCE_DIR})
 add_test(NAME "analysis: findings verdicts on synthetic ensembles"
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/analysis/findings_test.py ${PROJECT_SOURCE_DIR})
 add_test(NAME "campaign: study on an ensemble of 2 samples, paired errors with standard errors"
