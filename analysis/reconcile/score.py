@@ -69,9 +69,23 @@ class Campaign:
         self.ens = fd.Ensemble(self.cases)
         self.failed = [c["name"] for c in self.cases if c["summary"] is None]
 
+    def failed_for(self, t):
+        """The campaign's cases of a target that did not complete (every case of its condition, or
+        of its condition and sigma_3' for a per-case target)."""
+        s3 = t.get("sigma3_MPa")
+        return [c["name"] for c in self.cases if c["summary"] is None and c["condition"] == t.get("condition")
+                and (t["measure"] != "case" or s3 is None or c["s3_Pa"] == s3 * 1e6)]
+
     def per_sample(self, t):
-        """{sample: value} of a target's quantity, or None when it cannot be formed; a string
-        names why (the form does not describe the data)."""
+        """{sample: value} of a target's quantity; None when the campaign has none of its cases (not a
+        target here); a string naming why it cannot be formed (the form does not describe the data,
+        or its cases failed: scorecard.toml, such a target enters at the cap)."""
+        v = self._per_sample(t)
+        if v is None and self.failed_for(t):
+            return "failed cases: " + ", ".join(self.failed_for(t))
+        return v
+
+    def _per_sample(self, t):
         m, ens = t["measure"], self.ens
         if m == "envelope":
             for env in self.fits.get("envelopes", []):  # the fit failed: the statistic cannot be formed
@@ -300,7 +314,7 @@ def main():
                 continue
             done, total = run_progress(d)
             if done < total:  # a run still going (or to be resumed) is not scored yet
-                partial[r] = f"{done} of {total} cases done"
+                partial[r] = f"{done} of {total} cases ended"
                 continue
             camps[r] = Campaign(d)
         kept = published_scores(os.path.join(a.publish, "scores.csv"), set(camps)) if a.publish else {}
@@ -386,12 +400,13 @@ def record_rescored(path, earlier, scored):
 
 
 def run_progress(folder):
-    """(cases done, cases) of a campaign folder from its manifest.json."""
+    """(cases ended, cases) of a campaign folder from its manifest.json: done or failed (a failed case
+    is scored as one, its targets at the cap); pending, running or interrupted ones are not ended."""
     with open(os.path.join(folder, "manifest.json")) as f:
         m = json.load(f)
     cases = m.get("cases", m) if isinstance(m, dict) else m
     cases = list(cases.values()) if isinstance(cases, dict) else cases
-    return sum(1 for c in cases if c.get("state") == "done"), len(cases)
+    return sum(1 for c in cases if c.get("state") in ("done", "failed")), len(cases)
 
 
 def design_report(levels, cols, camps, scored, rules, out, cap, partial=None, kept=None, rescored=None):

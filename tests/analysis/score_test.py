@@ -112,6 +112,34 @@ assert score.same_score(pub, now[:1] + [dict(pub[1]), {"id": "new", "verdict": "
 print("score: the registered design (2^(6-2), resolution IV, its chains), planted effects recovered, "
       "t95 resolution, z, misfit with the cap, and the best-run rule")
 
+# failed cases (scorecard.toml): a target whose cases all failed cannot be formed and enters at the
+# cap, missed; a condition the campaign never ran is not a target; a run with a failed case has ended
+def rec(cond, s3, k, summ):
+    return {"name": f"{cond}_{s3 / 1e6:g}MPa_s{k}", "condition": cond, "sample": k, "s3_Pa": s3, "T_K": 268.0,
+            "P_Pa": 1e7, "S_Hb": 0.25, "series": ["temperature"], "summary": summ, "ts": None}
+
+
+camp = score.Campaign.__new__(score.Campaign)
+camp.fits = {}
+camp.cases = ([rec("T268", 1e6, k, {"axial_strain_at_peak": 0.004 + 1e-4 * k, "peak_q_Pa": 1e6}) for k in (1, 2, 3)]
+              + [rec("T268", 3e6, k, None) for k in (1, 2, 3)])
+camp.ens = fd.Ensemble(camp.cases)
+eps_targets = [{"id": f"eps_peak_T268_{k}", "what": "", "kind": "band", "measure": "case", "condition": "T268",
+                "sigma3_MPa": k, "quantity": "axial_strain_at_peak", "scale": 100.0, "value": 1.25, "lo": 0.5,
+                "hi": 2.0} for k in (1, 3)]
+eps_targets.append(dict(eps_targets[0], id="eps_peak_S50_1", condition="S50"))
+got = {r["id"]: r for r in score.score(camp, eps_targets, {"cap_z": 5.0})}
+assert set(got) == {"eps_peak_T268_1", "eps_peak_T268_3"}, got  # S50 never ran: not a target
+assert got["eps_peak_T268_3"]["verdict"] == score.MISSED and got["eps_peak_T268_3"]["z"] == 5.0, got
+assert "T268_3MPa_s1" in got["eps_peak_T268_3"]["evidence"], got
+assert got["eps_peak_T268_1"]["n"] == 3 and got["eps_peak_T268_1"]["z"] < 0
+import tempfile  # noqa: E402
+with tempfile.TemporaryDirectory() as d:
+    with open(os.path.join(d, "manifest.json"), "w") as f:
+        json_text = '{"cases": [{"state": "done"}, {"state": "failed"}, {"state": "interrupted"}]}'
+        f.write(json_text)
+    assert score.run_progress(d) == (2, 3)
+
 # score() on a whole published campaign (docs/table1), against the numbers read here directly
 import csv  # noqa: E402
 import json  # noqa: E402
