@@ -245,6 +245,16 @@ def words():
     return out
 
 
+def is_main(chain):
+    """A main effect's chain starts with its factor (E = ABC and F = BCD included)."""
+    return len(chain.split(" = ")[0].split(" ")[0]) == 1
+
+
+def chain_order(chain):
+    """The main effects A-F first, then the two-factor chains, then the 3-factor-only columns."""
+    return not is_main(chain), "3-factor" in chain, chain
+
+
 def effect(levels, values, w):
     """(1/8) sum_r sign_r(w) y_r over the 16 runs, from {run: y}; None if a run is missing."""
     if any(r not in values for r in levels):
@@ -468,7 +478,7 @@ def design_report(levels, cols, camps, scored, rules, out, cap, partial=None, ke
                 per_run.setdefault(name, {})[r] = v
     counts = {r: summary(both[r])[0] for r in both}
     eff_rows, eff_csv = [], []
-    ws = words()
+    ws = sorted(words(), key=lambda wc: chain_order(wc[1]))
     for w, chain in ws:
         cells = [chain]
         e_count = effect(levels, counts, w) if len(counts) == len(levels) else None
@@ -531,19 +541,25 @@ def plot_effects(out, eff_csv):
         print("score: no matplotlib, no figure", file=sys.stderr)
         return
     names = ["misfit", "phi_eff_T283_S25", "phi_eff_S50", "sr_exponent", "rise_T268", "peak_q_T268_1MPa"]
+    units = {n: u for n, u, _ in RESPONSES}
+
+    def label(chain):
+        return chain.split(" = ")[0] + " (3-factor only)" if "3-factor" in chain else chain
+
     fig, axes = plt.subplots(2, 3, figsize=(13, 7))
     for ax, name in zip(axes.flat, names):
-        rows = [r for r in eff_csv if r[2] == name]
+        rows = sorted((r for r in eff_csv if r[2] == name), key=lambda r: chain_order(r[1]))
         if not rows:
             ax.set_visible(False)
             continue
         y = list(range(len(rows)))
         ax.barh(y, [r[3] for r in rows], xerr=[fd.t95(r[5]) * r[4] if math.isfinite(r[4]) else 0 for r in rows],
-                color=["C0" if len(r[0]) == 1 else "C7" for r in rows], capsize=2)
+                color=["C0" if is_main(r[1]) else "C7" for r in rows], capsize=2)
         ax.set_yticks(y)
-        ax.set_yticklabels([r[1] for r in rows], fontsize=6)
+        ax.set_yticklabels([label(r[1]) for r in rows], fontsize=7)
         ax.axvline(0, color="k", lw=0.6)
-        ax.set_title(name, fontsize=9)
+        unit = units.get(name, "")
+        ax.set_title(name + (f" [{unit}]" if unit else ""), fontsize=9)
         ax.invert_yaxis()
     n = max(r[5] for r in eff_csv)
     fig.suptitle(f"effects (high − low) ± t95·SE over {n} samples; blue: main effects, grey: alias chains", fontsize=10)

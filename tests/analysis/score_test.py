@@ -49,6 +49,10 @@ assert len(chains) == 15
 assert chains["AB"] == "AB = CE" and chains["AD"] == "AD = EF" and chains["BC"] == "AE = BC = DF", chains
 assert chains["ABC"] == "E" and chains["BCD"] == "F" and chains["A"] == "A", chains
 assert "3-factor interactions only" in chains["ABD"] and "3-factor interactions only" in chains["ACD"], chains
+# the table and the figure list A-F first (E and F are the words ABC and BCD), then the chains
+order = [c for _, c in sorted(chains.items(), key=lambda wc: score.chain_order(wc[1]))]
+assert order[:6] == list("ABCDEF") and all(not score.is_main(c) for c in order[6:]), order
+assert "3-factor" in order[-1] and "3-factor" in order[-2]
 for w, chain in chains.items():  # every word of a chain is the same column
     for alias in chain.split(" (")[0].split(" = "):
         assert column(alias) == column(w), (w, alias)
