@@ -333,7 +333,7 @@ def main():
         if a.publish:  # before scores.csv is rewritten: the runs scored again against their published rows
             earlier = published_scores(os.path.join(a.publish, "scores.csv"), set())
             rescored = record_rescored(os.path.join(a.publish, "rescored.csv"), earlier, scored)
-        design_report(levels, cols, camps, scored, rules, out, cap, partial, kept, rescored)
+        design_report(levels, cols, camps, scored, rules, out, cap, partial, kept, rescored, targets)
     else:
         for folder in a.folders:
             rows = score(Campaign(folder), targets, rules)
@@ -419,7 +419,7 @@ def run_progress(folder):
     return sum(1 for c in cases if c.get("state") in ("done", "failed")), len(cases)
 
 
-def design_report(levels, cols, camps, scored, rules, out, cap, partial=None, kept=None, rescored=None):
+def design_report(levels, cols, camps, scored, rules, out, cap, partial=None, kept=None, rescored=None, targets=()):
     """scores.md, scores.csv, effects.csv and the figure from every run's rows, {run: score()}."""
     runs = sorted(levels)
     kept = {r: rows for r, rows in (kept or {}).items() if r in levels and r not in scored}
@@ -514,6 +514,17 @@ def design_report(levels, cols, camps, scored, rules, out, cap, partial=None, ke
             cells.append("–" if row is None else {"met": "✓", "missed": "✗", "not resolved": "·", "mixed": "~"}[row["verdict"]])
         tv.append(cells)
     lines += ["\n## Each target in each run (✓ met, ✗ missed, · not resolved, ~ mixed)\n", mr.md_table(["target"] + runs, tv)]
+    # the numbers behind the verdicts: each quantitative target's mean over the samples, run by run
+    qids = [tid for tid in ids if not tid.startswith("finding:")]
+    value = {t["id"]: t.get("value") for t in targets}
+    qt = [["[M]"] + ["–" if value.get(q) is None else f"{value[q]:.4g}" for q in qids]]
+    for r in runs:
+        by = {x["id"]: x for x in both.get(r, [])}
+        qt.append([r] + [("–" if q not in by or not math.isfinite(by[q]["mean"]) else f"{by[q]['mean']:.4g}")
+                         + ("" if q not in by or by[q]["verdict"] != MET else " ✓") for q in qids])
+    lines += ["\n## Each quantitative target's mean over the samples, run by run (✓ met)\n",
+              "Units as in scorecard.toml: φ in degrees, c and b·q_max,c in Pa, ε_a at peak in %, the rise as a "
+              "fraction.\n", mr.md_table(["run"] + qids, qt)]
     if out:
         os.makedirs(out, exist_ok=True)
         with open(os.path.join(out, "scores.md"), "w") as f:
