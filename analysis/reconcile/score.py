@@ -327,12 +327,12 @@ def main():
                 partial[r] = f"{done} of {total} cases ended"
                 continue
             camps[r] = Campaign(d)
-        kept = published_scores(os.path.join(a.publish, "scores.csv"), set(camps)) if a.publish else {}
         scored = {r: score(c, targets, rules, DESIGN_EXCLUDED) for r, c in camps.items()}
-        rescored = None
-        if a.publish:  # before scores.csv is rewritten: the runs scored again against their published rows
-            earlier = published_scores(os.path.join(a.publish, "scores.csv"), set())
-            rescored = record_rescored(os.path.join(a.publish, "rescored.csv"), earlier, scored)
+        # the published rows, read once before scores.csv is rewritten: the runs not scored now keep
+        # theirs, the runs scored again are checked against theirs
+        earlier = published_scores(os.path.join(a.publish, "scores.csv")) if a.publish else {}
+        kept = {r: rows for r, rows in earlier.items() if r not in camps}
+        rescored = record_rescored(os.path.join(a.publish, "rescored.csv"), earlier, scored) if a.publish else None
         design_report(levels, cols, camps, scored, rules, out, cap, partial, kept, rescored, targets)
     else:
         for folder in a.folders:
@@ -354,17 +354,15 @@ def fmtz(z):
     return "–" if z is None else f"{z:+.2f}"
 
 
-def published_scores(path, present):
-    """{run: rows} of the runs in an earlier published scores.csv that are not scored now (their
-    case folders lost and not yet run again): their targets' verdicts and z, not their per-sample
-    values, so they count in the table but not in an effect."""
+def published_scores(path):
+    """{run: rows} of an earlier published scores.csv: their targets' verdicts and z, not their
+    per-sample values. A run not scored now (its case folders lost, not yet run again) keeps them:
+    it counts in the table but not in an effect."""
     if not os.path.exists(path):
         return {}
     kept = {}
     with open(path) as f:
         for r in csv.DictReader(f):
-            if r["run"] in present:
-                continue
             z = float(r["z"]) if r["z"] not in ("", None) else None
             kept.setdefault(r["run"], []).append({"id": r["target"], "verdict": r["verdict"], "mean": float(r["mean"]),
                                                   "se": float(r["se"]), "n": int(r["samples"]), "z": z,
