@@ -51,6 +51,7 @@ SampleStages add_sample_stages(Config& cfg, const TestConditions& cond, sim::Sta
   // and the consolidation cannot break them; docs/studies/transfer/README.md).
   const bool after = bond->formed_after_consolidation();
   const SampleStages out{sigma3, bond.get()};
+  if (after) load->take_test_step();  // else the bond stage sets it, before the consolidation
   stages.push_back(std::move(load));
   if (!after) stages.push_back(std::move(bond));
   stages.push_back(std::move(consolidate));
@@ -127,6 +128,8 @@ void LoadSampleStage::run(sim::Simulation& sim) {
   log::info(fmt::format("biaxial: sample {}: {} particles, e_p = {:.4f}, {:.1f} x {:.1f} mm", checkpoint_,
                         s.particles.size(), dem::planar_void_ratio(s), 1e3 * s.box_width(), 1e3 * s.box_height()));
   dem::apply_dem(dem_, s);
+  // the checkpoint carries the preparation's step, taken at the preparation's own settings
+  if (take_test_step_) s.dt = dem::choose_timestep(dem_.timestep, s.critical_timestep());
 }
 
 void LoadSampleStage::resume(sim::Simulation& sim) { dem::apply_dem(dem_, sim.dem); }

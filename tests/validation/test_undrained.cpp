@@ -235,11 +235,18 @@ TEST_CASE("undrained: bonds formed after the consolidation start the shear intac
   const auto col = static_cast<size_t>(std::find(header.begin(), header.end(), "bonds_intact") - header.begin());
   REQUIRE(col < header.size());
   CHECK(rows.front()[col] == formed);
-  const std::string before = testing::cu_small(kWork, "bonds_before", at3, sample, false, "cu_reference.toml");
+  // the consolidation steps at the test's DEM step, not at the one the sample was prepared with
+  // (the bond stage sets it only after): half the factor, twice the steps
+  const io::Json sh = testing::summary(testing::cu_small(
+      kWork, "bonds_after_dt", with(with(at3, "dem.bonds.formed=\"after_consolidation\""), "dem.timestep_factor=0.1"), sample,
+      false, "cu_reference.toml"));
+  CHECK(sh["consolidation_steps"].get<double>() / sa["consolidation_steps"].get<double>() == doctest::Approx(2.0).epsilon(0.1));
+  const std::string before = testing::cu_small(kWork, "bonds_before", with(at3, "dem.bonds.formed=\"before_consolidation\""),
+                                               sample, false, "cu_reference.toml");
   const io::Json sb = testing::summary(before);
   CHECK(sb["bonds_formed"] == "before_consolidation");
   CHECK(sb["conditions"].value("confining_pressure_eff_Pa", 0.0) == doctest::Approx(3e6));
-  // the default order: the consolidation to 3 MPa breaks some (here 21 of 817)
+  // [M] §5.2's order: the consolidation to 3 MPa breaks some (here 21 of 817)
   CHECK(csv_rows(fs::path(before) / "timeseries.csv").front()[col] < sb["bonds_initial"].get<double>());
   scenes::RunOptions o;
   o.output = (kWork / "bonds_bad").string();
