@@ -71,6 +71,12 @@ void UndrainedFluid::check_coupling_stable() const {
     log::warn(fmt::format("coupling: omega_f * fluid dt = {:.3g} > 0.65: the grains may gain kinetic energy slowly from "
                           "the explicit grain-pore-water coupling (measured on the CU test from 0.71), so a slow test "
                           "shakes; use coupling.dem_substeps = 0 (automatic) or fewer substeps", wdt));
+  if (wdt > 2.0 && substeps() <= 1)  // no fewer substeps to offer: the DEM step itself is too long
+    throw ConfigError(fmt::format("the DEM step {:.3g} s is the fluid step (one substep) and gives omega_f * dt = {:.3g} > 2 "
+                                  "(omega_f = {:.3g} rad/s): the explicit grain-pore-water coupling is unstable; shorten "
+                                  "the DEM step {:.2g}x or more (dem.timestep_factor or dem.timestep), or raise "
+                                  "coupling.smoothing_radius",
+                                  dem_.dt, wdt, fluid_.coupler->grain_fluid_frequency(), wdt / 2.0));
   if (wdt > 2.0)
     throw ConfigError(fmt::format("coupling.dem_substeps = {} makes the fluid step {:.3g} s with omega_f * dt_f = {:.3g} > 2: "
                              "the explicit grain-pore-water coupling is unstable; use at most {}, or 0 (automatic)",

@@ -135,6 +135,12 @@ TEST_CASE("extremes: DEM time step at 0.9 of the critical step, and above it") {
     CHECK(io::string_or(s09, "status", "") == "completed");
     CHECK(err.empty());
   }
+  // below the DEM's limit but too long for the grain-pore-water coupling at one substep: the
+  // error names the DEM step as the knob, not the substeps it cannot lower further
+  const std::string coupled = try_cu("dt06", {"dem.timestep_factor=0.6"}, sample);
+  CHECK(coupled.find("shorten the DEM step") != std::string::npos);
+  CHECK(coupled.find("dem.timestep_factor") != std::string::npos);
+  CHECK(coupled.find("dem_substeps") == std::string::npos);
   // above the critical step: refused before anything runs
   const std::string over = try_cu("dt15", {"dem.timestep_factor=1.5"}, sample);
   CHECK(over.find("dem.timestep_factor") != std::string::npos);
