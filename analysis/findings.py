@@ -69,12 +69,12 @@ LEVERS = [
     ("maximum excess pore pressure enhanced by S_Hb", "the pressure transfer (wall: u ≈ σ3' at the peak)"),
     ("φ' and φ fall from S_Hb", "dem.bonds.formed (the falling σ3' trend gives a low or negative φ'), the pressure transfer"),
     ("φ' rises again", "dem.bonds.bond_stiffness_rule = \"EBt/h\" (φ'(50 %) − φ'(25 %) −5.2 ± 1.5° → −0.2 ± 1.1° on "
-     "1 and 3 MPa, 3 samples, docs/table1/variant_bond_stiffness.md), dem.bonds.formed, the pressure transfer"),
+     "1 and 3 MPa, 3 samples, docs/table1/literal/variant_bond_stiffness.md), dem.bonds.formed, the pressure transfer"),
     ("total cohesion rises", "R_cb (rho_MH, T_ratio_kelvin), envelope_reading"),
     ("saturation exponent", "the S_Hb → bond-width rule and the σ3' trend inside each saturation's peaks "
-     "(dem.bonds.formed); not [fit] sr_normaliser (porosity: c −0.20 → −0.10, docs/table1/variant_sr_porosity.md)"),
+     "(dem.bonds.formed); not [fit] sr_normaliser (porosity: c −0.20 → −0.10, docs/table1/literal/variant_sr_porosity.md)"),
     ("Skempton's A", "the pressure transfer (wall: Δu stops at σ3'); dem.bonds.bond_stiffness_rule = \"EBt/h\" "
-     "(A(S50) − A(S25) +0.014 ± 0.008 → −0.114 ± 0.008, docs/table1/variant_bond_stiffness.md)"),
+     "(A(S50) − A(S25) +0.014 ± 0.008 → −0.114 ± 0.008, docs/table1/literal/variant_bond_stiffness.md)"),
 ]
 
 

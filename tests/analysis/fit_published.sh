@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `mhbs fit` on the published Table 1 folder (docs/table1: fits.json, no manifest): refitted
+# `mhbs fit` on the published Table 1 folder (docs/table1/literal: fits.json, no manifest): refitted
 # with its own settings it reproduces every published fit and the case tables exactly; with
 # --sr-normaliser porosity the Santamarina-Ruppel fit uses n = e/(1+e) (each sample's R^2
 # recomputed here from its a, b, c and the peaks); without --output, and on a folder with
@@ -9,7 +9,7 @@ mhbs="$1"; src="$2"; work="$3"
 py=python3; command -v "$py" >/dev/null || py=/usr/bin/python3
 rm -rf "$work"; mkdir -p "$work/empty"
 fail() { echo "FAIL: $*" >&2; exit 1; }
-pub="$src/docs/table1"
+pub="$src/docs/table1/literal"
 if "$mhbs" fit "$pub" > "$work/no_out.txt" 2>&1; then fail "a published folder refitted in place"; fi
 grep -q "refit it into another folder with --output" "$work/no_out.txt" || fail "no --output message: $(cat "$work/no_out.txt")"
 if "$mhbs" fit "$work/empty" > "$work/empty.txt" 2>&1; then fail "an empty folder was fitted"; fi

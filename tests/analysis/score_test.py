@@ -144,13 +144,13 @@ with tempfile.TemporaryDirectory() as d:
         f.write(json_text)
     assert score.run_progress(d) == (2, 3)
 
-# score() on a whole published campaign (docs/table1), against the numbers read here directly
+# score() on a whole published campaign (docs/table1/literal), against the numbers read here directly
 import csv  # noqa: E402
 import json  # noqa: E402
 
 if score.tomllib is not None:
     targets, rules = score.load_scorecard()
-    table1 = os.path.join(src, "docs", "table1")
+    table1 = os.path.join(src, "docs", "table1", "literal")
     rows = {r["id"]: r for r in score.score(score.Campaign(table1), targets, rules)}
     with open(os.path.join(table1, "cases.csv")) as f:
         cases = list(csv.DictReader(f))
@@ -177,4 +177,4 @@ if score.tomllib is not None:
     expect = (score.MET if t["lo"] <= lo_ci and hi_ci <= t["hi"] else
               score.MISSED if hi_ci < t["lo"] or lo_ci > t["hi"] else score.OPEN)
     assert r["verdict"] == expect, (r, t["lo"], t["hi"])
-    print("score: docs/table1's ε_a at peak, T268's rise and the clean φ' as read from cases.csv and fits.json")
+    print("score: docs/table1/literal's ε_a at peak, T268's rise and the clean φ' as read from cases.csv and fits.json")
