@@ -27,9 +27,10 @@ namespace mhbs::campaign {
 namespace {
 
 // Measured wall time per particle per simulated second of loading on this 2-core machine, two
-// cases at a time, the default CU settings: bonded 0.024 (1 MPa) to 0.042 (3 MPa) s (the
+// cases at a time, the CU settings at rule 2Et: bonded 0.024 (1 MPa) to 0.042 (3 MPa) s (the
 // reference test at 10 %/s), clean ~0.017 s. Only the a-priori estimate: finished cases replace
-// it. The bond stiffness rule EBt/h (2.3x) and stiffer contacts shorten the DEM step further.
+// it. The bond stiffness rule EBt/h (the default reading since the reconciliation study: 2.3x) and
+// stiffer contacts shorten the DEM step.
 constexpr double kCostClean = 0.017, kCostBonded = 0.032;
 // The 6 000-disk preparation (configs/sample_prep.toml): 13.2 s for 250 000 steps [s per disk].
 // Its steps grow with the sample's height at the same aspect, as sqrt(N / 6000): 565 590 steps at
@@ -46,8 +47,8 @@ std::string fmt_g(double v) { return fmt::format("{:.10g}", v); }
 }  // namespace
 
 // The DEM step of the described CU test against the step of the runs the cost constants were
-// measured on (configs/cu_reference.toml's settings: timestep factor 0.2, contacts and walls
-// 6e7 / 4e7 N/m, rule 2Et at 268 K, 10 MPa), dt ~ factor / sqrt(k) with k the spring
+// measured on (configs/cu_reference.toml's settings with rule 2Et: timestep factor 0.2, contacts
+// and walls 6e7 / 4e7 N/m, 268 K, 10 MPa), dt ~ factor / sqrt(k) with k the spring
 // DemSystem::critical_timestep takes (scenes::described_step_stiffness). Checked on the
 // reconciliation runs: at 6e8 / 4e8 N/m the bonded step (T268) is 1.346x shorter than the clean
 // one, the formula's 1.348, and a clean test took 3.2x the wall time of one at 6e7 / 4e7 (the

@@ -285,6 +285,7 @@ void BondStage::summarise(const sim::Simulation& sim, io::Json& summary) const {
   // as configured: a clean case has no bonds, and the DEM state keeps its default
   bj["envelope_reading"] = bonds_.reading == models::EnvelopeReading::A ? "A" : "B";
   bj["failure_forces"] = failure_on_springs_ ? "springs" : "springs_and_dashpots";
+  bj["bond_stiffness_rule"] = bonds_.stiffness == models::BondStiffnessRule::TwoEt ? "2Et" : "EBt/h";
   summary["bonding"] = bj;
   summary["bonds_initial"] = static_cast<long>(s.bonds.size());
   summary["bonds_broken_tension"] = s.broken_bonds(models::BondFailure::Tension);

@@ -14,10 +14,12 @@ using namespace mhbs;
 namespace {
 
 // the reference CU test with `set`, its disks counted from the preparation's config (wherever the
-// test runs: the config's sample paths are relative to the source tree)
-io::Json described(std::vector<std::string> set) {
+// test runs: the config's sample paths are relative to the source tree), at the bond stiffness rule
+// the cost constants were measured with (2Et; the shipped default is EBt/h) unless `set` says otherwise
+io::Json described(std::vector<std::string> set, bool as_shipped = false) {
   set.insert(set.begin(), {"sample.prepare=\"" + std::string(MHBS_CONFIG_DIR) + "/sample_prep.toml\"",
                            "sample.checkpoint=\"no/such/sample.ckpt\""});
+  if (!as_shipped) set.insert(set.begin() + 2, "dem.bonds.bond_stiffness_rule=\"2Et\"");
   return scenes::load_scene(std::string(MHBS_CONFIG_DIR) + "/cu_reference.toml", set).scene->describe();
 }
 
@@ -42,6 +44,8 @@ TEST_CASE("cost: the CU estimate follows the DEM step: timestep factor, contact,
   CHECK(bonded_stiff < 1.45);
   // rule EBt/h: the 2.3x shorter step measured at the reference settings
   CHECK(ratio({"dem.bonds.bond_stiffness_rule=\"EBt/h\""}) == doctest::Approx(2.3).epsilon(0.01));
+  // which is the shipped default's (docs/model-choices.md)
+  CHECK(campaign::dem_step_ratio(described({}, true)) == doctest::Approx(2.3).epsilon(0.01));
   // a wall far stiffer than the grains sets the step: half its 1e12 N/m against the reference's
   // stiffest pair, 3 (k_s + 2/3 x 2Et) with E = 244.9 MPa (`mhbs props --temperature "268 K"`)
   const double k_ref = 3.0 * (4e7 + 2.0 / 3.0 * 2.0 * 244.88e6);

@@ -96,14 +96,21 @@ TEST_CASE("undrained: a CU run stopped mid-shear and restarted continues identic
   REQUIRE(a.size() == b.size());
   for (size_t k = 0; k < a.size(); ++k) CHECK(testing::same_row(a[k], b[k]));
 
-  // stopped exactly at the end of consolidation (a checkpoint with no fluid state yet)
+  // stopped exactly at the end of consolidation (a checkpoint with no fluid state yet), before
+  // the bond stage (the default order) or before the shear ([M] §5.2's order: bonds first)
   const long cons = static_cast<long>(testing::num(s, "consolidation_steps"));
-  const std::string edge = cu("edge", {"scene.stop_after_steps=" + std::to_string(cons)}, sample);
-  CHECK(io::string_or(testing::summary(edge), "message", "").find("stage shear") != std::string::npos);
-  cu("edge", {}, sample, true);
-  const auto e = csv_rows(fs::path(edge) / "timeseries.csv");
-  REQUIRE(a.size() == e.size());
-  for (size_t k = 0; k < a.size(); ++k) CHECK(testing::same_row(a[k], e[k]));
+  for (const auto& [order, next] : std::vector<std::pair<std::string, std::string>>{
+           {"after_consolidation", "stage bond"}, {"before_consolidation", "stage shear"}}) {
+    CAPTURE(order);
+    const std::string set_order = "dem.bonds.formed=\"" + order + "\"";
+    const auto ref = order == "after_consolidation" ? a : csv_rows(fs::path(cu("full_" + order, {set_order}, sample)) / "timeseries.csv");
+    const std::string edge = cu("edge_" + order, {set_order, "scene.stop_after_steps=" + std::to_string(cons)}, sample);
+    CHECK(io::string_or(testing::summary(edge), "message", "").find(next) != std::string::npos);
+    cu("edge_" + order, {set_order}, sample, true);
+    const auto e = csv_rows(fs::path(edge) / "timeseries.csv");
+    REQUIRE(ref.size() == e.size());
+    for (size_t k = 0; k < ref.size(); ++k) CHECK(testing::same_row(ref[k], e[k]));
+  }
 }
 
 // fluid.model = "darcy" with one TR-BDF2 step per coupling interval: a run stopped mid-shear
@@ -222,6 +229,9 @@ TEST_CASE("undrained: bonds formed after the consolidation start the shear intac
   const io::Json sa = testing::summary(after);
   CHECK(sa["status"] == "completed");
   CHECK(sa["bonds_formed"] == "after_consolidation");
+  // the reading of the run is in its summary (docs/model-choices.md: the shipped default)
+  CHECK(sa["bonding"]["bond_stiffness_rule"] == "EBt/h");
+  CHECK(sa["bonding"]["envelope_reading"] == "A");
   // sigma_3' stays in the conditions though the bond stage summarises after the consolidation
   // (mhbs fit reads it there)
   CHECK(sa["conditions"].value("confining_pressure_eff_Pa", 0.0) == doctest::Approx(3e6));
