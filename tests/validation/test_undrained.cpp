@@ -402,7 +402,11 @@ TEST_CASE("undrained: the peak does not depend on the output interval, and it is
 // at 3.33 %/s: 0.021 J). At the interval of auto_stability = 1 (omega_f dt_f = 0.95) the explicit
 // grain-pore-water coupling feeds a mode whose energy doubles every ~15 ms (0.83 J by 0.25 %
 // strain), which shook every slow test before (docs/studies/reconcile/coupling_interval.md).
-TEST_CASE("slow: the automatic coupling interval keeps the 6000-disk CU sample at rest under slow loading") {
+// On the literal reading (bonds before the consolidation, 2Et), where no bond breaks by 0.25 %: the
+// coupling's own energy feed is then what moves the grains. At the default reading (after, EBt/h)
+// 771 bonds break by shear by 0.25 % and the mean kinetic energy is 0.52 J at either interval:
+// what that is (a brittle cascade or the coupling) is not yet separated (docs/changelog.md).
+TEST_CASE("slow: the automatic coupling interval keeps the 6000-disk CU sample at rest under slow loading (literal reading)") {
   log::set_level(log::Level::Warn);
   scenes::RunOptions p;
   p.output = (kWork / "sample_6000").string();
@@ -416,7 +420,7 @@ TEST_CASE("slow: the automatic coupling interval keeps the 6000-disk CU sample a
                    "stages.shear.strain_rate=\"3.333 %/s\"", "stages.shear.max_strain=0.0025",
                    "stages.shear.residual_from=0.002", "scene.vtk_strain_interval=0", "scene.output_strain_interval=1e-5",
                    "coupling.auto_stability=" + stability};
-    scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/cu_reference.toml", o);
+    scenes::run_config(std::string(MHBS_CONFIG_DIR) + "/cu_reference_literal.toml", o);
     const auto names = testing::csv_header(kWork / name / "timeseries.csv");
     const size_t ie = testing::csv_column(names, "axial_strain"), ik = testing::csv_column(names, "kinetic_energy_J"),
                  ib = testing::csv_column(names, "bonds_broken_shear");
