@@ -51,7 +51,6 @@ SampleStages add_sample_stages(Config& cfg, const TestConditions& cond, sim::Sta
   // and the consolidation cannot break them; docs/studies/transfer/README.md).
   const bool after = bond->formed_after_consolidation();
   const SampleStages out{sigma3, bond.get()};
-  if (after) load->take_test_step();  // else the bond stage sets it, before the consolidation
   stages.push_back(std::move(load));
   if (!after) stages.push_back(std::move(bond));
   stages.push_back(std::move(consolidate));
@@ -128,8 +127,9 @@ void LoadSampleStage::run(sim::Simulation& sim) {
   log::info(fmt::format("biaxial: sample {}: {} particles, e_p = {:.4f}, {:.1f} x {:.1f} mm", checkpoint_,
                         s.particles.size(), dem::planar_void_ratio(s), 1e3 * s.box_width(), 1e3 * s.box_height()));
   dem::apply_dem(dem_, s);
-  // the checkpoint carries the preparation's step, taken at the preparation's own settings
-  if (take_test_step_) s.dt = dem::choose_timestep(dem_.timestep, s.critical_timestep());
+  // the checkpoint carries the preparation's step, taken at the preparation's own settings; the
+  // bond stage sets it again for the bonds' stiffness
+  s.dt = dem::choose_timestep(dem_.timestep, s.critical_timestep());
 }
 
 void LoadSampleStage::resume(sim::Simulation& sim) { dem::apply_dem(dem_, sim.dem); }
@@ -223,7 +223,7 @@ void BondStage::describe(io::Json& j) const {
   io::Json& st = j["dem_step"];
   st["timestep_factor"] = timestep_.factor;
   if (timestep_.explicit_dt > 0) st["timestep_s"] = timestep_.explicit_dt;
-  st["bond_stiffness_rule"] = bonds_.stiffness == models::BondStiffnessRule::TwoEt ? "2Et" : "EBt/h";
+  st["bond_stiffness_rule"] = rule_name();
   // rule (a)'s K_n = 2 E t (physics.md §3.5), t = 1 m (the samples' thickness); rule (b) scales it
   if (cond_.hydrate_saturation > 0)
     st["bond_kn_2Et_N_m"] =
@@ -285,7 +285,7 @@ void BondStage::summarise(const sim::Simulation& sim, io::Json& summary) const {
   // as configured: a clean case has no bonds, and the DEM state keeps its default
   bj["envelope_reading"] = bonds_.reading == models::EnvelopeReading::A ? "A" : "B";
   bj["failure_forces"] = failure_on_springs_ ? "springs" : "springs_and_dashpots";
-  bj["bond_stiffness_rule"] = bonds_.stiffness == models::BondStiffnessRule::TwoEt ? "2Et" : "EBt/h";
+  bj["bond_stiffness_rule"] = rule_name();
   summary["bonding"] = bj;
   summary["bonds_initial"] = static_cast<long>(s.bonds.size());
   summary["bonds_broken_tension"] = s.broken_bonds(models::BondFailure::Tension);

@@ -19,7 +19,7 @@ namespace {
 io::Json described(std::vector<std::string> set, bool as_shipped = false) {
   set.insert(set.begin(), {"sample.prepare=\"" + std::string(MHBS_CONFIG_DIR) + "/sample_prep.toml\"",
                            "sample.checkpoint=\"no/such/sample.ckpt\""});
-  if (!as_shipped) set.insert(set.begin() + 2, "dem.bonds.bond_stiffness_rule=\"2Et\"");
+  if (!as_shipped) set.insert(set.begin(), "dem.bonds.bond_stiffness_rule=\"2Et\"");
   return scenes::load_scene(std::string(MHBS_CONFIG_DIR) + "/cu_reference.toml", set).scene->describe();
 }
 

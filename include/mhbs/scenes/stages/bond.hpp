@@ -23,6 +23,8 @@ class BondStage final : public sim::Stage, public Describes {
   bool kelvin_ratio() const { return kelvin_ratio_; }          ///< T/T0 in kelvin (dem.bonds.T_ratio_kelvin)
   double salinity() const { return salinity_; }               ///< [g/kg] (fluid.salinity)
   models::BondStiffnessRule stiffness_rule() const { return bonds_.stiffness; }
+  /// dem.bonds.bond_stiffness_rule as configured: "2Et" or "EBt/h"
+  const char* rule_name() const { return bonds_.stiffness == models::BondStiffnessRule::TwoEt ? "2Et" : "EBt/h"; }
 
  private:
   TestConditions cond_;

@@ -17,17 +17,12 @@ class LoadSampleStage final : public sim::Stage, public Describes {
   void resume(sim::Simulation& sim) override;
   void summarise(const sim::Simulation& sim, io::Json& summary) const override;
   const dem::DemConfig& dem_config() const { return dem_; }
-  /// The loaded sample takes the test's DEM step (dem.timestep_factor or dem.timestep) instead of
-  /// the preparation's, for a stage that steps before the bond stage sets it (the consolidation,
-  /// with dem.bonds.formed = "after_consolidation").
-  void take_test_step() { take_test_step_ = true; }
 
  private:
   bool stopped_preparation(const std::string& dir) const;
   void check_prepare(bool sample_needed) const;
   std::string checkpoint_, prepare_, prepare_where_;
   dem::DemConfig dem_;
-  bool take_test_step_ = false;
 };
 
 }  // namespace mhbs::scenes
