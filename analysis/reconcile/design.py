@@ -31,7 +31,9 @@ FACTORS = [
      ['dem.contact.normal_stiffness="6e8 N/m"', 'dem.contact.shear_stiffness="4e8 N/m"',
       'dem.wall.normal_stiffness="6e8 N/m"', 'dem.wall.shear_stiffness="4e8 N/m"',
       'sample.prepare="configs/sample_prep_stiff.toml"'],
-     ['dem.contact.normal_stiffness="6e7 N/m"', 'dem.contact.shear_stiffness="4e7 N/m"']),
+     ['dem.contact.normal_stiffness="6e7 N/m"', 'dem.contact.shear_stiffness="4e7 N/m"',
+      'dem.wall.normal_stiffness="6e7 N/m"', 'dem.wall.shear_stiffness="4e7 N/m"',
+      'sample.prepare="configs/sample_prep.toml"']),
     ("E", "T ratio", "degC", "kelvin", ["dem.bonds.T_ratio_kelvin=true"], ["dem.bonds.T_ratio_kelvin=false"]),
     ("F", "envelope reading", "A", "B", ['dem.bonds.envelope_reading="B"'], ['dem.bonds.envelope_reading="A"']),
 ]

@@ -475,6 +475,10 @@ def design_report(levels, cols, camps, scored, rules, out, cap, partial=None, ke
             if v:
                 per_run.setdefault(name, {})[r] = v
     counts = {r: summary(both[r])[0] for r in both}
+    # a response that a run lacks on every sample (a failed envelope) has no effect: named, not dropped
+    missing = {name: sorted(r for r in levels if r not in per_run.get(name, {}))
+               for name in ["misfit"] + [n for n, _, _ in RESPONSES]}
+    missing = {k: v for k, v in missing.items() if v}
     eff_rows, eff_csv = [], []
     ws = sorted(words(), key=lambda wc: chain_order(wc[1]))
     for w, chain in ws:
@@ -498,6 +502,9 @@ def design_report(levels, cols, camps, scored, rules, out, cap, partial=None, ke
               ". In bold: resolved, beyond t95(n) standard errors (4.30 at 3 samples). The count of targets met has no "
               "standard error (it is formed from the ensemble).\n",
               mr.md_table(["effect (alias chain)", "targets met"] + ["misfit"] + [n for n, _, _ in RESPONSES], eff_rows)]
+    if missing:
+        lines.append("\nNo effect (–) where a run has no value on any sample: " +
+                     "; ".join(f"{k}: {', '.join(v)}" for k, v in sorted(missing.items())) + ".\n")
     # per target verdicts across runs
     ids = []
     for r in runs:
@@ -535,13 +542,13 @@ def design_report(levels, cols, camps, scored, rules, out, cap, partial=None, ke
             wr = csv.writer(f)
             wr.writerow(["word", "alias_chain", "response", "effect", "se", "samples", "resolved"])
             wr.writerows(eff_csv)
-        plot_effects(out, eff_csv)
+        plot_effects(out, eff_csv, missing)
         print(f"score: {os.path.join(out, 'scores.md')}")
     else:
         print("\n".join(lines))
 
 
-def plot_effects(out, eff_csv):
+def plot_effects(out, eff_csv, missing=None):
     if not eff_csv:
         return
     try:
@@ -559,7 +566,13 @@ def plot_effects(out, eff_csv):
     for ax, name in zip(axes.flat, names):
         rows = sorted((r for r in eff_csv if r[2] == name), key=lambda r: chain_order(r[1]))
         if not rows:
-            ax.set_visible(False)
+            lacking = (missing or {}).get(name, [])
+            ax.text(0.5, 0.5, "no effect: " + (", ".join(lacking) + " without a value on any sample" if lacking
+                                               else "no values"), ha="center", va="center", fontsize=9,
+                    transform=ax.transAxes, wrap=True)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.set_title(name, fontsize=9)
             continue
         y = list(range(len(rows)))
         ax.barh(y, [r[3] for r in rows], xerr=[fd.t95(r[5]) * r[4] if math.isfinite(r[4]) else 0 for r in rows],
