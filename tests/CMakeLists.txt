@@ -151,6 +151,8 @@ add_test(NAME "analysis: rate/summarise.py paired differences"
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_rate_summarise)
 add_test(NAME "analysis: reconcile/score.py design arithmetic: the registered 2^(6-2), planted effects, t95, z, misfit, best run"
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/analysis/score_test.py ${PROJECT_SOURCE_DIR})
+add_test(NAME "analysis: reconcile/cascade.py the registered verdict: converged, biased, not resolved, incomplete"
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/analysis/cascade_test.py ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_cascade)
 add_test(NAME "analysis: reconcile/findings_table.py old against new verdicts, finding by finding"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/analysis/findings_table.sh $<TARGET_FILE:mhbs>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/analysis_findings_table)
