@@ -405,8 +405,9 @@ TEST_CASE("undrained: the peak does not depend on the output interval, and it is
 // On the literal reading (bonds before the consolidation, 2Et), where no bond breaks by 0.25 %: the
 // coupling's own energy feed is then what moves the grains. At the default reading (after, EBt/h)
 // 771 bonds break by shear by 0.25 % and the mean kinetic energy is 0.52 J at the automatic interval
-// (1.62 J at the old one): what that is (a brittle cascade or the coupling) is not yet separated
-// (docs/changelog.md).
+// (1.62 J at the old one): the bonds' brittle cascade, which starts near 0.06 % strain at the
+// automatic interval, a quarter of the DEM step and the coupling at every DEM step alike
+// (docs/studies/reconcile/cascade.md), so the premise of a sample at rest does not hold there.
 TEST_CASE("slow: the automatic coupling interval keeps the 6000-disk CU sample at rest under slow loading (literal reading)") {
   log::set_level(log::Level::Warn);
   scenes::RunOptions p;
