@@ -141,6 +141,7 @@ class Calibration {
     for (const auto& p : sp_.parameters) {
       io::Json x = io::Json::array({p.name, p.key, p.lo, p.hi, p.start, p.log});
       for (const auto& c : p.choices) x.push_back(c.first);
+      for (const auto& [k, f] : p.tied) x.push_back(io::Json::array({k, f}));
       ps.push_back(x);
     }
     j["parameters"] = ps;
@@ -186,6 +187,7 @@ class Calibration {
     for (size_t k = 0; k < cont_.size(); ++k) {
       const CalParameter& p = sp_.parameters[cont_[k]];
       ov.push_back(p.key + "=" + g17(p.at(u[k])));
+      for (const auto& [key, f] : p.tied) ov.push_back(key + "=" + g17(f * p.at(u[k])));
     }
     return ov;
   }
@@ -694,6 +696,9 @@ io::Json Calibration::estimate() const {
   io::Json hc = io::Json::array();
   for (const auto& [c, p] : sp_.held_cases) hc.push_back(case_name(c, p));
   j["held_out_cases"] = hc;
+  io::Json so = io::Json::array();
+  for (const auto& o : overrides(cbs[0], u0)) so.push_back(o);
+  j["start_overrides"] = so;
   j["cases_per_evaluation"] = cases;
   j["estimated_wall_time_per_evaluation_s"] = per_eval;
   j["evaluations_at_most"] = evals;

@@ -121,6 +121,19 @@ void read_parameters(Config& cfg, CalibrationSpec& sp) {
       if (p.log && p.lo <= 0) s.fail("log", fmt::format("a log-scaled parameter needs min > 0, got {:g}", p.lo));
       p.start = s.number("start", p.log ? std::sqrt(p.lo * p.hi) : 0.5 * (p.lo + p.hi), Range::closed(p.lo, p.hi));
     }
+    if (s.has("tied") || s.has("tied_factors")) {  // keys that follow this one: key_i = factor_i x value
+      if (p.categorical()) s.fail("tied", "only a continuous parameter can have tied keys");
+      if (!s.has("tied")) s.fail("tied", "missing: the keys that tied_factors scale");
+      const auto keys = s.strings("tied", std::nullopt, 1);
+      if (!s.has("tied_factors")) s.fail("tied_factors", fmt::format("missing: one factor per tied key ({} of them)", keys.size()));
+      const auto factors = s.list("tied_factors", units::Dim::None, std::nullopt, 1, Range::positive());
+      if (factors.size() != keys.size())
+        s.fail("tied_factors", fmt::format("{} factors for {} tied keys; expected one factor per key", factors.size(), keys.size()));
+      for (size_t i = 0; i < keys.size(); ++i) {
+        if (!keys_seen.insert(keys[i]).second) s.fail("tied", "'" + keys[i] + "' is already a parameter or a tied key");
+        p.tied.emplace_back(keys[i], factors[i]);
+      }
+    }
     sp.parameters.push_back(p);
   }
 
@@ -205,6 +218,14 @@ void check_parameter_keys(Config& cfg, const CalibrationSpec& sp) {
       } catch (const ConfigError& e) {
         throw ConfigError(ps.sub(p.name).where("key") + ": " + p.key + " = " + v + " is not accepted by " + sp.base.base +
                           ": " + e.what());
+      }
+      if (p.tied.empty()) continue;
+      for (const auto& [k, f] : p.tied) ov.push_back(k + "=" + g17(f * std::stod(v)));
+      try {
+        scenes::load_scene(sp.base.base, ov);
+      } catch (const ConfigError& e) {
+        throw ConfigError(ps.sub(p.name).where("tied") + ": with " + p.key + " = " + v + ", the tied keys are not accepted by " +
+                          sp.base.base + ": " + e.what());
       }
     }
   }

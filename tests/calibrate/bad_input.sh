@@ -1,7 +1,8 @@
 #!/bin/bash
 # Bad calibration files are refused before anything runs, with exit code 2 and a message naming
 # the file's key: an unknown parameter key, empty or reversed bounds, a target without its
-# uncertainty, a held-out condition the campaign does not have, an unknown quantity.
+# uncertainty, a held-out condition the campaign does not have, an unknown quantity, tied keys
+# without their factors or naming a key twice. Tied keys follow their parameter (the dry run's start).
 #   usage: bad_input.sh <mhbs> <source dir> <work dir>
 set -euo pipefail
 mhbs=$1; src=$2; work=$3
@@ -68,4 +69,40 @@ expect no_min '/^min = 0.5/d' "strength_factor.min"
 expect log_zero 's/^min = 0.5/min = 0.0\nlog = true/' "log-scaled parameter needs min > 0"
 expect start_out 's/^max = 2.0/max = 2.0\nstart = 3.0/' "strength_factor.start"
 expect both 's/^max = 2.0/max = 2.0\nchoices = [1, 2]/' "choices or min/max"
+expect tied_count 's/^max = 2.0/max = 2.0\ntied = ["dem.contact.friction", "dem.wall.friction"]\ntied_factors = [0.5]/' "1 factors for 2 tied keys"
+expect tied_no_factors 's/^max = 2.0/max = 2.0\ntied = ["dem.contact.friction"]/' "strength_factor.tied_factors"
+expect tied_twice 's/^max = 2.0/max = 2.0\ntied = ["dem.bonds.strength_factor"]\ntied_factors = [1.0]/' "already a parameter or a tied key"
+expect tied_negative 's/^max = 2.0/max = 2.0\ntied = ["dem.contact.friction"]\ntied_factors = [-1.0]/' "strength_factor.tied_factors"
+expect tied_bad_key 's/^max = 2.0/max = 2.0\ntied = ["dem.contact.fricton"]\ntied_factors = [0.5]/' "strength_factor.tied: with"
+
+# tied keys follow their parameter: a stiffness with the shear and wall stiffnesses tied to it, at
+# the start point (the geometric mean of 6e7 and 6e8 N/m)
+cat > "$work/tied.toml" <<'TOML'
+[calibration]
+campaign = "configs/calibration/smoke_campaign.toml"
+held_out = ["S50"]
+[parameters.kn]
+key = "dem.contact.normal_stiffness"
+min = 6e7
+max = 6e8
+log = true
+tied = ["dem.contact.shear_stiffness", "dem.wall.normal_stiffness", "dem.wall.shear_stiffness"]
+tied_factors = [0.6666666666666666, 1.0, 0.6666666666666666]
+[targets.peak]
+condition = "S25"
+confining_pressure = "1 MPa"
+quantity = "peak_q_Pa"
+value = 1.1e6
+uncertainty = 5e4
+TOML
+"$mhbs" -q calibrate "$work/tied.toml" --dry-run --output "$work/tied" > "$work/tied.json" || fail "a parameter with tied keys is refused: $(cat "$work/tied.json")"
+"${PYTHON:-python3}" - "$work/tied.json" <<'PY' || fail "the tied keys do not follow the parameter: $(cat "$work/tied.json")"
+import json, math, sys
+ov = dict(o.split("=", 1) for o in json.load(open(sys.argv[1]))["start_overrides"])
+kn = float(ov["dem.contact.normal_stiffness"])
+assert abs(kn / math.sqrt(6e7 * 6e8) - 1) < 1e-12, kn
+assert abs(float(ov["dem.contact.shear_stiffness"]) / (kn * 2 / 3) - 1) < 1e-12, ov
+assert float(ov["dem.wall.normal_stiffness"]) == kn, ov
+assert abs(float(ov["dem.wall.shear_stiffness"]) / (kn * 2 / 3) - 1) < 1e-12, ov
+PY
 echo "bad calibration files refused"

@@ -24,6 +24,9 @@ struct CalParameter {
   double lo = 0, hi = 1, start = 0.5;
   bool log = false;
   std::vector<std::pair<std::string, std::string>> choices;  ///< (TOML text, label); empty: continuous
+  /// Keys set with the parameter, each to factor x its value (a continuous parameter only): e.g.
+  /// the shear and the wall stiffnesses that follow the contact normal stiffness.
+  std::vector<std::pair<std::string, double>> tied;
   bool categorical() const { return !choices.empty(); }
   /// The parameter at unit coordinate u in [0, 1] (linear or geometric between lo and hi).
   double at(double u) const;
