@@ -15,10 +15,8 @@ import re
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-import findings as fd  # noqa: E402
 import mhbs_run as mr  # noqa: E402
-
-BANDS = {"peak_q_Pa": 0.02, "max_excess_pore_pressure_Pa": 0.03}
+from rate_check import BANDS, paired_interval  # noqa: E402
 CASE = re.compile(r"T268_(\d)MPa_s(\d+)_(auto|every_step)")
 
 
@@ -44,13 +42,11 @@ def check(folder):
         row = [f"{sig} MPa", ", ".join(map(str, seeds))]
         for key, lim in BANDS.items():
             d = [(c[(sig, k, "every_step")][key] - c[(sig, k, "auto")][key]) / abs(c[(sig, k, "auto")][key]) for k in seeds]
-            m, se, n = fd.mean_se(d)
-            t = fd.t95(n)
-            lo, hi = m - t * se, m + t * se
-            inside_all &= bool(math.isfinite(lo) and -lim <= lo and hi <= lim)
-            biased |= bool(math.isfinite(lo) and (lo > 0 or hi < 0))
+            text, inside, excludes_0 = paired_interval(d, lim)
+            inside_all &= inside
+            biased |= excludes_0
             row.append(" ".join(f"{100 * x:+.2f}" for x in d))
-            row.append(f"{100 * m:+.2f} ± {100 * se:.2f} [{100 * lo:+.2f}, {100 * hi:+.2f}]" if n > 1 else "–")
+            row.append(text)
         rows.append(row)
     if len(rows) < 2 or n_min < 2:
         verdict = "incomplete"

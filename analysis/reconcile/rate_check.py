@@ -20,6 +20,16 @@ import mhbs_run as mr  # noqa: E402
 BANDS = {"peak_q_Pa": 0.02, "max_excess_pore_pressure_Pa": 0.03}
 
 
+def paired_interval(d, lim):
+    """Of paired relative differences d: (cell text, inside +-lim at 95 %, interval excludes 0); the
+    interval is mean +- t95(n) SE, and one difference gives '–'."""
+    m, se, n = fd.mean_se(d)
+    t = fd.t95(n)
+    lo, hi = m - t * se, m + t * se
+    text = f"{100 * m:+.2f} ± {100 * se:.2f} [{100 * lo:+.2f}, {100 * hi:+.2f}]" if n > 1 else "–"
+    return text, bool(math.isfinite(lo) and -lim <= lo and hi <= lim), bool(math.isfinite(lo) and (lo > 0 or hi < 0))
+
+
 def runs(folder):
     out = {}
     for name in os.listdir(folder):
@@ -42,12 +52,9 @@ def check(folder):
         ok = True
         for key, lim in BANDS.items():
             d = [(r[(s, slow)][key] - r[(s, fast)][key]) / abs(r[(s, fast)][key]) for s in seeds]
-            m, se, n = fd.mean_se(d)
-            t = fd.t95(n)
-            lo, hi = m - t * se, m + t * se
-            inside = math.isfinite(lo) and -lim <= lo and hi <= lim
+            text, inside, _ = paired_interval(d, lim)
             ok &= inside
-            row.append(f"{100 * m:+.2f} ± {100 * se:.2f} [{100 * lo:+.2f}, {100 * hi:+.2f}]" if n > 1 else "–")
+            row.append(text)
         row.append("converged" if ok and len(seeds) > 1 else "not shown")
         rows.append(row)
     return rows

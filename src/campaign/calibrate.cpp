@@ -186,8 +186,9 @@ class Calibration {
     }
     for (size_t k = 0; k < cont_.size(); ++k) {
       const CalParameter& p = sp_.parameters[cont_[k]];
-      ov.push_back(p.key + "=" + g17(p.at(u[k])));
-      for (const auto& [key, f] : p.tied) ov.push_back(key + "=" + g17(f * p.at(u[k])));
+      const double v = p.at(u[k]);
+      ov.push_back(p.key + "=" + g17(v));
+      for (const auto& [key, f] : p.tied) ov.push_back(key + "=" + g17(f * v));
     }
     return ov;
   }

@@ -7,18 +7,19 @@ std::vector<FidelityPreset> fidelity_presets(const std::string& scene) {
   // Error bands: configs/studies/cu_presets_ensemble_full.toml and cu_presets_ensemble.toml
   // (docs/studies/presets/README.md): mean +- standard error over 3 samples of the paired
   // difference to "reference", to 15 %.
+  const std::string full =  // where both presets' 6000-disk bands come from
+      "vs reference, on the literal reading (docs/speed_accuracy.md), 3 samples of the 6000-disk reference test to 15 % "
+      "(configs/studies/cu_presets_ensemble_full.toml): ";
   return {
       {"reference", {"dem.timestep_factor=0.05", "fluid.integrator.rtol=1e-8", "coupling.dem_substeps=0"},
        "the finest settings of the study (error 0 by definition)"},
       {"standard", {"dem.timestep_factor=0.2", "fluid.integrator.rtol=1e-6", "coupling.dem_substeps=0"},
-       "vs reference, on the literal reading (docs/speed_accuracy.md), 3 samples of the 6000-disk reference test to 15 % "
-       "(configs/studies/cu_presets_ensemble_full.toml): peak q +0.25 +- 0.87 %, max excess pore pressure -0.06 +- 0.08 %, residual q +9.3 +- 7.4 % (not resolved), 3.56x "
+       full + "peak q +0.25 +- 0.87 %, max excess pore pressure -0.06 +- 0.08 %, residual q +9.3 +- 7.4 % (not resolved), 3.56x "
        "faster; 1500 disks (cu_presets_ensemble.toml): peak q -2.13 +- 0.93 %, max u -0.05 +- 0.25 %"},
       // omega_f dt_f < 1 as in standard: at 1.25 the reference test blew up (cavitation) at
       // 10.4 % strain, as the porosity of the shear band raises omega_f above the start's.
       {"fast", {"dem.timestep_factor=0.33", "fluid.integrator.rtol=1e-4", "coupling.dem_substeps=0"},
-       "vs reference, on the literal reading (docs/speed_accuracy.md), 3 samples of the 6000-disk reference test to 15 % "
-       "(configs/studies/cu_presets_ensemble_full.toml): peak q +0.14 +- 0.77 %, max excess pore pressure -0.03 +- 0.15 %, residual q +13.1 +- 2.9 %, 5.89x faster; "
+       full + "peak q +0.14 +- 0.77 %, max excess pore pressure -0.03 +- 0.15 %, residual q +13.1 +- 2.9 %, 5.89x faster; "
        "1500 disks (cu_presets_ensemble.toml): peak q -2.75 +- 2.33 %, max u +0.18 +- 0.35 %, residual q -1.67 +- 0.93 %"},
   };
 }

@@ -75,26 +75,12 @@ expect tied_twice 's/^max = 2.0/max = 2.0\ntied = ["dem.bonds.strength_factor"]\
 expect tied_negative 's/^max = 2.0/max = 2.0\ntied = ["dem.contact.friction"]\ntied_factors = [-1.0]/' "strength_factor.tied_factors"
 expect tied_bad_key 's/^max = 2.0/max = 2.0\ntied = ["dem.contact.fricton"]\ntied_factors = [0.5]/' "strength_factor.tied: with"
 
-# tied keys follow their parameter: a stiffness with the shear and wall stiffnesses tied to it, at
-# the start point (the geometric mean of 6e7 and 6e8 N/m)
-cat > "$work/tied.toml" <<'TOML'
-[calibration]
-campaign = "configs/calibration/smoke_campaign.toml"
-held_out = ["S50"]
-[parameters.kn]
-key = "dem.contact.normal_stiffness"
-min = 6e7
-max = 6e8
-log = true
-tied = ["dem.contact.shear_stiffness", "dem.wall.normal_stiffness", "dem.wall.shear_stiffness"]
-tied_factors = [0.6666666666666666, 1.0, 0.6666666666666666]
-[targets.peak]
-condition = "S25"
-confining_pressure = "1 MPa"
-quantity = "peak_q_Pa"
-value = 1.1e6
-uncertainty = 5e4
-TOML
+# tied keys follow their parameter: the good file's parameter made a stiffness with the shear and
+# wall stiffnesses tied to it, at the start point (the geometric mean of 6e7 and 6e8 N/m)
+sed -e 's/^\[parameters.strength_factor\]/[parameters.kn]/' -e 's/^key = "dem.bonds.strength_factor"/key = "dem.contact.normal_stiffness"/' \
+    -e 's/^min = 0.5/min = 6e7/' \
+    -e 's/^max = 2.0/max = 6e8\nlog = true\ntied = ["dem.contact.shear_stiffness", "dem.wall.normal_stiffness", "dem.wall.shear_stiffness"]\ntied_factors = [0.6666666666666666, 1.0, 0.6666666666666666]/' \
+    "$good" > "$work/tied.toml"
 "$mhbs" -q calibrate "$work/tied.toml" --dry-run --output "$work/tied" > "$work/tied.json" || fail "a parameter with tied keys is refused: $(cat "$work/tied.json")"
 "${PYTHON:-python3}" - "$work/tied.json" <<'PY' || fail "the tied keys do not follow the parameter: $(cat "$work/tied.json")"
 import json, math, sys
