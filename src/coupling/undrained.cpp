@@ -44,6 +44,8 @@ UndrainedFluid::UndrainedFluid(const UndrainedSettings& u, dem::DemSystem& s, co
   const std::array<fluid::Boundary, 4> bc;  // four walls: no flow through any of them
   fluid_ = CoupledFluid::build(s, grid, bc, u.fluid, u.coupling, u.temperature, {s.gx, s.gy});
   fluid_.coupler->follow_walls();
+  // A restart takes the checkpoint's interval (load()), not an automatic one from today's grains.
+  if (restore) fluid_.coupler->set_substeps(1);
   fluid_.start_hydrostatic(u.back_pressure, s.time, u.fluid.integrator);
   mass0_ = model().fluid_mass(fluid_.coupler->integrator().state());
   if (restore) {
@@ -318,6 +320,7 @@ void UndrainedFluid::load(const std::string& blob, const std::string& what) {
   steps_ = r.get<int64_t>();
   const int sub = r.get<int32_t>();
   fluid_.coupler->set_substeps(sub);
+  log::info(fmt::format("coupling: {} DEM steps per fluid step, the checkpoint's", sub));
   const bool moving = r.get<int32_t>() != 0;
   const auto mo = r.get<fluid::FluidModel::Motion>();
   if (moving) fluid_.model->set_motion(mo.b0, mo.t0, mo.b1, mo.t1);

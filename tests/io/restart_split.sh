@@ -2,7 +2,8 @@
 # A CU run stopped late in its shear (scene.stop_after_steps) and restarted reports the whole
 # run's wall time and split, not only the part after the restart: its DEM, fluid and coupling
 # seconds are at least the stopped part's, and wall_time_before_restart_s is the stopped part's
-# wall time; the time series is the uninterrupted run's.   usage: restart_split.sh <mhbs> <src> <work>
+# wall time; the time series is the uninterrupted run's, at the checkpoint's coupling interval.
+#   usage: restart_split.sh <mhbs> <src> <work>
 set -euo pipefail
 mhbs="$1"; src="$2"; work="$3"
 fail() { echo "FAIL: $*" >&2; exit 1; }
@@ -20,6 +21,10 @@ cp "$work/part/summary.json" "$work/stopped.json"
 grep -q '"status": "stopped"' "$work/stopped.json" || fail "the run did not stop: $(cat "$work/stopped.json")"
 "$mhbs" -q run "$cfg" --output "$work/part" --restart "${args[@]}"
 cmp -s "$work/full/timeseries.csv" "$work/part/timeseries.csv" || fail "the restarted run's time series differs"
+# The restart runs at the checkpoint's coupling interval and says so, without a new automatic choice.
+after=$(sed -n '/^restarting at/,$p' "$work/part/log.txt")
+grep -q "DEM steps per fluid step, the checkpoint's" <<< "$after" || fail "the restart does not name the checkpoint's interval"
+! grep -q "dem_substeps = auto" <<< "$after" || fail "the restart logs an automatic interval it does not use"
 "$py" - "$work/stopped.json" "$work/part/summary.json" <<'PY' || fail "the restarted run's wall time does not cover the stopped part"
 import json, sys
 a, b = (json.load(open(f)) for f in sys.argv[1:3])
