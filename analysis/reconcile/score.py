@@ -79,10 +79,10 @@ class Campaign:
     def per_sample(self, t):
         """{sample: value} of a target's quantity; None when the campaign has none of its cases (not a
         target here); a string naming why it cannot be formed (the form does not describe the data,
-        or its cases failed: scorecard.toml, such a target enters at the cap)."""
+        or its cases failed or are missing: scorecard.toml, such a target enters at the cap)."""
         v = self._per_sample(t)
         if v is None and self.failed_for(t):
-            return "failed cases: " + ", ".join(self.failed_for(t))
+            return "failed or missing cases: " + ", ".join(self.failed_for(t))
         return v
 
     def _per_sample(self, t):
