@@ -98,6 +98,11 @@ add_test(NAME "io: a stopped sample preparation continues with --restart to the 
 add_test(NAME "io: a restarted run reports the whole run's wall time and split, not only the part after the restart"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/restart_split.sh $<TARGET_FILE:mhbs> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/io_restart_split)
+# The same stopped at 12 % of a 15 % test (~1 min idle, 3 beside two runs): the restart's grid is the shear start's until
+# the checkpoint loads, and it must not warn from that grid.
+add_test(NAME "io: slow: a CU run restarted late in its shear (12 %) continues identically and warns of nothing the run did not have"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/restart_split.sh $<TARGET_FILE:mhbs> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/io_restart_late 0.15)
 # Binary, zlib and ASCII VTK of a small CU run read back by VTK 9 (python3-vtk9), identical (~30 s).
 add_test(NAME "io: VTK files in 3 formats read back by a real VTK reader"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/vtk_read.sh $<TARGET_FILE:mhbs> ${PROJECT_SOURCE_DIR}

@@ -15,12 +15,12 @@ std::unique_ptr<fluid::FluidModel> make_fluid_model(const fluid::Grid& grid, con
 
 CoupledFluid CoupledFluid::build(dem::DemSystem& s, const fluid::Grid& grid, const std::array<fluid::Boundary, 4>& bc,
                                  const FluidConfig& f, const CouplingConfig& c, double temperature_K,
-                                 std::array<double, 2> gravity, bool track_outflow) {
+                                 std::array<double, 2> gravity, bool track_outflow, bool restoring) {
   CoupledFluid cf;
   cf.drag = models::drag_laws().make(c.drag);
   cf.model = make_fluid_model(grid, bc, f, temperature_K, gravity, track_outflow);
   cf.coupler = std::make_unique<Coupler>(*cf.model, s, *cf.drag, c.settings);
-  cf.coupler->initialize_solid();
+  cf.coupler->initialize_solid(!restoring);
   return cf;
 }
 

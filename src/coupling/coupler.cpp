@@ -58,9 +58,9 @@ void Coupler::warn_porosity_floor() {
                    floor, below));
 }
 
-void Coupler::initialize_solid() {
+void Coupler::initialize_solid(bool warn) {
   map(0.0, model_.grid());
-  warn_porosity_floor();
+  if (warn) warn_porosity_floor();
   auto& sf = model_.solid();
   sf.n_start = cells_.porosity;
   sf.n_end = cells_.porosity;

@@ -42,7 +42,9 @@ UndrainedFluid::UndrainedFluid(const UndrainedSettings& u, dem::DemSystem& s, co
   const fluid::Grid grid(static_cast<int>(u.fluid.cells[0]), static_cast<int>(u.fluid.cells[1]), ref_box_.x0,
                          ref_box_.y0, ref_box_.lx, ref_box_.ly, s.thickness);
   const std::array<fluid::Boundary, 4> bc;  // four walls: no flow through any of them
-  fluid_ = CoupledFluid::build(s, grid, bc, u.fluid, u.coupling, u.temperature, {s.gx, s.gy});
+  // A restart maps the grains onto the reference grid until load() restores the grid's motion and
+  // the solid fields: no porosity warning from that mapping.
+  fluid_ = CoupledFluid::build(s, grid, bc, u.fluid, u.coupling, u.temperature, {s.gx, s.gy}, false, restore != nullptr);
   fluid_.coupler->follow_walls();
   // A restart takes the checkpoint's interval (load()), not an automatic one from today's grains.
   if (restore) fluid_.coupler->set_substeps(1);

@@ -16,10 +16,11 @@ struct CoupledFluid {
   std::unique_ptr<Coupler> coupler;
 
   /// Fluid on `grid` with boundaries `bc`, the EOS at `temperature_K` and the sections'
-  /// settings, coupled to `s` (which from now on sees its forces); the grains are mapped.
+  /// settings, coupled to `s` (which from now on sees its forces); the grains are mapped
+  /// (restoring: a restart's, on the reference grid until its checkpoint loads: no warning).
   static CoupledFluid build(dem::DemSystem& s, const fluid::Grid& grid, const std::array<fluid::Boundary, 4>& bc,
                             const FluidConfig& f, const CouplingConfig& c, double temperature_K,
-                            std::array<double, 2> gravity, bool track_outflow = false);
+                            std::array<double, 2> gravity, bool track_outflow = false, bool restoring = false);
   /// Start the integrator at t0 from the discrete hydrostatic state with absolute pressure
   /// P_top [Pa] at the top face.
   void start_hydrostatic(double P_top, double t0, const fluid::IntegratorSettings& is);

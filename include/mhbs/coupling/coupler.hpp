@@ -74,8 +74,9 @@ class Coupler final : public dem::ForceField {
   Coupler(fluid::FluidModel& model, dem::DemSystem& dem, const models::DragLaw& drag,
           const CouplingSettings& s);
 
-  /// Map the particles at the current time (no prediction): porosity at t0.
-  void initialize_solid();
+  /// Map the particles at the current time (no prediction): porosity at t0. warn = false for a
+  /// restart, whose grid is still the reference one until the checkpoint restores its motion.
+  void initialize_solid(bool warn = true);
   /// The fluid grid follows the DEM box walls (undrained tests; needs dem.box).
   void follow_walls() { follow_walls_ = true; }
   /// Create the fluid integrator from state y0 at time t0.
