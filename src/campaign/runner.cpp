@@ -50,6 +50,7 @@ struct Case {
   std::string mode;               // new | restart
   int attempts = 0;
   double wall_s = 0;              // over all attempts
+  double fresh_s = -1;            // wall time of a whole run in this invocation (started new, done); -1: none
   int exit_code = 0;
   std::string error, started, finished;
   pid_t pid = -1;
@@ -417,6 +418,7 @@ class Runner {
     c.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
     if (c.exit_code == 0 && case_state_on_disk(c.dir) == "done") {
       c.state = "done";
+      if (c.mode == "new") c.fresh_s = now_s() - c.t0;
       log::info(opt_.kind + ": done  " + c.job.name + " in " + format_duration(now_s() - c.t0));
     } else if (g_stop) {
       c.state = "interrupted";
@@ -453,12 +455,19 @@ class Runner {
   }
 
   double estimate_of(const Case& c) const {
-    double done = 0, est = 0;
-    int n = 0;
-    for (const auto& o : cases_)
-      if (o.state == "done" && o.wall_s > 0 && o.job.estimate_s > 0) { done += o.wall_s; est += o.job.estimate_s; ++n; }
-    // scale the a-priori estimate by what the finished cases took against theirs
-    const double k = n ? done / est : 1.0;
+    // Scale the a-priori estimate by what the finished cases took against theirs: the cases run
+    // whole in this invocation if there are any (the machine's load now), else every finished one.
+    auto ratio = [&](bool fresh_only) {
+      double done = 0, est = 0;
+      for (const auto& o : cases_) {
+        const double w = fresh_only ? o.fresh_s : o.wall_s;
+        if (o.state == "done" && w > 0 && o.job.estimate_s > 0) { done += w; est += o.job.estimate_s; }
+      }
+      return est > 0 ? done / est : -1.0;
+    };
+    double k = ratio(true);
+    if (k < 0) k = ratio(false);
+    if (k < 0) k = 1.0;
     return c.job.estimate_s > 0 ? k * c.job.estimate_s : mean_case_time();
   }
 
