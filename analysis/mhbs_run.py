@@ -8,6 +8,7 @@ Only reading and plotting: the numbers (theory included) come from the run's own
     plt = mr.pyplot()
 """
 import csv
+import gzip
 import json
 import math
 import os
@@ -54,10 +55,11 @@ def number(text):
 
 
 def read_csv(path, need=(), what="a time series"):
-    """Columns of a CSV file as {name: [float, ...]}; every name in `need` must be there."""
+    """Columns of a CSV file (or a gzipped one, *.gz) as {name: [float, ...]}; every name in `need`
+    must be there."""
     if not os.path.exists(path):
         fail(f"{path} not found")
-    with open(path, newline="") as f:
+    with (gzip.open(path, "rt", newline="") if path.endswith(".gz") else open(path, newline="")) as f:
         reader = csv.DictReader(f)
         rows = list(reader)
         columns = reader.fieldnames or []

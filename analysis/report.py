@@ -47,7 +47,10 @@ def read_json(path, hint):
 
 
 def read_series(case_dir):
+    """A case's time series: timeseries.csv, or the timeseries.csv.gz a published case keeps."""
     path = os.path.join(case_dir, "timeseries.csv")
+    if not os.path.exists(path):
+        path += ".gz"
     if not os.path.exists(path):
         return None
     return mr.read_csv(path, ["axial_strain", "q_Pa", "p_Pa", "p_eff_Pa", "u_excess_mean_Pa"], "a biaxial time series")

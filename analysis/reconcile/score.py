@@ -171,7 +171,10 @@ def score(camp, targets, rules, exclude=()):
 
 def published_cases(folder):
     """report.load's case records from a published folder's cases.csv (its columns are the
-    summary's keys; the conditions' series come from fits.json's envelopes)."""
+    summary's keys; the conditions' series come from fits.json's envelopes). Where the folder
+    also keeps a case's run (cases/<case>/summary.json and its time series, as docs/table1 does),
+    the summary and series are that run's, so the targets on the excess pore pressure's history
+    can be formed."""
     fits = report.read_json(os.path.join(folder, "fits.json"), "a published campaign")
     series = {e["condition"]: e.get("series", []) for e in fits.get("envelopes", [])}
     out = []
@@ -184,10 +187,17 @@ def published_cases(folder):
                 except (TypeError, ValueError):
                     pass
             summ["status"] = "completed"
+            ts = None
+            run = os.path.join(folder, "cases", r["case"])
+            if os.path.exists(os.path.join(run, "summary.json")):
+                kept = report.read_json(os.path.join(run, "summary.json"), "a published case")
+                if kept.get("status") == "completed":
+                    summ = kept
+                    ts = report.read_series(run)
             out.append({"name": r["case"], "condition": r["condition"], "sample": int(r["sample"]),
                         "s3_Pa": float(r["confining_pressure_eff_Pa"]), "T_K": float(r["T_K"]),
                         "P_Pa": float(r["back_pressure_Pa"]), "S_Hb": float(r["S_Hb"]),
-                        "series": series.get(r["condition"], []), "summary": summ, "ts": None, "state": "done"})
+                        "series": series.get(r["condition"], []), "summary": summ, "ts": ts, "state": "done"})
     return out
 
 

@@ -178,3 +178,35 @@ if score.tomllib is not None:
               score.MISSED if hi_ci < t["lo"] or lo_ci > t["hi"] else score.OPEN)
     assert r["verdict"] == expect, (r, t["lo"], t["hi"])
     print("score: docs/table1/literal's ε_a at peak, T268's rise and the clean φ' as read from cases.csv and fits.json")
+
+# A published folder that keeps its cases' runs (docs/table1: cases/<case>/summary.json and
+# timeseries.csv.gz) gives the runs' summaries and series, so the excess pore pressure's history
+# (its strain of max u, its decline) can be scored from it; without them, the cases.csv row alone.
+import gzip  # noqa: E402
+import shutil  # noqa: E402
+
+with tempfile.TemporaryDirectory() as d:
+    with open(os.path.join(d, "fits.json"), "w") as f:
+        json.dump({"envelopes": [{"condition": "T268", "series": ["temperature"]}]}, f)
+    head = ("case,condition,sample,T_K,back_pressure_Pa,S_Hb,confining_pressure_eff_Pa,peak_q_Pa,"
+            "axial_strain_at_peak,max_excess_pore_pressure_Pa\n")
+    with open(os.path.join(d, "cases.csv"), "w") as f:
+        f.write(head + "T268_1MPa_s1,T268,1,268,1e7,0.25,1e6,1.1e6,0.002,9e5\n"
+                + "T268_1MPa_s2,T268,2,268,1e7,0.25,1e6,1.2e6,0.003,8e5\n")
+    bare = {c["name"]: c for c in score.published_cases(d)}
+    assert bare["T268_1MPa_s1"]["ts"] is None and "axial_strain_at_max_excess_pore_pressure" not in bare["T268_1MPa_s1"]["summary"]
+    run = os.path.join(d, "cases", "T268_1MPa_s1")
+    os.makedirs(run)
+    with open(os.path.join(run, "summary.json"), "w") as f:
+        json.dump({"status": "completed", "peak_q_Pa": 1.1e6, "axial_strain_at_peak": 0.002,
+                   "axial_strain_at_max_excess_pore_pressure": 0.0075, "residual_q_Pa": 8e5}, f)
+    with gzip.open(os.path.join(run, "timeseries.csv.gz"), "wt") as f:
+        f.write("axial_strain,q_Pa,p_Pa,p_eff_Pa,u_excess_mean_Pa\n0,0,1e6,1e6,0\n0.0075,1e6,1e6,5e5,9e5\n"
+                "0.15,8e5,1e6,7e5,3e5\n")
+    kept = {c["name"]: c for c in score.published_cases(d)}
+    k1 = kept["T268_1MPa_s1"]
+    assert k1["summary"]["axial_strain_at_max_excess_pore_pressure"] == 0.0075, k1
+    assert k1["ts"]["u_excess_mean_Pa"] == [0.0, 9e5, 3e5], k1["ts"]
+    assert kept["T268_1MPa_s2"]["ts"] is None  # no run kept for it: its cases.csv row
+    shutil.rmtree(run)
+print("score: a published folder's kept runs (summary and gzipped series) are read, its bare rows otherwise")
