@@ -46,13 +46,13 @@ UndrainedFluid::UndrainedFluid(const UndrainedSettings& u, dem::DemSystem& s, co
   // the solid fields: no porosity warning from that mapping.
   fluid_ = CoupledFluid::build(s, grid, bc, u.fluid, u.coupling, u.temperature, {s.gx, s.gy}, false, restore != nullptr);
   fluid_.coupler->follow_walls();
-  // A restart takes the checkpoint's interval (load()), not an automatic one from the restart state.
-  if (restore) fluid_.coupler->set_substeps(1);
-  fluid_.start_hydrostatic(u.back_pressure, s.time, u.fluid.integrator);
-  mass0_ = model().fluid_mass(fluid_.coupler->integrator().state());
   if (restore) {
+    // load() starts the integrator from the checkpoint's state at its coupling interval: no
+    // hydrostatic start and no automatic interval from the restart state.
     load(*restore, what);  // the DEM forces of the checkpoint stay as they are
   } else {
+    fluid_.start_hydrostatic(u.back_pressure, s.time, u.fluid.integrator);
+    mass0_ = model().fluid_mass(fluid_.coupler->integrator().state());
     s.refresh_external_forces();
   }
 }
