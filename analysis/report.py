@@ -56,6 +56,16 @@ def read_series(case_dir):
     return mr.read_csv(path, ["axial_strain", "q_Pa", "p_Pa", "p_eff_Pa", "u_excess_mean_Pa"], "a biaxial time series")
 
 
+def read_run(case_dir):
+    """(summary, time series) of a case's completed run in case_dir; (None, None) otherwise."""
+    sp = os.path.join(case_dir, "summary.json")
+    if not os.path.exists(sp):
+        return None, None
+    with open(sp) as f:
+        s = json.load(f)
+    return (s, read_series(case_dir)) if s.get("status") == "completed" else (None, None)
+
+
 def load(campaign):
     man = read_json(os.path.join(campaign, "manifest.json"), "is this a folder of `mhbs campaign`?")
     fits = read_json(os.path.join(campaign, "fits.json"), f"run `mhbs fit {campaign}` first")
@@ -68,13 +78,7 @@ def load(campaign):
                "T_K": meta.get("T_K"), "P_Pa": meta.get("back_pressure_Pa"), "S_Hb": meta.get("S_Hb"),
                "s3_Pa": meta.get("confining_pressure_eff_Pa"), "summary": None, "ts": None,
                "error": c.get("error")}
-        sp = os.path.join(c.get("dir", ""), "summary.json")
-        if os.path.exists(sp):
-            with open(sp) as f:
-                s = json.load(f)
-            if s.get("status") == "completed":
-                rec["summary"] = s
-                rec["ts"] = read_series(c["dir"])
+        rec["summary"], rec["ts"] = read_run(c.get("dir", ""))
         cases.append(rec)
     return man, fits, cases
 

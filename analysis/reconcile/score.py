@@ -187,13 +187,8 @@ def published_cases(folder):
                 except (TypeError, ValueError):
                     pass
             summ["status"] = "completed"
-            ts = None
-            run = os.path.join(folder, "cases", r["case"])
-            if os.path.exists(os.path.join(run, "summary.json")):
-                kept = report.read_json(os.path.join(run, "summary.json"), "a published case")
-                if kept.get("status") == "completed":
-                    summ = kept
-                    ts = report.read_series(run)
+            kept, ts = report.read_run(os.path.join(folder, "cases", r["case"]))
+            summ = kept or summ
             out.append({"name": r["case"], "condition": r["condition"], "sample": int(r["sample"]),
                         "s3_Pa": float(r["confining_pressure_eff_Pa"]), "T_K": float(r["T_K"]),
                         "P_Pa": float(r["back_pressure_Pa"]), "S_Hb": float(r["S_Hb"]),
