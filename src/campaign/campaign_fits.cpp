@@ -1,6 +1,7 @@
 // `mhbs fit`: the strength fits over a campaign folder's finished cases (model.md §0, §6;
 // [M] §6, eq. 30): Mohr-Coulomb envelopes per condition and the Santamarina-Ruppel relation
 // over the saturation series, to fits.json and fits.csv.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -25,7 +26,7 @@ struct Peak {
   std::vector<std::string> series;
   int sample = 1;  ///< 1-based index in the campaign's ensemble
   double T = 0, P = 0, S = 0, s3 = 0;
-  double q = 0, p_eff = 0, p_tot = 0, e = 0, u_max = 0, q_res = 0, eps_peak = 0, A = NAN;
+  double q = 0, p_eff = 0, p_tot = 0, e = 0, u_max = 0, q_res = 0, eps_peak = 0, eps_umax = NAN, A = NAN;
   double margin = NAN;  ///< back pressure - hydrate equilibrium pressure [Pa]
 };
 
@@ -112,6 +113,7 @@ Peak peak_of(const io::Json& c, const io::Json& s, const std::string& sfile) {
   p.p_tot = io::number_or(s, "p_at_peak_Pa", NAN) - p.P;  // total stress relative to the back pressure
   p.e = io::number_or(s, "void_ratio_consolidated", NAN);
   p.u_max = io::number_or(s, "max_excess_pore_pressure_Pa", NAN);
+  p.eps_umax = io::number_or(s, "axial_strain_at_max_excess_pore_pressure", NAN);
   p.q_res = io::number_or(s, "residual_q_Pa", NAN);
   p.eps_peak = io::number_or(s, "axial_strain_at_peak", NAN);
   p.A = io::number_or(s, "skempton_A_at_peak", NAN);
@@ -152,6 +154,7 @@ io::Json peaks_json(const std::vector<Peak>& peaks) {
     j["p_eff_at_peak_Pa"] = p.p_eff;
     j["p_total_at_peak_minus_back_pressure_Pa"] = p.p_tot;
     j["max_excess_pore_pressure_Pa"] = p.u_max;
+    j["axial_strain_at_max_excess_pore_pressure"] = p.eps_umax;
     j["residual_q_Pa"] = p.q_res;
     j["void_ratio_consolidated"] = p.e;
     j["skempton_A_at_peak"] = p.A;
@@ -165,7 +168,8 @@ io::Json peaks_json(const std::vector<Peak>& peaks) {
 const std::vector<std::pair<const char*, double Peak::*>>& headline_fields() {
   static const std::vector<std::pair<const char*, double Peak::*>> f{
       {"peak_q_Pa", &Peak::q}, {"axial_strain_at_peak", &Peak::eps_peak}, {"p_eff_at_peak_Pa", &Peak::p_eff},
-      {"max_excess_pore_pressure_Pa", &Peak::u_max}, {"residual_q_Pa", &Peak::q_res},
+      {"max_excess_pore_pressure_Pa", &Peak::u_max},
+      {"axial_strain_at_max_excess_pore_pressure", &Peak::eps_umax}, {"residual_q_Pa", &Peak::q_res},
       {"void_ratio_consolidated", &Peak::e}, {"skempton_A_at_peak", &Peak::A},
       {"hydrate_stability_margin_Pa", &Peak::margin}};
   return f;
@@ -181,10 +185,17 @@ io::Json case_means_json(const std::vector<Peak>& peaks, const fs::path& dir) {
     if (!by.count(key)) order.push_back(key);
     by[key].push_back(&p);
   }
+  // The strain of max u is a column where a run reports it (undrained runs since it was added to
+  // the table): a folder published before, refitted, gives its published tables back unchanged.
+  std::vector<std::pair<const char*, double Peak::*>> cols;
+  for (const auto& f : headline_fields())
+    if (f.second != &Peak::eps_umax ||
+        std::any_of(peaks.begin(), peaks.end(), [](const Peak& p) { return std::isfinite(p.eps_umax); }))
+      cols.push_back(f);
   std::ofstream all(dir / "cases.csv"), means(dir / "case_means.csv");
   all << "case,condition,sample,T_K,back_pressure_Pa,S_Hb,confining_pressure_eff_Pa";
   means << "condition,T_K,back_pressure_Pa,S_Hb,confining_pressure_eff_Pa,samples";
-  for (const auto& [k, m] : headline_fields()) {
+  for (const auto& [k, m] : cols) {
     all << "," << k;
     means << "," << k << "," << k << "_se";
   }
@@ -192,7 +203,7 @@ io::Json case_means_json(const std::vector<Peak>& peaks, const fs::path& dir) {
   means << "\n";
   for (const auto& p : peaks) {
     all << fmt::format("{},{},{},{:.10g},{:.10g},{:.10g},{:.10g}", p.name, p.condition, p.sample, p.T, p.P, p.S, p.s3);
-    for (const auto& [k, m] : headline_fields()) all << fmt::format(",{:.10g}", p.*m);
+    for (const auto& [k, m] : cols) all << fmt::format(",{:.10g}", p.*m);
     all << "\n";
   }
   io::Json table = io::Json::array();
@@ -206,7 +217,7 @@ io::Json case_means_json(const std::vector<Peak>& peaks, const fs::path& dir) {
     j["confining_pressure_eff_Pa"] = key.second;
     j["samples"] = static_cast<long>(v.size());
     means << fmt::format("{},{:.10g},{:.10g},{:.10g},{:.10g},{}", key.first, v[0]->T, v[0]->P, v[0]->S, key.second, v.size());
-    for (const auto& [k, m] : headline_fields()) {
+    for (const auto& [k, m] : cols) {
       std::vector<double> x;
       for (const auto* p : v) x.push_back(p->*m);
       const MeanSe ms = mean_se(x);  // over the samples that have the value

@@ -1,6 +1,7 @@
 #!/bin/bash
 # An ensemble campaign (tests/campaign/ensemble.toml: 2 samples x 2 cases): the samples are
-# prepared with their own seeds, every case runs on each, fits.json / case_means.csv carry the
+# prepared with their own seeds, every case runs on each (cases.csv: every run's row, with the
+# strain of its max u), fits.json / case_means.csv carry the
 # mean and standard error over the samples (checked against the summaries), the envelope's
 # uncertainty is the samples' scatter; a rerun keeps the finished samples and cases; an invalid
 # sample count is refused naming the key.   usage: ensemble.sh <mhbs> <source dir> <work dir>
@@ -45,6 +46,11 @@ for cm in f["case_means"]:
     assert abs(cm["peak_q_Pa_se"] - abs(a - b) / 2) <= 1e-6 * abs(a - b) + 1e-9, (cm, a, b)  # sd / sqrt(2), n = 2
 rows = list(csv.DictReader(open(d + "/cases.csv")))
 assert len(rows) == 4 and {r["sample"] for r in rows} == {"1", "2"}, rows
+# the strain of max u is each (undrained) run's own, per row
+for r in rows:
+    sm = json.load(open([c["dir"] for c in m["cases"] if c["name"] == r["case"]][0] + "/summary.json"))
+    want = sm["axial_strain_at_max_excess_pore_pressure"]
+    assert want > 0 and float(r["axial_strain_at_max_excess_pore_pressure"]) == float("%.10g" % want), (r, want)
 means = list(csv.DictReader(open(d + "/case_means.csv")))
 assert len(means) == 2 and all(r["samples"] == "2" for r in means)
 for r in means:
