@@ -457,8 +457,8 @@ def findings(cases, fits, series_of=None):
 
     def envelope_rise(conds, kind, which, text, manuscript, missing, name, scale, unit):
         # an envelope parameter rising from the first to the last of `conds`, paired per sample
-        if len(conds) < 2:
-            add(text, NODATA, missing)
+        if len(conds) < 2:  # the same text as with data: tables of two campaigns pair by it
+            add(f"{text} ({manuscript})", NODATA, missing)
             return
         d = mean_se(envelope_diff(fits, conds[0], conds[-1], kind, which))
         add(f"{text} ({manuscript})", direction(*d[:2], +1, d[2]) if d[2] else NODATA,

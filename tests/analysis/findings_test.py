@@ -181,6 +181,13 @@ only = {k: conds[k] for k in ("S25", "S50")}
 few = {t: v for t, v, ev in fd.findings(cases_for(only, SAMPLES), {"envelopes": []})}
 assert few[[k for k in few if k.startswith("§6.2 lower temperature")][0]] == N
 assert few[[k for k in few if k.startswith("§6.1 the bonded samples")][0]] == N
+# a finding without its data keeps the text it has with data: the table of two campaigns
+# (reconcile/findings_table.py) pairs them by it
+no_S50 = {t: v for t, v, ev in fd.findings(cases_for({k: c for k, c in conds.items() if k != "S50"}, SAMPLES), fits)}
+for t, v in list(one.items()) + list(no_S50.items()):
+    if v == N:
+        assert t in found, f"text differs without data: {t}"
+assert no_S50[[k for k in no_S50 if k.startswith("§6.3 φ' rises again")][0]] == N
 # every finding names what would move it (the report shows it where we disagree), and each
 # LEVERS entry is used by a finding
 for t in found:
