@@ -177,6 +177,10 @@ inline double blend(uint64_t mask, double x, double y) {
 
 
 constexpr long kPairBlock = 1024;  // pairs per block (and per task of the threaded pass)
+// A block with more bonded pairs than this share runs bonded_lanes, which computes the bond of
+// every lane (≈ 1.26× a contact lane); below it, contact_lanes, and the bonded pairs one by one
+// (≈ 2.3× a contact lane each). bench cu --strain 0.05: 0, 10, 20 and 40 % within 1.6 %.
+constexpr long kLanesMaxBondedPercent = 20;
 
 // A block's (or a pass's) touching pairs, the sliding ones of them, and whether a bond broke:
 // summed over any number of blocks without overflow (the flags of one block were once summed

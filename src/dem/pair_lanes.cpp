@@ -270,7 +270,23 @@ MHBS_IVDEP
     const double sa = Fs / (1.16 * kas * x * pl), sb = Mb / (1.13 * kar * (rlf * bd.B) * x * pl);
     const bool exponents_ok = reading_a | ((kas0 <= 1.0) & (kar0 <= 1.0));
     const bool inside = (kas0 > 0) & (kar0 > 0) & exponents_ok & (pl > 0) & (sa * sa + sb * sb < 1.0 - 1e-9);
-    const bool decided = intact & !(Fn <= -bd.Rtb) & !(Fn >= bd.Rcb) & inside;
+    // bond_intact_by_tighter_bounds(), the same operations in the same order: the second screen,
+    // which bond_failure tries next (f_s, f_r >= 2.05 - c/(1+z^2); A: l^0.59 >= l^0.75 below 1;
+    // B: l^(1/2), l^(7/8)). Where it decides "intact" the scalar test would too, so the lane is
+    // settled here instead of redone one by one.
+    const double z = 1000 * bd.h_min - 1.15, e = 1.0 / (1.0 + z * z);
+    const double fs2 = 2.05 - 0.89 * e, fr2 = 2.05 - 0.92 * e, len = rlf * bd.B;
+    const uint64_t above = mask_of(lgl >= 1.0);
+    const double r2 = std::sqrt(root);
+    const double plA = blend(above, root, root * r2);
+    const double pls = blend(above, 1.0, root), plr = blend(above, 1.0, root * r2 * std::sqrt(r2));
+    const double aA = Fs / (fs2 * kas0 * x * plA), bA = Mb / (fr2 * kar0 * len * x * plA);
+    const double aB = Fs / (fs2 * x * pls), bB = Mb / (fr2 * len * x * plr);
+    const bool insideA = (kas0 > 0) & (kar0 > 0) & (plA > 0) & (aA * aA + bA * bA < 1.0 - 1e-9);
+    const bool insideB = (kas0 > 0) & (kas0 <= 0.5) & (kar0 > 0) & (kar0 <= 0.875) & (lgl > 0) &
+                         (aB * aB + bB * bB < 1.0 - 1e-9);
+    const bool inside2 = (reading_a & insideA) | (!reading_a & insideB);
+    const bool decided = intact & !(Fn <= -bd.Rtb) & !(Fn >= bd.Rcb) & (inside | inside2);
     // The forces: the grain contact plus the bond (bonded lanes), or the grain contact alone.
     const uint64_t own = mask_of(mine);
     const double fn_t = blend(own, q.fn, fn_sum);
@@ -311,11 +327,6 @@ MHBS_ISA_DISPATCH_TEMPLATE(long, bonded_lanes, MHBS_TPARAMS, MHBS_TARGS,
                            (d, begin, end, m, bl))
 #undef MHBS_TPARAMS
 #undef MHBS_TARGS
-
-// A block with more bonded pairs than this share runs bonded_lanes, which computes the bond of
-// every lane (≈ 1.26× a contact lane); below it, contact_lanes, and the bonded pairs one by one
-// (≈ 2.3× a contact lane each). bench cu --strain 0.05: 0, 10, 20 and 40 % within 1.6 %.
-constexpr long kLanesMaxBondedPercent = 20;
 
 }  // namespace
 

@@ -475,7 +475,9 @@ void lanes_against_law(VectorIsa isa) {
     REQUIRE(s.stats.rebuilds == s0.stats.rebuilds);  // the same pair list: pair k is pair k
     const auto& P = s.particles;
     const auto& L = s.pairs();
-    long unbonded = 0, bonded = 0, broken_now = 0, touching = 0, mismatches = 0;
+    long unbonded = 0, bonded = 0, broken_now = 0, touching = 0, mismatches = 0, second_screen = 0;
+    std::vector<long> block_bonds(L.size() / kernel::kPairBlock + 1, 0);
+    for (size_t k = 0; k < L.size(); ++k) block_bonds[k / kernel::kPairBlock] += L0.bond[k] >= 0;
     for (size_t k = 0; k < L.size(); ++k) {
       const uint32_t a = L.i[k], b = L.j[k];
       // the state the pass saw: positions after the drift, velocities after the opening half kick
@@ -514,6 +516,15 @@ void lanes_against_law(VectorIsa isa) {
         const BondFailure mode = bond_failure(Fn, fsb_spring, mb_spring, bd.Rtb, bd.Rcb, bd.h_min,
                                               s0.rolling_length_factor * bd.B, s0.envelope);
         state = static_cast<uint8_t>(mode);
+        // intact by the second screen only, in a bond-heavy block: the lanes settle it themselves
+        const size_t blk = k / kernel::kPairBlock;
+        const long in_block = std::min<long>(kernel::kPairBlock, static_cast<long>(L.size() - blk * kernel::kPairBlock));
+        if (100 * block_bonds[blk] > kernel::kLanesMaxBondedPercent * in_block && !(Fn <= -bd.Rtb) && !(Fn >= bd.Rcb) &&
+            !bond_surely_intact(Fn, fsb_spring, mb_spring, bd.Rtb, bd.Rcb, bd.h_min, s0.rolling_length_factor * bd.B,
+                                s0.envelope) &&
+            bond_intact_by_tighter_bounds(Fn, fsb_spring, mb_spring, bd.Rtb, bd.Rcb, bd.h_min,
+                                          s0.rolling_length_factor * bd.B, s0.envelope))
+          ++second_screen;
         if (mode == BondFailure::None) {
           fn += fnb_spring - cbn * vn;
           fs += fsb_spring - cbs * vt;
@@ -538,8 +549,10 @@ void lanes_against_law(VectorIsa isa) {
     CHECK(bonded > 100);
     CHECK(touching > 100);
     CHECK(broken_now > 0);
-    MESSAGE(isa_name(isa) << ": " << unbonded << " unbonded and " << bonded << " bonded pairs, " << broken_now
-                          << " bonds breaking in this step, " << touching << " touching");
+    CHECK(second_screen > 0);  // bonds the lanes settle by bond_failure's second screen are compared too
+    MESSAGE(isa_name(isa) << ": " << unbonded << " unbonded and " << bonded << " bonded pairs (" << second_screen
+                          << " intact by the second screen only), " << broken_now << " bonds breaking in this step, "
+                          << touching << " touching");
   }
   set_vector_isa(best);
 }
