@@ -183,7 +183,6 @@ if score.tomllib is not None:
 # timeseries.csv.gz) gives the runs' summaries and series, so the excess pore pressure's history
 # (its strain of max u, its decline) can be scored from it; without them, the cases.csv row alone.
 import gzip  # noqa: E402
-import shutil  # noqa: E402
 
 with tempfile.TemporaryDirectory() as d:
     with open(os.path.join(d, "fits.json"), "w") as f:
@@ -208,5 +207,4 @@ with tempfile.TemporaryDirectory() as d:
     assert k1["summary"]["axial_strain_at_max_excess_pore_pressure"] == 0.0075, k1
     assert k1["ts"]["u_excess_mean_Pa"] == [0.0, 9e5, 3e5], k1["ts"]
     assert kept["T268_1MPa_s2"]["ts"] is None  # no run kept for it: its cases.csv row
-    shutil.rmtree(run)
 print("score: a published folder's kept runs (summary and gzipped series) are read, its bare rows otherwise")
